@@ -1,0 +1,13 @@
+//! The snn compiler: from the `.snn` AST to placed, quantised neurons and synapses.
+//!
+//! Module plan (`snn-compiler` never names a particular chip):
+//! - `target`: [`target::Target`] / [`target::TargetSpec`], what a back end offers.
+//! - `ir`: the network IR (typed handle arenas, spans beside items).
+//! - `lower/`: one lowering module per language construct.
+//! - `validate`: checks against a target, all errors at once; returns `NetworkInfo`.
+//! - `profile`: the measured mismatch profile (TOML) of one chip.
+//! - `place/`: mismatch-aware placement and the naive baseline.
+//! - `quant`: weight quantisation to the target's levels.
+//! - `dump`: stable text dumps of IR, placement and quantisation.
+
+pub mod target;

@@ -1,0 +1,9 @@
+//! The runtime: an emulated ROLLS chip in closed loop with a Pushbot plant.
+//!
+//! Module plan (`snn-runtime` never parses `.snn` source):
+//! - `emu/`: the emulated chip (DPI neurons, synapse arrays, bistable plastic synapses,
+//!   mismatch frozen per chip seed), programmed only by replaying AER words.
+//! - `profile`: the paper's mismatch-measurement protocol.
+//! - `plant`: the Pushbot turning in place, and the `Robot` boundary.
+//! - `interface`: IMU bins to stimulation, spike counts to motor commands.
+//! - `experiment`, `metrics`, `trace`, `plot`: closed-loop runs and what they produce.

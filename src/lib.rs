@@ -1,0 +1,5 @@
+//! The `snn` command line: argument parsing, files, rendering diagnostics, progress.
+//! All logic lives in the library crates; this crate only does I/O at the edges.
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
+pub mod cli;

@@ -1,0 +1,5 @@
+//! The `snn` command line.
+
+fn main() {
+    std::process::exit(snn::cli::main());
+}
