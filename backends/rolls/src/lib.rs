@@ -6,3 +6,5 @@
 //! - `image`: `ChipImage`, plain data.
 //! - `emit`: from the compiler's outputs to a checked image.
 //! - `binary`, `text`: the `.rolls` file and the readable text form, both read and write.
+
+pub mod bias;
