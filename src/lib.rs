@@ -3,3 +3,4 @@
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
 pub mod cli;
+pub mod fsio;
