@@ -87,6 +87,80 @@ pub fn by_name(name: &str) -> Option<&'static BiasInfo> {
     BIASES.iter().find(|b| b.name == name)
 }
 
+/// Coarse currents in A by coarse index 0..=7 (rolls-chip.md §2.3, MN `findCoarseAndFine`).
+pub const COARSE_CURRENTS: [f64; 8] = [
+    24e-6, 3.2e-6, 0.4e-6, 50e-9, 6.5e-9, 820e-12, 105e-12, 15e-12,
+];
+
+/// Number of coarse ranges.
+pub const COARSE_COUNT: u8 = 8;
+
+/// The bias-generator references SSP (65) and SSN (66) use a special word with a 6-bit fine value
+/// and no coarse range.
+pub fn is_special(id: u8) -> bool {
+    id == id::SSP || id == id::SSN
+}
+
+/// The current in A that a (coarse, fine) code nominally produces: `I_coarse * fine / 256`.
+/// `None` if `coarse >= 8`.
+pub fn code_current(coarse: u8, fine: u8) -> Option<f64> {
+    COARSE_CURRENTS
+        .get(usize::from(coarse))
+        .map(|c| c * f64::from(fine) / 256.0)
+}
+
+/// Why a physical current has no bias code.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum BiasCurrentError {
+    /// The value is negative, NaN or infinite.
+    #[error("bias current {0} A is not a finite non-negative number")]
+    NotPhysical(f64),
+}
+
+/// The (coarse, fine) code whose nominal current is closest to `current` (in A) in relative terms.
+///
+/// Ties (several codes with the same relative error, e.g. 400 nA = coarse 1 fine 32 = coarse 2
+/// fine 256) go to the largest fine value, which has the finest resolution around the target.
+/// Zero maps to (7, 0), the "off" code of the lab's default bias files (`15p, 0`). Currents
+/// above the largest code (24 µA · 255/256) get (0, 255); check [`relative_error`] if that matters.
+pub fn best_code(current: f64) -> Result<(u8, u8), BiasCurrentError> {
+    if !current.is_finite() || current < 0.0 {
+        return Err(BiasCurrentError::NotPhysical(current));
+    }
+    if current == 0.0 {
+        return Ok((7, 0));
+    }
+    let mut best = (7u8, 0u8);
+    let mut best_err = f64::INFINITY;
+    for (coarse, &ic) in (0u8..).zip(COARSE_CURRENTS.iter()) {
+        // The two fine values around the ideal one are the only candidates in this range.
+        let ideal = current * 256.0 / ic;
+        let lo = ideal.floor().clamp(0.0, 255.0);
+        for f in [lo, (lo + 1.0).min(255.0)] {
+            // `f` is an integer in 0..=255 by the clamp above.
+            let fine = f as u8;
+            let err = relative_error(current, coarse, fine);
+            let better =
+                err < best_err - 1e-12 || ((err - best_err).abs() <= 1e-12 && fine > best.1);
+            if better {
+                best = (coarse, fine);
+                best_err = err;
+            }
+        }
+    }
+    Ok(best)
+}
+
+/// `|I(coarse, fine) - current| / current` (infinite for an invalid coarse index; 0 if both are 0).
+pub fn relative_error(current: f64, coarse: u8, fine: u8) -> f64 {
+    match code_current(coarse, fine) {
+        None => f64::INFINITY,
+        Some(i) if current == 0.0 && i == 0.0 => 0.0,
+        Some(_) if current == 0.0 => f64::INFINITY,
+        Some(i) => (i - current).abs() / current,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -100,5 +174,29 @@ mod tests {
         assert_eq!(id::NPA_WEIGHT_INH_N, 49);
         assert!(BIASES[id::IF_THR_N as usize].is_ntype());
         assert!(!BIASES[id::IF_DC_P as usize].is_ntype());
+    }
+    #[test]
+    fn code_currents_follow_the_coarse_table() {
+        assert_eq!(code_current(0, 128), Some(12e-6));
+        assert_eq!(code_current(7, 0), Some(0.0));
+        assert_eq!(code_current(8, 1), None);
+        let i = code_current(3, 64).unwrap_or_default();
+        assert!((i - 12.5e-9).abs() < 1e-18);
+    }
+
+    #[test]
+    fn best_code_picks_smallest_error_then_largest_fine() {
+        // 12 µA is exact at coarse 0 fine 128; no other range reaches it.
+        assert_eq!(best_code(12e-6), Ok((0, 128)));
+        // 400 nA: coarse 1 fine 32 (3.2u*32/256) and coarse 2 fine 256 (not a code) -> coarse 1.
+        // 200 nA: coarse 1 fine 16 and coarse 2 fine 128 are both exact: prefer fine 128.
+        assert_eq!(best_code(200e-9), Ok((2, 128)));
+        // 3.55 pA (the τ_mem leak): coarse 7 (15 pA) fine 60.59 -> 61 (3.574 pA, 0.7 %).
+        assert_eq!(best_code(3.55e-12), Ok((7, 61)));
+        assert_eq!(best_code(0.0), Ok((7, 0)));
+        assert_eq!(best_code(1.0), Ok((0, 255)));
+        assert!(best_code(-1e-9).is_err());
+        assert!(best_code(f64::NAN).is_err());
+        assert!(relative_error(3.55e-12, 7, 61) < 0.01);
     }
 }

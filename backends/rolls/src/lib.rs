@@ -7,4 +7,5 @@
 //! - `emit`: from the compiler's outputs to a checked image.
 //! - `binary`, `text`: the `.rolls` file and the readable text form, both read and write.
 
+pub mod aer;
 pub mod bias;
