@@ -2,7 +2,9 @@
 //!
 //! Module plan (`snn-compiler` never names a particular chip):
 //! - `target`: [`target::Target`] / [`target::TargetSpec`], what a back end offers.
-//! - `ir`: the network IR (typed handle arenas, spans beside items).
+//! - `arena`: typed handles and arenas.
+//! - `ir`: the network IR (typed handle arenas, spans beside items), placement and quantisation
+//!   results.
 //! - `lower/`: one lowering module per language construct.
 //! - `validate`: checks against a target, all errors at once; returns `NetworkInfo`.
 //! - `profile`: the measured mismatch profile (TOML) of one chip.
@@ -10,4 +12,6 @@
 //! - `quant`: weight quantisation to the target's levels.
 //! - `dump`: stable text dumps of IR, placement and quantisation.
 
+pub mod arena;
+pub mod ir;
 pub mod target;

@@ -37,6 +37,18 @@ pub struct TargetSpec {
     pub virtual_inh_rows: u8,
     /// Whether each neuron can select one of two leak time constants (ROLLS: τ1/τ2).
     pub per_neuron_tau_select: bool,
+    /// Largest synaptic current any weight level can be set to, in unit weights (one unit =
+    /// the current of level 1 at the default level currents 1, 2, 3, 4). Real weights whose
+    /// magnitude exceeds it are rejected by quantisation. Added for `quant`; a back end derives
+    /// it from its bias generator range (ROLLS-like test target: 8.0).
+    pub max_level_current: f64,
+}
+
+/// A spec is itself a target: handy for tests, benchmarks and targets described by data.
+impl Target for TargetSpec {
+    fn spec(&self) -> &TargetSpec {
+        self
+    }
 }
 
 /// One synapse array.
@@ -51,4 +63,68 @@ pub struct ArraySpec {
     pub excitatory_only: bool,
     /// True if the array's synapses are plastic (bistable, learned on chip).
     pub plastic: bool,
+}
+
+impl TargetSpec {
+    /// Number of weight levels of one sign on the static array.
+    pub fn levels(&self, inhibitory: bool) -> u8 {
+        if inhibitory {
+            self.inh_levels
+        } else {
+            self.exc_levels
+        }
+    }
+
+    /// Number of virtual input rows of one sign per neuron.
+    pub fn virtual_rows(&self, inhibitory: bool) -> u8 {
+        if inhibitory {
+            self.virtual_inh_rows
+        } else {
+            self.virtual_exc_rows
+        }
+    }
+}
+
+/// A ROLLS-like spec (256 neurons, all-to-all static and plastic arrays, 4 + 4 levels,
+/// 4 + 4 virtual rows) with `neurons` neurons, for unit tests; integration tests and benches
+/// build the same in `tests/common/mod.rs` (they cannot see `cfg(test)` items).
+#[cfg(test)]
+pub(crate) fn test_spec(neurons: u32) -> TargetSpec {
+    TargetSpec {
+        name: "TEST".into(),
+        neurons,
+        cores: std::iter::once(0..neurons).collect(),
+        static_array: ArraySpec {
+            name: "non-plastic".into(),
+            max_fan_in: None,
+            excitatory_only: false,
+            plastic: false,
+        },
+        plastic_array: Some(ArraySpec {
+            name: "plastic".into(),
+            max_fan_in: None,
+            excitatory_only: true,
+            plastic: true,
+        }),
+        exc_levels: 4,
+        inh_levels: 4,
+        virtual_exc_rows: 4,
+        virtual_inh_rows: 4,
+        per_neuron_tau_select: true,
+        max_level_current: 8.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spec_is_a_target_and_reports_per_sign_resources() {
+        let spec = test_spec(256);
+        let t: &dyn Target = &spec;
+        assert_eq!(t.spec().neurons, 256);
+        assert_eq!(spec.levels(false), 4);
+        assert_eq!(spec.virtual_rows(true), 4);
+    }
 }
