@@ -7,3 +7,5 @@
 //! - `plant`: the Pushbot turning in place, and the `Robot` boundary.
 //! - `interface`: IMU bins to stimulation, spike counts to motor commands.
 //! - `experiment`, `metrics`, `trace`, `plot`: closed-loop runs and what they produce.
+
+pub mod plant;

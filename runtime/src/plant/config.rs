@@ -1,0 +1,279 @@
+//! Plant parameters (`[plant]` section of an experiment file) and durations with units.
+//!
+//! Every number of the Pushbot model lives in [`PlantConfig`]; defaults follow
+//! `rolls-chip.md` §5.2 and the calibration written out in `docs/experiments.md`:
+//! `k_g·r·G/D = 40.0` gyro units per command step above a dead zone of 5 steps, so the steady gyro
+//! at u = 10, 20, 30, 40, 50 is 200, 600, 1000, 1400, 1800 units, the centres of the five
+//! controller bins over 0..2000, and u ≈ 30 sits at the paper's operating point (≈ 1012 units).
+
+use std::fmt;
+
+use serde::de::{self, Visitor};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// A point in time or a duration, stored in microseconds.
+///
+/// In TOML it is written either as a string with a unit (`"16 s"`, `"500 ms"`, `"250 us"`,
+/// `"2 min"`) or as a bare number of **seconds** (`16`, `0.5`). Anything else (a negative value, an
+/// unknown unit, no number) is a deserialisation error at the value's location.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Time(pub u64);
+
+impl Time {
+    /// A time of `s` seconds (rounded to the microsecond; negative clamps to 0).
+    pub fn from_secs(s: f64) -> Time {
+        Time((s * 1e6).round().max(0.0) as u64)
+    }
+
+    /// A time of `ms` milliseconds.
+    pub fn from_ms(ms: u64) -> Time {
+        Time(ms * 1000)
+    }
+
+    /// The time in microseconds.
+    pub fn us(self) -> u64 {
+        self.0
+    }
+
+    /// The time in seconds.
+    pub fn secs(self) -> f64 {
+        self.0 as f64 * 1e-6
+    }
+
+    /// Parses `"<number> <unit>"` with unit `us`, `ms`, `s` or `min` (space optional).
+    pub fn parse(text: &str) -> Result<Time, String> {
+        let t = text.trim();
+        let split = t
+            .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-' || c == '+' || c == 'e'))
+            .unwrap_or(t.len());
+        let (num, unit) = t.split_at(split);
+        let value: f64 = num
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{text}` is not a time: expected e.g. \"16 s\" or \"500 ms\""))?;
+        let scale = match unit.trim() {
+            "us" | "µs" => 1e-6,
+            "ms" => 1e-3,
+            "s" => 1.0,
+            "min" => 60.0,
+            "" => {
+                return Err(format!(
+                    "`{text}` has no unit: write \"{value} s\" (or a bare number of seconds)"
+                ));
+            }
+            other => {
+                return Err(format!(
+                    "unknown time unit `{other}` in `{text}`: use us, ms, s or min"
+                ));
+            }
+        };
+        Time::checked_secs(value * scale)
+            .ok_or_else(|| format!("`{text}` is negative or not finite"))
+    }
+
+    fn checked_secs(s: f64) -> Option<Time> {
+        (s.is_finite() && s >= 0.0 && s < 1e9).then(|| Time::from_secs(s))
+    }
+}
+
+impl fmt::Display for Time {
+    /// Prints milliseconds when whole, else microseconds: `16000 ms`, `1250 us`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.0 % 1000 == 0 {
+            write!(f, "{} ms", self.0 / 1000)
+        } else {
+            write!(f, "{} us", self.0)
+        }
+    }
+}
+
+impl Serialize for Time {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.to_string())
+    }
+}
+
+impl<'de> Deserialize<'de> for Time {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Time, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = Time;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a time such as \"16 s\", \"500 ms\" or a number of seconds")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Time, E> {
+                Time::parse(v).map_err(E::custom)
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Time, E> {
+                Time::checked_secs(v as f64)
+                    .ok_or_else(|| E::custom(format!("time {v} s is negative")))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Time, E> {
+                self.visit_i64(i64::try_from(v).unwrap_or(i64::MAX))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Time, E> {
+                Time::checked_secs(v)
+                    .ok_or_else(|| E::custom(format!("time {v} s is negative or not finite")))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// What the hold-back perturbation does to the driven track.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HoldKind {
+    /// A hand stops the robot: viscous load `stall_drag` (huge), so the track barely moves.
+    Stall,
+    /// Strong viscous drag `drag`: the steady speed is divided by `1 + drag`.
+    Drag,
+}
+
+/// The hold-back perturbation (`[plant.hold]`): how strong it is and how fast it comes and goes.
+/// When it happens is set by the experiment's `hold` events.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HoldConfig {
+    /// `stall` (default) or `drag`.
+    pub kind: HoldKind,
+    /// Extra viscous load h₀ for `drag` (dimensionless, relative to the motor's own damping).
+    pub drag: f64,
+    /// Load used for `stall`: large enough that the speed falls below 0.1 % of the free speed.
+    pub stall_drag: f64,
+    /// Linear ramp at the start and end of the hold (default 100 ms).
+    pub ramp: Time,
+}
+
+impl Default for HoldConfig {
+    fn default() -> Self {
+        HoldConfig {
+            kind: HoldKind::Stall,
+            drag: 2.0,
+            stall_drag: 1000.0,
+            ramp: Time::from_ms(100),
+        }
+    }
+}
+
+/// All parameters of the Pushbot plant (`[plant]` in an experiment file).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantConfig {
+    /// Motor time constant τ_m (default 150 ms).
+    pub tau_m: Time,
+    /// Dead zone u_dz in command steps: φ(u) = sign(u)·max(|u| − u_dz, 0) (default 5).
+    pub dead_zone: f64,
+    /// Commands are clipped to ±`saturation` (default 100, the firmware's limit).
+    pub saturation: i32,
+    /// Command latency L between sending `!MV0=` and the motor seeing it (default 10 ms).
+    pub latency: Time,
+    /// Motor gain G: sprocket speed per command step above the dead zone, rad/s (default 0.19268).
+    pub motor_gain: f64,
+    /// Sprocket radius r in metres (0.019, NCSRobotLib `PushBot.cpp`).
+    pub wheel_radius: f64,
+    /// Track separation D in metres (0.086); the robot pivots on the idle track: Ω = r·ω / D.
+    pub track_separation: f64,
+    /// Gyro scale k_g in raw units per rad/s (939.66 = 16.4 LSB/(°/s), the ±2000 °/s range).
+    pub gyro_scale: f64,
+    /// Gyro offset b in raw units (0 after bias removal).
+    pub gyro_bias: f64,
+    /// Gyro sampling period (default 5 ms = 200 Hz, `!S+128,5`).
+    pub sample_period: Time,
+    /// White measurement noise σ_add in raw units (default 20).
+    pub noise_add: f64,
+    /// Track-vibration noise: std as a fraction of the mean gyro reading (default 0.0806, so
+    /// that the total std is 84 units at 1012 units).
+    pub noise_speed: f64,
+    /// Low-pass time constant of the vibration noise (default 20 ms; 0 = white).
+    pub noise_tau: Time,
+    /// Integration step of the motor (default 1 ms; the update is exact for piecewise-constant input).
+    pub step: Time,
+    /// The hold-back perturbation.
+    pub hold: HoldConfig,
+}
+
+impl Default for PlantConfig {
+    fn default() -> Self {
+        PlantConfig {
+            tau_m: Time::from_ms(150),
+            dead_zone: 5.0,
+            saturation: 100,
+            latency: Time::from_ms(10),
+            motor_gain: 0.19268,
+            wheel_radius: 0.019,
+            track_separation: 0.086,
+            gyro_scale: 939.66,
+            gyro_bias: 0.0,
+            sample_period: Time::from_ms(5),
+            noise_add: 20.0,
+            noise_speed: 0.0806,
+            noise_tau: Time::from_ms(20),
+            step: Time::from_ms(1),
+            hold: HoldConfig::default(),
+        }
+    }
+}
+
+impl PlantConfig {
+    /// Raw gyro units per command step above the dead zone at steady state: k_g·r·G/D.
+    pub fn units_per_step(&self) -> f64 {
+        self.gyro_scale * self.wheel_radius * self.motor_gain / self.track_separation
+    }
+
+    /// φ(u): the command after clipping and the dead zone, in steps.
+    pub fn effective_command(&self, u: i32) -> f64 {
+        let u = u.clamp(-self.saturation, self.saturation) as f64;
+        u.signum() * (u.abs() - self.dead_zone).max(0.0)
+    }
+
+    /// The noise-free steady gyro reading for a constant command `u` and no load.
+    pub fn steady_gyro(&self, u: i32) -> f64 {
+        self.units_per_step() * self.effective_command(u) + self.gyro_bias
+    }
+
+    /// The std of the gyro noise at a mean reading `mean` (white + vibration, independent).
+    pub fn noise_std(&self, mean: f64) -> f64 {
+        (self.noise_add.powi(2) + (self.noise_speed * mean).powi(2)).sqrt()
+    }
+
+    /// Checks ranges; returns `(field, problem)` pairs, empty when valid.
+    pub fn problems(&self) -> Vec<(&'static str, String)> {
+        let mut p = Vec::new();
+        let mut pos = |name: &'static str, v: f64| {
+            if !(v.is_finite() && v > 0.0) {
+                p.push((name, format!("must be > 0, got {v}")));
+            }
+        };
+        pos("tau_m", self.tau_m.secs());
+        pos("motor_gain", self.motor_gain);
+        pos("wheel_radius", self.wheel_radius);
+        pos("track_separation", self.track_separation);
+        pos("gyro_scale", self.gyro_scale);
+        pos("sample_period", self.sample_period.secs());
+        pos("step", self.step.secs());
+        let mut nonneg = |name: &'static str, v: f64| {
+            if !(v.is_finite() && v >= 0.0) {
+                p.push((name, format!("must be >= 0, got {v}")));
+            }
+        };
+        nonneg("dead_zone", self.dead_zone);
+        nonneg("noise_add", self.noise_add);
+        nonneg("noise_speed", self.noise_speed);
+        nonneg("hold.drag", self.hold.drag);
+        nonneg("hold.stall_drag", self.hold.stall_drag);
+        if !(1..=100).contains(&self.saturation) {
+            p.push((
+                "saturation",
+                format!("must be in 1..=100, got {}", self.saturation),
+            ));
+        }
+        if self.sample_period.us() % self.step.us().max(1) != 0 {
+            p.push((
+                "sample_period",
+                format!("must be a multiple of step ({})", self.step),
+            ));
+        }
+        p
+    }
+}
