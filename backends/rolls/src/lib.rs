@@ -9,3 +9,4 @@
 
 pub mod aer;
 pub mod bias;
+pub mod spec;

@@ -1,0 +1,365 @@
+//! The facts of the ROLLS chip (MN256R1) that the compiler, the image and the emulator share:
+//! sizes, synapse rows, weight levels, the per-neuron τ select, default biases, and
+//! [`Rolls`], the chip as a compilation [`Target`].
+//!
+//! Source: `shared/docs/rolls-chip.md` §1 (sizes and rows, MN `chipfiles/mn256r1.nhml`), §2.1 (the
+//! address map, re-exported here from [`crate::aer::addr`]), §3.1 (neuron biases and their lab
+//! defaults), §3.3 (the 4+4 levels of the non-plastic array and NCSRobotLib's level convention),
+//! §3.4 (virtual rows), §3.6 (the 67 biases, all chip-global).
+
+use std::ops::Range;
+
+use serde::{Deserialize, Serialize};
+use snn_compiler::target::{ArraySpec, Target, TargetSpec};
+
+use crate::bias::{self, BIAS_COUNT, BIASES};
+
+pub use crate::aer::addr;
+
+/// Number of neurons.
+pub const NEURONS: usize = 256;
+/// Synapse rows per neuron (plastic, non-plastic, virtual).
+pub const ROWS: u16 = 520;
+/// Rows of the plastic (LTP) array: row `pre` for pre neuron `pre`.
+pub const PLASTIC_ROWS: Range<u16> = 0..256;
+/// Rows of the non-plastic (STP) array: row `256 + pre`.
+pub const NON_PLASTIC_ROWS: Range<u16> = 256..512;
+/// Virtual excitatory rows (input only).
+pub const VIRTUAL_EXC_ROWS: Range<u16> = 512..516;
+/// Virtual inhibitory rows (input only).
+pub const VIRTUAL_INH_ROWS: Range<u16> = 516..520;
+/// All virtual rows.
+pub const VIRTUAL_ROWS: Range<u16> = 512..520;
+/// Cells of one 256 × 256 array.
+pub const ARRAY_CELLS: usize = NEURONS * NEURONS;
+/// Largest magnitude of a non-plastic weight level (levels are −4..=4, 0 = off).
+pub const MAX_LEVEL: i8 = 4;
+
+/// [A] Largest level current, in unit weights (level 1 at the default level currents 1, 2, 3, 4):
+/// twice the default level 4. The bias generator itself reaches far higher (24 µA), but a
+/// single synapse stronger than that saturates the DPI and no source calibrates the range.
+pub const MAX_LEVEL_CURRENT: f64 = 8.0;
+
+/// [A] Relative strength of the four virtual rows of each group (row 0..4 of the group), as
+/// `rolls-chip.md` §3.4 proposes: MN `test_all.py` only says row 515 is the "stronger exc syn".
+pub const VIRTUAL_ROW_GAIN: [f64; 4] = [0.125, 0.25, 0.5, 1.0];
+
+/// What a synapse row of a neuron is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum RowKind {
+    /// Plastic array, driven by pre neuron `pre` (or an input event).
+    Plastic {
+        /// Pre-synaptic neuron.
+        pre: u8,
+    },
+    /// Non-plastic array, driven by pre neuron `pre` (or an input event).
+    NonPlastic {
+        /// Pre-synaptic neuron.
+        pre: u8,
+    },
+    /// Virtual excitatory row `k` (0..4) = row 512 + k.
+    VirtualExc {
+        /// Index in the group.
+        k: u8,
+    },
+    /// Virtual inhibitory row `k` (0..4) = row 516 + k.
+    VirtualInh {
+        /// Index in the group.
+        k: u8,
+    },
+}
+
+/// The kind of synapse row `row`, `None` if `row >= 520`.
+pub fn row_kind(row: u16) -> Option<RowKind> {
+    // Each arm's subtraction leaves a value < 256, so the casts are exact.
+    match row {
+        0..256 => Some(RowKind::Plastic { pre: row as u8 }),
+        256..512 => Some(RowKind::NonPlastic {
+            pre: (row - 256) as u8,
+        }),
+        512..516 => Some(RowKind::VirtualExc {
+            k: (row - 512) as u8,
+        }),
+        516..520 => Some(RowKind::VirtualInh {
+            k: (row - 516) as u8,
+        }),
+        _ => None,
+    }
+}
+
+/// The leak bias a neuron uses.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
+pub enum TauSelect {
+    /// `IF_TAU2_N`, every neuron's state after reset.
+    #[default]
+    Tau2,
+    /// `IF_TAU1_N`, selected per neuron by the word `1249026 + n`.
+    Tau1,
+}
+
+/// The latch bits of a non-plastic synapse for an integer weight level, NCSRobotLib's convention
+/// (NRL `ROLLSArchitecture.cpp::apply`): 0 = disconnected, sign = exc/inh,
+/// |w| = 1, 2, 3, 4 ↦ (W0, W1) = (0,0), (1,0), (0,1), (1,1).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
+pub struct StpLevel {
+    /// Connect latch.
+    pub connect: bool,
+    /// Excitatory (true) or inhibitory.
+    pub exc: bool,
+    /// W0 branch.
+    pub w0: bool,
+    /// W1 branch.
+    pub w1: bool,
+}
+
+impl StpLevel {
+    /// The latches for `level` in −4..=4, `None` outside.
+    pub fn from_level(level: i8) -> Option<StpLevel> {
+        if level == 0 {
+            return Some(StpLevel::default());
+        }
+        let m = level.unsigned_abs();
+        if m > MAX_LEVEL.unsigned_abs() {
+            return None;
+        }
+        Some(StpLevel {
+            connect: true,
+            exc: level > 0,
+            w0: m == 2 || m == 4,
+            w1: m >= 3,
+        })
+    }
+
+    /// The level these latches give (0 if not connected).
+    pub fn level(self) -> i8 {
+        if !self.connect {
+            return 0;
+        }
+        let m = 1 + i8::from(self.w0) + 2 * i8::from(self.w1);
+        if self.exc { m } else { -m }
+    }
+}
+
+/// Where a default bias value comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DefaultSource {
+    /// MN `_utils/biases/defaultBiases.txt` as quoted in rolls-chip.md ([S]).
+    LabDefault,
+    /// An engineering default of this crate ([A]); the doc comment of [`DEFAULT_BIASES`] says why.
+    Assumed,
+}
+
+/// The default code of one bias.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BiasDefault {
+    /// Bias id.
+    pub id: u8,
+    /// Coarse index 0..8.
+    pub coarse: u8,
+    /// Fine value.
+    pub fine: u8,
+    /// HighBias (true) or LowBias.
+    pub high: bool,
+    /// Where the value comes from.
+    pub source: DefaultSource,
+}
+
+/// Lab defaults quoted in rolls-chip.md: (id, coarse, fine, high).
+const LAB_DEFAULTS: [(u8, u8, u8, bool); 19] = [
+    (bias::id::IF_RST_N, 0, 0, true),
+    (bias::id::IF_ATHR_N, 7, 0, true),
+    (bias::id::IF_RFR1_N, 0, 255, true),
+    (bias::id::IF_RFR2_N, 4, 128, true),
+    (bias::id::IF_AHW_P, 7, 0, true),
+    (bias::id::IF_AHTAU_N, 7, 0, true),
+    (bias::id::IF_TAU2_N, 5, 20, false),
+    (bias::id::IF_TAU1_N, 7, 40, false),
+    (bias::id::IF_NMDA_N, 7, 0, true),
+    (bias::id::IF_THR_N, 4, 255, true),
+    (bias::id::FB_REF_P, 7, 0, true),
+    (bias::id::FB_WTA_N, 7, 0, true),
+    (bias::id::FB_BUF_P, 7, 0, true),
+    (bias::id::FB_CASC_N, 7, 0, true),
+    (bias::id::FB_INVERSE_TAIL_N, 7, 0, true),
+    (bias::id::FB_INVERSE_REF_N, 7, 0, true),
+    (bias::id::NPA_WEIGHT_STD_N, 7, 0, true),
+    (bias::id::NPA_WEIGHT_EXC1_P, 2, 255, true),
+    (bias::id::NPA_WEIGHT_EXC0_P, 2, 127, true),
+];
+
+/// The default code of every bias, in id order (`DEFAULT_BIASES[i].id == i`).
+///
+/// [S] where rolls-chip.md quotes MN's `defaultBiases.txt` (the IF group except `IF_DC_P`,
+/// `IF_BUF_P`, `IF_CASC_N`; the FB group; `NPA_WEIGHT_STD_N`, `NPA_WEIGHT_EXC0_P/EXC1_P`;
+/// `PA_WDRIFT_P` = 105p, 99). Everything else is [A] "off" (15 pA, fine 0, HighBias):
+/// - `IF_DC_P` is off although MN's file has 3.2u, 7: the DC current drives all 256 neurons
+///   alike, and compiled networks make tonic activity with input routes (controller.md).
+/// - biases no source gives a value for start off; a program sets the ones it uses in its
+///   `params` block, and `emit` records which biases were set that way.
+///
+/// Flags: n-type from the `_N` suffix, Normal (not cascode), enabled. SSP/SSN (special form)
+/// default to 6-bit value 0.
+pub const DEFAULT_BIASES: [BiasDefault; BIAS_COUNT] = default_biases();
+
+const fn default_biases() -> [BiasDefault; BIAS_COUNT] {
+    let mut out = [BiasDefault {
+        id: 0,
+        coarse: 7,
+        fine: 0,
+        high: true,
+        source: DefaultSource::Assumed,
+    }; BIAS_COUNT];
+    let mut i = 0;
+    while i < BIAS_COUNT {
+        out[i].id = i as u8;
+        if i == bias::id::SSP as usize || i == bias::id::SSN as usize {
+            out[i].coarse = 0;
+        }
+        i += 1;
+    }
+    let mut k = 0;
+    while k < LAB_DEFAULTS.len() {
+        let (id, coarse, fine, high) = LAB_DEFAULTS[k];
+        out[id as usize] = BiasDefault {
+            id,
+            coarse,
+            fine,
+            high,
+            source: DefaultSource::LabDefault,
+        };
+        k += 1;
+    }
+    out[bias::id::PA_WDRIFT_P as usize] = BiasDefault {
+        id: bias::id::PA_WDRIFT_P,
+        coarse: 6,
+        fine: 99,
+        high: true,
+        source: DefaultSource::LabDefault,
+    };
+    out
+}
+
+/// The ROLLS chip as a compilation target.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rolls {
+    spec: TargetSpec,
+}
+
+impl Rolls {
+    /// The one ROLLS chip: 256 neurons in one core, two all-to-all 256 × 256 arrays (the plastic
+    /// one excitatory only), 4 + 4 levels, 4 + 4 virtual rows, per-neuron τ select.
+    pub fn new() -> Rolls {
+        Rolls {
+            spec: TargetSpec {
+                name: "ROLLS".into(),
+                neurons: NEURONS as u32,
+                // One core: ROLLS has a single bias generator for all neurons.
+                cores: std::iter::once(0..NEURONS as u32).collect(),
+                static_array: ArraySpec {
+                    name: "non-plastic".into(),
+                    max_fan_in: None,
+                    excitatory_only: false,
+                    plastic: false,
+                },
+                plastic_array: Some(ArraySpec {
+                    name: "plastic".into(),
+                    max_fan_in: None,
+                    excitatory_only: true,
+                    plastic: true,
+                }),
+                exc_levels: MAX_LEVEL.unsigned_abs(),
+                inh_levels: MAX_LEVEL.unsigned_abs(),
+                virtual_exc_rows: VIRTUAL_EXC_ROWS.len() as u8,
+                virtual_inh_rows: VIRTUAL_INH_ROWS.len() as u8,
+                per_neuron_tau_select: true,
+                max_level_current: MAX_LEVEL_CURRENT,
+            },
+        }
+    }
+}
+
+impl Default for Rolls {
+    fn default() -> Self {
+        Rolls::new()
+    }
+}
+
+impl Target for Rolls {
+    fn spec(&self) -> &TargetSpec {
+        &self.spec
+    }
+}
+
+/// The bias's name (`?` for an id above 66).
+pub fn bias_name(id: u8) -> &'static str {
+    BIASES.get(usize::from(id)).map_or("?", |b| b.name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_partition_the_520_rows() {
+        assert_eq!(row_kind(0), Some(RowKind::Plastic { pre: 0 }));
+        assert_eq!(row_kind(255), Some(RowKind::Plastic { pre: 255 }));
+        assert_eq!(row_kind(256), Some(RowKind::NonPlastic { pre: 0 }));
+        assert_eq!(row_kind(515), Some(RowKind::VirtualExc { k: 3 }));
+        assert_eq!(row_kind(516), Some(RowKind::VirtualInh { k: 0 }));
+        assert_eq!(row_kind(520), None);
+        assert_eq!(u32::from(ROWS) * 256, addr::STIMULUS_END);
+    }
+
+    #[test]
+    fn levels_follow_ncsrobotlib() {
+        let l = |v| StpLevel::from_level(v).map(|s| (s.connect, s.exc, s.w0, s.w1));
+        assert_eq!(l(0), Some((false, false, false, false)));
+        assert_eq!(l(1), Some((true, true, false, false)));
+        assert_eq!(l(2), Some((true, true, true, false)));
+        assert_eq!(l(3), Some((true, true, false, true)));
+        assert_eq!(l(-4), Some((true, false, true, true)));
+        assert_eq!(l(5), None);
+        assert_eq!(l(-5), None);
+        for v in -4..=4 {
+            assert_eq!(StpLevel::from_level(v).map(StpLevel::level), Some(v));
+        }
+    }
+
+    #[test]
+    fn defaults_cover_every_bias_with_lab_values() {
+        for (i, d) in DEFAULT_BIASES.iter().enumerate() {
+            assert_eq!(usize::from(d.id), i);
+            assert!(d.coarse < 8);
+        }
+        let tau1 = DEFAULT_BIASES[usize::from(bias::id::IF_TAU1_N)];
+        assert_eq!((tau1.coarse, tau1.fine, tau1.high), (7, 40, false));
+        let thr = DEFAULT_BIASES[usize::from(bias::id::IF_THR_N)];
+        assert_eq!(
+            (thr.coarse, thr.fine, thr.source),
+            (4, 255, DefaultSource::LabDefault)
+        );
+        let dc = DEFAULT_BIASES[usize::from(bias::id::IF_DC_P)];
+        assert_eq!((dc.fine, dc.source), (0, DefaultSource::Assumed));
+    }
+
+    #[test]
+    fn rolls_target_spec() {
+        let r = Rolls::new();
+        let s = r.spec();
+        assert_eq!(s.neurons, 256);
+        assert_eq!(s.cores.len(), 1);
+        assert_eq!(s.cores[0], 0..256);
+        assert_eq!((s.exc_levels, s.inh_levels), (4, 4));
+        assert_eq!((s.virtual_exc_rows, s.virtual_inh_rows), (4, 4));
+        assert!(
+            s.plastic_array
+                .as_ref()
+                .is_some_and(|a| a.excitatory_only && a.plastic)
+        );
+        assert!(s.per_neuron_tau_select);
+    }
+}
