@@ -9,4 +9,5 @@
 
 pub mod aer;
 pub mod bias;
+pub mod circuit;
 pub mod spec;
