@@ -13,5 +13,7 @@
 //! - `dump`: stable text dumps of IR, placement and quantisation.
 
 pub mod arena;
+mod build;
 pub mod ir;
 pub mod target;
+pub mod validate;

@@ -1,0 +1,84 @@
+//! Shared helpers of the compiler's integration tests and benchmarks: a ROLLS-like test target
+//! (the compiler must not depend on snn-rolls), a fake source text to give hand-built networks
+//! real spans, and a plain-text diagnostic renderer for snapshots.
+#![allow(dead_code)]
+
+use snn_compiler::target::{ArraySpec, TargetSpec};
+use snn_lang::diag::line_col;
+use snn_lang::{Diagnostic, Span};
+
+/// ROLLS-like numbers: all-to-all static and plastic (excitatory-only) arrays, 4 + 4 levels,
+/// 4 + 4 virtual rows, per-neuron tau select, levels up to 8 unit weights.
+pub fn test_target(neurons: u32) -> TargetSpec {
+    TargetSpec {
+        name: "TEST".into(),
+        neurons,
+        cores: std::iter::once(0..neurons).collect(),
+        static_array: ArraySpec {
+            name: "non-plastic".into(),
+            max_fan_in: None,
+            excitatory_only: false,
+            plastic: false,
+        },
+        plastic_array: Some(ArraySpec {
+            name: "plastic".into(),
+            max_fan_in: None,
+            excitatory_only: true,
+            plastic: true,
+        }),
+        exc_levels: 4,
+        inh_levels: 4,
+        virtual_exc_rows: 4,
+        virtual_inh_rows: 4,
+        per_neuron_tau_select: true,
+        max_level_current: 8.0,
+    }
+}
+
+/// A source text built line by line; each line's span labels one hand-built IR item.
+#[derive(Default)]
+pub struct Src {
+    /// The text so far.
+    pub text: String,
+}
+
+impl Src {
+    /// Appends `line` and returns its span (without the newline).
+    pub fn line(&mut self, line: &str) -> Span {
+        let start = self.text.len();
+        self.text.push_str(line);
+        let end = self.text.len();
+        self.text.push('\n');
+        Span::new(start, end)
+    }
+}
+
+fn render_label(out: &mut String, src: &str, span: Span, msg: &str, mark: char) {
+    let (line, col) = line_col(src, span.start as usize);
+    let text = src.lines().nth(line - 1).unwrap_or("");
+    let width = span
+        .len()
+        .max(1)
+        .min(text.len().saturating_sub(col - 1).max(1));
+    out.push_str(&format!("  --> {line}:{col}\n   | {text}\n   | "));
+    out.push_str(&" ".repeat(col - 1));
+    out.push_str(&mark.to_string().repeat(width));
+    out.push_str(&format!(" {msg}\n"));
+}
+
+/// Renders diagnostics as plain text (`error[CODE]: msg`, location, source line, carets).
+pub fn render(diags: &[Diagnostic], src: &str) -> String {
+    let mut out = String::new();
+    for d in diags {
+        out.push_str(&format!("error[{}]: {}\n", d.code, d.message));
+        render_label(&mut out, src, d.primary.span, &d.primary.message, '^');
+        for l in &d.secondary {
+            render_label(&mut out, src, l.span, &l.message, '-');
+        }
+        for n in &d.notes {
+            out.push_str(&format!("   = note: {n}\n"));
+        }
+        out.push('\n');
+    }
+    out
+}
