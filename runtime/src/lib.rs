@@ -9,3 +9,5 @@
 //! - `experiment`, `metrics`, `trace`, `plot`: closed-loop runs and what they produce.
 
 pub mod plant;
+pub mod interface;
+pub mod robot;

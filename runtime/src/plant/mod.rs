@@ -39,7 +39,7 @@ pub struct GyroSample {
 }
 
 /// A plant configuration that cannot be simulated.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("plant.{field}: {problem}")]
 pub struct PlantError {
     /// The offending field (dotted path inside `[plant]`).

@@ -1,0 +1,470 @@
+//! The interface layer between the robot and the chip, driven by data (the image's routes/taps).
+//!
+//! Glatz et al., "Interfaces computed in software": the gyro, sampled at 200 Hz, is binned into one
+//! of 5 ranges and the bin's feedback neuron is stimulated at 800 Hz; the goal is set by stimulating
+//! inhibitory synapses of one goal neuron; the motor command is proportional to the spike count of
+//! the rate-coded motor population in 100 ms windows. Nothing here knows those numbers: they come
+//! from [`SensorSpec`], [`CommandSpec`] and [`MotorSpec`].
+//!
+//! Stimuli are AER stimulus events `(t_us, address)` with `address = row·256 + neuron`
+//! (`rolls-chip.md` §2.1; rows 512–515 are virtual excitatory, 516–519 virtual inhibitory
+//! synapses). Chip output is `(t_us, neuron)`. The chip is anything implementing [`SpikingChip`].
+//!
+//! **Bins.** With `w = (hi − lo)/bins`, bin `b` covers `[lo + b·w, lo + (b+1)·w)`; the last bin is
+//! closed at `hi`, and readings outside `[lo, hi]` are clamped into the first or last bin.
+//! **Trains** are regular at the spec's rate and phase-continuous: switching the target (a new bin)
+//! does not restart the train; a train that was silent restarts at the time it is switched on.
+
+use serde::{Deserialize, Serialize};
+
+use crate::plant::Time;
+
+/// Number of stimulus addresses: 520 synapse rows × 256 neurons.
+pub const STIMULUS_ADDRESSES: u32 = 520 * 256;
+
+/// The stimulus address of synapse row `row` (0–519) of neuron `neuron`.
+pub fn stimulus_address(row: u16, neuron: u8) -> u32 {
+    u32::from(row) * 256 + u32::from(neuron)
+}
+
+/// A chip the closed loop can drive: stimuli in, output spikes out, learning on or off.
+pub trait SpikingChip {
+    /// Runs the chip up to `until_us`, applying `stimuli` (sorted by time, all `< until_us` and
+    /// not before the previous `until_us`), and appends output spikes `(t_us, neuron)` in time order.
+    fn advance(&mut self, until_us: u64, stimuli: &[(u64, u32)], out: &mut Vec<(u64, u8)>);
+    /// Enables (true) or freezes (false) on-chip plasticity.
+    fn set_learning(&mut self, enabled: bool);
+}
+
+/// A bad interface description.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{what} `{name}`: {problem}")]
+pub struct InterfaceError {
+    /// `sensor`, `command` or `motor`.
+    pub what: &'static str,
+    /// Its name.
+    pub name: String,
+    /// What is wrong.
+    pub problem: String,
+}
+
+fn check_addresses(
+    what: &'static str,
+    name: &str,
+    sets: &[Vec<u32>],
+) -> Result<(), InterfaceError> {
+    for a in sets.iter().flatten() {
+        if *a >= STIMULUS_ADDRESSES {
+            return Err(InterfaceError {
+                what,
+                name: name.to_string(),
+                problem: format!("stimulus address {a} is beyond the 520×256 stimulus space"),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn check_rate(what: &'static str, name: &str, rate: f64) -> Result<(), InterfaceError> {
+    if rate.is_finite() && rate > 0.0 && rate <= 100_000.0 {
+        Ok(())
+    } else {
+        Err(InterfaceError {
+            what,
+            name: name.to_string(),
+            problem: format!("rate must be in (0, 100000] Hz, got {rate}"),
+        })
+    }
+}
+
+/// A regular spike train with a continuous phase.
+#[derive(Clone, Debug)]
+struct RegularTrain {
+    period_us: f64,
+    next_us: Option<f64>,
+}
+
+impl RegularTrain {
+    fn new(rate_hz: f64) -> Self {
+        RegularTrain {
+            period_us: 1e6 / rate_hz,
+            next_us: None,
+        }
+    }
+
+    /// Calls `f(t)` for every spike in `[from, to)`; `on = false` silences (and forgets the phase).
+    fn emit(&mut self, from: u64, to: u64, on: bool, mut f: impl FnMut(u64)) {
+        if !on {
+            self.next_us = None;
+            return;
+        }
+        let mut t = self.next_us.unwrap_or(from as f64).max(from as f64);
+        while t < to as f64 {
+            f(t.round() as u64);
+            t += self.period_us;
+        }
+        self.next_us = Some(t);
+    }
+}
+
+/// A sensor route: a gyro channel binned into ranges, one set of stimulus targets per bin.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Name of the route (e.g. the population it feeds, `F`).
+    pub name: String,
+    /// Gyro axis: 0 = x, 1 = y, 2 = z (yaw).
+    pub channel: usize,
+    /// Lower edge of the first bin, raw units.
+    pub lo: f64,
+    /// Upper edge of the last bin, raw units.
+    pub hi: f64,
+    /// Per bin, the stimulus addresses to drive (the number of bins is `targets.len()`).
+    pub targets: Vec<Vec<u32>>,
+    /// Stimulation rate of the active bin's targets, Hz.
+    pub rate_hz: f64,
+}
+
+impl SensorSpec {
+    /// Number of bins.
+    pub fn bins(&self) -> usize {
+        self.targets.len()
+    }
+
+    /// The range `[lo, hi)` of bin `b` (the last one closed).
+    pub fn bin_range(&self, b: usize) -> (f64, f64) {
+        let w = (self.hi - self.lo) / self.bins().max(1) as f64;
+        (self.lo + b as f64 * w, self.lo + (b + 1) as f64 * w)
+    }
+
+    /// The bin of a reading, clamped into the range.
+    pub fn bin_of(&self, value: f64) -> usize {
+        let n = self.bins().max(1);
+        let w = (self.hi - self.lo) / n as f64;
+        let b = ((value - self.lo) / w).floor();
+        if b.is_nan() || b < 0.0 {
+            0
+        } else {
+            (b as usize).min(n - 1)
+        }
+    }
+
+    /// Checks the description.
+    pub fn validate(&self) -> Result<(), InterfaceError> {
+        let err = |p: String| InterfaceError {
+            what: "sensor",
+            name: self.name.clone(),
+            problem: p,
+        };
+        if self.channel > 2 {
+            return Err(err(format!(
+                "channel must be 0, 1 or 2, got {}",
+                self.channel
+            )));
+        }
+        if !(self.lo.is_finite() && self.hi.is_finite() && self.hi > self.lo) {
+            return Err(err(format!("need lo < hi, got {}..{}", self.lo, self.hi)));
+        }
+        if self.targets.is_empty() {
+            return Err(err("needs at least one bin".into()));
+        }
+        check_rate("sensor", &self.name, self.rate_hz)?;
+        check_addresses("sensor", &self.name, &self.targets)
+    }
+}
+
+/// Bins gyro samples and stimulates the active bin's targets until the next sample.
+#[derive(Clone, Debug)]
+pub struct SensorEncoder {
+    spec: SensorSpec,
+    bin: Option<usize>,
+    train: RegularTrain,
+}
+
+impl SensorEncoder {
+    /// An encoder for a valid spec; silent until the first sample.
+    pub fn new(spec: SensorSpec) -> Result<SensorEncoder, InterfaceError> {
+        spec.validate()?;
+        Ok(SensorEncoder {
+            train: RegularTrain::new(spec.rate_hz),
+            spec,
+            bin: None,
+        })
+    }
+
+    /// The description.
+    pub fn spec(&self) -> &SensorSpec {
+        &self.spec
+    }
+
+    /// Takes a sample (all three gyro axes); returns the new bin.
+    pub fn sample(&mut self, xyz: [i32; 3]) -> usize {
+        let b = self.spec.bin_of(f64::from(xyz[self.spec.channel]));
+        self.bin = Some(b);
+        b
+    }
+
+    /// The bin of the last sample.
+    pub fn bin(&self) -> Option<usize> {
+        self.bin
+    }
+
+    /// Appends the stimuli for `[from, to)` (time order) to `out`.
+    pub fn stimuli(&mut self, from: u64, to: u64, out: &mut Vec<(u64, u32)>) {
+        let targets = self.bin.map(|b| &self.spec.targets[b]);
+        self.train.emit(from, to, targets.is_some(), |t| {
+            for &a in targets.into_iter().flatten() {
+                out.push((t, a));
+            }
+        });
+    }
+}
+
+/// An indexed command route: value `v` stimulates `values[v]`. A switch is a command with one value.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CommandSpec {
+    /// Name used by experiments (`goal`, `freeze_feedback`, ...).
+    pub name: String,
+    /// Per value, the stimulus addresses (inhibitory or excitatory virtual synapses).
+    pub values: Vec<Vec<u32>>,
+    /// Stimulation rate, Hz.
+    pub rate_hz: f64,
+    /// The value active from t = 0 (e.g. a tonic drive), if any.
+    #[serde(default)]
+    pub initial: Option<usize>,
+}
+
+impl CommandSpec {
+    /// Checks the description.
+    pub fn validate(&self) -> Result<(), InterfaceError> {
+        if self.values.is_empty() {
+            return Err(InterfaceError {
+                what: "command",
+                name: self.name.clone(),
+                problem: "needs at least one value".into(),
+            });
+        }
+        if let Some(v) = self.initial.filter(|&v| v >= self.values.len()) {
+            return Err(InterfaceError {
+                what: "command",
+                name: self.name.clone(),
+                problem: format!("initial value {v} out of 0..{}", self.values.len()),
+            });
+        }
+        check_rate("command", &self.name, self.rate_hz)?;
+        check_addresses("command", &self.name, &self.values)
+    }
+}
+
+/// Stimulates the active value of every command.
+#[derive(Clone, Debug)]
+pub struct CommandEncoder {
+    specs: Vec<CommandSpec>,
+    active: Vec<Option<usize>>,
+    trains: Vec<RegularTrain>,
+}
+
+impl CommandEncoder {
+    /// An encoder with every command at its initial value.
+    pub fn new(specs: Vec<CommandSpec>) -> Result<CommandEncoder, InterfaceError> {
+        for s in &specs {
+            s.validate()?;
+        }
+        Ok(CommandEncoder {
+            active: specs.iter().map(|s| s.initial).collect(),
+            trains: specs.iter().map(|s| RegularTrain::new(s.rate_hz)).collect(),
+            specs,
+        })
+    }
+
+    /// The index of a command by name.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.specs.iter().position(|s| s.name == name)
+    }
+
+    /// The descriptions, in index order.
+    pub fn specs(&self) -> &[CommandSpec] {
+        &self.specs
+    }
+
+    /// Sets command `index` to `value` (`None` = off). Out-of-range values switch it off.
+    pub fn set(&mut self, index: usize, value: Option<usize>) {
+        if let Some(spec) = self.specs.get(index) {
+            self.active[index] = value.filter(|&v| v < spec.values.len());
+        }
+    }
+
+    /// The active value of command `index`.
+    pub fn value(&self, index: usize) -> Option<usize> {
+        self.active.get(index).copied().flatten()
+    }
+
+    /// Appends the stimuli for `[from, to)`, sorted by time, to `out`.
+    pub fn stimuli(&mut self, from: u64, to: u64, out: &mut Vec<(u64, u32)>) {
+        let start = out.len();
+        for (k, spec) in self.specs.iter().enumerate() {
+            let targets = self.active[k].map(|v| &spec.values[v]);
+            self.trains[k].emit(from, to, targets.is_some(), |t| {
+                for &a in targets.into_iter().flatten() {
+                    out.push((t, a));
+                }
+            });
+        }
+        out[start..].sort_by_key(|&(t, _)| t);
+    }
+}
+
+/// A motor tap: count the spikes of `neurons` per window, command = clamp(round(gain × count)).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotorSpec {
+    /// Name of the tap (e.g. `Mr`).
+    pub name: String,
+    /// The physical neurons counted.
+    pub neurons: Vec<u8>,
+    /// Counting window (the paper: 100 ms).
+    pub window: Time,
+    /// Command steps per spike.
+    pub gain: f64,
+    /// Lowest command sent.
+    pub min: i32,
+    /// Highest command sent.
+    pub max: i32,
+}
+
+/// One decoded motor command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MotorUpdate {
+    /// End of the window, µs: the time the command is sent.
+    pub t_us: u64,
+    /// Spikes counted in the window.
+    pub count: u32,
+    /// The command.
+    pub command: i32,
+}
+
+/// Counts output spikes per window and turns the count into a speed command.
+#[derive(Clone, Debug)]
+pub struct MotorDecoder {
+    spec: MotorSpec,
+    counted: Vec<bool>,
+    window_end: u64,
+    count: u32,
+}
+
+impl MotorDecoder {
+    /// A decoder whose first window is `[0, window)`.
+    pub fn new(spec: MotorSpec) -> Result<MotorDecoder, InterfaceError> {
+        let err = |p: &str| InterfaceError {
+            what: "motor",
+            name: spec.name.clone(),
+            problem: p.to_string(),
+        };
+        if spec.window.us() == 0 {
+            return Err(err("window must be > 0"));
+        }
+        if !spec.gain.is_finite() || spec.min > spec.max {
+            return Err(err("need a finite gain and min <= max"));
+        }
+        let mut counted = vec![false; 256];
+        for &n in &spec.neurons {
+            counted[usize::from(n)] = true;
+        }
+        Ok(MotorDecoder {
+            window_end: spec.window.us(),
+            spec,
+            counted,
+            count: 0,
+        })
+    }
+
+    /// The description.
+    pub fn spec(&self) -> &MotorSpec {
+        &self.spec
+    }
+
+    /// The command for a count.
+    pub fn command_for(&self, count: u32) -> i32 {
+        let u = (self.spec.gain * f64::from(count)).round();
+        u.clamp(f64::from(self.spec.min), f64::from(self.spec.max)) as i32
+    }
+
+    /// Counts `spikes` (time order) and closes every window ending at or before `until_us`,
+    /// appending one update per closed window.
+    pub fn feed(&mut self, spikes: &[(u64, u8)], until_us: u64, out: &mut Vec<MotorUpdate>) {
+        for &(t, n) in spikes {
+            while t >= self.window_end {
+                self.close(out);
+            }
+            if self.counted[usize::from(n)] {
+                self.count += 1;
+            }
+        }
+        while until_us >= self.window_end {
+            self.close(out);
+        }
+    }
+
+    fn close(&mut self, out: &mut Vec<MotorUpdate>) {
+        out.push(MotorUpdate {
+            t_us: self.window_end,
+            count: self.count,
+            command: self.command_for(self.count),
+        });
+        self.count = 0;
+        self.window_end += self.spec.window.us();
+    }
+}
+
+/// A linear rate-coded stand-in for a chip, for tests and dry runs: every stimulus adds its
+/// address's weight to the target neuron's accumulator (virtual inhibitory rows subtract), and the
+/// neuron fires, at that stimulus's time, each time the accumulator reaches 1. So neuron k fires
+/// regularly at `w × (input rate)`. The accumulator is floored at −1 so inhibition does not bank.
+#[derive(Clone, Debug)]
+pub struct RateChip {
+    exc_weight: f64,
+    inh_weight: f64,
+    acc: Vec<f64>,
+    learning: bool,
+}
+
+impl RateChip {
+    /// A chip where each excitatory stimulus adds `exc_weight` and each virtual inhibitory one
+    /// subtracts `inh_weight`.
+    pub fn new(exc_weight: f64, inh_weight: f64) -> RateChip {
+        RateChip {
+            exc_weight,
+            inh_weight,
+            acc: vec![0.0; 256],
+            learning: false,
+        }
+    }
+
+    /// Whether learning is currently enabled.
+    pub fn learning(&self) -> bool {
+        self.learning
+    }
+}
+
+impl SpikingChip for RateChip {
+    fn advance(&mut self, _until_us: u64, stimuli: &[(u64, u32)], out: &mut Vec<(u64, u8)>) {
+        for &(t, a) in stimuli {
+            let (row, n) = (a / 256, (a % 256) as usize);
+            let w = if (516..520).contains(&row) {
+                -self.inh_weight
+            } else {
+                self.exc_weight
+            };
+            self.acc[n] = (self.acc[n] + w).max(-1.0);
+            if self.acc[n] >= 1.0 {
+                self.acc[n] -= 1.0;
+                out.push((t, n as u8));
+            }
+        }
+    }
+
+    fn set_learning(&mut self, enabled: bool) {
+        self.learning = enabled;
+    }
+}

@@ -1,0 +1,182 @@
+//! Interface binning, stimulus trains and spike counting on hand-made inputs.
+
+use snn_runtime::interface::{
+    CommandEncoder, CommandSpec, MotorDecoder, MotorSpec, MotorUpdate, RateChip, SensorEncoder,
+    SensorSpec, SpikingChip, stimulus_address,
+};
+use snn_runtime::plant::Time;
+
+fn gyro_spec() -> SensorSpec {
+    SensorSpec {
+        name: "F".into(),
+        channel: 2,
+        lo: 0.0,
+        hi: 2000.0,
+        targets: (0..5)
+            .map(|k| vec![stimulus_address(515, 10 + k)])
+            .collect(),
+        rate_hz: 800.0,
+    }
+}
+
+#[test]
+fn bins_have_documented_edges() {
+    let s = gyro_spec();
+    let cases = [
+        (-50.0, 0),
+        (0.0, 0),
+        (399.9, 0),
+        (400.0, 1),
+        (1012.0, 2),
+        (1599.0, 3),
+        (1600.0, 4),
+        (2000.0, 4),
+        (9000.0, 4),
+        (f64::NAN, 0),
+    ];
+    for (v, b) in cases {
+        assert_eq!(s.bin_of(v), b, "value {v}");
+    }
+    assert_eq!(s.bin_range(2), (800.0, 1200.0));
+    assert_eq!(stimulus_address(515, 10), 515 * 256 + 10);
+}
+
+#[test]
+fn sensor_train_is_regular_and_phase_continuous_across_samples() {
+    let mut enc = SensorEncoder::new(gyro_spec()).unwrap();
+    let mut out = Vec::new();
+    enc.stimuli(0, 5_000, &mut out);
+    assert!(out.is_empty(), "silent before the first sample");
+    enc.sample([0, 0, 1012]);
+    enc.stimuli(5_000, 10_000, &mut out);
+    enc.sample([0, 0, 1700]);
+    enc.stimuli(10_000, 15_000, &mut out);
+    let times: Vec<u64> = out.iter().map(|s| s.0).collect();
+    // 800 Hz = 1250 µs, one phase across the bin change at 10 ms.
+    assert_eq!(
+        times,
+        [5_000, 6_250, 7_500, 8_750, 10_000, 11_250, 12_500, 13_750]
+    );
+    let n2 = stimulus_address(515, 12);
+    let n4 = stimulus_address(515, 14);
+    assert!(out[..4].iter().all(|s| s.1 == n2));
+    assert!(out[4..].iter().all(|s| s.1 == n4));
+    // Over one second the rate is exact.
+    let mut out = Vec::new();
+    for k in 3..203 {
+        enc.stimuli(k * 5_000, (k + 1) * 5_000, &mut out);
+    }
+    assert_eq!(out.len(), 800);
+}
+
+#[test]
+fn commands_switch_targets_and_rates() {
+    let goal = CommandSpec {
+        name: "goal".into(),
+        values: (0..5)
+            .map(|k| vec![stimulus_address(516, k), stimulus_address(512, 40 + k)])
+            .collect(),
+        rate_hz: 500.0,
+        initial: None,
+    };
+    let tonic = CommandSpec {
+        name: "tonic".into(),
+        values: vec![vec![stimulus_address(512, 0)]],
+        rate_hz: 100.0,
+        initial: Some(0),
+    };
+    let mut enc = CommandEncoder::new(vec![goal, tonic]).unwrap();
+    assert_eq!(enc.index_of("tonic"), Some(1));
+    let mut out = Vec::new();
+    enc.stimuli(0, 100_000, &mut out);
+    assert_eq!(out.len(), 10, "only the tonic drive");
+    enc.set(0, Some(3));
+    out.clear();
+    enc.stimuli(100_000, 200_000, &mut out);
+    assert_eq!(out.len(), 10 + 2 * 50);
+    assert!(out.windows(2).all(|w| w[0].0 <= w[1].0), "sorted by time");
+    assert!(out.iter().any(|s| s.1 == stimulus_address(516, 3)));
+    enc.set(0, None);
+    enc.set(1, Some(7)); // out of range: off
+    out.clear();
+    enc.stimuli(200_000, 300_000, &mut out);
+    assert!(out.is_empty());
+    let bad = CommandSpec {
+        name: "x".into(),
+        values: vec![vec![520 * 256]],
+        rate_hz: 1.0,
+        initial: None,
+    };
+    assert!(CommandEncoder::new(vec![bad]).is_err());
+}
+
+#[test]
+fn motor_decoder_counts_per_window() {
+    let spec = MotorSpec {
+        name: "Mr".into(),
+        neurons: vec![200, 201],
+        window: Time::from_ms(100),
+        gain: 1.5,
+        min: 0,
+        max: 100,
+    };
+    let mut dec = MotorDecoder::new(spec).unwrap();
+    let mut out = Vec::new();
+    // 3 counted spikes and one from another neuron in window 0; 1 in window 1; none in window 2.
+    let spikes = [
+        (10, 200),
+        (20, 7),
+        (99_999, 201),
+        (50_000, 200),
+        (100_000, 201),
+    ];
+    dec.feed(&spikes, 250_000, &mut out);
+    assert_eq!(
+        out,
+        [
+            MotorUpdate {
+                t_us: 100_000,
+                count: 3,
+                command: 5
+            },
+            MotorUpdate {
+                t_us: 200_000,
+                count: 1,
+                command: 2
+            },
+        ]
+    );
+    dec.feed(&[], 300_000, &mut out);
+    assert_eq!(
+        out[2],
+        MotorUpdate {
+            t_us: 300_000,
+            count: 0,
+            command: 0
+        }
+    );
+    assert_eq!(dec.command_for(1000), 100, "clamped");
+}
+
+#[test]
+fn rate_chip_fires_in_proportion_to_its_input() {
+    let mut chip = RateChip::new(0.25, 0.5);
+    let stim: Vec<(u64, u32)> = (0..800)
+        .map(|k| (k * 1250, stimulus_address(515, 3)))
+        .collect();
+    let mut out = Vec::new();
+    chip.advance(1_000_000, &stim, &mut out);
+    assert_eq!(out.len(), 200);
+    assert!(out.iter().all(|s| s.1 == 3));
+    // Equal excitation and double-weight inhibition: silent.
+    let mut mixed = Vec::new();
+    for k in 0..400u64 {
+        mixed.push((k * 2500, stimulus_address(512, 4)));
+        mixed.push((k * 2500 + 1, stimulus_address(517, 4)));
+    }
+    out.clear();
+    chip.advance(2_000_000, &mixed, &mut out);
+    assert!(out.is_empty());
+    chip.set_learning(true);
+    assert!(chip.learning());
+}
