@@ -10,4 +10,5 @@
 pub mod aer;
 pub mod bias;
 pub mod circuit;
+pub mod image;
 pub mod spec;
