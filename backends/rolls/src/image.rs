@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::aer::StpLatch;
 use crate::bias::{self, BIAS_COUNT};
-use crate::spec::{self, ARRAY_CELLS, DEFAULT_BIASES, NEURONS, StpLevel, TauSelect};
+use crate::spec::{self, ARRAY_CELLS, NEURONS, StpLevel, TauSelect};
 
 /// Version of the image schema (binary header, text header and [`Meta::format_version`]).
 pub const FORMAT_VERSION: u16 = 1;
@@ -160,7 +160,7 @@ pub struct BiasCode {
 /// Why a bias has its value.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BiasOrigin {
-    /// The back end's default ([`crate::spec::DEFAULT_BIASES`]).
+    /// The back end's default ([`crate::spec::default_bias_currents`]).
     #[default]
     Default,
     /// Set from the program's `params` block.
@@ -182,24 +182,35 @@ pub struct BiasSetting {
 }
 
 impl BiasSetting {
-    /// The default setting of bias `id` (`None` above 66); `current` is the code's nominal value.
-    pub fn default_for(id: u8) -> Option<BiasSetting> {
-        let d = DEFAULT_BIASES.get(usize::from(id))?;
+    /// The setting for a requested physical value: the closest code ([`bias::best_code`];
+    /// special biases SSP/SSN get the 6-bit value 0), HighBias, Normal, enabled, polarity from
+    /// the name. `None` for an id above 66 or a current that is negative or not finite.
+    pub fn for_current(id: u8, current: f64, origin: BiasOrigin) -> Option<BiasSetting> {
         let info = bias::BIASES.get(usize::from(id))?;
-        let code = BiasCode {
-            coarse: d.coarse,
-            fine: d.fine,
-            high: d.high,
-            ntype: info.is_ntype(),
-            cascode: false,
-            enable: true,
+        let (coarse, fine) = if bias::is_special(id) {
+            (0, 0)
+        } else {
+            bias::best_code(current).ok()?
         };
+        let current = if bias::is_special(id) { 0.0 } else { current };
         Some(BiasSetting {
             id,
-            current: nominal_current(id, code),
-            code,
-            origin: BiasOrigin::Default,
+            current,
+            code: BiasCode {
+                coarse,
+                fine,
+                high: true,
+                ntype: info.is_ntype(),
+                cascode: false,
+                enable: true,
+            },
+            origin,
         })
+    }
+
+    /// The nominal current of the code, what the chip actually gets.
+    pub fn code_current(&self) -> f64 {
+        nominal_current(self.id, self.code)
     }
 }
 
@@ -421,15 +432,17 @@ impl Default for ChipImage {
 }
 
 impl ChipImage {
-    /// An empty image: default biases, every neuron unused on τ2, no latch set, no routes.
+    /// An empty image: default biases ([`spec::default_bias_currents`], requested values kept
+    /// in `current`), every neuron unused on τ2, no latch set, no routes.
     pub fn new() -> ChipImage {
         ChipImage {
             meta: Meta {
                 format_version: FORMAT_VERSION,
                 ..Meta::default()
             },
-            biases: (0..BIAS_COUNT as u8)
-                .filter_map(BiasSetting::default_for)
+            biases: (0u8..)
+                .zip(spec::default_bias_currents())
+                .filter_map(|(id, i)| BiasSetting::for_current(id, i, BiasOrigin::Default))
                 .collect(),
             neurons: vec![NeuronSetting::default(); NEURONS],
             stp: LatchMatrix::default(),
@@ -448,7 +461,8 @@ impl ChipImage {
         let mut hw = ChipImage::new();
         for (dst, src) in hw.biases.iter_mut().zip(&self.biases) {
             dst.code = src.code;
-            dst.current = nominal_current(src.id, src.code);
+            dst.current = src.code_current();
+            dst.origin = BiasOrigin::Default;
         }
         for (dst, src) in hw.neurons.iter_mut().zip(&self.neurons) {
             dst.tau = src.tau;
@@ -685,9 +699,12 @@ mod tests {
         let img = ChipImage::new();
         assert_eq!(img.validate(), Ok(()));
         assert_eq!(img.biases.len(), 67);
-        assert_eq!(img.hardware_only(), img);
-        let tau1 = img.bias("IF_TAU1_N").map(|b| b.current);
-        assert_eq!(tau1, Some(15e-12 * 40.0 / 256.0));
+        let hw = img.hardware_only();
+        assert_eq!(hw.hardware_only(), hw);
+        assert_eq!(hw.biases[9].current, hw.biases[9].code_current());
+        // τ2 leak 3.546 pA -> coarse 7 (15 pA) fine 60.5 -> 61 (largest fine on near-tie).
+        let tau2 = img.bias("IF_TAU2_N").map(|b| (b.code.coarse, b.code.fine));
+        assert_eq!(tau2, Some((7, 61)));
     }
 
     #[test]

@@ -191,21 +191,19 @@ const LAB_DEFAULTS: [(u8, u8, u8, bool); 19] = [
     (bias::id::NPA_WEIGHT_EXC0_P, 2, 127, true),
 ];
 
-/// The default code of every bias, in id order (`DEFAULT_BIASES[i].id == i`).
+/// The lab's bias set, in id order (`LAB_BIASES[i].id == i`): what MN's `defaultBiases.txt`
+/// programs on a real chip, kept as a reference and an import path. Compiled images do not start
+/// from it (see [`default_bias_currents`]): its currents belong to the real circuit, not to the
+/// emulator's calibrated model.
 ///
 /// [S] where rolls-chip.md quotes MN's `defaultBiases.txt` (the IF group except `IF_DC_P`,
 /// `IF_BUF_P`, `IF_CASC_N`; the FB group; `NPA_WEIGHT_STD_N`, `NPA_WEIGHT_EXC0_P/EXC1_P`;
-/// `PA_WDRIFT_P` = 105p, 99). Everything else is [A] "off" (15 pA, fine 0, HighBias):
-/// - `IF_DC_P` is off although MN's file has 3.2u, 7: the DC current drives all 256 neurons
-///   alike, and compiled networks make tonic activity with input routes (controller.md).
-/// - biases no source gives a value for start off; a program sets the ones it uses in its
-///   `params` block, and `emit` records which biases were set that way.
-///
-/// Flags: n-type from the `_N` suffix, Normal (not cascode), enabled. SSP/SSN (special form)
-/// default to 6-bit value 0.
-pub const DEFAULT_BIASES: [BiasDefault; BIAS_COUNT] = default_biases();
+/// `PA_WDRIFT_P` = 105p, 99). Everything else is [A] "off" (15 pA, fine 0, HighBias), including
+/// `IF_DC_P` (MN: 3.2u, 7): the DC current drives all 256 neurons alike, and compiled networks
+/// make tonic activity with input routes (controller.md).
+pub const LAB_BIASES: [BiasDefault; BIAS_COUNT] = lab_biases();
 
-const fn default_biases() -> [BiasDefault; BIAS_COUNT] {
+const fn lab_biases() -> [BiasDefault; BIAS_COUNT] {
     let mut out = [BiasDefault {
         id: 0,
         coarse: 7,
@@ -241,6 +239,13 @@ const fn default_biases() -> [BiasDefault; BIAS_COUNT] {
         source: DefaultSource::LabDefault,
     };
     out
+}
+
+/// The bias currents (A, by id) a compiled image starts from: the emulator's calibrated design
+/// values ([`crate::circuit::PhysicalParams::nominal`] read back as biases, rolls-chip.md §3).
+/// Unmodelled biases are 0 ("off"). A program overrides biases through its `params` block.
+pub fn default_bias_currents() -> [f64; BIAS_COUNT] {
+    crate::circuit::PhysicalParams::nominal().to_biases()
 }
 
 /// The ROLLS chip as a compilation target.
@@ -330,20 +335,30 @@ mod tests {
     }
 
     #[test]
-    fn defaults_cover_every_bias_with_lab_values() {
-        for (i, d) in DEFAULT_BIASES.iter().enumerate() {
+    fn lab_biases_cover_every_bias() {
+        for (i, d) in LAB_BIASES.iter().enumerate() {
             assert_eq!(usize::from(d.id), i);
             assert!(d.coarse < 8);
         }
-        let tau1 = DEFAULT_BIASES[usize::from(bias::id::IF_TAU1_N)];
+        let tau1 = LAB_BIASES[usize::from(bias::id::IF_TAU1_N)];
         assert_eq!((tau1.coarse, tau1.fine, tau1.high), (7, 40, false));
-        let thr = DEFAULT_BIASES[usize::from(bias::id::IF_THR_N)];
+        let thr = LAB_BIASES[usize::from(bias::id::IF_THR_N)];
         assert_eq!(
             (thr.coarse, thr.fine, thr.source),
             (4, 255, DefaultSource::LabDefault)
         );
-        let dc = DEFAULT_BIASES[usize::from(bias::id::IF_DC_P)];
+        let dc = LAB_BIASES[usize::from(bias::id::IF_DC_P)];
         assert_eq!((dc.fine, dc.source), (0, DefaultSource::Assumed));
+    }
+
+    #[test]
+    fn default_currents_are_the_calibrated_design_values() {
+        let b = default_bias_currents();
+        // τ2 = 20 ms on C_mem = 2 pF: I = C U_T / (κ τ) = 3.546 pA (rolls-chip.md §3.1).
+        let tau2 = b[usize::from(bias::id::IF_TAU2_N)];
+        assert!((tau2 - 3.546e-12).abs() < 1e-15, "{tau2}");
+        assert_eq!(b[usize::from(bias::id::IF_DC_P)], 0.0);
+        assert!(b.iter().all(|v| v.is_finite() && *v >= 0.0));
     }
 
     #[test]
