@@ -334,7 +334,7 @@ pub struct MotorSpec {
 }
 
 /// One decoded motor command.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct MotorUpdate {
     /// End of the window, µs: the time the command is sent.
     pub t_us: u64,

@@ -11,3 +11,5 @@
 pub mod plant;
 pub mod interface;
 pub mod robot;
+pub mod metrics;
+pub mod trace;

@@ -1,0 +1,190 @@
+//! What a closed-loop run records, and how it is written: `trace.csv`, `spikes.csv`.
+//!
+//! Files are written atomically: into a temporary file in the destination directory, flushed and
+//! synced, then renamed over the final name. A run interrupted at any point therefore leaves each
+//! output either complete (for the time simulated so far) or absent, never truncated.
+//!
+//! `trace.csv` has one row per gyro sample:
+//! `time_s,gyro,bin,goal,command,perturbation` (goal empty when no goal is set; command is the
+//! last speed command sent; perturbation is the hold-back strength 0..1).
+//! `spikes.csv` has one row per output spike: `time_s,neuron,population,index` (population and
+//! index empty for neurons outside every population).
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::interface::MotorUpdate;
+
+/// One gyro sample of a run, with the loop's state at that time.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TraceRow {
+    /// Sample time, µs.
+    pub t_us: u64,
+    /// Raw gyro reading on the sensor's channel.
+    pub gyro: i32,
+    /// The sensor bin of the reading.
+    pub bin: usize,
+    /// The goal command's active value, if any.
+    pub goal: Option<usize>,
+    /// The last speed command sent to the robot.
+    pub command: i32,
+    /// Hold-back strength, 0..1.
+    pub perturbation: f64,
+}
+
+/// A named probe window of the schedule.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ProbeWindow {
+    /// The probe's name.
+    pub name: String,
+    /// Start, µs.
+    pub start_us: u64,
+    /// Length, µs.
+    pub length_us: u64,
+}
+
+/// Everything a run produced, in time order.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Trace {
+    /// Simulated time covered, µs.
+    pub duration_us: u64,
+    /// One row per gyro sample.
+    pub rows: Vec<TraceRow>,
+    /// Output spikes `(t_us, neuron)`.
+    pub spikes: Vec<(u64, u8)>,
+    /// Motor decoder output, one per window.
+    pub motor: Vec<MotorUpdate>,
+    /// Hold windows `(start_us, end_us)`.
+    pub holds: Vec<(u64, u64)>,
+    /// Probe windows.
+    pub probes: Vec<ProbeWindow>,
+    /// Times learning was switched `(t_us, enabled)`.
+    pub learning: Vec<(u64, bool)>,
+    /// The sensor's bin ranges `[lo, hi)` (the goal value v means bin v).
+    pub bins: Vec<(f64, f64)>,
+}
+
+impl Trace {
+    /// The `trace.csv` text.
+    pub fn trace_csv(&self) -> String {
+        let mut s = String::from("time_s,gyro,bin,goal,command,perturbation\n");
+        for r in &self.rows {
+            let goal = r.goal.map(|g| g.to_string()).unwrap_or_default();
+            // Writing into a String cannot fail.
+            let _ = writeln!(
+                s,
+                "{:.3},{},{},{},{},{:.3}",
+                r.t_us as f64 * 1e-6,
+                r.gyro,
+                r.bin,
+                goal,
+                r.command,
+                r.perturbation
+            );
+        }
+        s
+    }
+
+    /// The `spikes.csv` text, with population names from `pops`.
+    pub fn spikes_csv(&self, pops: &PopulationMap) -> String {
+        let mut s = String::from("time_s,neuron,population,index\n");
+        for &(t, n) in &self.spikes {
+            let (name, idx) = match pops.lookup(n) {
+                Some((name, i)) => (name, i.to_string()),
+                None => ("", String::new()),
+            };
+            let _ = writeln!(s, "{:.6},{},{},{}", t as f64 * 1e-6, n, name, idx);
+        }
+        s
+    }
+
+    /// Writes `trace.csv` and `spikes.csv` into `dir` (created if missing), atomically.
+    pub fn write_csvs(&self, dir: &Path, pops: &PopulationMap) -> std::io::Result<()> {
+        std::fs::create_dir_all(dir)?;
+        write_atomic(&dir.join("trace.csv"), self.trace_csv().as_bytes())?;
+        write_atomic(&dir.join("spikes.csv"), self.spikes_csv(pops).as_bytes())
+    }
+}
+
+/// Physical neuron → (population name, index in the population).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct PopulationMap {
+    names: Vec<String>,
+    by_neuron: Vec<Option<(usize, usize)>>,
+}
+
+impl PopulationMap {
+    /// Builds the map from `(name, physical neurons in index order)`; a neuron listed twice keeps
+    /// its first population.
+    pub fn new<'a>(pops: impl IntoIterator<Item = (&'a str, &'a [u8])>) -> PopulationMap {
+        let mut m = PopulationMap {
+            names: Vec::new(),
+            by_neuron: vec![None; 256],
+        };
+        for (name, neurons) in pops {
+            let p = m.names.len();
+            m.names.push(name.to_string());
+            for (i, &n) in neurons.iter().enumerate() {
+                m.by_neuron[usize::from(n)].get_or_insert((p, i));
+            }
+        }
+        m
+    }
+
+    /// The population and index of a physical neuron.
+    pub fn lookup(&self, neuron: u8) -> Option<(&str, usize)> {
+        self.by_neuron[usize::from(neuron)].map(|(p, i)| (self.names[p].as_str(), i))
+    }
+
+    /// Number of neurons that belong to some population.
+    pub fn neurons_used(&self) -> usize {
+        self.by_neuron.iter().filter(|x| x.is_some()).count()
+    }
+}
+
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same directory, synced, renamed.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = temp_path(path);
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Runs `write` on a temporary path in `path`'s directory, then renames it over `path`
+/// (for writers that need a path, such as the PNG encoder).
+pub fn write_atomic_with<E: From<std::io::Error>>(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), E>,
+) -> Result<(), E> {
+    // Keep the extension so that encoders choosing a format by extension still work.
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = temp_path(path).with_extension(format!("part.{ext}"));
+    match write(&tmp) {
+        Ok(()) => std::fs::rename(&tmp, path).map_err(E::from),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
+}
