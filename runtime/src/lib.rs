@@ -8,8 +8,11 @@
 //! - `interface`: IMU bins to stimulation, spike counts to motor commands.
 //! - `experiment`, `metrics`, `trace`, `plot`: closed-loop runs and what they produce.
 
+pub mod emu;
 pub mod plant;
+pub mod profile;
 pub mod interface;
 pub mod robot;
 pub mod metrics;
 pub mod trace;
+pub mod experiment;

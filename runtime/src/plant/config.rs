@@ -77,9 +77,11 @@ impl Time {
 }
 
 impl fmt::Display for Time {
-    /// Prints milliseconds when whole, else microseconds: `16000 ms`, `1250 us`.
+    /// Prints whole seconds, else whole milliseconds, else microseconds: `16 s`, `500 ms`, `1250 us`.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.0 % 1000 == 0 {
+        if self.0 % 1_000_000 == 0 {
+            write!(f, "{} s", self.0 / 1_000_000)
+        } else if self.0 % 1000 == 0 {
             write!(f, "{} ms", self.0 / 1000)
         } else {
             write!(f, "{} us", self.0)

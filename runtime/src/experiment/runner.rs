@@ -1,0 +1,219 @@
+//! The closed loop: robot → sensor encoder → chip → motor decoder → robot, on a schedule.
+//!
+//! One tick is one gyro sample period `T` (5 ms). Tick `[t, t+T)`:
+//! 1. apply the schedule's events due at or before `t` (commands, holds, learning, probes);
+//! 2. build the stimuli for `[t, t+T)`: the sensor encoder (bin of the latest sample) and the
+//!    command encoder, merged in time order;
+//! 3. advance the chip to `t+T`, collecting its output spikes;
+//! 4. poll the robot to `t+T`, parse its `-S7` lines, bin each sample, record a trace row;
+//! 5. feed the spikes to the motor decoder; each window closing at `t+T` sends `!MV0=<u>`.
+//!
+//! The robot is started with `!M+`, `!MV0=0` and `!S+128,<T in ms>`. The progress callback runs
+//! every 100 ms of simulated time; returning `ControlFlow::Break` stops the run and returns the
+//! trace so far (marked interrupted). The runner never prints.
+
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+use super::{Action, Experiment, ExperimentErrors, ImageDescription};
+use crate::interface::{
+    CommandEncoder, InterfaceError, MotorDecoder, MotorUpdate, SensorEncoder, SpikingChip,
+};
+use crate::robot::{Robot, RobotError, RobotReply, SimPushbot, parse_reply};
+use crate::trace::{ProbeWindow, Trace, TraceRow};
+
+/// A robot that can be held back on a schedule (the simulated one; a real robot's operator).
+pub trait HoldBack {
+    /// Schedules a hold from `start_us` for `length_us`.
+    fn hold(&mut self, start_us: u64, length_us: u64);
+    /// The hold strength at `t_us`, 0..1 (for the trace).
+    fn perturbation(&self, t_us: u64) -> f64;
+}
+
+impl HoldBack for SimPushbot {
+    fn hold(&mut self, start_us: u64, length_us: u64) {
+        self.plant_mut().add_hold(start_us, length_us);
+    }
+    fn perturbation(&self, t_us: u64) -> f64 {
+        self.plant().perturbation(t_us)
+    }
+}
+
+/// Where a run is, for a progress bar.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// Simulated time reached, µs.
+    pub t_us: u64,
+    /// Total simulated time, µs.
+    pub duration_us: u64,
+    /// Wall-clock time so far, s.
+    pub wall_s: f64,
+}
+
+/// The result of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunOutput {
+    /// What was recorded.
+    pub trace: Trace,
+    /// True if the progress callback stopped the run early.
+    pub interrupted: bool,
+    /// Wall-clock time, s.
+    pub wall_s: f64,
+}
+
+/// Why a run could not start or continue.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The experiment does not fit the image.
+    #[error("{0}")]
+    Experiment(#[from] ExperimentErrors),
+    /// A route or tap of the image is malformed.
+    #[error(transparent)]
+    Interface(#[from] InterfaceError),
+    /// The robot sent something unreadable or refused a command.
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+}
+
+type ProgressFn<'a> = Box<dyn FnMut(&Progress) -> ControlFlow<()> + 'a>;
+
+/// Runs an experiment in closed loop.
+pub struct Runner<'a> {
+    exp: &'a Experiment,
+    image: &'a ImageDescription,
+    progress: Option<ProgressFn<'a>>,
+}
+
+impl<'a> Runner<'a> {
+    /// A runner for an experiment already checked against nothing; [`Runner::run`] checks it
+    /// against `image` before the first tick.
+    pub fn new(exp: &'a Experiment, image: &'a ImageDescription) -> Runner<'a> {
+        Runner {
+            exp,
+            image,
+            progress: None,
+        }
+    }
+
+    /// Sets the progress callback (called every 100 ms simulated).
+    pub fn on_progress(mut self, f: impl FnMut(&Progress) -> ControlFlow<()> + 'a) -> Self {
+        self.progress = Some(Box::new(f));
+        self
+    }
+
+    /// Runs the experiment on `chip` and `robot`, both fresh at t = 0.
+    pub fn run<C, R>(&mut self, chip: &mut C, robot: &mut R) -> Result<RunOutput, RunError>
+    where
+        C: SpikingChip,
+        R: Robot + HoldBack,
+    {
+        self.exp.check(self.image)?;
+        let (exp, image) = (self.exp, self.image);
+        // check() guarantees one sensor and one motor exist.
+        let sensor_spec = image.sensors[0].clone();
+        let channel = sensor_spec.channel;
+        let mut sensor = SensorEncoder::new(sensor_spec)?;
+        let mut commands = CommandEncoder::new(image.commands.clone())?;
+        let mut motor = MotorDecoder::new(image.motors[0].clone())?;
+        let goal_idx = commands.index_of(&exp.goal);
+        let tick = exp.plant.sample_period.us();
+        let mut trace = Trace {
+            bins: (0..sensor.spec().bins())
+                .map(|b| sensor.spec().bin_range(b))
+                .collect(),
+            ..Trace::default()
+        };
+        robot.send("!M+")?;
+        robot.send("!MV0=0")?;
+        robot.send(&format!("!S+128,{}", (tick / 1000).max(1)))?;
+        let started = Instant::now();
+        let mut next_event = 0;
+        let mut last_command = 0;
+        let mut stimuli = Vec::new();
+        let mut spikes = Vec::new();
+        let mut updates: Vec<MotorUpdate> = Vec::new();
+        let mut interrupted = false;
+        let mut t = 0;
+        while t < exp.duration.us() {
+            let to = (t + tick).min(exp.duration.us());
+            for e in exp.due(&mut next_event, t) {
+                match &e.action {
+                    Action::Set { command, value } => {
+                        if let Some(i) = commands.index_of(command) {
+                            commands.set(i, Some(*value));
+                        }
+                    }
+                    Action::Off { command } => {
+                        if let Some(i) = commands.index_of(command) {
+                            commands.set(i, None);
+                        }
+                    }
+                    Action::Switch { command, on } => {
+                        if let Some(i) = commands.index_of(command) {
+                            commands.set(i, on.then_some(0));
+                        }
+                    }
+                    Action::Hold { length } => {
+                        robot.hold(e.at.us(), length.us());
+                        trace.holds.push((e.at.us(), e.at.us() + length.us()));
+                    }
+                    Action::Learning(on) => {
+                        chip.set_learning(*on);
+                        trace.learning.push((e.at.us(), *on));
+                    }
+                    Action::Probe { name, length } => trace.probes.push(ProbeWindow {
+                        name: name.clone(),
+                        start_us: e.at.us(),
+                        length_us: length.us(),
+                    }),
+                }
+            }
+            stimuli.clear();
+            sensor.stimuli(t, to, &mut stimuli);
+            commands.stimuli(t, to, &mut stimuli);
+            stimuli.sort_by_key(|&(ts, _)| ts);
+            spikes.clear();
+            chip.advance(to, &stimuli, &mut spikes);
+            trace.spikes.extend_from_slice(&spikes);
+            for (ts, line) in robot.poll(to)? {
+                let RobotReply::Gyro(xyz) = parse_reply(&line)?;
+                let bin = sensor.sample(xyz);
+                trace.rows.push(TraceRow {
+                    t_us: ts,
+                    gyro: xyz[channel],
+                    bin,
+                    goal: goal_idx.and_then(|g| commands.value(g)),
+                    command: last_command,
+                    perturbation: robot.perturbation(ts),
+                });
+            }
+            updates.clear();
+            motor.feed(&spikes, to, &mut updates);
+            for u in &updates {
+                robot.send(&format!("!MV0={}", u.command))?;
+                last_command = u.command;
+            }
+            trace.motor.extend_from_slice(&updates);
+            t = to;
+            trace.duration_us = t;
+            if t % 100_000 == 0
+                && let Some(f) = self.progress.as_mut()
+            {
+                let p = Progress {
+                    t_us: t,
+                    duration_us: exp.duration.us(),
+                    wall_s: started.elapsed().as_secs_f64(),
+                };
+                if f(&p).is_break() {
+                    interrupted = t < exp.duration.us();
+                    break;
+                }
+            }
+        }
+        Ok(RunOutput {
+            trace,
+            interrupted,
+            wall_s: started.elapsed().as_secs_f64(),
+        })
+    }
+}
