@@ -410,3 +410,17 @@ fn hold_metrics(
         recovery_s: run.map(|s| secs(s - b)),
     }
 }
+
+impl Summary {
+    /// The `summary.json` text (pretty-printed, stable field order).
+    pub fn to_json(&self) -> String {
+        // Plain data with finite floats: serialisation cannot fail.
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Writes `summary.json` into `dir` atomically.
+    pub fn write(&self, dir: &std::path::Path) -> std::io::Result<()> {
+        std::fs::create_dir_all(dir)?;
+        crate::trace::write_atomic(&dir.join("summary.json"), self.to_json().as_bytes())
+    }
+}

@@ -1,0 +1,264 @@
+//! The closed loop with a tiny fake chip: a feedback law reaches its goals, holds recover,
+//! interruption leaves complete files.
+
+use std::ops::ControlFlow;
+
+use snn_runtime::experiment::{Experiment, ImageDescription, PopulationDesc, Runner};
+use snn_runtime::interface::{CommandSpec, MotorSpec, SensorSpec, SpikingChip, stimulus_address};
+use snn_runtime::metrics::summarize;
+use snn_runtime::plant::Time;
+use snn_runtime::robot::SimPushbot;
+use snn_runtime::trace::PopulationMap;
+
+const F0: u8 = 10; // feedback neurons 10..15
+const G0: u8 = 20; // goal neurons 20..25
+const MR0: u8 = 100; // rate-coded motor neurons 100..105
+
+/// A fake chip implementing an integral law on the *decoded* interface: it reads which feedback
+/// neuron is stimulated (the IMU bin) and which goal neuron is inhibited, keeps a command level m
+/// (0..4) that moves one step towards the goal every 400 ms, and fires Mr[0..=m] at 100 Hz, so the
+/// decoder sees 10·(m+1) spikes per 100 ms. It also fires the stimulated F neuron at 100 Hz.
+struct LawChip {
+    m: usize,
+    f: Option<usize>,
+    g: Option<usize>,
+    next_update: u64,
+    t: u64,
+    learning_calls: Vec<bool>,
+}
+
+impl LawChip {
+    fn new() -> Self {
+        LawChip {
+            m: 0,
+            f: None,
+            g: None,
+            next_update: 400_000,
+            t: 0,
+            learning_calls: vec![],
+        }
+    }
+}
+
+impl SpikingChip for LawChip {
+    fn advance(&mut self, until_us: u64, stimuli: &[(u64, u32)], out: &mut Vec<(u64, u8)>) {
+        for &(_, a) in stimuli {
+            let (row, n) = (a / 256, (a % 256) as u8);
+            if row == 515 && (F0..F0 + 5).contains(&n) {
+                self.f = Some(usize::from(n - F0));
+            }
+            if row == 516 && (G0..G0 + 5).contains(&n) {
+                self.g = Some(usize::from(n - G0));
+            }
+        }
+        while self.t < until_us {
+            if self.t % 10_000 == 0 {
+                for j in 0..=self.m {
+                    out.push((self.t, MR0 + j as u8));
+                }
+                if let Some(f) = self.f {
+                    out.push((self.t, F0 + f as u8));
+                }
+            }
+            self.t += 1_000;
+            if self.t >= self.next_update {
+                self.next_update += 400_000;
+                if let (Some(f), Some(g)) = (self.f, self.g) {
+                    if f < g && self.m < 4 {
+                        self.m += 1;
+                    } else if f > g && self.m > 0 {
+                        self.m -= 1;
+                    }
+                }
+            }
+        }
+        out.sort_by_key(|s| s.0);
+    }
+
+    fn set_learning(&mut self, enabled: bool) {
+        self.learning_calls.push(enabled);
+    }
+}
+
+fn image() -> ImageDescription {
+    let range = |a: u8| (a..a + 5).collect::<Vec<u8>>();
+    ImageDescription {
+        populations: vec![
+            PopulationDesc {
+                name: "F".into(),
+                neurons: range(F0),
+            },
+            PopulationDesc {
+                name: "G".into(),
+                neurons: range(G0),
+            },
+            PopulationDesc {
+                name: "Mr".into(),
+                neurons: range(MR0),
+            },
+        ],
+        sensors: vec![SensorSpec {
+            name: "F".into(),
+            channel: 2,
+            lo: 0.0,
+            hi: 2000.0,
+            targets: range(F0)
+                .into_iter()
+                .map(|n| vec![stimulus_address(515, n)])
+                .collect(),
+            rate_hz: 800.0,
+        }],
+        commands: vec![CommandSpec {
+            name: "goal".into(),
+            values: range(G0)
+                .into_iter()
+                .map(|n| vec![stimulus_address(516, n)])
+                .collect(),
+            rate_hz: 800.0,
+            initial: None,
+        }],
+        motors: vec![MotorSpec {
+            name: "Mr".into(),
+            neurons: range(MR0),
+            window: Time::from_ms(100),
+            gain: 1.0,
+            min: 0,
+            max: 100,
+        }],
+    }
+}
+
+const EXP: &str = r#"
+duration = "36 s"
+plant_seed = 5
+[[event]]
+at = 0
+learning = true
+[[event]]
+at = 0
+set = "goal"
+value = 3
+[[event]]
+at = "10 s"
+set = "goal"
+value = 1
+[[event]]
+at = "20 s"
+set = "goal"
+value = 2
+[[event]]
+at = "26 s"
+hold = "4 s"
+"#;
+
+#[test]
+fn a_feedback_law_reaches_each_goal_and_recovers_from_a_hold() {
+    let exp = Experiment::parse(EXP).unwrap();
+    let img = image();
+    let mut chip = LawChip::new();
+    let mut robot = SimPushbot::new(&exp.plant, exp.plant_seed).unwrap();
+    let mut ticks = 0;
+    let out = Runner::new(&exp, &img)
+        .on_progress(|p| {
+            ticks += 1;
+            assert!(p.t_us <= p.duration_us);
+            ControlFlow::Continue(())
+        })
+        .run(&mut chip, &mut robot)
+        .unwrap();
+    assert_eq!(ticks, 360, "every 100 ms of 36 s");
+    assert!(!out.interrupted);
+    assert_eq!(chip.learning_calls, [true]);
+    let t = &out.trace;
+    assert_eq!(t.rows.len(), 7200);
+    assert_eq!(t.motor.len(), 360);
+    let s = summarize(
+        t,
+        &exp.metrics,
+        img.neurons_used(),
+        out.wall_s,
+        out.interrupted,
+    );
+    assert_eq!(s.steps.len(), 3);
+    let (up, down) = (&s.steps[0], &s.steps[1]);
+    assert!(up.reached && up.rising && up.goal == 3, "{up:?}");
+    assert!(up.settling_s.unwrap() < 3.0, "{up:?}");
+    assert!(down.reached && !down.rising && down.goal == 1, "{down:?}");
+    // Steady at u = 20: 600 units, std of the plant noise (≈ 57 units).
+    assert!((down.mean - 600.0).abs() < 25.0, "{down:?}");
+    assert!(down.std > 40.0 && down.std < 75.0, "{down:?}");
+    let h = s.hold.unwrap();
+    assert!(
+        h.command_peak > h.command_before,
+        "the law drives the motor up: {h:?}"
+    );
+    assert!(h.reached && h.recovery_s.unwrap() < 5.0, "{h:?}");
+    assert_eq!(h.goal, Some(2));
+    assert_eq!(s.neurons_used, 15);
+    // The perturbation is in the trace.
+    assert!(t.rows.iter().any(|r| r.perturbation == 1.0));
+}
+
+#[test]
+fn an_interrupted_run_leaves_complete_files() {
+    let exp = Experiment::parse(EXP).unwrap();
+    let img = image();
+    let mut robot = SimPushbot::new(&exp.plant, 1).unwrap();
+    let out = Runner::new(&exp, &img)
+        .on_progress(|p| {
+            if p.t_us >= 2_000_000 {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        })
+        .run(&mut LawChip::new(), &mut robot)
+        .unwrap();
+    assert!(out.interrupted);
+    assert_eq!(out.trace.duration_us, 2_000_000);
+    let dir = std::env::temp_dir().join(format!("snn-loop-{}", std::process::id()));
+    let pops = PopulationMap::new(
+        img.populations
+            .iter()
+            .map(|p| (p.name.as_str(), p.neurons.as_slice())),
+    );
+    out.trace.write_csvs(&dir, &pops).unwrap();
+    let trace = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
+    let lines: Vec<&str> = trace.lines().collect();
+    assert_eq!(lines[0], "time_s,gyro,bin,goal,command,perturbation");
+    assert_eq!(lines.len(), 401);
+    assert!(lines.last().unwrap().starts_with("2.000,"));
+    assert!(lines[1..].iter().all(|l| l.split(',').count() == 6));
+    let spikes = std::fs::read_to_string(dir.join("spikes.csv")).unwrap();
+    assert!(spikes.lines().any(|l| l.ends_with(",Mr,0")));
+    assert!(spikes.lines().any(|l| l.contains(",F,")));
+    // No temporary files are left behind.
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_run_is_deterministic_and_checks_the_image_first() {
+    let exp = Experiment::parse(EXP).unwrap();
+    let img = image();
+    let run = || {
+        let mut robot = SimPushbot::new(&exp.plant, exp.plant_seed).unwrap();
+        Runner::new(&exp, &img)
+            .run(&mut LawChip::new(), &mut robot)
+            .unwrap()
+            .trace
+    };
+    assert_eq!(run(), run());
+    let mut bad = img.clone();
+    bad.commands.clear();
+    let mut robot = SimPushbot::new(&exp.plant, 1).unwrap();
+    let err = Runner::new(&exp, &bad)
+        .run(&mut LawChip::new(), &mut robot)
+        .unwrap_err();
+    assert!(err.to_string().contains("unknown command `goal`"), "{err}");
+    assert_eq!(robot.plant().now_us(), 0, "nothing ran");
+}
