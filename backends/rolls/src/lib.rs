@@ -9,6 +9,9 @@
 
 pub mod aer;
 pub mod bias;
+pub mod binary;
 pub mod circuit;
 pub mod image;
+pub mod program;
 pub mod spec;
+pub mod text;

@@ -1,0 +1,321 @@
+//! The binary `.rolls` file: a fixed little-endian header written by hand, a section table,
+//! postcard payloads and a CRC-32 over the whole file.
+//!
+//! ```text
+//! offset  size        field
+//! 0       8           magic "ROLLSIMG"
+//! 8       2           format version (u16, = image::FORMAT_VERSION)
+//! 10      2           section count (u16, = 6)
+//! 12      4           total file length in bytes, trailer included (u32)
+//! 16      16 × count  section table: id u16, flags u16 (0), offset u32, length u32, crc32 u32
+//! ...                 section payloads (postcard), contiguous, in table order
+//! len-4   4           crc32 (ISO-HDLC, crc32fast) of bytes 0 .. len-4
+//! ```
+//!
+//! Sections, in this order: 1 `meta`, 2 `biases`, 3 `neurons`, 4 `stp`, 5 `ltp`, 6 `io`
+//! (sensors, commands, routes, taps). The decoder accepts exactly what the encoder writes: a file
+//! is decoded, validated, re-encoded and compared, so bytes → image → bytes is the identity and
+//! any other input (truncated, wrong magic, unknown version, a flipped bit, a section of the wrong
+//! length, a non-canonical payload) is rejected with one error naming the byte offset. It never
+//! panics.
+
+use serde::{Deserialize, Serialize, de::DeserializeOwned};
+
+use crate::image::{ChipImage, CommandSpec, FORMAT_VERSION, ImageError, Route, SensorSpec, Tap};
+
+/// The 8 magic bytes at offset 0.
+pub const MAGIC: [u8; 8] = *b"ROLLSIMG";
+/// Bytes of the fixed header before the section table.
+pub const HEADER_LEN: usize = 16;
+/// Bytes of one section-table entry.
+pub const ENTRY_LEN: usize = 16;
+/// Bytes of the trailing checksum.
+pub const TRAILER_LEN: usize = 4;
+/// Section names by id - 1.
+pub const SECTIONS: [&str; 6] = ["meta", "biases", "neurons", "stp", "ltp", "io"];
+
+/// The host-side interface part of an image, stored as one section.
+#[derive(Serialize, Deserialize)]
+struct Io {
+    sensors: Vec<SensorSpec>,
+    commands: Vec<CommandSpec>,
+    routes: Vec<Route>,
+    taps: Vec<Tap>,
+}
+
+/// Why bytes are not a valid `.rolls` file: one message at one byte offset.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("byte {offset}: {message}")]
+pub struct BinaryError {
+    /// Byte offset of the problem in the file.
+    pub offset: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+fn fail<T>(offset: usize, message: impl Into<String>) -> Result<T, BinaryError> {
+    Err(BinaryError {
+        offset,
+        message: message.into(),
+    })
+}
+
+fn payloads(img: &ChipImage) -> Result<Vec<Vec<u8>>, postcard::Error> {
+    let io = Io {
+        sensors: img.sensors.clone(),
+        commands: img.commands.clone(),
+        routes: img.routes.clone(),
+        taps: img.taps.clone(),
+    };
+    Ok(vec![
+        postcard::to_stdvec(&img.meta)?,
+        postcard::to_stdvec(&img.biases)?,
+        postcard::to_stdvec(&img.neurons)?,
+        postcard::to_stdvec(&img.stp)?,
+        postcard::to_stdvec(&img.ltp)?,
+        postcard::to_stdvec(&io)?,
+    ])
+}
+
+/// The `.rolls` bytes of a valid image (the image is validated first).
+pub fn encode(img: &ChipImage) -> Result<Vec<u8>, ImageError> {
+    img.validate()?;
+    let parts = payloads(img).map_err(|e| ImageError {
+        path: "image".into(),
+        message: format!("postcard: {e}"),
+    })?;
+    let table_end = HEADER_LEN + ENTRY_LEN * parts.len();
+    let total = table_end + parts.iter().map(Vec::len).sum::<usize>() + TRAILER_LEN;
+    let total32 = u32::try_from(total).map_err(|_| ImageError {
+        path: "image".into(),
+        message: format!("{total} bytes do not fit a u32 length"),
+    })?;
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(&MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    // Six sections, a constant that fits u16.
+    out.extend_from_slice(&(parts.len() as u16).to_le_bytes());
+    out.extend_from_slice(&total32.to_le_bytes());
+    let mut offset = table_end;
+    for (i, p) in parts.iter().enumerate() {
+        // `offset` and the lengths are below `total`, which fits u32 (checked above).
+        out.extend_from_slice(&(i as u16 + 1).to_le_bytes());
+        out.extend_from_slice(&0u16.to_le_bytes());
+        out.extend_from_slice(&(offset as u32).to_le_bytes());
+        out.extend_from_slice(&(p.len() as u32).to_le_bytes());
+        out.extend_from_slice(&crc32fast::hash(p).to_le_bytes());
+        offset += p.len();
+    }
+    for p in &parts {
+        out.extend_from_slice(p);
+    }
+    let crc = crc32fast::hash(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    Ok(out)
+}
+
+fn u16_at(b: &[u8], at: usize) -> Option<u16> {
+    let s = b.get(at..at + 2)?;
+    Some(u16::from_le_bytes([s[0], s[1]]))
+}
+
+fn u32_at(b: &[u8], at: usize) -> Option<u32> {
+    let s = b.get(at..at + 4)?;
+    Some(u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
+}
+
+/// Read a little-endian field that the header checks have proven to be in bounds.
+fn field32(b: &[u8], at: usize) -> Result<u32, BinaryError> {
+    u32_at(b, at).map_or_else(|| fail(b.len(), "file truncated"), Ok)
+}
+
+fn field16(b: &[u8], at: usize) -> Result<u16, BinaryError> {
+    u16_at(b, at).map_or_else(|| fail(b.len(), "file truncated"), Ok)
+}
+
+/// Check header, table and checksums; return each section's `(offset, bytes)`.
+fn sections(b: &[u8]) -> Result<Vec<(usize, &[u8])>, BinaryError> {
+    let n = SECTIONS.len();
+    let table_end = HEADER_LEN + ENTRY_LEN * n;
+    if b.len() < HEADER_LEN {
+        return fail(
+            b.len(),
+            format!(
+                "file truncated: {} bytes, the header alone has {HEADER_LEN}",
+                b.len()
+            ),
+        );
+    }
+    if let Some(i) = (0..MAGIC.len()).find(|&i| b[i] != MAGIC[i]) {
+        return fail(i, "wrong magic: not a ROLLS image (expected \"ROLLSIMG\")");
+    }
+    let version = field16(b, 8)?;
+    if version != FORMAT_VERSION {
+        return fail(
+            8,
+            format!("unknown format version {version} (this build reads version {FORMAT_VERSION})"),
+        );
+    }
+    let declared = field32(b, 12)? as usize;
+    if b.len() < declared {
+        return fail(
+            b.len(),
+            format!(
+                "file truncated: {} bytes, the header says {declared}",
+                b.len()
+            ),
+        );
+    }
+    if b.len() > declared {
+        return fail(
+            declared,
+            format!(
+                "{} unexpected bytes after the end of the image",
+                b.len() - declared
+            ),
+        );
+    }
+    if usize::from(field16(b, 10)?) != n {
+        return fail(
+            10,
+            format!("section count {} (expected {n})", field16(b, 10)?),
+        );
+    }
+    if b.len() < table_end + TRAILER_LEN {
+        return fail(b.len(), "file truncated inside the section table");
+    }
+    let data_end = b.len() - TRAILER_LEN;
+    let mut expected_offset = table_end;
+    let mut out = Vec::with_capacity(n);
+    for (i, name) in SECTIONS.iter().enumerate() {
+        let t = HEADER_LEN + ENTRY_LEN * i;
+        let id = field16(b, t)?;
+        if usize::from(id) != i + 1 {
+            return fail(
+                t,
+                format!("section {i} has id {id}, expected {} ({name})", i + 1),
+            );
+        }
+        if field16(b, t + 2)? != 0 {
+            return fail(t + 2, format!("section `{name}`: reserved flags are not 0"));
+        }
+        let offset = field32(b, t + 4)? as usize;
+        if offset != expected_offset {
+            return fail(
+                t + 4,
+                format!("section `{name}` starts at {offset}, expected {expected_offset}"),
+            );
+        }
+        let len = field32(b, t + 8)? as usize;
+        let end = offset.checked_add(len).filter(|&e| e <= data_end);
+        let Some(end) = end else {
+            return fail(
+                t + 8,
+                format!(
+                    "section `{name}` has wrong length {len}: it runs past the data end {data_end}"
+                ),
+            );
+        };
+        let payload = &b[offset..end];
+        if crc32fast::hash(payload) != field32(b, t + 12)? {
+            return fail(
+                offset,
+                format!(
+                    "section `{name}` (bytes {offset}..{end}): checksum mismatch, the file is corrupt"
+                ),
+            );
+        }
+        out.push((offset, payload));
+        expected_offset = end;
+    }
+    if expected_offset != data_end {
+        return fail(
+            expected_offset,
+            format!(
+                "{} bytes between the last section and the checksum",
+                data_end - expected_offset
+            ),
+        );
+    }
+    if crc32fast::hash(&b[..data_end]) != field32(b, data_end)? {
+        return fail(data_end, "file checksum mismatch, the file is corrupt");
+    }
+    Ok(out)
+}
+
+fn section<T: DeserializeOwned>(
+    name: &str,
+    (offset, bytes): (usize, &[u8]),
+) -> Result<T, BinaryError> {
+    match postcard::take_from_bytes::<T>(bytes) {
+        Ok((v, [])) => Ok(v),
+        Ok((_, rest)) => fail(
+            offset + bytes.len() - rest.len(),
+            format!(
+                "section `{name}`: {} unexpected bytes at its end",
+                rest.len()
+            ),
+        ),
+        Err(e) => fail(offset, format!("section `{name}`: malformed payload ({e})")),
+    }
+}
+
+/// The section an image invariant belongs to, for locating validation errors.
+fn section_of(path: &str) -> usize {
+    let first = path.split(['.', '[']).next().unwrap_or("");
+    match first {
+        "meta" => 0,
+        "biases" => 1,
+        "neurons" => 2,
+        "stp" => 3,
+        "ltp" => 4,
+        _ => 5,
+    }
+}
+
+/// Read a `.rolls` file; see the module header for what is rejected.
+pub fn decode(b: &[u8]) -> Result<ChipImage, BinaryError> {
+    let s = sections(b)?;
+    let meta = section(SECTIONS[0], s[0])?;
+    let biases = section(SECTIONS[1], s[1])?;
+    let neurons = section(SECTIONS[2], s[2])?;
+    let stp = section(SECTIONS[3], s[3])?;
+    let ltp = section(SECTIONS[4], s[4])?;
+    let io: Io = section(SECTIONS[5], s[5])?;
+    let img = ChipImage {
+        meta,
+        biases,
+        neurons,
+        stp,
+        ltp,
+        sensors: io.sensors,
+        commands: io.commands,
+        routes: io.routes,
+        taps: io.taps,
+    };
+    if let Err(e) = img.validate() {
+        let k = section_of(&e.path);
+        return fail(
+            s[k].0,
+            format!("section `{}`: invalid image: {e}", SECTIONS[k]),
+        );
+    }
+    // Only the canonical encoding of an image is accepted, so bytes -> image -> bytes is exact.
+    let again = encode(&img).map_err(|e| BinaryError {
+        offset: 0,
+        message: format!("image does not re-encode: {e}"),
+    })?;
+    let longest = again.len().max(b.len());
+    if let Some(i) = (0..longest).find(|&i| again.get(i) != b.get(i)) {
+        return fail(
+            i,
+            "non-canonical encoding (the same image encodes differently)",
+        );
+    }
+    Ok(img)
+}
+
+/// Hex blake3 digest of `.rolls` bytes (what `snn inspect` and the reference test print).
+pub fn digest(bytes: &[u8]) -> String {
+    blake3::hash(bytes).to_hex().to_string()
+}

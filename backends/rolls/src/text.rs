@@ -1,0 +1,824 @@
+//! The readable text form of a [`ChipImage`]: used in snapshots, reviews and `snn inspect`, and
+//! read back by [`from_text`] (text → image → text is the identity for text this module wrote).
+//!
+//! One line per item, sections in a fixed order, items in a stable order (populations and
+//! routes in image order, biases by id, neurons by physical index, synapses by (post, pre)).
+//! Strings are double-quoted with `\"`, `\\`, `\n`, `\t` escapes; numbers are printed in Rust's
+//! shortest round-trip form, so parsing gives the same bits back. `#` starts a comment; the
+//! writer adds comments (logical names, levels) that the parser ignores. Parse errors and
+//! invalid images are reported as `line:col: message`.
+//!
+//! ```text
+//! rolls-image 1
+//! [meta]          compiler, source (blake3 hex), profile, seed, placement
+//! [populations]   pop "NAME" 1d N | 2d R C [aux] phys P0 P1 ...
+//! [biases]        bias ID NAME coarse C fine F high|low normal|cascode n|p on|off current I default|param
+//! [neurons]       neuron N used|unused tau1|tau2           (neurons that are used or on τ1)
+//! [non-plastic]   syn pre J post I connect exc w0 w1 broadcast   (the latches that are set)
+//! [plastic]       syn pre J post I connect broadcast high
+//! [sensors]       sensor "NAME" channel "CH" lo X hi Y bins B
+//! [commands]      command "NAME" select N | switch
+//! [routes]        route tonic | sensor "S" BIN | command "C" [VALUE]  neuron N row R rate HZ
+//! [taps]          tap "MOTOR" window S gain G [clamp LO HI] neurons N0 N1 ...
+//! ```
+
+use std::fmt::Write as _;
+use std::str::FromStr;
+
+use crate::aer::StpLatch;
+use crate::bias::{self, BIAS_COUNT};
+use crate::image::{
+    self, BiasCode, BiasOrigin, BiasSetting, ChipImage, CommandKind, CommandSpec, FORMAT_VERSION,
+    LTP_BROADCAST, LTP_CONNECT, LTP_HIGH, PopShape, PopulationMap, Route, RouteSource, SensorSpec,
+    Strategy, Tap,
+};
+use crate::spec::{NEURONS, TauSelect};
+
+/// Section headers in their required order.
+pub const SECTIONS: [&str; 10] = [
+    "meta",
+    "populations",
+    "biases",
+    "neurons",
+    "non-plastic",
+    "plastic",
+    "sensors",
+    "commands",
+    "routes",
+    "taps",
+];
+
+/// A located text error: 1-based line and column (in characters).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{line}:{col}: {message}")]
+pub struct TextError {
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column.
+    pub col: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+fn quote(s: &str) -> String {
+    let mut o = String::with_capacity(s.len() + 2);
+    o.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => o.push_str("\\\""),
+            '\\' => o.push_str("\\\\"),
+            '\n' => o.push_str("\\n"),
+            '\t' => o.push_str("\\t"),
+            c => o.push(c),
+        }
+    }
+    o.push('"');
+    o
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().fold(String::new(), |mut s, b| {
+        let _ = write!(s, "{b:02x}");
+        s
+    })
+}
+
+/// The text form of an image.
+pub fn to_text(img: &ChipImage) -> String {
+    let mut o = String::new();
+    // `write!` into a String cannot fail; the results are ignored for that reason.
+    let _ = writeln!(o, "rolls-image {FORMAT_VERSION}");
+    let m = &img.meta;
+    let _ = writeln!(o, "[meta]");
+    let _ = writeln!(o, "compiler {}", quote(&m.compiler_version));
+    let _ = writeln!(o, "source {}", hex(&m.source_hash));
+    let _ = writeln!(o, "profile {}", quote(&m.profile_chip_id));
+    let _ = writeln!(o, "seed {}", m.seed);
+    let _ = writeln!(o, "placement {}", m.placement.name());
+    let _ = writeln!(o, "[populations]");
+    for p in &m.populations {
+        let shape = match p.shape {
+            PopShape::D1(n) => format!("1d {n}"),
+            PopShape::D2(r, c) => format!("2d {r} {c}"),
+        };
+        let aux = if p.auxiliary { " aux" } else { "" };
+        let phys: Vec<String> = p.phys.iter().map(u8::to_string).collect();
+        let _ = writeln!(
+            o,
+            "pop {} {shape}{aux} phys {}",
+            quote(&p.name),
+            phys.join(" ")
+        );
+    }
+    let _ = writeln!(o, "[biases]");
+    for b in &img.biases {
+        let c = b.code;
+        let _ = writeln!(
+            o,
+            "bias {} {} coarse {} fine {} {} {} {} {} current {:e} {}",
+            b.id,
+            crate::spec::bias_name(b.id),
+            c.coarse,
+            c.fine,
+            if c.high { "high" } else { "low" },
+            if c.cascode { "cascode" } else { "normal" },
+            if c.ntype { "n" } else { "p" },
+            if c.enable { "on" } else { "off" },
+            b.current,
+            match b.origin {
+                BiasOrigin::Default => "default",
+                BiasOrigin::Param => "param",
+            }
+        );
+    }
+    let rev = img.reverse_map();
+    let name = |n: u8| {
+        img.logical_name(&rev, n)
+            .unwrap_or_else(|| format!("phys{n}"))
+    };
+    let _ = writeln!(o, "[neurons]");
+    for (n, s) in (0u8..=255).zip(&img.neurons) {
+        if s.used || s.tau == TauSelect::Tau1 {
+            let used = if s.used { "used" } else { "unused" };
+            let tau = if s.tau == TauSelect::Tau1 {
+                "tau1"
+            } else {
+                "tau2"
+            };
+            let _ = writeln!(o, "neuron {n} {used} {tau}  # {}", name(n));
+        }
+    }
+    let _ = writeln!(o, "[non-plastic]");
+    for (post, pre, bits) in img.stp.iter_set() {
+        let latches: Vec<&str> = StpLatch::ALL
+            .iter()
+            .filter(|l| bits & (1 << l.index()) != 0)
+            .map(|l| l.name())
+            .collect();
+        let level = image::stp_level(bits).level();
+        let _ = writeln!(
+            o,
+            "syn pre {pre} post {post} {}  # {} -> {} {level:+}",
+            latches.join(" "),
+            name(pre),
+            name(post)
+        );
+    }
+    let _ = writeln!(o, "[plastic]");
+    for (post, pre, bits) in img.ltp.iter_set() {
+        let mut latches = Vec::new();
+        for (bit, word) in [
+            (LTP_CONNECT, "connect"),
+            (LTP_BROADCAST, "broadcast"),
+            (LTP_HIGH, "high"),
+        ] {
+            if bits & bit != 0 {
+                latches.push(word);
+            }
+        }
+        let _ = writeln!(
+            o,
+            "syn pre {pre} post {post} {}  # {} -> {}",
+            latches.join(" "),
+            name(pre),
+            name(post)
+        );
+    }
+    let _ = writeln!(o, "[sensors]");
+    for s in &img.sensors {
+        let _ = writeln!(
+            o,
+            "sensor {} channel {} lo {} hi {} bins {}",
+            quote(&s.name),
+            quote(&s.channel),
+            s.lo,
+            s.hi,
+            s.bins
+        );
+    }
+    let _ = writeln!(o, "[commands]");
+    for c in &img.commands {
+        let kind = match c.kind {
+            CommandKind::Select(n) => format!("select {n}"),
+            CommandKind::Switch => "switch".into(),
+        };
+        let _ = writeln!(o, "command {} {kind}", quote(&c.name));
+    }
+    let _ = writeln!(o, "[routes]");
+    for r in &img.routes {
+        let src = match &r.source {
+            RouteSource::Tonic => "tonic".to_string(),
+            RouteSource::Sensor { sensor, bin } => format!("sensor {} {bin}", quote(sensor)),
+            RouteSource::Command {
+                command,
+                value: Some(v),
+            } => format!("command {} {v}", quote(command)),
+            RouteSource::Command {
+                command,
+                value: None,
+            } => format!("command {}", quote(command)),
+        };
+        let _ = writeln!(
+            o,
+            "route {src} neuron {} row {} rate {}  # {}",
+            r.neuron,
+            r.row,
+            r.rate_hz,
+            name(r.neuron)
+        );
+    }
+    let _ = writeln!(o, "[taps]");
+    for t in &img.taps {
+        let clamp = t
+            .clamp
+            .map_or(String::new(), |(lo, hi)| format!(" clamp {lo} {hi}"));
+        let ns: Vec<String> = t.neurons.iter().map(u8::to_string).collect();
+        let _ = writeln!(
+            o,
+            "tap {} window {} gain {}{clamp} neurons {}",
+            quote(&t.motor),
+            t.window_s,
+            t.gain,
+            ns.join(" ")
+        );
+    }
+    o
+}
+
+/// One token of a line: its text (unescaped for strings), whether it was quoted, its column.
+struct Tok {
+    text: String,
+    quoted: bool,
+    col: usize,
+}
+
+fn tokenize(line: &str, line_no: usize) -> Result<Vec<Tok>, TextError> {
+    let mut toks = Vec::new();
+    let mut chars = line.chars().enumerate().peekable();
+    while let Some(&(i, c)) = chars.peek() {
+        let col = i + 1;
+        if c.is_whitespace() {
+            chars.next();
+        } else if c == '#' {
+            break;
+        } else if c == '"' {
+            chars.next();
+            let mut s = String::new();
+            loop {
+                let Some((_, c)) = chars.next() else {
+                    return Err(TextError {
+                        line: line_no,
+                        col,
+                        message: "unterminated string".into(),
+                    });
+                };
+                match c {
+                    '"' => break,
+                    '\\' => match chars.next() {
+                        Some((_, '"')) => s.push('"'),
+                        Some((_, '\\')) => s.push('\\'),
+                        Some((_, 'n')) => s.push('\n'),
+                        Some((_, 't')) => s.push('\t'),
+                        Some((j, other)) => {
+                            return Err(TextError {
+                                line: line_no,
+                                col: j + 1,
+                                message: format!("unknown escape `\\{other}`"),
+                            });
+                        }
+                        None => {
+                            return Err(TextError {
+                                line: line_no,
+                                col,
+                                message: "unterminated string".into(),
+                            });
+                        }
+                    },
+                    c => s.push(c),
+                }
+            }
+            toks.push(Tok {
+                text: s,
+                quoted: true,
+                col,
+            });
+        } else {
+            let mut s = String::new();
+            while let Some(&(_, c)) = chars.peek() {
+                if c.is_whitespace() || c == '#' || c == '"' {
+                    break;
+                }
+                s.push(c);
+                chars.next();
+            }
+            toks.push(Tok {
+                text: s,
+                quoted: false,
+                col,
+            });
+        }
+    }
+    Ok(toks)
+}
+
+/// A cursor over the tokens of one line.
+struct Line {
+    toks: Vec<Tok>,
+    pos: usize,
+    no: usize,
+    end_col: usize,
+}
+
+impl Line {
+    fn err<T>(&self, col: usize, message: impl Into<String>) -> Result<T, TextError> {
+        Err(TextError {
+            line: self.no,
+            col,
+            message: message.into(),
+        })
+    }
+
+    fn col(&self) -> usize {
+        self.toks.get(self.pos).map_or(self.end_col, |t| t.col)
+    }
+
+    fn next(&mut self, what: &str) -> Result<&Tok, TextError> {
+        match self.toks.get(self.pos) {
+            Some(t) => {
+                self.pos += 1;
+                Ok(t)
+            }
+            None => self.err(self.end_col, format!("expected {what}, found end of line")),
+        }
+    }
+
+    fn peek_word(&self) -> Option<&str> {
+        self.toks
+            .get(self.pos)
+            .filter(|t| !t.quoted)
+            .map(|t| t.text.as_str())
+    }
+
+    fn word(&mut self, what: &str) -> Result<(String, usize), TextError> {
+        let (no, t) = (self.no, self.next(what)?);
+        if t.quoted {
+            return Err(TextError {
+                line: no,
+                col: t.col,
+                message: format!("expected {what}, found a string"),
+            });
+        }
+        Ok((t.text.clone(), t.col))
+    }
+
+    fn keyword(&mut self, k: &str) -> Result<(), TextError> {
+        let (w, col) = self.word(&format!("`{k}`"))?;
+        if w == k {
+            Ok(())
+        } else {
+            self.err(col, format!("expected `{k}`, found `{w}`"))
+        }
+    }
+
+    fn choice(&mut self, a: &str, b: &str) -> Result<bool, TextError> {
+        let (w, col) = self.word(&format!("`{a}` or `{b}`"))?;
+        match w.as_str() {
+            _ if w == a => Ok(true),
+            _ if w == b => Ok(false),
+            _ => self.err(col, format!("expected `{a}` or `{b}`, found `{w}`")),
+        }
+    }
+
+    fn string(&mut self, what: &str) -> Result<String, TextError> {
+        let (no, t) = (self.no, self.next(what)?);
+        if !t.quoted {
+            return Err(TextError {
+                line: no,
+                col: t.col,
+                message: format!("expected {what} as a quoted string, found `{}`", t.text),
+            });
+        }
+        Ok(t.text.clone())
+    }
+
+    fn num<T: FromStr>(&mut self, what: &str) -> Result<T, TextError> {
+        let (w, col) = self.word(what)?;
+        match w.parse() {
+            Ok(v) => Ok(v),
+            Err(_) => self.err(col, format!("expected {what}, found `{w}`")),
+        }
+    }
+
+    fn end(&self) -> Result<(), TextError> {
+        match self.toks.get(self.pos) {
+            None => Ok(()),
+            Some(t) => self.err(t.col, format!("unexpected `{}` at end of line", t.text)),
+        }
+    }
+}
+
+/// Where each parsed item came from, to locate validation errors.
+#[derive(Default)]
+struct Lines {
+    pops: Vec<usize>,
+    biases: Vec<(u8, usize)>,
+    neurons: Vec<(u8, usize)>,
+    sensors: Vec<usize>,
+    commands: Vec<usize>,
+    routes: Vec<usize>,
+    taps: Vec<usize>,
+    meta: usize,
+}
+
+impl Lines {
+    fn locate(&self, path: &str) -> usize {
+        let index = |p: &str| -> Option<usize> {
+            let rest = path.strip_prefix(p)?.strip_prefix('[')?;
+            rest.split(']').next()?.parse().ok()
+        };
+        let pick = |v: &[usize], p: &str| index(p).and_then(|i| v.get(i).copied());
+        let keyed = |v: &[(u8, usize)], p: &str| {
+            index(p).and_then(|i| v.iter().find(|(k, _)| usize::from(*k) == i).map(|x| x.1))
+        };
+        pick(&self.pops, "meta.populations")
+            .or_else(|| keyed(&self.biases, "biases"))
+            .or_else(|| keyed(&self.neurons, "neurons"))
+            .or_else(|| pick(&self.sensors, "sensors"))
+            .or_else(|| pick(&self.commands, "commands"))
+            .or_else(|| pick(&self.routes, "routes"))
+            .or_else(|| pick(&self.taps, "taps"))
+            .unwrap_or(self.meta)
+    }
+}
+
+/// Parse the text form; the result is validated (errors point at the offending line).
+pub fn from_text(src: &str) -> Result<ChipImage, TextError> {
+    let mut img = ChipImage::new();
+    let mut lines = Lines::default();
+    let mut section: Option<usize> = None;
+    let mut seen_header = false;
+    let mut seen_bias = [false; BIAS_COUNT];
+    let mut seen_neuron = [false; NEURONS];
+    for (i, raw) in src.lines().enumerate() {
+        let no = i + 1;
+        let toks = tokenize(raw, no)?;
+        if toks.is_empty() {
+            continue;
+        }
+        let mut l = Line {
+            toks,
+            pos: 0,
+            no,
+            end_col: raw.chars().count() + 1,
+        };
+        if !seen_header {
+            l.keyword("rolls-image")?;
+            let col = l.col();
+            let v: u16 = l.num("a format version")?;
+            if v != FORMAT_VERSION {
+                return l.err(
+                    col,
+                    format!("unknown format version {v} (this build reads {FORMAT_VERSION})"),
+                );
+            }
+            l.end()?;
+            seen_header = true;
+            lines.meta = no;
+            continue;
+        }
+        if let Some(name) = l
+            .peek_word()
+            .and_then(|w| w.strip_prefix('[')?.strip_suffix(']'))
+        {
+            let col = l.col();
+            let Some(k) = SECTIONS.iter().position(|s| *s == name) else {
+                return l.err(col, format!("unknown section `[{name}]`"));
+            };
+            if section.is_some_and(|s| k <= s) {
+                return l.err(
+                    col,
+                    format!(
+                        "section `[{name}]` is out of order or repeated (order: {})",
+                        SECTIONS.join(", ")
+                    ),
+                );
+            }
+            l.pos += 1;
+            l.end()?;
+            section = Some(k);
+            continue;
+        }
+        let Some(k) = section else {
+            return l.err(1, "expected a section header such as `[meta]`");
+        };
+        match SECTIONS[k] {
+            "meta" => meta_line(&mut l, &mut img)?,
+            "populations" => {
+                img.meta.populations.push(pop_line(&mut l)?);
+                lines.pops.push(no);
+            }
+            "biases" => {
+                let b = bias_line(&mut l)?;
+                if std::mem::replace(&mut seen_bias[usize::from(b.id)], true) {
+                    return l.err(1, format!("bias {} is listed twice", b.id));
+                }
+                img.biases[usize::from(b.id)] = b;
+                lines.biases.push((b.id, no));
+            }
+            "neurons" => {
+                let n: u8 = neuron_line(&mut l, &mut img)?;
+                if std::mem::replace(&mut seen_neuron[usize::from(n)], true) {
+                    return l.err(1, format!("neuron {n} is listed twice"));
+                }
+                lines.neurons.push((n, no));
+            }
+            "non-plastic" => syn_line(&mut l, &mut img, false)?,
+            "plastic" => syn_line(&mut l, &mut img, true)?,
+            "sensors" => {
+                img.sensors.push(sensor_line(&mut l)?);
+                lines.sensors.push(no);
+            }
+            "commands" => {
+                img.commands.push(command_line(&mut l)?);
+                lines.commands.push(no);
+            }
+            "routes" => {
+                img.routes.push(route_line(&mut l)?);
+                lines.routes.push(no);
+            }
+            _ => {
+                img.taps.push(tap_line(&mut l)?);
+                lines.taps.push(no);
+            }
+        }
+        l.end()?;
+    }
+    if !seen_header {
+        return Err(TextError {
+            line: 1,
+            col: 1,
+            message: "empty input: expected `rolls-image 1`".into(),
+        });
+    }
+    img.validate().map_err(|e| TextError {
+        line: lines.locate(&e.path),
+        col: 1,
+        message: e.to_string(),
+    })?;
+    Ok(img)
+}
+
+fn meta_line(l: &mut Line, img: &mut ChipImage) -> Result<(), TextError> {
+    let (key, col) = l.word("a meta field")?;
+    let m = &mut img.meta;
+    match key.as_str() {
+        "compiler" => m.compiler_version = l.string("the compiler version")?,
+        "profile" => m.profile_chip_id = l.string("the profile chip id")?,
+        "seed" => m.seed = l.num("a seed")?,
+        "placement" => {
+            m.placement = if l.choice("mismatch", "naive")? {
+                Strategy::Mismatch
+            } else {
+                Strategy::Naive
+            }
+        }
+        "source" => {
+            let (h, col) = l.word("a blake3 hex digest")?;
+            let bytes: Option<Vec<u8>> = (h.len() == 64)
+                .then(|| {
+                    (0..32)
+                        .map(|i| {
+                            h.get(2 * i..2 * i + 2)
+                                .and_then(|x| u8::from_str_radix(x, 16).ok())
+                        })
+                        .collect()
+                })
+                .flatten();
+            match bytes.and_then(|b| <[u8; 32]>::try_from(b).ok()) {
+                Some(b) => m.source_hash = b,
+                None => return l.err(col, "expected 64 hex digits (a blake3 digest)"),
+            }
+        }
+        _ => return l.err(col, format!("unknown meta field `{key}`")),
+    }
+    Ok(())
+}
+
+fn pop_line(l: &mut Line) -> Result<PopulationMap, TextError> {
+    l.keyword("pop")?;
+    let name = l.string("the population name")?;
+    let shape = if l.choice("1d", "2d")? {
+        PopShape::D1(l.num("a size")?)
+    } else {
+        PopShape::D2(l.num("a row count")?, l.num("a column count")?)
+    };
+    let auxiliary = l.peek_word() == Some("aux");
+    if auxiliary {
+        l.pos += 1;
+    }
+    l.keyword("phys")?;
+    let mut phys = Vec::new();
+    while l.pos < l.toks.len() {
+        phys.push(l.num("a physical neuron 0..=255")?);
+    }
+    Ok(PopulationMap {
+        name,
+        shape,
+        phys,
+        auxiliary,
+    })
+}
+
+fn bias_line(l: &mut Line) -> Result<BiasSetting, TextError> {
+    l.keyword("bias")?;
+    let col = l.col();
+    let id: u8 = l.num("a bias id")?;
+    if usize::from(id) >= BIAS_COUNT {
+        return l.err(col, format!("bias id {id} does not exist (0..=66)"));
+    }
+    let (name, ncol) = l.word("the bias name")?;
+    if name != bias::BIASES[usize::from(id)].name {
+        return l.err(
+            ncol,
+            format!(
+                "bias {id} is `{}`, not `{name}`",
+                bias::BIASES[usize::from(id)].name
+            ),
+        );
+    }
+    l.keyword("coarse")?;
+    let coarse = l.num("a coarse index")?;
+    l.keyword("fine")?;
+    let fine = l.num("a fine value")?;
+    let high = l.choice("high", "low")?;
+    let cascode = !l.choice("normal", "cascode")?;
+    let ntype = l.choice("n", "p")?;
+    let enable = l.choice("on", "off")?;
+    l.keyword("current")?;
+    let current = l.num("a current in A")?;
+    let origin = if l.choice("default", "param")? {
+        BiasOrigin::Default
+    } else {
+        BiasOrigin::Param
+    };
+    Ok(BiasSetting {
+        id,
+        current,
+        code: BiasCode {
+            coarse,
+            fine,
+            high,
+            ntype,
+            cascode,
+            enable,
+        },
+        origin,
+    })
+}
+
+fn neuron_line(l: &mut Line, img: &mut ChipImage) -> Result<u8, TextError> {
+    l.keyword("neuron")?;
+    let n: u8 = l.num("a neuron 0..=255")?;
+    let used = l.choice("used", "unused")?;
+    let tau = if l.choice("tau1", "tau2")? {
+        TauSelect::Tau1
+    } else {
+        TauSelect::Tau2
+    };
+    img.neurons[usize::from(n)] = image::NeuronSetting { tau, used };
+    Ok(n)
+}
+
+fn syn_line(l: &mut Line, img: &mut ChipImage, plastic: bool) -> Result<(), TextError> {
+    l.keyword("syn")?;
+    l.keyword("pre")?;
+    let pre: u8 = l.num("a pre neuron 0..=255")?;
+    l.keyword("post")?;
+    let post: u8 = l.num("a post neuron 0..=255")?;
+    let mut bits = 0u8;
+    while l.pos < l.toks.len() {
+        let (w, col) = l.word("a latch name")?;
+        let bit = if plastic {
+            match w.as_str() {
+                "connect" => Some(LTP_CONNECT),
+                "broadcast" => Some(LTP_BROADCAST),
+                "high" => Some(LTP_HIGH),
+                _ => None,
+            }
+        } else {
+            StpLatch::ALL
+                .iter()
+                .find(|x| x.name() == w)
+                .map(|x| 1 << x.index())
+        };
+        let Some(bit) = bit else {
+            return l.err(col, format!("unknown latch `{w}`"));
+        };
+        bits |= bit;
+    }
+    let m = if plastic { &mut img.ltp } else { &mut img.stp };
+    if m.get(post, pre) != 0 {
+        return l.err(1, format!("synapse pre {pre} post {post} is listed twice"));
+    }
+    if bits == 0 {
+        return l.err(l.end_col, "a synapse line needs at least one latch");
+    }
+    m.set(post, pre, bits);
+    Ok(())
+}
+
+fn sensor_line(l: &mut Line) -> Result<SensorSpec, TextError> {
+    l.keyword("sensor")?;
+    let name = l.string("the sensor name")?;
+    l.keyword("channel")?;
+    let channel = l.string("the channel name")?;
+    l.keyword("lo")?;
+    let lo = l.num("a number")?;
+    l.keyword("hi")?;
+    let hi = l.num("a number")?;
+    l.keyword("bins")?;
+    let bins = l.num("a bin count")?;
+    Ok(SensorSpec {
+        name,
+        channel,
+        lo,
+        hi,
+        bins,
+    })
+}
+
+fn command_line(l: &mut Line) -> Result<CommandSpec, TextError> {
+    l.keyword("command")?;
+    let name = l.string("the command name")?;
+    let kind = if l.choice("select", "switch")? {
+        CommandKind::Select(l.num("a value count")?)
+    } else {
+        CommandKind::Switch
+    };
+    Ok(CommandSpec { name, kind })
+}
+
+fn route_line(l: &mut Line) -> Result<Route, TextError> {
+    l.keyword("route")?;
+    let (w, col) = l.word("`tonic`, `sensor` or `command`")?;
+    let source = match w.as_str() {
+        "tonic" => RouteSource::Tonic,
+        "sensor" => RouteSource::Sensor {
+            sensor: l.string("the sensor name")?,
+            bin: l.num("a bin index")?,
+        },
+        "command" => {
+            let command = l.string("the command name")?;
+            let value = match l.peek_word() {
+                Some("neuron") | None => None,
+                Some(_) => Some(l.num("a command value")?),
+            };
+            RouteSource::Command { command, value }
+        }
+        _ => {
+            return l.err(
+                col,
+                format!("expected `tonic`, `sensor` or `command`, found `{w}`"),
+            );
+        }
+    };
+    l.keyword("neuron")?;
+    let neuron = l.num("a neuron 0..=255")?;
+    l.keyword("row")?;
+    let row = l.num("a virtual row 512..520")?;
+    l.keyword("rate")?;
+    let rate_hz = l.num("a rate in Hz")?;
+    Ok(Route {
+        source,
+        neuron,
+        row,
+        rate_hz,
+    })
+}
+
+fn tap_line(l: &mut Line) -> Result<Tap, TextError> {
+    l.keyword("tap")?;
+    let motor = l.string("the motor name")?;
+    l.keyword("window")?;
+    let window_s = l.num("a window in s")?;
+    l.keyword("gain")?;
+    let gain = l.num("a gain")?;
+    let clamp = if l.peek_word() == Some("clamp") {
+        l.pos += 1;
+        Some((l.num("a lower clamp")?, l.num("an upper clamp")?))
+    } else {
+        None
+    };
+    l.keyword("neurons")?;
+    let mut neurons = Vec::new();
+    while l.pos < l.toks.len() {
+        neurons.push(l.num("a neuron 0..=255")?);
+    }
+    Ok(Tap {
+        motor,
+        neurons,
+        window_s,
+        gain,
+        clamp,
+    })
+}
