@@ -1,0 +1,691 @@
+//! The emulated ROLLS chip (`shared/docs/rolls-chip.md` §1-4; method and measured errors in
+//! `docs/emulator.md`).
+//!
+//! A [`Chip`] is created from a seed (its frozen mismatch) and programmed only by AER words
+//! ([`Chip::apply`], the typed [`AerWord`] of `snn-rolls`), which dispatch to a low-level API
+//! (`write_stp_latch`, `write_ltp_latch`, `write_ltp_state`, `set_tau1`, `reset_tau2`,
+//! `set_bias`). Stimuli are (address < 133120, time in µs) events queued with
+//! [`Chip::push_stimulus`]; [`Chip::run_until`] advances the chip and appends output events
+//! `(t_us, neuron)`. A closed loop alternates pushing the next few ms of stimuli and running.
+//!
+//! Time is a grid of 10 µs ticks: stimuli are delivered at the first tick at or after their
+//! time. Neurons are integrated independently between events; recurrent spikes (through the
+//! connect latches of both arrays) are exchanged at window boundaries (one tick for the
+//! reference integrator, [`ChipConfig::window_ticks`] for the fast one) and reach each post at
+//! their exact spike time in its synapses. Neurons the programming leaves idle sleep and cost
+//! nothing.
+
+pub mod mismatch;
+pub mod neuron;
+pub mod plastic;
+
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, VecDeque};
+
+use snn_rolls::aer::{AerWord, AerWordError, LtpLatch, StpLatch};
+use snn_rolls::bias::{self, BIAS_COUNT};
+use snn_rolls::circuit::{CircuitError, PhysicalParams};
+
+use mismatch::ChipMismatch;
+pub use mismatch::MismatchSpec;
+pub use neuron::{DT, FastTol};
+use neuron::{LEVELS, NeuronConsts, NeuronState};
+use plastic::{PlasticArray, SynParams};
+
+/// Number of neurons.
+pub const NEURONS: usize = 256;
+/// One past the largest stimulus address (520 rows × 256 neurons).
+pub const STIMULUS_END: u32 = 520 * 256;
+/// Ticks per µs denominator: one tick is 10 µs.
+const TICK_US: u64 = 10;
+
+/// Which integrator the chip uses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Integrator {
+    /// Forward Euler at the 10 µs tick (the numpy reference).
+    Reference,
+    /// Exact synapses, adaptive exponential-midpoint soma.
+    Fast(FastTol),
+}
+
+/// Configuration of an emulated chip instance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ChipConfig {
+    /// Mismatch strengths.
+    pub mismatch: MismatchSpec,
+    /// Integrator.
+    pub integrator: Integrator,
+    /// Fast integrator: recurrent spikes are exchanged every this many ticks, and a neuron with
+    /// recurrent inputs never steps further than this (so a recurrent spike reaches its post's
+    /// soma at most this late; its synapse gets it exactly).
+    pub window_ticks: u64,
+}
+
+impl Default for ChipConfig {
+    fn default() -> Self {
+        ChipConfig {
+            mismatch: MismatchSpec::default(),
+            integrator: Integrator::Fast(FastTol::default()),
+            window_ticks: 10,
+        }
+    }
+}
+
+impl ChipConfig {
+    /// The default configuration with the reference integrator.
+    pub fn reference() -> Self {
+        ChipConfig {
+            integrator: Integrator::Reference,
+            ..Self::default()
+        }
+    }
+}
+
+/// One input event: a spike into synapse row `addr / 256` of neuron `addr % 256`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Stimulus {
+    /// Time in µs.
+    pub t_us: u64,
+    /// Stimulus address, `row * 256 + neuron`, below 133120.
+    pub addr: u32,
+}
+
+/// One output event.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct OutEvent {
+    /// Spike time in µs (the end of the 10 µs tick in which the neuron crossed threshold).
+    pub t_us: u64,
+    /// Neuron 0..255.
+    pub neuron: u8,
+}
+
+/// Errors of the emulator API (all are caller input errors).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum EmuError {
+    /// A stimulus address outside `[0, 133120)`.
+    #[error("stimulus address {0} is outside [0, 133120)")]
+    BadAddress(u32),
+    /// A stimulus earlier than the chip's clock.
+    #[error("stimulus at {t_us} µs is before the chip's time {now_us} µs")]
+    InThePast {
+        /// Stimulus time.
+        t_us: u64,
+        /// Chip time.
+        now_us: u64,
+    },
+    /// A bias id above 66.
+    #[error("bias id {0} is not in 0..=66")]
+    BadBiasId(u8),
+    /// A bias current that cannot be read.
+    #[error(transparent)]
+    Circuit(#[from] CircuitError),
+    /// A raw word that does not decode.
+    #[error("AER word {word:#x}: {error}")]
+    Decode {
+        /// The raw word.
+        word: u32,
+        /// Why it does not decode.
+        error: AerWordError,
+    },
+}
+
+/// STP latch bits in [`Chip`]'s matrix (same indices as [`StpLatch::index`]).
+mod stp_bit {
+    pub const CONNECT: u8 = 1;
+    pub const EXC: u8 = 2;
+    pub const W0: u8 = 4;
+    pub const W1: u8 = 8;
+}
+
+/// The emulated chip.
+#[derive(Clone, Debug)]
+pub struct Chip {
+    seed: u64,
+    cfg: ChipConfig,
+    biases: [f64; BIAS_COUNT],
+    params: PhysicalParams,
+    mm: ChipMismatch,
+    consts: Vec<NeuronConsts>,
+    state: Vec<NeuronState>,
+    /// STP latches, `post * 256 + pre`, bits as [`StpLatch::index`].
+    stp: Vec<u8>,
+    /// LTP latches, `post * 256 + pre`, bit 0 connect, bit 1 broadcast.
+    ltp: Vec<u8>,
+    plastic: PlasticArray,
+    fan_stp: Vec<Vec<u8>>,
+    fan_ltp: Vec<Vec<u8>>,
+    has_fan_in: Vec<bool>,
+    fan_dirty: bool,
+    pending: Vec<VecDeque<(u64, u16)>>,
+    awake: Vec<bool>,
+    active: Vec<u8>,
+    wake: BinaryHeap<Reverse<(u64, u8)>>,
+    spikes: Vec<(u64, u8)>,
+    now: u64,
+}
+
+impl Chip {
+    /// A fresh chip instance `seed` with the default biases ([`PhysicalParams::default`]),
+    /// all latches 0, all plastic synapses low, all neurons on τ2 and at rest, time 0.
+    pub fn new(seed: u64, cfg: ChipConfig) -> Self {
+        let params = PhysicalParams::default();
+        let biases = params.to_biases();
+        let mm = ChipMismatch::draw(seed, cfg.mismatch);
+        let consts = (0..NEURONS)
+            .map(|n| NeuronConsts::new(&params, &mm, n))
+            .collect();
+        Chip {
+            seed,
+            cfg,
+            biases,
+            params,
+            mm,
+            consts,
+            state: (0..NEURONS).map(|_| NeuronState::rest(0)).collect(),
+            stp: vec![0; 65536],
+            ltp: vec![0; 65536],
+            plastic: PlasticArray::new(),
+            fan_stp: vec![Vec::new(); NEURONS],
+            fan_ltp: vec![Vec::new(); NEURONS],
+            has_fan_in: vec![false; NEURONS],
+            fan_dirty: false,
+            pending: vec![VecDeque::new(); NEURONS],
+            awake: vec![false; NEURONS],
+            active: Vec::new(),
+            wake: BinaryHeap::new(),
+            spikes: Vec::new(),
+            now: 0,
+        }
+    }
+
+    /// The chip seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ChipConfig {
+        &self.cfg
+    }
+
+    /// Current time in µs.
+    pub fn now_us(&self) -> u64 {
+        self.now * TICK_US
+    }
+
+    /// The bias currents (A, by id) as last programmed.
+    pub fn biases(&self) -> &[f64; BIAS_COUNT] {
+        &self.biases
+    }
+
+    /// The physical parameters the biases read as.
+    pub fn params(&self) -> &PhysicalParams {
+        &self.params
+    }
+
+    // ---------------------------------------------------------------- programming
+
+    /// Apply one typed AER word at the current time. Stimulus words spike now; monitor,
+    /// multiplexer and reset-line words are accepted and have no effect on the dynamics.
+    pub fn apply(&mut self, word: AerWord) -> Result<(), EmuError> {
+        match word {
+            AerWord::Stimulus { row, neuron } => self.push_stimulus(Stimulus {
+                t_us: self.now_us(),
+                addr: u32::from(row) * 256 + u32::from(neuron),
+            }),
+            AerWord::StpLatch {
+                latch,
+                value,
+                pre,
+                post,
+            } => {
+                self.write_stp_latch(latch, value, pre, post);
+                Ok(())
+            }
+            AerWord::LtpLatch {
+                latch,
+                value,
+                pre,
+                post,
+            } => {
+                self.write_ltp_latch(latch, value, pre, post);
+                Ok(())
+            }
+            AerWord::LtpState { high, pre, post } => {
+                self.write_ltp_state(high, pre, post);
+                Ok(())
+            }
+            AerWord::SetTau1 { neuron } => {
+                self.set_tau1(neuron);
+                Ok(())
+            }
+            AerWord::ResetTau2Assert => {
+                self.reset_tau2();
+                Ok(())
+            }
+            AerWord::Bias { id, .. } => match word.bias_current() {
+                Some(i) => self.set_bias(id, i),
+                // SSP/SSN: reference settings of the bias generator, not modelled.
+                None => Ok(()),
+            },
+            AerWord::MonitorSynapse { .. }
+            | AerWord::MonitorDpi { .. }
+            | AerWord::ResetAssert
+            | AerWord::ResetDeassert
+            | AerWord::ResetTau2Deassert
+            | AerWord::MonitorMembrane { .. }
+            | AerWord::Mux { .. } => Ok(()),
+        }
+    }
+
+    /// Decode and apply one raw 32-bit word (as replayed from NCSRobotLib traffic).
+    pub fn apply_raw(&mut self, word: u32) -> Result<(), EmuError> {
+        let w = AerWord::decode(word).map_err(|error| EmuError::Decode { word, error })?;
+        self.apply(w)
+    }
+
+    /// Write one latch of the non-plastic synapse (row 256 + pre of neuron post).
+    pub fn write_stp_latch(&mut self, latch: StpLatch, value: bool, pre: u8, post: u8) {
+        let idx = usize::from(post) * 256 + usize::from(pre);
+        let bit = 1u8 << latch.index();
+        if value {
+            self.stp[idx] |= bit;
+        } else {
+            self.stp[idx] &= !bit;
+        }
+        if latch == StpLatch::Connect {
+            self.fan_dirty = true;
+        }
+    }
+
+    /// Write one latch of the plastic synapse (row pre of neuron post).
+    pub fn write_ltp_latch(&mut self, latch: LtpLatch, value: bool, pre: u8, post: u8) {
+        let idx = usize::from(post) * 256 + usize::from(pre);
+        let bit = 1u8 << latch.index();
+        if value {
+            self.ltp[idx] |= bit;
+        } else {
+            self.ltp[idx] &= !bit;
+        }
+        if latch == LtpLatch::Connect {
+            self.fan_dirty = true;
+        }
+    }
+
+    /// Write the digital weight state of a plastic synapse (w = 1 or 0).
+    pub fn write_ltp_state(&mut self, high: bool, pre: u8, post: u8) {
+        let idx = usize::from(post) * 256 + usize::from(pre);
+        self.plastic.write_state(idx, high, self.now);
+    }
+
+    /// Switch `neuron` to leak bias τ1.
+    pub fn set_tau1(&mut self, neuron: u8) {
+        self.state[usize::from(neuron)].sel = 1;
+        self.wake_now(neuron);
+    }
+
+    /// Put every neuron back on leak bias τ2.
+    pub fn reset_tau2(&mut self) {
+        for s in self.state.iter_mut() {
+            s.sel = 0;
+        }
+    }
+
+    /// Program bias `id` to `current` A (the current a bias word's coarse/fine code gives).
+    pub fn set_bias(&mut self, id: u8, current: f64) -> Result<(), EmuError> {
+        let i = usize::from(id);
+        if i >= BIAS_COUNT {
+            return Err(EmuError::BadBiasId(id));
+        }
+        let mut b = self.biases;
+        b[i] = current;
+        self.set_biases(&b)
+    }
+
+    /// Program all 67 biases at once (currents in A by id).
+    pub fn set_biases(&mut self, b: &[f64; BIAS_COUNT]) -> Result<(), EmuError> {
+        let params = PhysicalParams::from_biases(b)?;
+        self.biases = *b;
+        self.params = params;
+        for n in 0..NEURONS {
+            self.consts[n] = NeuronConsts::new(&self.params, &self.mm, n);
+        }
+        // A bias change can move the rest point (I_dc): let every neuron re-check.
+        for n in 0..NEURONS {
+            self.wake_now(n as u8);
+        }
+        Ok(())
+    }
+
+    /// Freeze (false) or resume (true) learning in the plastic array.
+    pub fn set_learning(&mut self, on: bool) {
+        let (l, mm) = (&self.params.learn, &self.mm);
+        self.plastic
+            .set_learning(on, self.now, |idx| SynParams::new(l, &mm.ltp[idx]));
+    }
+
+    /// Whether learning is on.
+    pub fn learning(&self) -> bool {
+        self.plastic.learning()
+    }
+
+    // ---------------------------------------------------------------- read-out
+
+    /// Debug read-out of a plastic synapse: its analog state w ∈ [0, 1] now.
+    pub fn plastic_weight(&self, pre: u8, post: u8) -> f64 {
+        let idx = usize::from(post) * 256 + usize::from(pre);
+        self.plastic.weight(idx, self.now, &self.syn_params(idx))
+    }
+
+    /// Debug read-out of a plastic synapse's digital state (w > θ_w).
+    pub fn plastic_state(&self, pre: u8, post: u8) -> bool {
+        let idx = usize::from(post) * 256 + usize::from(pre);
+        let p = self.syn_params(idx);
+        self.plastic.weight(idx, self.now, &p) > p.theta_w
+    }
+
+    fn syn_params(&self, idx: usize) -> SynParams {
+        SynParams::new(&self.params.learn, &self.mm.ltp[idx])
+    }
+
+    /// Membrane current I_mem of `neuron` (A) at its own time.
+    pub fn membrane(&self, neuron: u8) -> f64 {
+        self.state[usize::from(neuron)].x
+    }
+
+    /// Current of DPI `k` (0 NPDPIE .. 4 VDPII) of `neuron` (A) at its own time.
+    pub fn dpi_current(&self, neuron: u8, k: usize) -> f64 {
+        self.state[usize::from(neuron)].dpi[k.min(4)].i
+    }
+
+    /// Soma integration steps taken so far by all neurons (statistics for the benchmarks).
+    pub fn soma_steps(&self) -> u64 {
+        self.state.iter().map(|s| s.steps).sum()
+    }
+
+    /// Calcium of `neuron` now (A).
+    pub fn calcium(&self, neuron: u8) -> f64 {
+        let n = usize::from(neuron);
+        self.state[n].ca_at(&self.consts[n], self.now)
+    }
+
+    // ---------------------------------------------------------------- running
+
+    /// Queue one stimulus. It must not be earlier than the chip's time.
+    pub fn push_stimulus(&mut self, s: Stimulus) -> Result<(), EmuError> {
+        if s.addr >= STIMULUS_END {
+            return Err(EmuError::BadAddress(s.addr));
+        }
+        let tick = s.t_us.div_ceil(TICK_US);
+        if tick < self.now {
+            return Err(EmuError::InThePast {
+                t_us: s.t_us,
+                now_us: self.now_us(),
+            });
+        }
+        let n = (s.addr % 256) as usize;
+        let row = (s.addr / 256) as u16;
+        let q = &mut self.pending[n];
+        let pos = q.iter().rposition(|&(t, _)| t <= tick).map_or(0, |p| p + 1);
+        q.insert(pos, (tick, row));
+        if !self.awake[n] {
+            self.wake.push(Reverse((tick, n as u8)));
+        }
+        Ok(())
+    }
+
+    /// Queue many stimuli (any order).
+    pub fn push_stimuli(&mut self, s: impl IntoIterator<Item = Stimulus>) -> Result<(), EmuError> {
+        for x in s {
+            self.push_stimulus(x)?;
+        }
+        Ok(())
+    }
+
+    fn wake_now(&mut self, n: u8) {
+        let i = usize::from(n);
+        if !self.awake[i] {
+            self.awake[i] = true;
+            self.state[i].t = self.state[i].t.max(self.now);
+            self.active.push(n);
+        }
+    }
+
+    fn rebuild_fanout(&mut self) {
+        for f in self.fan_stp.iter_mut().chain(self.fan_ltp.iter_mut()) {
+            f.clear();
+        }
+        self.has_fan_in.iter_mut().for_each(|x| *x = false);
+        for post in 0..NEURONS {
+            for pre in 0..NEURONS {
+                let idx = post * 256 + pre;
+                if self.stp[idx] & stp_bit::CONNECT != 0 {
+                    self.fan_stp[pre].push(post as u8);
+                    self.has_fan_in[post] = true;
+                }
+                if self.ltp[idx] & 1 != 0 {
+                    self.fan_ltp[pre].push(post as u8);
+                    self.has_fan_in[post] = true;
+                }
+            }
+        }
+        self.fan_dirty = false;
+    }
+
+    /// Run until `t_us` (µs), appending output spikes in time order (ties by neuron).
+    pub fn run_until(&mut self, t_us: u64, out: &mut Vec<OutEvent>) {
+        if self.fan_dirty {
+            self.rebuild_fanout();
+        }
+        let end = t_us / TICK_US;
+        let win = match self.cfg.integrator {
+            Integrator::Reference => 1,
+            Integrator::Fast(_) => self.cfg.window_ticks.max(1),
+        };
+        // The cap on a recurrent post's step (a power of two not above the window).
+        let cap_level = (63 - win.leading_zeros() as usize).min(LEVELS - 1);
+        while self.now < end {
+            let w_end = (self.now + win).min(end);
+            while let Some(&Reverse((tick, n))) = self.wake.peek() {
+                if tick >= w_end {
+                    break;
+                }
+                self.wake.pop();
+                let i = usize::from(n);
+                if !self.awake[i] {
+                    self.awake[i] = true;
+                    self.state[i].t = self.state[i].t.max(self.now);
+                    self.active.push(n);
+                }
+            }
+            self.spikes.clear();
+            let mut k = 0;
+            while k < self.active.len() {
+                let n = usize::from(self.active[k]);
+                self.advance(n, w_end, end, cap_level);
+                if self.state[n].t >= w_end && self.state[n].quiescent(&self.consts[n]) {
+                    self.awake[n] = false;
+                    if let Some(&(tick, _)) = self.pending[n].front() {
+                        self.wake.push(Reverse((tick, n as u8)));
+                    }
+                    self.active.swap_remove(k);
+                } else {
+                    k += 1;
+                }
+            }
+            self.now = w_end;
+            if !self.spikes.is_empty() {
+                self.deliver_spikes(out);
+            }
+        }
+    }
+
+    /// Advance neuron `n` to `w_end` (possibly beyond it by less than one step), delivering
+    /// its queued stimuli on the way.
+    fn advance(&mut self, n: usize, w_end: u64, end: u64, cap_level: usize) {
+        let c = &self.consts[n];
+        let st = &mut self.state[n];
+        if st.t < self.now {
+            st.t = self.now;
+        }
+        loop {
+            while let Some(&(tick, row)) = self.pending[n].front() {
+                if tick > st.t {
+                    break;
+                }
+                self.pending[n].pop_front();
+                deliver(
+                    st,
+                    c,
+                    n,
+                    row,
+                    tick,
+                    &self.stp,
+                    &self.mm,
+                    &self.params,
+                    &mut self.plastic,
+                );
+            }
+            if st.t >= w_end {
+                return;
+            }
+            let next_ev = self.pending[n].front().map_or(u64::MAX, |p| p.0);
+            if st.quiescent(c) {
+                st.t = next_ev.min(w_end);
+                continue;
+            }
+            let spike = match self.cfg.integrator {
+                Integrator::Reference => st.step_reference(c).then_some(st.t),
+                Integrator::Fast(tol) => {
+                    let cap = if self.has_fan_in[n] {
+                        st.t + (1u64 << cap_level)
+                    } else {
+                        u64::MAX
+                    };
+                    st.step_fast(c, next_ev.min(cap).min(end.max(st.t + 1)), &tol)
+                }
+            };
+            if let Some(t) = spike {
+                self.spikes.push((t, n as u8));
+            }
+        }
+    }
+
+    /// Emit this window's spikes and send them through the connect latches.
+    fn deliver_spikes(&mut self, out: &mut Vec<OutEvent>) {
+        let mut spikes = std::mem::take(&mut self.spikes);
+        spikes.sort_unstable();
+        for &(t, pre) in &spikes {
+            out.push(OutEvent {
+                t_us: t * TICK_US,
+                neuron: pre,
+            });
+            let p = usize::from(pre);
+            for j in 0..self.fan_stp[p].len() {
+                let post = self.fan_stp[p][j];
+                self.recurrent(post, 256 + u16::from(pre), t);
+            }
+            for j in 0..self.fan_ltp[p].len() {
+                let post = self.fan_ltp[p][j];
+                self.recurrent(post, u16::from(pre), t);
+            }
+        }
+        self.spikes = spikes;
+    }
+
+    fn recurrent(&mut self, post: u8, row: u16, t: u64) {
+        let n = usize::from(post);
+        if !self.awake[n] {
+            self.awake[n] = true;
+            self.active.push(post);
+        }
+        let st = &mut self.state[n];
+        if st.t < t {
+            // A sleeping or lagging post: its state is stationary up to t.
+            st.t = t;
+        }
+        deliver(
+            st,
+            &self.consts[n],
+            n,
+            row,
+            t,
+            &self.stp,
+            &self.mm,
+            &self.params,
+            &mut self.plastic,
+        );
+    }
+}
+
+/// One spike into synapse `row` of neuron `n` that started at tick `t0` (≤ the neuron's time).
+#[allow(clippy::too_many_arguments)]
+fn deliver(
+    st: &mut NeuronState,
+    c: &NeuronConsts,
+    n: usize,
+    row: u16,
+    t0: u64,
+    stp: &[u8],
+    mm: &ChipMismatch,
+    params: &PhysicalParams,
+    plastic: &mut PlasticArray,
+) {
+    match row {
+        0..=255 => {
+            let idx = n * 256 + usize::from(row);
+            let p = SynParams::new(&params.learn, &mm.ltp[idx]);
+            let ca = st.ca_at(c, t0.max(st.t_ca));
+            let (_, iw) = plastic.on_pre(idx, t0, st.x, ca, (c.theta_mem, c.theta_ca), &p);
+            st.pulse(c, 2, iw, t0);
+        }
+        256..=511 => {
+            let pre = usize::from(row - 256);
+            let idx = n * 256 + pre;
+            let bits = stp[idx];
+            let f = &mm.stp[idx];
+            let exc = bits & stp_bit::EXC != 0;
+            let l = &params.stp;
+            let (b, a0, a1) = if exc {
+                (l.exc_base, l.exc_w0, l.exc_w1)
+            } else {
+                (l.inh_base, l.inh_w0, l.inh_w1)
+            };
+            let mut iw = b * f64::from(f[0]);
+            if bits & stp_bit::W0 != 0 {
+                iw += a0 * f64::from(f[1]);
+            }
+            if bits & stp_bit::W1 != 0 {
+                iw += a1 * f64::from(f[2]);
+            }
+            st.pulse(c, if exc { 0 } else { 1 }, iw, t0);
+        }
+        _ => {
+            let r = usize::from(row - 512).min(7);
+            st.pulse(c, if r < 4 { 3 } else { 4 }, c.virt_w[r], t0);
+        }
+    }
+}
+
+/// Regular spike train addresses for one synapse: `count` spikes at `rate_hz` from `t0_us`
+/// with phase `phase` ∈ [0, 1) of a period (times rounded to µs).
+pub fn regular_train(addr: u32, rate_hz: f64, phase: f64, t0_us: u64, t1_us: u64) -> Vec<Stimulus> {
+    let period = 1e6 / rate_hz;
+    let mut v = Vec::new();
+    let mut k = 0u64;
+    loop {
+        let t = t0_us as f64 + (phase + k as f64) * period;
+        if t >= t1_us as f64 {
+            break;
+        }
+        v.push(Stimulus {
+            t_us: t.round() as u64,
+            addr,
+        });
+        k += 1;
+    }
+    v
+}
+
+/// The bias id table, re-exported for users of [`Chip::set_bias`].
+pub use bias::id as bias_id;

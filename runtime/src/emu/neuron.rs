@@ -1,0 +1,495 @@
+//! One emulated neuron: the DPI adaptive exponential I&F soma (teili `i_model_template` form,
+//! Chicca et al. 2014; `shared/docs/rolls-chip.md` §3.1), its five linear DPI integrators
+//! (§3.2), the adaptation integrator and the calcium variable of its stop-learning block.
+//!
+//! Two integrators share this state:
+//! * **reference**: forward Euler at the 10 µs tick for soma and synapses, in exactly the order of
+//!   `shared/reference/rolls_dpi_calibration.py`;
+//! * **fast**: synapses and adaptation integrated exactly (exponential decay with constant drive
+//!   between breakpoints, looked up per power-of-two step), the soma by an adaptive exponential
+//!   midpoint rule (second order) whose step doubles or halves on the difference to the
+//!   exponential Euler estimate. All times stay on the tick grid; a threshold crossing inside a
+//!   step is located analytically and the spike is put at the end of the tick that contains
+//!   it, as the reference does.
+
+use std::collections::VecDeque;
+
+use snn_rolls::circuit::{self, I_0, I_ANORM, PhysicalParams};
+
+use super::mismatch::{ChipMismatch, soma as sf};
+
+/// The tick: AER times are quantised to it, the reference integrator steps by it (10 µs).
+pub const DT: f64 = 10e-6;
+/// Number of power-of-two step sizes of the fast integrator (1 .. 2^(LEVELS-1) ticks).
+pub const LEVELS: usize = 8;
+/// Index of the adaptation integrator in the decay tables (after the 5 DPIs).
+const AHP: usize = 5;
+
+/// Per-neuron constants derived from the physical parameters and the neuron's mismatch.
+#[derive(Clone, Debug)]
+pub struct NeuronConsts {
+    /// Leak current on τ2 / τ1.
+    pub i_tau: [f64; 2],
+    /// Membrane time constant on τ2 / τ1 (s).
+    pub tau: [f64; 2],
+    /// Soma gain current.
+    pub i_th: f64,
+    /// Constant input current.
+    pub i_dc: f64,
+    /// Refractory period in ticks.
+    pub n_ref: u64,
+    /// Reset level.
+    pub i_reset: f64,
+    /// Spike threshold.
+    pub i_spkthr: f64,
+    /// Positive feedback gain.
+    pub i_again: f64,
+    /// Positive feedback threshold.
+    pub i_ath: f64,
+    /// Adaptation jump per spike.
+    pub ahp_jump: f64,
+    /// NMDA gate threshold.
+    pub i_nmda: f64,
+    /// DPI gain I_th/I_τ per class.
+    pub gain: [f64; 5],
+    /// Pulse width per class in ticks.
+    pub pulse: [u64; 5],
+    /// Time constants of the 5 DPIs and the adaptation (s).
+    pub tau_lin: [f64; 6],
+    /// exp(-2^k DT / τ) per linear integrator and level.
+    pub decay: [[f64; LEVELS]; 6],
+    /// (1 - decay) / (2^k DT / τ): mean over a step of a unit exponential excess.
+    pub meanfac: [[f64; LEVELS]; 6],
+    /// Virtual row weights (A), rows 512..520, row gain and mismatch included.
+    pub virt_w: [f64; 8],
+    /// Calcium jump per post spike (A).
+    pub ca_jump: f64,
+    /// Calcium time constant (s).
+    pub tau_ca: f64,
+    /// Calcium window θ1, θ2, θ3 (A).
+    pub theta_ca: [f64; 3],
+    /// Membrane threshold of the learning rule (A).
+    pub theta_mem: f64,
+    /// True if, with no synaptic input, the soma relaxes to the floor (the neuron may sleep).
+    pub rest_stable: bool,
+}
+
+impl NeuronConsts {
+    /// Derive the constants of neuron `n`.
+    pub fn new(p: &PhysicalParams, mm: &ChipMismatch, n: usize) -> Self {
+        let s = &p.soma;
+        let f = &mm.soma[n].f;
+        let c_mem = circuit::C_MEM * mm.soma[n].c_mem;
+        let i_tau = [s.i_tau2 * f[sf::TAU2], s.i_tau1 * f[sf::TAU1]].map(|i| i.max(I_0));
+        let tau = i_tau.map(|i| circuit::tau_for(c_mem, i));
+        let mut gain = [0.0; 5];
+        let mut pulse = [0u64; 5];
+        let mut tau_lin = [0.0; 6];
+        for k in 0..5 {
+            let (fi, ft, fc) = mm.dpi[n][k];
+            let it = (p.dpi[k].i_tau * fi).max(I_0);
+            gain[k] = p.dpi[k].i_th * ft / it;
+            tau_lin[k] = circuit::tau_for(circuit::C_SYN[k] * fc, it);
+            pulse[k] = ticks_ceil(p.dpi[k].t_pulse);
+        }
+        let it_ahp = (s.i_tau_ahp * f[sf::TAU_AHP]).max(I_0);
+        tau_lin[AHP] = circuit::tau_for(circuit::C_AHP, it_ahp);
+        let mut decay = [[0.0; LEVELS]; 6];
+        let mut meanfac = [[0.0; LEVELS]; 6];
+        for j in 0..6 {
+            for k in 0..LEVELS {
+                let z = (1u64 << k) as f64 * DT / tau_lin[j];
+                decay[j][k] = (-z).exp();
+                meanfac[j][k] = -(-z).exp_m1() / z;
+            }
+        }
+        let mut virt_w = [0.0; 8];
+        for (r, w) in virt_w.iter_mut().enumerate() {
+            let base = if r < 4 { p.virt.exc } else { p.virt.inh };
+            *w = base * circuit::VIRTUAL_ROW_GAIN[r % 4] * mm.virt[n][r];
+        }
+        let t_ref = s.t_ref / f[sf::RFR];
+        let l = &p.learn;
+        let slf = &mm.sl[n];
+        let i_th = s.i_th * f[sf::TH];
+        let i_dc = s.i_dc * f[sf::DC];
+        let mut c = NeuronConsts {
+            i_tau,
+            tau,
+            i_th,
+            i_dc,
+            n_ref: ticks_ceil(t_ref),
+            i_reset: (s.i_reset * f[sf::RESET]).max(I_0),
+            i_spkthr: circuit::I_SPKTHR * f[sf::SPKTHR],
+            i_again: circuit::I_AGAIN * f[sf::AGAIN],
+            i_ath: circuit::I_ATH * f[sf::ATH],
+            ahp_jump: s.i_th_ahp * f[sf::TH_AHP] / it_ahp * s.i_ahp_w * f[sf::AHP_W],
+            i_nmda: s.i_nmda * f[sf::NMDA],
+            gain,
+            pulse,
+            tau_lin,
+            decay,
+            meanfac,
+            virt_w,
+            ca_jump: l.ca_jump * slf[0],
+            tau_ca: l.tau_ca / slf[1],
+            theta_ca: [l.theta1 * slf[2], l.theta2 * slf[3], l.theta3 * slf[4]],
+            theta_mem: l.theta_mem * slf[5],
+            rest_stable: true,
+        };
+        let iin = (I_0 + i_dc).max(I_0);
+        c.rest_stable = [0usize, 1].iter().all(|&sel| {
+            let (a, b, _) = c.coeffs(sel, I_0, iin, 0.0);
+            a - b * I_0 <= 0.0
+        });
+        c
+    }
+
+    /// Positive-feedback current at membrane current `x` (0 / saturated far from I_ath).
+    #[inline]
+    pub fn ia(&self, x: f64) -> f64 {
+        let u = (x - self.i_ath) / I_ANORM;
+        if u < -40.0 {
+            0.0
+        } else if u > 40.0 {
+            self.i_again
+        } else {
+            self.i_again / (1.0 + (-u).exp())
+        }
+    }
+
+    /// `(A, B, τ_eff)` of `τ_eff dx/dt = A − B x` at membrane current `x`, input `iin`,
+    /// adaptation `ahp`, on leak `sel` (0 = τ2, 1 = τ1).
+    #[inline]
+    pub fn coeffs(&self, sel: usize, x: f64, iin: f64, ahp: f64) -> (f64, f64, f64) {
+        let ia = self.ia(x);
+        let it = self.i_tau[sel];
+        let g = self.i_th / it;
+        let a = g * (iin + I_0 + ia - ahp) - self.i_th;
+        let b = 1.0 + (ahp - ia) / it;
+        let te = self.tau[sel] * (1.0 + self.i_th / (x + I_0));
+        (a, b, te)
+    }
+}
+
+/// Ticks of a duration, rounded up (as the reference's countdown timers do).
+pub fn ticks_ceil(t: f64) -> u64 {
+    if t.is_finite() && t > 0.0 {
+        (t / DT - 1e-9).ceil().max(0.0) as u64
+    } else if t > 0.0 {
+        u64::MAX / 4
+    } else {
+        0
+    }
+}
+
+/// One DPI integrator: current (floored at I_0), drive of the active pulses, pulse ends.
+#[derive(Clone, Debug, Default)]
+pub struct DpiState {
+    /// Output current (A).
+    pub i: f64,
+    /// Sum of the weight currents of the active pulses (A).
+    pub drive: f64,
+    /// (end tick, weight current) of the active pulses, in end order.
+    pub pulses: VecDeque<(u64, f64)>,
+}
+
+impl DpiState {
+    fn idle(&self) -> bool {
+        self.i <= I_0 && self.pulses.is_empty()
+    }
+}
+
+/// Dynamic state of one neuron.
+#[derive(Clone, Debug)]
+pub struct NeuronState {
+    /// Local time in ticks (the state below is the state at this time).
+    pub t: u64,
+    /// Membrane current I_mem (A).
+    pub x: f64,
+    /// Adaptation current (A).
+    pub ahp: f64,
+    /// First tick after the refractory period.
+    pub free: u64,
+    /// The five DPIs.
+    pub dpi: [DpiState; 5],
+    /// Calcium (A) at tick `t_ca`.
+    pub ca: f64,
+    /// Time of `ca`.
+    pub t_ca: u64,
+    /// Leak select: 0 = τ2, 1 = τ1.
+    pub sel: usize,
+    /// Fast integrator: current step level.
+    pub level: usize,
+    /// Soma step attempts so far (accepted and rejected; statistics only).
+    pub steps: u64,
+}
+
+impl NeuronState {
+    /// A neuron at rest at tick `t`.
+    pub fn rest(t: u64) -> Self {
+        NeuronState {
+            t,
+            x: I_0,
+            ahp: 0.0,
+            free: 0,
+            dpi: std::array::from_fn(|_| DpiState {
+                i: I_0,
+                ..Default::default()
+            }),
+            ca: 0.0,
+            t_ca: t,
+            sel: 0,
+            level: 0,
+            steps: 0,
+        }
+    }
+
+    /// True if nothing changes until the next input: soma at the floor, synapses idle,
+    /// no adaptation, not refractory and the rest is stable.
+    pub fn quiescent(&self, c: &NeuronConsts) -> bool {
+        c.rest_stable
+            && self.x <= I_0
+            && self.ahp <= 0.0
+            && self.t >= self.free
+            && self.dpi.iter().all(DpiState::idle)
+    }
+
+    /// Total soma input from the DPIs, gated and floored (§3.1).
+    #[inline]
+    fn iin(&self, c: &NeuronConsts, ex: &[f64; 5]) -> f64 {
+        let gate = if self.x > c.i_nmda { 1.0 } else { 0.0 };
+        let s =
+            gate * (ex[2] - I_0) + (ex[0] - I_0) - (ex[1] - I_0) + (ex[3] - I_0) - (ex[4] - I_0);
+        (I_0 + s + c.i_dc).max(I_0)
+    }
+
+    /// Start a pulse of weight current `iw` on DPI `k` at tick `t0 <= self.t`. A pulse that
+    /// started in the past (a recurrent spike delivered after the post already stepped past it)
+    /// is added with its exact contribution to the synaptic current up to `self.t`.
+    pub fn pulse(&mut self, c: &NeuronConsts, k: usize, iw: f64, t0: u64) {
+        if iw <= 0.0 {
+            return;
+        }
+        let d = &mut self.dpi[k];
+        let end = t0 + c.pulse[k];
+        let el = self.t.saturating_sub(t0);
+        if el > 0 {
+            let e = |m: u64| (-(m as f64) * DT / c.tau_lin[k]).exp();
+            let inf = c.gain[k] * iw;
+            if el < c.pulse[k] {
+                d.i += inf * (1.0 - e(el));
+            } else {
+                d.i += inf * (1.0 - e(c.pulse[k])) * e(el - c.pulse[k]);
+                return;
+            }
+        }
+        d.drive += iw;
+        // Pulses of one class have equal widths, so ends arrive in start order; a retroactive
+        // pulse may end before queued ones, so insert in order.
+        let pos = d
+            .pulses
+            .iter()
+            .rposition(|&(e, _)| e <= end)
+            .map_or(0, |p| p + 1);
+        d.pulses.insert(pos, (end, iw));
+    }
+
+    /// The post neuron fired at tick `t`: calcium jump and adaptation jump.
+    fn on_spike(&mut self, c: &NeuronConsts, t: u64) {
+        self.ca = self.ca_at(c, t) + c.ca_jump;
+        self.t_ca = t;
+        self.ahp += c.ahp_jump;
+        self.x = c.i_reset;
+        self.free = t + c.n_ref;
+    }
+
+    /// Calcium at tick `t >= t_ca`.
+    pub fn ca_at(&self, c: &NeuronConsts, t: u64) -> f64 {
+        let dt = t.saturating_sub(self.t_ca) as f64 * DT;
+        self.ca * (-dt / c.tau_ca).exp()
+    }
+
+    /// End pulses whose end tick is `<= t`.
+    fn retire(&mut self, t: u64) {
+        for d in self.dpi.iter_mut() {
+            while let Some(&(e, iw)) = d.pulses.front() {
+                if e > t {
+                    break;
+                }
+                d.drive -= iw;
+                d.pulses.pop_front();
+            }
+            if d.pulses.is_empty() {
+                d.drive = 0.0;
+            }
+        }
+    }
+
+    /// Next pulse end after `self.t`, if any.
+    fn next_pulse_end(&self) -> u64 {
+        self.dpi
+            .iter()
+            .filter_map(|d| d.pulses.front().map(|p| p.0))
+            .min()
+            .unwrap_or(u64::MAX)
+    }
+
+    /// Reference: one forward-Euler tick from `t` to `t + 1`. Returns true on a spike (at
+    /// tick `t + 1`).
+    pub fn step_reference(&mut self, c: &NeuronConsts) -> bool {
+        self.steps += 1;
+        let t = self.t;
+        let mut ex = [0.0; 5];
+        for (k, d) in self.dpi.iter_mut().enumerate() {
+            d.i = (d.i + DT * (-d.i + c.gain[k] * d.drive) / c.tau_lin[k]).max(I_0);
+            ex[k] = d.i;
+        }
+        self.ahp -= DT * self.ahp / c.tau_lin[AHP];
+        if t < self.free {
+            self.x = c.i_reset;
+        } else {
+            let iin = self.iin(c, &ex);
+            let (a, b, te) = c.coeffs(self.sel, self.x, iin, self.ahp);
+            self.x = (self.x + DT * (a - b * self.x) / te).max(I_0);
+        }
+        self.t = t + 1;
+        self.retire(self.t);
+        if self.x > c.i_spkthr {
+            self.on_spike(c, self.t);
+            return true;
+        }
+        false
+    }
+
+    /// Fast: advance by one adaptive step, not beyond tick `limit` (> `self.t`). Returns the
+    /// spike tick if the soma crossed threshold.
+    pub fn step_fast(&mut self, c: &NeuronConsts, limit: u64, tol: &FastTol) -> Option<u64> {
+        let t = self.t;
+        let lim = limit.min(self.next_pulse_end()).max(t + 1);
+        if t < self.free {
+            // Refractory: the soma is held, only the linear integrators move.
+            let to = lim.min(self.free);
+            self.linear_to(c, to - t);
+            self.x = c.i_reset;
+            self.t = to;
+            self.retire(to);
+            return None;
+        }
+        let room = lim - t;
+        let mut k = self.level.min(LEVELS - 1);
+        while (1u64 << k) > room {
+            k -= 1;
+        }
+        loop {
+            self.steps += 1;
+            let m = 1u64 << k;
+            let h = m as f64 * DT;
+            // Mean synaptic currents over the step (exact for constant drive).
+            let mut ex = [0.0; 5];
+            for (j, d) in self.dpi.iter().enumerate() {
+                if d.idle() {
+                    ex[j] = I_0;
+                    continue;
+                }
+                let inf = c.gain[j] * d.drive;
+                ex[j] = (inf + (d.i - inf) * c.meanfac[j][k]).max(I_0);
+            }
+            let ahp = self.ahp * c.meanfac[AHP][k];
+            let iin = self.iin(c, &ex);
+            let x0 = self.x;
+            let (a1, b1, te1) = c.coeffs(self.sel, x0, iin, ahp);
+            let d1 = a1 - b1 * x0;
+            let x_ee = x0 + d1 * h / te1 * phi(b1 * h / te1);
+            let x_half = (x0 + d1 * 0.5 * h / te1 * phi(b1 * 0.5 * h / te1)).max(I_0);
+            let (a2, b2, te2) = c.coeffs(self.sel, x_half, iin, ahp);
+            let d2 = a2 - b2 * x0;
+            let x_new = x0 + d2 * h / te2 * phi(b2 * h / te2);
+            let err = (x_new - x_ee).abs();
+            let scale = tol.rtol * x_new.abs().max(x0) + tol.atol;
+            if err > scale && k > 0 {
+                k -= 1;
+                continue;
+            }
+            self.level = if err < 0.25 * scale {
+                (k + 1).min(LEVELS - 1)
+            } else {
+                k
+            };
+            self.linear_to(c, m);
+            self.t = t + m;
+            self.retire(self.t);
+            if x_new > c.i_spkthr {
+                // Where inside the step did x cross? Solve the frozen exponential of stage 2.
+                let s = crossing(x0, c.i_spkthr, a2, b2, te2, h).unwrap_or(h);
+                let spike = t + ((s / DT - 1e-9).ceil().max(1.0) as u64).min(m);
+                // The tail of the step after the spike tick is refractory anyway: the soma is
+                // held at reset from the spike tick on.
+                self.on_spike(c, spike);
+                return Some(spike);
+            }
+            self.x = x_new.max(I_0);
+            return None;
+        }
+    }
+
+    /// Exact linear integrators over `m` ticks (constant drive: no pulse ends inside).
+    fn linear_to(&mut self, c: &NeuronConsts, m: u64) {
+        let mut rem = m;
+        while rem > 0 {
+            let k = (63 - rem.leading_zeros() as usize).min(LEVELS - 1);
+            let step = 1u64 << k;
+            for (j, d) in self.dpi.iter_mut().enumerate() {
+                if d.idle() {
+                    continue;
+                }
+                let inf = c.gain[j] * d.drive;
+                d.i = (inf + (d.i - inf) * c.decay[j][k]).max(I_0);
+            }
+            self.ahp *= c.decay[AHP][k];
+            if self.ahp < 1e-18 {
+                self.ahp = 0.0;
+            }
+            rem -= step;
+        }
+    }
+}
+
+/// Tolerances of the fast integrator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FastTol {
+    /// Relative tolerance on I_mem per step.
+    pub rtol: f64,
+    /// Absolute tolerance on I_mem per step (A).
+    pub atol: f64,
+}
+
+impl Default for FastTol {
+    fn default() -> Self {
+        FastTol {
+            rtol: 2e-3,
+            atol: 0.2e-12,
+        }
+    }
+}
+
+/// `(1 − e^{−z}) / z`, 1 at z = 0.
+#[inline]
+fn phi(z: f64) -> f64 {
+    if z.abs() < 1e-8 {
+        1.0 - 0.5 * z
+    } else {
+        -(-z).exp_m1() / z
+    }
+}
+
+/// Time in (0, h] at which `x(s) = x_inf + (x0 − x_inf) e^{−B s/τ}` reaches `thr`.
+fn crossing(x0: f64, thr: f64, a: f64, b: f64, te: f64, h: f64) -> Option<f64> {
+    if b.abs() < 1e-12 {
+        let rate = a / te;
+        return (rate > 0.0).then(|| ((thr - x0) / rate).clamp(0.0, h));
+    }
+    let xinf = a / b;
+    let r = (thr - xinf) / (x0 - xinf);
+    (r > 0.0).then(|| (-te / b * r.ln()).clamp(0.0, h))
+}
