@@ -2,7 +2,11 @@
 //!
 //! Exit codes: 0 success, 1 the input was wrong (diagnostics printed), 2 usage error.
 
+use std::path::PathBuf;
+
 use clap::{Parser, Subcommand};
+
+use crate::render::{decode_source, render_diagnostics};
 
 /// snn: compile spiking controllers to ROLLS chip images and run them on an emulated chip.
 #[derive(Parser, Debug)]
@@ -18,6 +22,20 @@ pub struct Cli {
 pub enum Command {
     /// Print the version of every stage of the toolchain.
     Version,
+    /// Check `.snn` files: parse, resolve names, check sizes, weights and units.
+    Check {
+        /// The files to check.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Print a `.snn` file in canonical formatting.
+    Fmt {
+        /// The file to format.
+        file: PathBuf,
+        /// Print nothing; exit 1 if the file is not in canonical formatting.
+        #[arg(long)]
+        check: bool,
+    },
 }
 
 /// Parses the process arguments, runs the subcommand and returns the exit code.
@@ -34,6 +52,91 @@ pub fn main() -> i32 {
         Command::Version => {
             println!("snn {}", env!("CARGO_PKG_VERSION"));
             0
+        }
+        Command::Check { files } => run_check(&files),
+        Command::Fmt { file, check } => run_fmt(&file, check),
+    }
+}
+
+/// Reads a source file: `Ok(text)`, or the exit code after printing why not
+/// (2: cannot read, 1: not UTF-8).
+fn read_source(path: &std::path::Path) -> Result<String, i32> {
+    let bytes = match crate::fsio::read_bytes(path) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Err(2);
+        }
+    };
+    decode_source(bytes).map_err(|(lossy, d)| {
+        eprint!(
+            "{}",
+            render_diagnostics(&path.display().to_string(), &lossy, &[d])
+        );
+        1
+    })
+}
+
+/// `snn check FILE...`: 0 if every file is clean, 1 if any has diagnostics, 2 if unreadable.
+fn run_check(files: &[PathBuf]) -> i32 {
+    let mut worst = 0;
+    for path in files {
+        let name = path.display().to_string();
+        let src = match read_source(path) {
+            Ok(s) => s,
+            Err(code) => {
+                worst = worst.max(code);
+                continue;
+            }
+        };
+        let diags = match snn_lang::parse(&src) {
+            Ok(file) => {
+                let (res, diags) = snn_lang::analyse(&file);
+                if diags.is_empty() {
+                    println!("{name}: ok ({} neurons)", res.neuron_count());
+                }
+                diags
+            }
+            Err(diags) => diags,
+        };
+        if !diags.is_empty() {
+            eprint!("{}", render_diagnostics(&name, &src, &diags));
+            let n = diags.len();
+            eprintln!("{name}: {n} error{}", if n == 1 { "" } else { "s" });
+            worst = worst.max(1);
+        }
+    }
+    worst
+}
+
+/// `snn fmt FILE [--check]`: prints the canonical form (or checks that the file is in it).
+fn run_fmt(path: &std::path::Path, check: bool) -> i32 {
+    let src = match read_source(path) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    match snn_lang::format_source(&src) {
+        Ok(text) if check => {
+            if text == src {
+                0
+            } else {
+                eprintln!(
+                    "{}: not in canonical formatting (run `snn fmt`)",
+                    path.display()
+                );
+                1
+            }
+        }
+        Ok(text) => {
+            print!("{text}");
+            0
+        }
+        Err(diags) => {
+            eprint!(
+                "{}",
+                render_diagnostics(&path.display().to_string(), &src, &diags)
+            );
+            1
         }
     }
 }

@@ -16,10 +16,12 @@ pub mod check;
 pub mod diag;
 pub mod dump;
 pub mod eval;
+pub mod fmt;
 pub mod parser;
 pub mod report;
 
 pub use check::{analyse, check, resolve};
 pub use diag::{Diagnostic, Label, Severity, Span};
 pub use eval::{PopId, PopInfo, PopKind, Resolved};
+pub use fmt::{format_file, format_source};
 pub use parser::parse;
