@@ -16,3 +16,4 @@ pub mod robot;
 pub mod metrics;
 pub mod trace;
 pub mod experiment;
+pub mod plot;
