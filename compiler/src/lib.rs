@@ -15,5 +15,6 @@
 pub mod arena;
 mod build;
 pub mod ir;
+pub mod profile;
 pub mod target;
 pub mod validate;
