@@ -117,11 +117,11 @@ impl PopShape {
         self.len() == 0
     }
 
-    /// The logical index `i` written as the language does: `3` or `(1, 2)`.
+    /// The logical index `i` written as the compiler's messages do: `3` or `1,2`.
     pub fn index_label(self, i: u32) -> String {
         match self {
             PopShape::D1(_) => i.to_string(),
-            PopShape::D2(_, c) if c > 0 => format!("({}, {})", i / c, i % c),
+            PopShape::D2(_, c) if c > 0 => format!("{},{}", i / c, i % c),
             PopShape::D2(..) => i.to_string(),
         }
     }
@@ -165,6 +165,8 @@ pub enum BiasOrigin {
     Default,
     /// Set from the program's `params` block.
     Param,
+    /// Set by `emit` from the quantised weight levels (the non-plastic level currents).
+    Weights,
 }
 
 /// One bias: the requested physical value and its code.

@@ -11,6 +11,7 @@ pub mod aer;
 pub mod bias;
 pub mod binary;
 pub mod circuit;
+pub mod emit;
 pub mod image;
 pub mod program;
 pub mod spec;

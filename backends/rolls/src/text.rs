@@ -12,7 +12,7 @@
 //! rolls-image 1
 //! [meta]          compiler, source (blake3 hex), profile, seed, placement
 //! [populations]   pop "NAME" 1d N | 2d R C [aux] phys P0 P1 ...
-//! [biases]        bias ID NAME coarse C fine F high|low normal|cascode n|p on|off current I default|param
+//! [biases]        bias ID NAME coarse C fine F high|low normal|cascode n|p on|off current I default|param|weights
 //! [neurons]       neuron N used|unused tau1|tau2           (neurons that are used or on τ1)
 //! [non-plastic]   syn pre J post I connect exc w0 w1 broadcast   (the latches that are set)
 //! [plastic]       syn pre J post I connect broadcast high
@@ -128,6 +128,7 @@ pub fn to_text(img: &ChipImage) -> String {
             match b.origin {
                 BiasOrigin::Default => "default",
                 BiasOrigin::Param => "param",
+                BiasOrigin::Weights => "weights",
             }
         );
     }
@@ -656,10 +657,17 @@ fn bias_line(l: &mut Line) -> Result<BiasSetting, TextError> {
     let enable = l.choice("on", "off")?;
     l.keyword("current")?;
     let current = l.num("a current in A")?;
-    let origin = if l.choice("default", "param")? {
-        BiasOrigin::Default
-    } else {
-        BiasOrigin::Param
+    let (w, col) = l.word("`default`, `param` or `weights`")?;
+    let origin = match w.as_str() {
+        "default" => BiasOrigin::Default,
+        "param" => BiasOrigin::Param,
+        "weights" => BiasOrigin::Weights,
+        _ => {
+            return l.err(
+                col,
+                format!("expected `default`, `param` or `weights`, found `{w}`"),
+            );
+        }
     };
     Ok(BiasSetting {
         id,

@@ -4,7 +4,9 @@ mod common;
 
 use proptest::prelude::*;
 use snn_rolls::binary::{self, BinaryError};
-use snn_rolls::image::{ChipImage, LTP_CONNECT, LTP_HIGH, PopShape, PopulationMap, stp_bits};
+use snn_rolls::image::{
+    BiasOrigin, ChipImage, LTP_CONNECT, LTP_HIGH, PopShape, PopulationMap, stp_bits,
+};
 use snn_rolls::spec::{StpLevel, TauSelect};
 use snn_rolls::text;
 
@@ -205,6 +207,7 @@ fn arb_image() -> impl Strategy<Value = ChipImage> {
             }
             for (id, c) in currents {
                 img.biases[id].current = c;
+                img.biases[id].origin = BiasOrigin::Weights;
             }
             img
         })

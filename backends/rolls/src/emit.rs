@@ -1,0 +1,611 @@
+//! `emit`: from the compiler's outputs (a validated [`Network`] with its [`NetworkInfo`],
+//! [`Placement`] and [`Quantized`]) to a checked [`ChipImage`].
+//!
+//! Steps, in order (each collects all its errors; the first step with errors stops the pass):
+//! 1. map: every logical neuron to a physical neuron `0..256`, injective;
+//! 2. synapses: the latch bits of every cell; design rules: every level within ±4 and of the
+//!    synapse's sign, plastic synapses excitatory with an initial state, no cell written twice
+//!    with different values (identical repeats listed in `NetworkInfo::duplicates` are skipped);
+//! 3. routes: every input route onto virtual row 512..516 (excitatory) or 516..520
+//!    (inhibitory) of its physical neuron, inside the address map; sensors, commands, taps;
+//! 4. biases: the calibrated defaults, then the non-plastic level currents from quantisation
+//!    (`Quantized::exc/inh` × [`WEIGHT_UNIT_CURRENT`] or the `weight_unit` param), then the
+//!    program's `params` block ([`PARAMS`]): unknown names, wrong units, unphysical values and
+//!    params that would overwrite the quantised level currents are errors at the param's span;
+//! 5. the image is validated as a whole.
+//!
+//! Errors are [`Diagnostic`]s with codes `E0701`..`E0709` (docs/image-format.md).
+
+use snn_compiler::arena::Handle;
+use snn_compiler::ir::{
+    ArrayKind, ChipParam, CommandKind as IrCommandKind, InputSource, Network, PlaceStrategy,
+    Placement, PlasticState, Polarity, Quantized, TauSelect as IrTau,
+};
+use snn_compiler::validate::{NetworkInfo, neuron_name};
+use snn_lang::{Diagnostic, Span};
+
+use crate::bias::{BIAS_COUNT, id};
+use crate::circuit::{self, C_CA, C_MEM, C_SYN, Q_REF};
+use crate::image::{
+    BiasOrigin, BiasSetting, ChipImage, CommandKind, CommandSpec, LTP_CONNECT, LTP_HIGH, PopShape,
+    PopulationMap, Route, RouteSource, SensorSpec, Strategy, Tap, stp_bits,
+};
+use crate::spec::{self, NEURONS, StpLevel, TauSelect};
+
+/// [A] Current of one unit weight (level 1 at the default level currents 1, 2, 3, 4) in A: the
+/// circuit's nominal base branch `NPA_WEIGHT_EXC_P` = 50 nA. The `weight_unit` param sets it.
+pub const WEIGHT_UNIT_CURRENT: f64 = 50e-9;
+
+/// Provenance the compiler's outputs do not carry.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EmitMeta {
+    /// The `.snn` source text (its blake3 hash goes into the image).
+    pub source: String,
+    /// Chip id of the mismatch profile used for placement (empty if none).
+    pub profile_chip_id: String,
+}
+
+/// What a `params` entry sets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ParamKind {
+    /// A leak time constant (s) on capacitance `c`: sets the bias to `C U_T / (κ τ)`. If
+    /// `gain_bias` is given, that bias is scaled along so the DPI gain `I_th/I_τ` is kept.
+    Tau {
+        /// The leak bias.
+        bias: u8,
+        /// Capacitance, F.
+        c: f64,
+        /// The paired gain bias.
+        gain_bias: Option<u8>,
+    },
+    /// The refractory period (s): `IF_RFR1_N = Q_REF / t`.
+    Refractory,
+    /// A current (A) written to a bias directly.
+    Current(u8),
+    /// The unit weight current (A) the quantised levels are scaled by.
+    WeightUnit,
+}
+
+/// The physical params a ROLLS program may set, with their unit. Raw bias names (e.g.
+/// `IF_DC_P`) are accepted as well, with unit `A`.
+pub const PARAMS: [(&str, &str, ParamKind); 12] = [
+    (
+        "tau_mem",
+        "s",
+        ParamKind::Tau {
+            bias: id::IF_TAU2_N,
+            c: C_MEM,
+            gain_bias: None,
+        },
+    ),
+    (
+        "tau_mem_alt",
+        "s",
+        ParamKind::Tau {
+            bias: id::IF_TAU1_N,
+            c: C_MEM,
+            gain_bias: None,
+        },
+    ),
+    ("refractory", "s", ParamKind::Refractory),
+    (
+        "tau_syn_exc",
+        "s",
+        ParamKind::Tau {
+            bias: id::NPDPIE_TAU_P,
+            c: C_SYN[0],
+            gain_bias: Some(id::NPDPIE_THR_P),
+        },
+    ),
+    (
+        "tau_syn_inh",
+        "s",
+        ParamKind::Tau {
+            bias: id::NPDPII_TAU_P,
+            c: C_SYN[1],
+            gain_bias: Some(id::NPDPII_THR_P),
+        },
+    ),
+    (
+        "tau_syn_plastic",
+        "s",
+        ParamKind::Tau {
+            bias: id::PDPI_TAU_P,
+            c: C_SYN[2],
+            gain_bias: Some(id::PDPI_THR_P),
+        },
+    ),
+    (
+        "tau_virtual_exc",
+        "s",
+        ParamKind::Tau {
+            bias: id::VDPIE_TAU_P,
+            c: C_SYN[3],
+            gain_bias: Some(id::VDPIE_THR_P),
+        },
+    ),
+    (
+        "tau_virtual_inh",
+        "s",
+        ParamKind::Tau {
+            bias: id::VDPII_TAU_N,
+            c: C_SYN[4],
+            gain_bias: Some(id::VDPII_THR_N),
+        },
+    ),
+    (
+        "tau_ca",
+        "s",
+        ParamKind::Tau {
+            bias: id::SL_CATAU_P,
+            c: C_CA,
+            gain_bias: Some(id::SL_CATHR_P),
+        },
+    ),
+    ("virtual_exc_weight", "A", ParamKind::Current(id::VA_EXC_N)),
+    ("virtual_inh_weight", "A", ParamKind::Current(id::VA_INH_P)),
+    ("weight_unit", "A", ParamKind::WeightUnit),
+];
+
+/// The level-current biases `emit` derives from quantisation (params may not set them).
+const LEVEL_BIASES: [u8; 6] = [
+    id::NPA_WEIGHT_EXC_P,
+    id::NPA_WEIGHT_EXC0_P,
+    id::NPA_WEIGHT_EXC1_P,
+    id::NPA_WEIGHT_INH_N,
+    id::NPA_WEIGHT_INH0_N,
+    id::NPA_WEIGHT_INH1_N,
+];
+
+fn diag(code: &'static str, msg: impl Into<String>, span: Span, label: &str) -> Diagnostic {
+    Diagnostic::error(code, msg, span, label)
+}
+
+/// Build the chip image of a compiled network; all design-rule violations of the first failing
+/// step are returned.
+pub fn emit(
+    net: &Network,
+    info: &NetworkInfo,
+    placement: &Placement,
+    quantized: &Quantized,
+    meta: &EmitMeta,
+) -> Result<ChipImage, Vec<Diagnostic>> {
+    let mut img = ChipImage::new();
+    let phys = map_neurons(net, placement, &mut img)?;
+    synapses(net, info, quantized, &phys, &mut img)?;
+    interface(net, info, &phys, &mut img)?;
+    biases(net, quantized, &mut img)?;
+    img.meta.compiler_version = env!("CARGO_PKG_VERSION").into();
+    img.meta.source_hash = *blake3::hash(meta.source.as_bytes()).as_bytes();
+    img.meta.profile_chip_id = meta.profile_chip_id.clone();
+    img.meta.seed = placement.seed;
+    img.meta.placement = match placement.strategy {
+        PlaceStrategy::Mismatch => Strategy::Mismatch,
+        PlaceStrategy::Naive => Strategy::Naive,
+    };
+    img.validate().map_err(|e| {
+        vec![diag(
+            "E0709",
+            format!("the emitted image is invalid: {e}"),
+            Span::default(),
+            "emitted from this program",
+        )]
+    })?;
+    Ok(img)
+}
+
+/// Step 1: the physical neuron of every logical neuron, populations and τ selects.
+fn map_neurons(
+    net: &Network,
+    pl: &Placement,
+    img: &mut ChipImage,
+) -> Result<Vec<u8>, Vec<Diagnostic>> {
+    let mut errs = Vec::new();
+    let mut phys = vec![0u8; net.neurons.len()];
+    let mut owner: Vec<Option<String>> = vec![None; NEURONS];
+    for (n, neuron) in net.neurons.iter() {
+        let span = net
+            .populations
+            .get(neuron.pop)
+            .map_or(Span::default(), |p| p.span);
+        let name = neuron_name(net, n);
+        let p = pl.phys_of(n);
+        let Some(p) = p.and_then(|p| u8::try_from(p).ok()) else {
+            errs.push(diag(
+                "E0701",
+                format!("{name} is placed on physical neuron {p:?}, outside 0..256"),
+                span,
+                "population placed here",
+            ));
+            continue;
+        };
+        if let Some(other) = &owner[usize::from(p)] {
+            errs.push(diag(
+                "E0701",
+                format!("{name} and {other} are both placed on physical neuron {p}"),
+                span,
+                "population placed here",
+            ));
+        }
+        owner[usize::from(p)] = Some(name);
+        phys[n.index()] = p;
+        let setting = &mut img.neurons[usize::from(p)];
+        setting.used = true;
+        if let Some(pop) = net.populations.get(neuron.pop)
+            && pop.settings.tau == IrTau::Alternative
+        {
+            setting.tau = TauSelect::Tau1;
+        }
+    }
+    if !errs.is_empty() {
+        return Err(errs);
+    }
+    for (_, pop) in net.populations.iter() {
+        img.meta.populations.push(PopulationMap {
+            name: pop.name.clone(),
+            shape: match pop.shape {
+                snn_compiler::ir::Shape::D1(n) => PopShape::D1(n),
+                snn_compiler::ir::Shape::D2(r, c) => PopShape::D2(r, c),
+            },
+            phys: pop.neurons().map(|n| phys[n.index()]).collect(),
+            auxiliary: !matches!(pop.role, snn_compiler::ir::PopRole::Regular),
+        });
+    }
+    Ok(phys)
+}
+
+/// Step 2: latch bits of both arrays, with the design rules.
+fn synapses(
+    net: &Network,
+    info: &NetworkInfo,
+    q: &Quantized,
+    phys: &[u8],
+    img: &mut ChipImage,
+) -> Result<(), Vec<Diagnostic>> {
+    let mut errs = Vec::new();
+    // Which synapse wrote each cell first, to name both in a conflict.
+    let mut writer: Vec<Option<usize>> = vec![None; 2 * spec::ARRAY_CELLS];
+    for (s, syn) in net.synapses.iter() {
+        if info.duplicates.binary_search(&s).is_ok() {
+            continue;
+        }
+        let proj = net.projections.get(syn.projection);
+        let span = proj.map_or(Span::default(), |p| p.span);
+        let what = format!(
+            "{} -> {}",
+            neuron_name(net, syn.pre),
+            neuron_name(net, syn.post)
+        );
+        let (Some(&pre), Some(&post)) = (phys.get(syn.pre.index()), phys.get(syn.post.index()))
+        else {
+            errs.push(diag(
+                "E0701",
+                format!("synapse {what} names a neuron without placement"),
+                span,
+                "synapse made here",
+            ));
+            continue;
+        };
+        let bits = match syn.array {
+            ArrayKind::Static => {
+                let level = q.levels.get(s.index()).copied().unwrap_or(0);
+                let inh = syn.weight.polarity() == Polarity::Inh;
+                let cell = StpLevel::from_level(level).filter(|_| level != 0 && (level < 0) == inh);
+                let Some(cell) = cell else {
+                    errs.push(diag(
+                        "E0702",
+                        format!(
+                            "synapse {what} has level {level}: it must be {} 1..=4",
+                            if inh { "-" } else { "+" }
+                        ),
+                        span,
+                        "synapse made here",
+                    ));
+                    continue;
+                };
+                stp_bits(cell, false)
+            }
+            ArrayKind::Plastic => {
+                match (syn.weight.polarity(), syn.plastic_init) {
+                    (Polarity::Exc, Some(init)) => {
+                        LTP_CONNECT
+                            | if init == PlasticState::High {
+                                LTP_HIGH
+                            } else {
+                                0
+                            }
+                    }
+                    _ => {
+                        errs.push(diag(
+                        "E0702",
+                        format!("plastic synapse {what} must be excitatory and have an initial state"),
+                        span,
+                        "synapse made here",
+                    ));
+                        continue;
+                    }
+                }
+            }
+        };
+        let plastic = syn.array == ArrayKind::Plastic;
+        let matrix = if plastic { &mut img.ltp } else { &mut img.stp };
+        let old = matrix.get(post, pre);
+        let slot = usize::from(plastic) * spec::ARRAY_CELLS
+            + usize::from(post) * NEURONS
+            + usize::from(pre);
+        if old != 0 && old != bits {
+            let first = writer[slot].and_then(|i| net.synapses.as_slice().get(i));
+            let first_span = first
+                .and_then(|f| net.projections.get(f.projection))
+                .map_or(Span::default(), |p| p.span);
+            errs.push(
+                diag(
+                    "E0703",
+                    format!("cell {what} (physical {pre} -> {post}) is written twice with different values"),
+                    span,
+                    "second write",
+                )
+                .with_secondary(first_span, "first write"),
+            );
+            continue;
+        }
+        matrix.set(post, pre, bits);
+        if writer[slot].is_none() {
+            writer[slot] = Some(s.index());
+        }
+    }
+    if errs.is_empty() { Ok(()) } else { Err(errs) }
+}
+
+/// Step 3: sensors, commands, routes and taps.
+fn interface(
+    net: &Network,
+    info: &NetworkInfo,
+    phys: &[u8],
+    img: &mut ChipImage,
+) -> Result<(), Vec<Diagnostic>> {
+    let mut errs = Vec::new();
+    for (_, s) in net.sensors.iter() {
+        img.sensors.push(SensorSpec {
+            name: s.name.clone(),
+            channel: s.channel.clone(),
+            lo: s.lo,
+            hi: s.hi,
+            bins: s.bins,
+        });
+    }
+    for (_, c) in net.commands.iter() {
+        img.commands.push(CommandSpec {
+            name: c.name.clone(),
+            kind: match c.kind {
+                IrCommandKind::Select { size } => CommandKind::Select(size),
+                IrCommandKind::Switch => CommandKind::Switch,
+            },
+        });
+    }
+    for (i, r) in net.inputs.iter() {
+        let base = match r.polarity {
+            Polarity::Exc => spec::VIRTUAL_EXC_ROWS,
+            Polarity::Inh => spec::VIRTUAL_INH_ROWS,
+        };
+        let k = info.input_rows.get(i.index()).copied();
+        let row = k
+            .map(|k| base.start + u16::from(k))
+            .filter(|row| base.contains(row));
+        let neuron = phys.get(r.target.index()).copied();
+        let (Some(row), Some(neuron)) = (row, neuron) else {
+            errs.push(diag(
+                "E0704",
+                format!(
+                    "input route onto {} needs virtual row {:?} of the {} group {}..{}: outside the address map",
+                    neuron_name(net, r.target),
+                    k,
+                    r.polarity,
+                    base.start,
+                    base.end
+                ),
+                r.span,
+                "route made here",
+            ));
+            continue;
+        };
+        let source = match r.source {
+            InputSource::Tonic => RouteSource::Tonic,
+            InputSource::SensorBin { sensor, bin } => RouteSource::Sensor {
+                sensor: net
+                    .sensors
+                    .get(sensor)
+                    .map_or_else(|| sensor.to_string(), |s| s.name.clone()),
+                bin,
+            },
+            InputSource::Command { command, value } => RouteSource::Command {
+                command: net
+                    .commands
+                    .get(command)
+                    .map_or_else(|| command.to_string(), |c| c.name.clone()),
+                value,
+            },
+        };
+        img.routes.push(Route {
+            source,
+            neuron,
+            row,
+            rate_hz: r.rate_hz,
+        });
+    }
+    for (_, o) in net.outputs.iter() {
+        img.taps.push(Tap {
+            motor: o.name.clone(),
+            neurons: o
+                .neurons
+                .iter()
+                .filter_map(|n| phys.get(n.index()).copied())
+                .collect(),
+            window_s: o.window_s,
+            gain: o.gain,
+            clamp: o.clamp,
+        });
+    }
+    if errs.is_empty() { Ok(()) } else { Err(errs) }
+}
+
+/// Step 4: level currents from quantisation, then the params block.
+fn biases(net: &Network, q: &Quantized, img: &mut ChipImage) -> Result<(), Vec<Diagnostic>> {
+    let mut errs = Vec::new();
+    let mut unit = WEIGHT_UNIT_CURRENT;
+    let mut requested: Vec<(u8, f64, &ChipParam)> = Vec::new();
+    for (_, p) in net.params.iter() {
+        match param_biases(p, img) {
+            Ok(ParamEffect::Unit(u)) => unit = u,
+            Ok(ParamEffect::Biases(list)) => {
+                requested.extend(list.into_iter().map(|(b, v)| (b, v, p)))
+            }
+            Err(d) => errs.push(*d),
+        }
+    }
+    let (exc, inh) = (&q.exc, &q.inh);
+    if exc.branches.len() != 2 || inh.branches.len() != 2 {
+        errs.push(diag(
+            "E0709",
+            "quantisation must give a base and two branch currents per sign (ROLLS W0, W1)",
+            Span::default(),
+            "compiled from this program",
+        ));
+    }
+    let levels = [
+        (id::NPA_WEIGHT_EXC_P, exc.base),
+        (
+            id::NPA_WEIGHT_EXC0_P,
+            exc.branches.first().copied().unwrap_or(0.0),
+        ),
+        (
+            id::NPA_WEIGHT_EXC1_P,
+            exc.branches.get(1).copied().unwrap_or(0.0),
+        ),
+        (id::NPA_WEIGHT_INH_N, inh.base),
+        (
+            id::NPA_WEIGHT_INH0_N,
+            inh.branches.first().copied().unwrap_or(0.0),
+        ),
+        (
+            id::NPA_WEIGHT_INH1_N,
+            inh.branches.get(1).copied().unwrap_or(0.0),
+        ),
+    ];
+    for (b, units) in levels {
+        set_bias(
+            img,
+            b,
+            units * unit,
+            BiasOrigin::Weights,
+            Span::default(),
+            &mut errs,
+        );
+    }
+    for (b, v, p) in requested {
+        if LEVEL_BIASES.contains(&b) {
+            errs.push(diag(
+                "E0708",
+                format!("param `{}` sets {}, which weight quantisation sets; scale weights with `weight_unit` instead", p.name, spec::bias_name(b)),
+                p.span,
+                "param set here",
+            ));
+            continue;
+        }
+        set_bias(img, b, v, BiasOrigin::Param, p.span, &mut errs);
+    }
+    if errs.is_empty() { Ok(()) } else { Err(errs) }
+}
+
+enum ParamEffect {
+    Unit(f64),
+    Biases(Vec<(u8, f64)>),
+}
+
+/// The bias currents one param sets (reading the current default of a paired gain bias).
+fn param_biases(p: &ChipParam, img: &ChipImage) -> Result<ParamEffect, Box<Diagnostic>> {
+    let (kind, unit) = match PARAMS.iter().find(|(n, _, _)| *n == p.name) {
+        Some((_, unit, kind)) => (*kind, *unit),
+        None => match crate::bias::by_name(&p.name) {
+            Some(b) => (ParamKind::Current(b.id), "A"),
+            None => {
+                let known: Vec<&str> = PARAMS.iter().map(|(n, _, _)| *n).collect();
+                return Err(Box::new(
+                    diag(
+                        "E0705",
+                        format!("unknown ROLLS param `{}`", p.name),
+                        p.span,
+                        "unknown name",
+                    )
+                    .with_note(format!(
+                        "known params: {}, or a bias name such as IF_DC_P (in A)",
+                        known.join(", ")
+                    )),
+                ));
+            }
+        },
+    };
+    if p.unit != unit {
+        let shown = if p.unit.is_empty() {
+            "no unit"
+        } else {
+            p.unit.as_str()
+        };
+        return Err(Box::new(diag(
+            "E0706",
+            format!("param `{}` takes a value in {unit}, found {shown}", p.name),
+            p.span,
+            "wrong unit",
+        )));
+    }
+    let positive = matches!(
+        kind,
+        ParamKind::Tau { .. } | ParamKind::Refractory | ParamKind::WeightUnit
+    );
+    if !p.value.is_finite() || p.value < 0.0 || (positive && p.value == 0.0) {
+        return Err(Box::new(diag(
+            "E0707",
+            format!(
+                "param `{}` = {} {unit} is not a physical value",
+                p.name, p.value
+            ),
+            p.span,
+            "value set here",
+        )));
+    }
+    let current = |b: u8| img.biases.get(usize::from(b)).map_or(0.0, |s| s.current);
+    Ok(match kind {
+        ParamKind::WeightUnit => ParamEffect::Unit(p.value),
+        ParamKind::Current(b) => ParamEffect::Biases(vec![(b, p.value)]),
+        ParamKind::Refractory => ParamEffect::Biases(vec![(id::IF_RFR1_N, Q_REF / p.value)]),
+        ParamKind::Tau { bias, c, gain_bias } => {
+            let i_tau = circuit::itau_for(c, p.value);
+            let mut list = vec![(bias, i_tau)];
+            if let Some(g) = gain_bias {
+                let old = current(bias);
+                let gain = if old > 0.0 { current(g) / old } else { 1.0 };
+                list.push((g, gain * i_tau));
+            }
+            ParamEffect::Biases(list)
+        }
+    })
+}
+
+fn set_bias(
+    img: &mut ChipImage,
+    b: u8,
+    current: f64,
+    origin: BiasOrigin,
+    span: Span,
+    errs: &mut Vec<Diagnostic>,
+) {
+    match BiasSetting::for_current(b, current, origin) {
+        Some(s) if usize::from(b) < BIAS_COUNT => img.biases[usize::from(b)] = s,
+        _ => errs.push(diag(
+            "E0707",
+            format!("bias {} = {current} A has no code", spec::bias_name(b)),
+            span,
+            "value set here",
+        )),
+    }
+}
