@@ -13,6 +13,7 @@ pub mod binary;
 pub mod circuit;
 pub mod emit;
 pub mod image;
+pub mod inspect;
 pub mod program;
 pub mod spec;
 pub mod text;
