@@ -103,7 +103,7 @@ fn suggest<'a>(name: &str, candidates: impl Iterator<Item = &'a String>) -> Opti
     if name.chars().count() < 3 {
         return None;
     }
-    let limit = (name.chars().count() / 3).max(1);
+    let limit = (name.chars().count() + 2) / 3;
     candidates
         .map(|c| (distance(name, c), c))
         .filter(|(d, _)| *d <= limit)
@@ -473,9 +473,7 @@ impl Checker {
                         u.span,
                         "not a unit",
                     )
-                    .with_note(
-                        "units: Hz, kHz (rates); s, ms, us (times); pA, nA, uA (currents); mV, V",
-                    ),
+                    .with_note(unit_hint(u.unit.as_str())),
                 );
                 None
             }
@@ -529,9 +527,7 @@ impl Checker {
                         u.span,
                         "not a unit",
                     )
-                    .with_note(
-                        "units: Hz, kHz (rates); s, ms, us (times); pA, nA, uA (currents); mV, V",
-                    ),
+                    .with_note(unit_hint(u.unit.as_str())),
                 );
             }
         }
@@ -1145,6 +1141,15 @@ impl Checker {
                 "the lower end must be below the upper end",
             ));
         }
+    }
+}
+
+/// The note for an unknown unit: a case fix if one exists, else the list of units.
+fn unit_hint(text: &str) -> String {
+    const UNITS: &[&str] = &["Hz", "kHz", "s", "ms", "us", "pA", "nA", "uA", "mV", "V"];
+    match UNITS.iter().find(|u| u.eq_ignore_ascii_case(text)) {
+        Some(u) => format!("did you mean `{u}`? units are case-sensitive"),
+        None => "units: Hz, kHz (rates); s, ms, us (times); pA, nA, uA (currents); mV, V".into(),
     }
 }
 

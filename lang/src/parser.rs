@@ -64,7 +64,7 @@ fn internal(at: usize) -> Box<Diagnostic> {
 
 // ------------------------------------------------------------------ pre-scan
 
-/// Rejects bracket nesting deeper than [`MAX_DEPTH`], skipping comments.
+/// Rejects bracket nesting deeper than [`MAX_DEPTH`] and unterminated block comments.
 fn prescan_depth(src: &str) -> R<()> {
     let b = src.as_bytes();
     let (mut k, mut depth) = (0usize, 0usize);
@@ -76,9 +76,18 @@ fn prescan_depth(src: &str) -> R<()> {
                 }
             }
             b'/' if b.get(k + 1) == Some(&b'*') => {
+                let open = k;
                 k += 2;
                 while k < b.len() && !(b[k] == b'*' && b.get(k + 1) == Some(&b'/')) {
                     k += 1;
+                }
+                if k >= b.len() {
+                    return Err(Box::new(Diagnostic::error(
+                        "E0104",
+                        "unterminated block comment",
+                        Span::new(open, open + 2),
+                        "this `/*` has no matching `*/`",
+                    )));
                 }
                 k += 1;
             }
@@ -236,16 +245,36 @@ fn syntax_error(src: &str, e: pest::error::Error<Rule>) -> Box<Diagnostic> {
             }
         }
         for t in att.expected_tokens() {
+            // Character classes and `_` come from inside names and numbers: noise.
             let t = t.to_string();
+            let chars: Vec<char> = t.chars().collect();
+            if chars.len() == 4 && chars[1] == '.' && chars[2] == '.' {
+                continue;
+            }
             let t = t.trim();
-            if t.is_empty() || t == "//" || t == "/*" || t == "-" && expected.is_empty() {
+            if t.is_empty() || matches!(t, "//" | "/*" | "_") {
                 continue;
             }
             expected.push(format!("`{t}`"));
         }
     }
+    tidy_expected(src, pos, &mut expected);
     let mut seen = std::collections::BTreeSet::new();
     expected.retain(|x| seen.insert(x.clone()));
+    if let Some((start, word)) = keyword_before(src, pos) {
+        return Box::new(
+            Diagnostic::error(
+                "E0103",
+                format!("`{word}` is a keyword and cannot be a name"),
+                Span::new(start, pos),
+                "keyword used as a name",
+            )
+            .with_note("reserved words: const params pop relation wta connect plastic sensor command motor excite inhibit"),
+        );
+    }
+    // At the end of the file, point just after the last token rather than past the text.
+    let at_eof = pos >= src.trim_end().len();
+    let pos = if at_eof { src.trim_end().len() } else { pos };
     let found = describe_found(src, pos);
     let span = token_span(src, pos);
     let label = if expected.is_empty() {
@@ -253,12 +282,63 @@ fn syntax_error(src: &str, e: pest::error::Error<Rule>) -> Box<Diagnostic> {
     } else {
         format!("expected {}", join_or(&expected))
     };
-    let message = if pos >= src.len() {
+    let message = if at_eof {
         "unexpected end of file".to_string()
     } else {
         format!("syntax error: unexpected {found}")
     };
     Box::new(Diagnostic::error("E0100", message, span, label))
+}
+
+/// Removes redundant alternatives from an "expected" list.
+fn tidy_expected(src: &str, pos: usize, expected: &mut Vec<String>) {
+    let has = |e: &Vec<String>, w: &str| e.iter().any(|x| x.starts_with(w));
+    let words = expected.iter().any(|x| !x.starts_with('`'));
+    if words {
+        // `+`/`-` start weights and numbers, which are already named.
+        expected.retain(|x| x != "`+`" && x != "`-`");
+    }
+    if has(expected, "a pattern") {
+        expected.retain(|x| !matches!(x.as_str(), "`all`" | "`map`" | "`one_to_one`" | "`pairs`"));
+    }
+    if has(expected, "an expression") {
+        expected.retain(|x| {
+            !matches!(
+                x.as_str(),
+                "`min`" | "`max`" | "`(`" | "a name" | "an integer"
+            )
+        });
+    }
+    // Right after a name, "a name" only means the name could go on: not useful.
+    let after_word = src[..pos.min(src.len())]
+        .chars()
+        .next_back()
+        .is_some_and(|c| c.is_alphanumeric() || c == '_');
+    if after_word && expected.len() > 1 {
+        expected.retain(|x| x != "a name");
+    }
+}
+
+/// The keyword ending exactly at `pos`, if any (for "keyword used as a name").
+fn keyword_before(src: &str, pos: usize) -> Option<(usize, &str)> {
+    let head = src.get(..pos)?;
+    let start = head
+        .char_indices()
+        .rev()
+        .take_while(|(_, c)| c.is_alphanumeric() || *c == '_')
+        .last()
+        .map(|(k, _)| k)?;
+    let word = &head[start..];
+    const RESERVED: &[&str] = &[
+        "const", "params", "pop", "relation", "wta", "connect", "plastic", "sensor", "command",
+        "motor", "excite", "inhibit",
+    ];
+    let before = head[..start].trim_end();
+    let names_follow = [
+        "const", "pop", "relation", "wta", "sensor", "command", "motor",
+    ];
+    let prev_kw = names_follow.iter().any(|k| before.ends_with(k));
+    (RESERVED.contains(&word) && prev_kw).then_some((start, word))
 }
 
 fn join_or(items: &[String]) -> String {
