@@ -15,6 +15,7 @@
 pub mod arena;
 mod build;
 pub mod ir;
+pub mod place;
 pub mod profile;
 pub mod target;
 pub mod validate;

@@ -82,3 +82,21 @@ pub fn render(diags: &[Diagnostic], src: &str) -> String {
     }
     out
 }
+
+/// A network of 1-D populations `p0, p1, ...` of the given sizes, no synapses.
+pub fn pops_network(sizes: &[u32]) -> snn_compiler::ir::Network {
+    use snn_compiler::ir::{Network, PopRole, Shape};
+    let mut net = Network::new();
+    for (i, &k) in sizes.iter().enumerate() {
+        net.add_population(
+            format!("p{i}"),
+            Shape::D1(k),
+            Span::new(i, i + 1),
+            PopRole::Regular,
+        );
+    }
+    net
+}
+
+/// Population sizes of the paper's controller at N = 5 (97 neurons).
+pub const CONTROLLER_SIZES: [u32; 12] = [5, 5, 25, 5, 4, 25, 5, 5, 5, 3, 5, 5];

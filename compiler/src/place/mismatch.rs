@@ -1,0 +1,215 @@
+//! Mismatch-aware placement: choose, for every population, physical neurons of similar
+//! measured rate, never using hot or dead ones.
+//!
+//! Objective: the sum over populations of the squared deviations of the chosen neurons' rates
+//! from their population mean (Σ_p Σ_{i∈p} (r_i − r̄_p)²), i.e. size-weighted within-population
+//! variance. This is the 1-D *capacitated* (fixed-size) k-means problem.
+//!
+//! Algorithm (two steps, both deterministic):
+//! 1. **Sort-and-window seeding.** Sort the usable neurons by rate. For each population, largest
+//!    first, take the window of `k` consecutive free neurons (in sorted order) with the smallest
+//!    sum of squared deviations; ties go to the window whose mean is closest to the median rate
+//!    of the chip (a common target rate, so populations also agree with each other), then to the
+//!    lowest. With prefix sums each window costs O(1): O(P · n) in all. In 1-D an optimal
+//!    fixed-size cluster is a set of consecutive sorted points (Bellman's contiguity property
+//!    used by the optimal 1-D k-means DP: Wang & Song, "Ckmeans.1d.dp", R Journal 3(2), 2011),
+//!    so each window is optimal for its population given the neurons still free.
+//! 2. **Exact assignment refinement** (targets with at most [`HUNGARIAN_MAX`] usable neurons):
+//!    with the centres `c_p` of the current solution fixed, assign all logical neurons at once
+//!    by the Hungarian method (Kuhn 1955; Munkres 1957; `pathfinding::kuhn_munkres_min`) on the
+//!    integer cost (r_j − c_p)² (rates in mHz); then recompute the centres and repeat while the
+//!    objective decreases (the alternation of capacitated k-means, Bradley, Bennett & Demiriz,
+//!    "Constrained k-means clustering", MSR-TR-2000-65). Each round cannot increase the
+//!    objective: the assignment is optimal for the old centres and the mean is optimal for the
+//!    new assignment. Above [`HUNGARIAN_MAX`] the O(n³) step is skipped: seeding alone is
+//!    O(P · n) and places 50 000 neurons on a 64K target in well under a second.
+//!
+//! Changes from the cited methods: sizes are fixed per population (not free cluster sizes), the
+//! seeding is greedy (largest population first) instead of the DP, and the final answer is the
+//! best of {refined seeding, in-order placement over usable neurons}, so it is never worse than
+//! a naive placement that merely skips flagged neurons. Ties between equal rates are broken by a
+//! hash of (seed, physical id): the seed changes which of several equal neurons is used, nothing
+//! else. Within a population, logical neurons get the chosen physical neurons in ascending
+//! physical order.
+
+use pathfinding::kuhn_munkres::kuhn_munkres_min;
+use pathfinding::matrix::Matrix;
+
+use super::milli_hz;
+use crate::ir::{Network, PopId};
+use crate::profile::MismatchProfile;
+
+/// Largest number of usable free neurons for which the Hungarian refinement runs.
+pub const HUNGARIAN_MAX: usize = 512;
+
+/// Refinement rounds at most (it usually converges in two or three).
+const MAX_ROUNDS: usize = 8;
+
+/// A usable free neuron.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+struct Cand {
+    /// Measured rate, mHz.
+    rate: i64,
+    /// Seeded tie-break.
+    key: u64,
+    /// Physical id.
+    phys: u32,
+}
+
+/// splitmix64 of (seed, id): a fixed, portable tie-break order.
+fn mix(seed: u64, id: u32) -> u64 {
+    let mut z = seed ^ (u64::from(id).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Chooses physical neurons for the `unpinned` populations among `free` (usable, not pinned;
+/// the caller checked there are enough). Returns each population's neurons in ascending order.
+pub(crate) fn assign(
+    net: &Network,
+    unpinned: &[PopId],
+    free: &[u32],
+    profile: &MismatchProfile,
+    seed: u64,
+) -> Vec<(PopId, Vec<u32>)> {
+    let mut cands: Vec<Cand> = free
+        .iter()
+        .map(|&p| Cand {
+            rate: milli_hz(profile.neurons[p as usize].rate_hz),
+            key: mix(seed, p),
+            phys: p,
+        })
+        .collect();
+    cands.sort_unstable();
+    let sizes: Vec<usize> = unpinned
+        .iter()
+        .map(|&p| net.populations[p].len() as usize)
+        .collect();
+    // Solutions are index lists into `cands`, one per population (same order as `unpinned`).
+    let mut best = seed_windows(&cands, &sizes);
+    let mut best_cost = objective(&cands, &best);
+    if cands.len() <= HUNGARIAN_MAX {
+        let (refined, cost) = refine(&cands, best.clone(), best_cost);
+        if cost < best_cost {
+            (best, best_cost) = (refined, cost);
+        }
+    }
+    let in_order = in_physical_order(&cands, &sizes);
+    if objective(&cands, &in_order) < best_cost {
+        best = in_order;
+    }
+    unpinned
+        .iter()
+        .zip(best)
+        .map(|(&p, idx)| {
+            let mut ps: Vec<u32> = idx.iter().map(|&i| cands[i].phys).collect();
+            ps.sort_unstable();
+            (p, ps)
+        })
+        .collect()
+}
+
+/// k · SSD of a set of rates: k·Σr² − (Σr)², exact in i128.
+fn k_ssd(k: i128, s1: i128, s2: i128) -> i128 {
+    k * s2 - s1 * s1
+}
+
+/// Σ_p SSD_p in mHz² (as f64; only compared between solutions).
+fn objective(cands: &[Cand], sol: &[Vec<usize>]) -> f64 {
+    sol.iter()
+        .filter(|idx| !idx.is_empty())
+        .map(|idx| {
+            let (s1, s2) = idx.iter().fold((0i128, 0i128), |(a, b), &i| {
+                let r = i128::from(cands[i].rate);
+                (a + r, b + r * r)
+            });
+            k_ssd(idx.len() as i128, s1, s2) as f64 / idx.len() as f64
+        })
+        .sum()
+}
+
+/// Step 1: greedy windows, largest population first.
+fn seed_windows(cands: &[Cand], sizes: &[usize]) -> Vec<Vec<usize>> {
+    let target = i128::from(cands.get(cands.len() / 2).map_or(0, |c| c.rate));
+    let mut order: Vec<usize> = (0..sizes.len()).collect();
+    order.sort_by_key(|&i| (std::cmp::Reverse(sizes[i]), i));
+    let mut remaining: Vec<usize> = (0..cands.len()).collect();
+    let mut sol = vec![Vec::new(); sizes.len()];
+    let mut s1 = Vec::with_capacity(cands.len() + 1);
+    let mut s2 = Vec::with_capacity(cands.len() + 1);
+    for &pi in &order {
+        let k = sizes[pi];
+        if k == 0 || k > remaining.len() {
+            continue;
+        }
+        s1.clear();
+        s2.clear();
+        s1.push(0i128);
+        s2.push(0i128);
+        for &i in &remaining {
+            let r = i128::from(cands[i].rate);
+            s1.push(s1[s1.len() - 1] + r);
+            s2.push(s2[s2.len() - 1] + r * r);
+        }
+        let ki = k as i128;
+        let key = |start: usize| {
+            let a = s1[start + k] - s1[start];
+            let b = s2[start + k] - s2[start];
+            (k_ssd(ki, a, b), (a - ki * target).abs())
+        };
+        let best = (0..=remaining.len() - k)
+            .min_by_key(|&s| (key(s), s))
+            .unwrap_or(0);
+        sol[pi] = remaining.drain(best..best + k).collect();
+    }
+    sol
+}
+
+/// The first usable neurons in physical order (the fallback candidate).
+fn in_physical_order(cands: &[Cand], sizes: &[usize]) -> Vec<Vec<usize>> {
+    let mut by_phys: Vec<usize> = (0..cands.len()).collect();
+    by_phys.sort_by_key(|&i| cands[i].phys);
+    let mut next = by_phys.into_iter();
+    sizes
+        .iter()
+        .map(|&k| next.by_ref().take(k).collect())
+        .collect()
+}
+
+/// Step 2: alternate exact assignment to fixed centres and re-centring.
+fn refine(cands: &[Cand], mut sol: Vec<Vec<usize>>, mut cost: f64) -> (Vec<Vec<usize>>, f64) {
+    let rows: Vec<usize> = sol
+        .iter()
+        .enumerate()
+        .flat_map(|(p, idx)| std::iter::repeat_n(p, idx.len()))
+        .collect();
+    if rows.is_empty() || rows.len() > cands.len() {
+        return (sol, cost);
+    }
+    for _ in 0..MAX_ROUNDS {
+        let centres: Vec<i64> = sol
+            .iter()
+            .map(|idx| {
+                let s: i128 = idx.iter().map(|&i| i128::from(cands[i].rate)).sum();
+                (s / (idx.len().max(1) as i128)) as i64
+            })
+            .collect();
+        let m = Matrix::from_fn(rows.len(), cands.len(), |(r, c)| {
+            // Clamp at 4 kHz of deviation so sums of 512 costs stay far inside i64.
+            let d = (cands[c].rate - centres[rows[r]]).clamp(-4_000_000, 4_000_000);
+            d * d
+        });
+        let (_, cols) = kuhn_munkres_min(&m);
+        let mut next = vec![Vec::new(); sol.len()];
+        for (r, &c) in cols.iter().enumerate() {
+            next[rows[r]].push(c);
+        }
+        let next_cost = objective(cands, &next);
+        if next_cost >= cost {
+            break;
+        }
+        (sol, cost) = (next, next_cost);
+    }
+    (sol, cost)
+}
