@@ -52,7 +52,7 @@ impl SpikingChip for LawChip {
             }
         }
         while self.t < until_us {
-            if self.t % 10_000 == 0 {
+            if self.t.is_multiple_of(10_000) {
                 for j in 0..=self.m {
                     out.push((self.t, MR0 + j as u8));
                 }
@@ -261,4 +261,53 @@ fn a_run_is_deterministic_and_checks_the_image_first() {
         .unwrap_err();
     assert!(err.to_string().contains("unknown command `goal`"), "{err}");
     assert_eq!(robot.plant().now_us(), 0, "nothing ran");
+}
+
+#[test]
+fn write_outputs_writes_every_file_and_a_readable_summary() {
+    use snn_runtime::experiment::write_outputs;
+    use snn_runtime::plot::FigureSpec;
+    let exp = Experiment::parse(EXP).unwrap();
+    let img = image();
+    let mut robot = SimPushbot::new(&exp.plant, exp.plant_seed).unwrap();
+    let out = Runner::new(&exp, &img)
+        .run(&mut LawChip::new(), &mut robot)
+        .unwrap();
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("loop_outputs");
+    let _ = std::fs::remove_dir_all(&dir);
+    let summary = write_outputs(&dir, &out, &exp, &img, &FigureSpec::paper("law chip")).unwrap();
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "figure.png",
+            "figure.svg",
+            "settling.png",
+            "settling.svg",
+            "spikes.csv",
+            "summary.json",
+            "trace.csv"
+        ]
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(json["steps"].as_array().unwrap().len(), summary.steps.len());
+    for key in [
+        "from",
+        "goal",
+        "reached",
+        "settling_s",
+        "overshoot",
+        "mean",
+        "std",
+    ] {
+        assert!(json["steps"][0].get(key).is_some(), "steps[] lacks {key}");
+    }
+    assert!(json["hold"]["recovery_s"].as_f64().unwrap() > 0.0);
+    assert_eq!(json["neurons_used"], 15);
+    assert!(json["real_time_factor"].as_f64().unwrap() > 0.0);
 }

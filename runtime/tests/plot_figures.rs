@@ -37,7 +37,7 @@ impl SpikingChip for FakeController {
         }
         while self.t < until_us {
             let t = self.t;
-            if t % 10_000 == 0 {
+            if t.is_multiple_of(10_000) {
                 for k in 0..5 {
                     if Some(k) != self.g {
                         out.push((t + 300 * k as u64, G + k as u8));
@@ -60,7 +60,7 @@ impl SpikingChip for FakeController {
                 }
             }
             self.t += 1_000;
-            if self.t % 400_000 == 0
+            if self.t.is_multiple_of(400_000)
                 && let (Some(f), Some(g)) = (self.f, self.g)
             {
                 if f < g && self.m < 4 {

@@ -40,7 +40,7 @@ use crate::interface::{CommandSpec, MotorSpec, SensorSpec};
 use crate::metrics::MetricsConfig;
 use crate::plant::{PlantConfig, Time};
 
-pub use runner::{HoldBack, Progress, RunError, RunOutput, Runner};
+pub use runner::{HoldBack, OutputError, Progress, RunError, RunOutput, Runner, write_outputs};
 
 /// One located problem in an experiment file.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]

@@ -196,7 +196,7 @@ impl<'a> Runner<'a> {
             trace.motor.extend_from_slice(&updates);
             t = to;
             trace.duration_us = t;
-            if t % 100_000 == 0
+            if t.is_multiple_of(100_000)
                 && let Some(f) = self.progress.as_mut()
             {
                 let p = Progress {
@@ -216,4 +216,48 @@ impl<'a> Runner<'a> {
             wall_s: started.elapsed().as_secs_f64(),
         })
     }
+}
+
+/// Where a finished (or interrupted) run's files could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// A CSV or JSON file.
+    #[error("writing outputs: {0}")]
+    Io(#[from] std::io::Error),
+    /// A figure.
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+}
+
+/// Writes everything a run produces into `dir`: `trace.csv`, `spikes.csv`, `summary.json`,
+/// `figure.png/.svg` and `settling.png/.svg`, each atomically. Returns the summary.
+pub fn write_outputs(
+    dir: &std::path::Path,
+    out: &RunOutput,
+    exp: &Experiment,
+    image: &ImageDescription,
+    figure: &crate::plot::FigureSpec,
+) -> Result<crate::metrics::Summary, OutputError> {
+    let summary = crate::metrics::summarize(
+        &out.trace,
+        &exp.metrics,
+        image.neurons_used(),
+        out.wall_s,
+        out.interrupted,
+    );
+    let pops = crate::trace::PopulationMap::new(
+        image
+            .populations
+            .iter()
+            .map(|p| (p.name.as_str(), p.neurons.as_slice())),
+    );
+    out.trace.write_csvs(dir, &pops)?;
+    summary.write(dir)?;
+    crate::plot::write_run_figure(dir, &out.trace, image, figure)?;
+    let title = format!(
+        "{}: gyro per goal step, aligned at the goal change",
+        figure.title
+    );
+    crate::plot::write_settling_figure(dir, &out.trace, &summary, &title)?;
+    Ok(summary)
 }

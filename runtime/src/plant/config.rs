@@ -72,16 +72,16 @@ impl Time {
     }
 
     fn checked_secs(s: f64) -> Option<Time> {
-        (s.is_finite() && s >= 0.0 && s < 1e9).then(|| Time::from_secs(s))
+        (s.is_finite() && (0.0..1e9).contains(&s)).then(|| Time::from_secs(s))
     }
 }
 
 impl fmt::Display for Time {
     /// Prints whole seconds, else whole milliseconds, else microseconds: `16 s`, `500 ms`, `1250 us`.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.0 % 1_000_000 == 0 {
+        if self.0.is_multiple_of(1_000_000) {
             write!(f, "{} s", self.0 / 1_000_000)
-        } else if self.0 % 1000 == 0 {
+        } else if self.0.is_multiple_of(1000) {
             write!(f, "{} ms", self.0 / 1000)
         } else {
             write!(f, "{} us", self.0)
@@ -270,7 +270,11 @@ impl PlantConfig {
                 format!("must be in 1..=100, got {}", self.saturation),
             ));
         }
-        if self.sample_period.us() % self.step.us().max(1) != 0 {
+        if !self
+            .sample_period
+            .us()
+            .is_multiple_of(self.step.us().max(1))
+        {
             p.push((
                 "sample_period",
                 format!("must be a multiple of step ({})", self.step),
