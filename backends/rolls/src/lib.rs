@@ -1,11 +1,19 @@
-//! The ROLLS back end.
+//! The ROLLS back end (`snn-rolls` runs nothing; the emulator lives in `snn-runtime`).
 //!
-//! Module plan (`snn-rolls` runs nothing):
-//! - `spec`: the chip's facts (256 neurons, arrays, 67 biases, address map); `impl Target for Rolls`.
-//! - `aer`: the AER programming words (bias words, latch writes, stimuli), encode and decode.
-//! - `image`: `ChipImage`, plain data.
-//! - `emit`: from the compiler's outputs to a checked image.
-//! - `binary`, `text`: the `.rolls` file and the readable text form, both read and write.
+//! - [`spec`]: the chip's facts (256 neurons, rows, levels, address map, default biases);
+//!   `impl Target for Rolls`.
+//! - [`bias`]: the 67 biases (ids, names, groups) and their coarse/fine current codes.
+//! - [`circuit`]: circuit constants and the bias <-> physical parameter mapping.
+//! - [`aer`]: the typed AER words (stimuli, latch writes, τ selects, bias words), exact encode
+//!   and decode of the 32-bit word.
+//! - [`image`]: [`image::ChipImage`], plain data, with its invariants.
+//! - [`emit`]: from the compiler's outputs to a checked image (design rules, params -> biases).
+//! - [`binary`], [`text`]: the `.rolls` file and the readable text form, both read and write.
+//! - [`program`]: the AER programming stream of an image and its decoder (the load path).
+//! - [`inspect`]: summary, JSON and diff for `snn inspect` / `snn diff`.
+//!
+//! Data flow: `emit` → `ChipImage` → `binary::encode` (file) / `text::to_text` (review) /
+//! `program::encode` (chip); loading goes `binary::decode` → `program::replay`.
 
 pub mod aer;
 pub mod bias;

@@ -3,7 +3,7 @@
 //! [`Rolls`], the chip as a compilation [`Target`].
 //!
 //! Source: `shared/docs/rolls-chip.md` §1 (sizes and rows, MN `chipfiles/mn256r1.nhml`), §2.1 (the
-//! address map, re-exported here from [`crate::aer::addr`]), §3.1 (neuron biases and their lab
+//! address map [`addr`], used by [`crate::aer`]), §3.1 (neuron biases and their lab
 //! defaults), §3.3 (the 4+4 levels of the non-plastic array and NCSRobotLib's level convention),
 //! §3.4 (virtual rows), §3.6 (the 67 biases, all chip-global).
 
@@ -14,7 +14,54 @@ use snn_compiler::target::{ArraySpec, Target, TargetSpec};
 
 use crate::bias::{self, BIAS_COUNT, BIASES};
 
-pub use crate::aer::addr;
+/// The input address map of rolls-chip.md §2.1 (22-bit word addresses).
+pub mod addr {
+    /// Synapse rows per neuron (0..520).
+    pub const ROWS: u32 = 520;
+    /// Start of the stimulus space: `row * 256 + neuron`.
+    pub const STIMULUS: u32 = 0;
+    /// One past the stimulus space (520 * 256).
+    pub const STIMULUS_END: u32 = ROWS * 256;
+    /// Start of the STP (non-plastic array) latch writes: `+ (2*latch+value)*65536 + pre*256 + post`.
+    pub const STP_LATCH: u32 = 133_632;
+    /// One past the STP latch writes (5 latches × 2 values × 65536).
+    pub const STP_LATCH_END: u32 = STP_LATCH + 10 * 65_536;
+    /// Start of the LTP (plastic array) latch writes, same decode with 2 latches.
+    pub const LTP_LATCH: u32 = 788_992;
+    /// One past the LTP latch writes.
+    pub const LTP_LATCH_END: u32 = LTP_LATCH + 4 * 65_536;
+    /// Start of the LTP weight-state writes: `+ high*65536 + pre*256 + post`.
+    pub const LTP_STATE: u32 = 1_051_136;
+    /// One past the LTP weight-state writes.
+    pub const LTP_STATE_END: u32 = LTP_STATE + 2 * 65_536;
+    /// Route synapse (row, neuron) of the plastic/first 256 rows to the analog monitor.
+    pub const MONITOR_SYNAPSE: u32 = 1_182_208;
+    /// One past the synapse monitor routes.
+    pub const MONITOR_SYNAPSE_END: u32 = MONITOR_SYNAPSE + 65_536;
+    /// Route DPI `d` of neuron `n` to the monitor: `+ d*256 + n`.
+    pub const MONITOR_DPI: u32 = 1_247_744;
+    /// One past the DPI monitor routes (5 DPIs).
+    pub const MONITOR_DPI_END: u32 = MONITOR_DPI + 5 * 256;
+    /// Assert all reset lines (monitor latches).
+    pub const RESET_ASSERT: u32 = 1_249_024;
+    /// De-assert all reset lines.
+    pub const RESET_DEASSERT: u32 = 1_249_025;
+    /// Switch neuron `n` to leak bias τ1: `+ n`.
+    pub const SET_TAU1: u32 = 1_249_026;
+    /// Put every neuron back on τ2 (assert).
+    pub const RESET_TAU2_ASSERT: u32 = 1_249_282;
+    /// Put every neuron back on τ2 (de-assert; sent after τ1 writes by the lab software).
+    pub const RESET_TAU2_DEASSERT: u32 = 1_249_283;
+    /// Route the membrane of neuron `n` to the monitor: `+ n`.
+    pub const MONITOR_MEMBRANE: u32 = 1_249_284;
+    /// Analog monitor / ADC multiplexer select: `+ m`.
+    pub const MUX: u32 = 1_249_542;
+    /// One past the multiplexer selects. [A] No source gives the number of multiplexer settings;
+    /// 256 (an 8-bit select) is assumed.
+    pub const MUX_END: u32 = MUX + 256;
+    /// Bit 31 marks a bias word on the USB/AEX board.
+    pub const BIAS_FLAG: u32 = 1 << 31;
+}
 
 /// Number of neurons.
 pub const NEURONS: usize = 256;
