@@ -149,9 +149,9 @@ impl NeuronConsts {
     #[inline]
     pub fn ia(&self, x: f64) -> f64 {
         let u = (x - self.i_ath) / I_ANORM;
-        if u < -40.0 {
+        if u < -30.0 {
             0.0
-        } else if u > 40.0 {
+        } else if u > 30.0 {
             self.i_again
         } else {
             self.i_again / (1.0 + (-u).exp())
@@ -400,8 +400,24 @@ impl NeuronState {
             let x0 = self.x;
             let (a1, b1, te1) = c.coeffs(self.sel, x0, iin, ahp);
             let d1 = a1 - b1 * x0;
-            let x_ee = x0 + d1 * h / te1 * phi(b1 * h / te1);
-            let x_half = (x0 + d1 * 0.5 * h / te1 * phi(b1 * 0.5 * h / te1)).max(I_0);
+            // Exponential Euler over h and h/2 share one exponential:
+            // 1 − e^{−z} = (1 − e^{−z/2})(1 + e^{−z/2}).
+            let zh = 0.5 * b1 * h / te1;
+            let (one_m_half, one_p_half) = if zh.abs() < 1e-9 {
+                (zh, 2.0 - zh)
+            } else {
+                let em = (-zh).exp_m1();
+                (-em, 2.0 + em)
+            };
+            let (x_ee, x_half) = if zh.abs() < 1e-9 {
+                (x0 + d1 * h / te1, x0 + d1 * 0.5 * h / te1)
+            } else {
+                (
+                    x0 + d1 / b1 * one_m_half * one_p_half,
+                    x0 + d1 / b1 * one_m_half,
+                )
+            };
+            let x_half = x_half.max(I_0);
             let (a2, b2, te2) = c.coeffs(self.sel, x_half, iin, ahp);
             let d2 = a2 - b2 * x0;
             let x_new = x0 + d2 * h / te2 * phi(b2 * h / te2);
@@ -411,7 +427,10 @@ impl NeuronState {
                 k -= 1;
                 continue;
             }
-            self.level = if err < 0.25 * scale {
+            // Local error ∝ h²: grow by one level per factor 4 of margin (at most two).
+            self.level = if err < scale / 16.0 {
+                (k + 2).min(LEVELS - 1)
+            } else if err < 0.25 * scale {
                 (k + 1).min(LEVELS - 1)
             } else {
                 k

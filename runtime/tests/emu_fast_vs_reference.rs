@@ -1,0 +1,48 @@
+//! The fast integrator against the reference (forward Euler at 10 µs): firing rates within 1 %
+//! on a grid of regular input rates covering the paper's operating points (200 and 800 Hz).
+
+use snn_runtime::emu::{Chip, ChipConfig, mismatch, regular_train};
+
+const NEURONS: u32 = 12;
+
+/// Output spike counts of neurons 0..NEURONS of chip 2 (with mismatch), each driven on row
+/// 515 at `rate` Hz for `dur_s`, with per-neuron phases.
+fn counts(cfg: ChipConfig, rate: f64, dur_s: f64) -> Vec<u64> {
+    let mut chip = Chip::new(2, cfg);
+    let t1 = (dur_s * 1e6) as u64;
+    let ph = mismatch::uniform_stream(2, 77, NEURONS as usize);
+    for n in 0..NEURONS {
+        chip.push_stimuli(regular_train(515 * 256 + n, rate, ph[n as usize], 0, t1))
+            .expect("valid");
+    }
+    let mut out = Vec::new();
+    chip.run_until(t1, &mut out);
+    let mut c = vec![0u64; NEURONS as usize];
+    for e in out {
+        c[usize::from(e.neuron)] += 1;
+    }
+    c
+}
+
+#[test]
+fn fast_rates_match_the_reference_within_one_percent() {
+    for rate in [50.0, 100.0, 150.0, 200.0, 300.0, 400.0, 600.0, 800.0] {
+        // Long enough that one spike is well below 1 % of each neuron's count (≥ 5 Hz out).
+        let dur = if rate < 100.0 { 10.0 } else { 4.0 };
+        let fast = counts(ChipConfig::default(), rate, dur);
+        let refr = counts(ChipConfig::reference(), rate, dur);
+        let (sf, sr): (u64, u64) = (fast.iter().sum(), refr.iter().sum());
+        let pop = (sf as f64 / sr as f64 - 1.0).abs();
+        assert!(pop < 0.01, "{rate} Hz: population {sf} vs {sr}");
+        for n in 0..NEURONS as usize {
+            let (f, r) = (fast[n] as f64, refr[n] as f64);
+            // 1 % or two spikes, whichever is larger: counting quantisation, and at 50 Hz input
+            // the output sits on mode-locked plateaus (1/2, 1/3, 1/4 of the input) whose edges
+            // are arbitrarily sensitive (docs/emulator.md).
+            assert!(
+                (f - r).abs() <= (0.01 * r).max(2.0),
+                "{rate} Hz, neuron {n}: fast {f} vs reference {r}"
+            );
+        }
+    }
+}
