@@ -258,35 +258,39 @@ fn draw_raster<DB: DrawingBackend>(
     // Row of each neuron: the first population at the top, and within a population index 0 at
     // the bottom (so higher feedback bins and commands sit higher, like the gyro).
     let mut row_of = vec![None; 256];
+    let mut row_color = vec![None; rows];
     let mut top = rows;
-    for (p, pop) in pops.iter().enumerate() {
+    for pop in pops {
         let bottom = top - pop.neurons.len();
         for (i, &n) in pop.neurons.iter().enumerate() {
-            row_of[usize::from(n)].get_or_insert((bottom + i, p));
+            row_of[usize::from(n)].get_or_insert(bottom + i);
+            row_color[bottom + i] = Some(pop.color);
         }
         top = bottom;
     }
-    // One mark per row and pixel column: identical at this resolution, and it keeps SVGs small.
+    // Spikes are drawn per row and pixel column, and adjacent occupied columns merge into one
+    // bar: identical at this resolution, and a neuron firing all the time costs one SVG element.
     let bucket = (t_end / f64::from(area.dim_in_pixel().0.max(1))).max(1e-6);
-    let mut last_col = vec![-1i64; rows];
-    for (p, pop) in pops.iter().enumerate() {
-        let mut marks = Vec::new();
-        for &(t, n) in &trace.spikes {
-            let Some((row, pp)) = row_of[usize::from(n)] else {
-                continue;
-            };
-            let col = (secs(t) / bucket) as i64;
-            if pp != p || last_col[row] == col {
-                continue;
-            }
-            last_col[row] = col;
-            let (t, y) = (col as f64 * bucket, row as f64);
-            marks.push(PathElement::new(
-                vec![(t, y + 0.1), (t, y + 0.9)],
-                pop.color.stroke_width(1),
-            ));
+    let mut runs: Vec<Vec<(i64, i64)>> = vec![Vec::new(); rows];
+    for &(t, n) in &trace.spikes {
+        let Some(row) = row_of[usize::from(n)] else {
+            continue;
+        };
+        let col = (secs(t) / bucket) as i64;
+        match runs[row].last_mut() {
+            Some(last) if col <= last.1 + 1 => last.1 = last.1.max(col),
+            _ => runs[row].push((col, col)),
         }
-        chart.draw_series(marks)?;
+    }
+    for (row, row_runs) in runs.iter().enumerate() {
+        let Some(color) = row_color[row] else {
+            continue;
+        };
+        let y = row as f64;
+        chart.draw_series(row_runs.iter().map(|&(c0, c1)| {
+            let (a, b) = (c0 as f64 * bucket, (c1 + 1) as f64 * bucket);
+            Rectangle::new([(a, y + 0.1), (b, y + 0.9)], color.filled())
+        }))?;
     }
     // Population names in the right margin, separators between populations.
     let mut top = rows as f64;
