@@ -180,3 +180,61 @@ fn rate_chip_fires_in_proportion_to_its_input() {
     chip.set_learning(true);
     assert!(chip.learning());
 }
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Binning is total, in range, monotonic, and agrees with the documented edges.
+        #[test]
+        fn bins_are_monotonic_and_match_their_ranges(a in -5000.0f64..5000.0, b in -5000.0f64..5000.0, n in 1usize..9) {
+            let spec = SensorSpec { targets: vec![vec![]; n], ..gyro_spec() };
+            let (lo, hi) = (a.min(b), a.max(b));
+            let (ba, bb) = (spec.bin_of(lo), spec.bin_of(hi));
+            prop_assert!(ba <= bb && bb < n);
+            let (r0, r1) = spec.bin_range(ba);
+            prop_assert!(lo < spec.lo || lo > spec.hi || (lo >= r0 - 1e-9 && (lo < r1 || ba == n - 1)));
+        }
+
+        /// The decoder counts every tapped spike exactly once, whatever the window.
+        #[test]
+        fn decoder_conserves_spikes(times in proptest::collection::vec(0u64..2_000_000, 0..300), w_ms in 1u64..500) {
+            let mut times = times;
+            times.sort_unstable();
+            let spikes: Vec<(u64, u8)> = times.iter().map(|&t| (t, (t % 3) as u8)).collect();
+            let spec = MotorSpec { name: "m".into(), neurons: vec![0, 1], window: Time::from_ms(w_ms), gain: 1.0, min: 0, max: i32::MAX };
+            let mut dec = MotorDecoder::new(spec).unwrap();
+            let mut out = Vec::new();
+            // Feed in two chunks to exercise the window state across calls.
+            let half = spikes.len() / 2;
+            let cut = spikes.get(half).map_or(0, |s| s.0);
+            dec.feed(&spikes[..half], cut, &mut out);
+            dec.feed(&spikes[half..], 2_000_000, &mut out);
+            let tapped = spikes.iter().filter(|s| s.1 < 2).count() as u32;
+            let closed: u32 = out.iter().map(|u| u.count).sum();
+            let open = spikes.iter().filter(|s| s.1 < 2 && s.0 >= out.last().map_or(0, |u| u.t_us)).count() as u32;
+            prop_assert_eq!(closed + open, tapped);
+            prop_assert!(out.windows(2).all(|x| x[1].t_us - x[0].t_us == w_ms * 1000));
+        }
+
+        /// A regular train split into arbitrary chunks emits the same stimuli as one call.
+        #[test]
+        fn trains_do_not_depend_on_chunking(cuts in proptest::collection::vec(1u64..100_000, 1..20), rate in 1.0f64..5000.0) {
+            let spec = SensorSpec { rate_hz: rate, ..gyro_spec() };
+            let mut one = SensorEncoder::new(spec.clone()).unwrap();
+            one.sample([0, 0, 900]);
+            let total: u64 = cuts.iter().sum();
+            let mut a = Vec::new();
+            one.stimuli(0, total, &mut a);
+            let mut many = SensorEncoder::new(spec).unwrap();
+            many.sample([0, 0, 900]);
+            let (mut b, mut t) = (Vec::new(), 0);
+            for c in &cuts {
+                many.stimuli(t, t + c, &mut b);
+                t += c;
+            }
+            prop_assert_eq!(a, b);
+        }
+    }
+}

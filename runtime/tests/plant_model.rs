@@ -187,3 +187,26 @@ fn bad_config_is_rejected_with_the_field() {
     );
     assert!(Time::parse("16").unwrap_err().contains("no unit"));
 }
+
+mod properties {
+    use proptest::prelude::*;
+    use snn_runtime::plant::Time;
+
+    proptest! {
+        /// Display and parse agree for every time.
+        #[test]
+        fn time_display_parses_back(us in 0u64..10_000_000_000) {
+            let t = Time(us);
+            prop_assert_eq!(Time::parse(&t.to_string()), Ok(t));
+        }
+
+        /// The steady gyro is odd, monotonic and saturates at the firmware limit.
+        #[test]
+        fn steady_gyro_is_monotonic(u in -300i32..300) {
+            let cfg = snn_runtime::plant::PlantConfig::default();
+            prop_assert!(cfg.steady_gyro(u) <= cfg.steady_gyro(u + 1));
+            prop_assert!((cfg.steady_gyro(u) + cfg.steady_gyro(-u)).abs() < 1e-9);
+            prop_assert!(cfg.steady_gyro(u).abs() <= cfg.steady_gyro(100) + 1e-9);
+        }
+    }
+}
