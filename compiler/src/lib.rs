@@ -17,5 +17,6 @@ mod build;
 pub mod ir;
 pub mod place;
 pub mod profile;
+pub mod quant;
 pub mod target;
 pub mod validate;
