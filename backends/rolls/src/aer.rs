@@ -176,7 +176,7 @@ pub enum AerWord {
     },
     /// Analog monitor / ADC multiplexer select.
     Mux {
-        /// Select value (0..256, [A]).
+        /// Select value (0..256, \[A\]).
         select: u8,
     },
     /// Program one bias of the bias generator.

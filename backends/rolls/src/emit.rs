@@ -32,7 +32,7 @@ use crate::image::{
 };
 use crate::spec::{self, NEURONS, StpLevel, TauSelect};
 
-/// [A] Current of one unit weight (level 1 at the default level currents 1, 2, 3, 4) in A: the
+/// \[A\] Current of one unit weight (level 1 at the default level currents 1, 2, 3, 4) in A: the
 /// circuit's nominal base branch `NPA_WEIGHT_EXC_P` = 50 nA. The `weight_unit` param sets it.
 pub const WEIGHT_UNIT_CURRENT: f64 = 50e-9;
 

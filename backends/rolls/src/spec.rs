@@ -56,7 +56,7 @@ pub mod addr {
     pub const MONITOR_MEMBRANE: u32 = 1_249_284;
     /// Analog monitor / ADC multiplexer select: `+ m`.
     pub const MUX: u32 = 1_249_542;
-    /// One past the multiplexer selects. [A] No source gives the number of multiplexer settings;
+    /// One past the multiplexer selects. \[A\] No source gives the number of multiplexer settings;
     /// 256 (an 8-bit select) is assumed.
     pub const MUX_END: u32 = MUX + 256;
     /// Bit 31 marks a bias word on the USB/AEX board.
@@ -82,12 +82,12 @@ pub const ARRAY_CELLS: usize = NEURONS * NEURONS;
 /// Largest magnitude of a non-plastic weight level (levels are −4..=4, 0 = off).
 pub const MAX_LEVEL: i8 = 4;
 
-/// [A] Largest level current, in unit weights (level 1 at the default level currents 1, 2, 3, 4):
+/// \[A\] Largest level current, in unit weights (level 1 at the default level currents 1, 2, 3, 4):
 /// twice the default level 4. The bias generator itself reaches far higher (24 µA), but a
 /// single synapse stronger than that saturates the DPI and no source calibrates the range.
 pub const MAX_LEVEL_CURRENT: f64 = 8.0;
 
-/// [A] Relative strength of the four virtual rows of each group (row 0..4 of the group), as
+/// \[A\] Relative strength of the four virtual rows of each group (row 0..4 of the group), as
 /// `rolls-chip.md` §3.4 proposes: MN `test_all.py` only says row 515 is the "stronger exc syn".
 pub const VIRTUAL_ROW_GAIN: [f64; 4] = [0.125, 0.25, 0.5, 1.0];
 
@@ -194,9 +194,9 @@ impl StpLevel {
 /// Where a default bias value comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DefaultSource {
-    /// MN `_utils/biases/defaultBiases.txt` as quoted in rolls-chip.md ([S]).
+    /// MN `_utils/biases/defaultBiases.txt` as quoted in rolls-chip.md (\[S\]).
     LabDefault,
-    /// An engineering default of this crate ([A]); the doc comment of [`DEFAULT_BIASES`] says why.
+    /// An engineering default of this crate (\[A\]); the doc comment of [`LAB_BIASES`] says why.
     Assumed,
 }
 
@@ -243,9 +243,9 @@ const LAB_DEFAULTS: [(u8, u8, u8, bool); 19] = [
 /// from it (see [`default_bias_currents`]): its currents belong to the real circuit, not to the
 /// emulator's calibrated model.
 ///
-/// [S] where rolls-chip.md quotes MN's `defaultBiases.txt` (the IF group except `IF_DC_P`,
+/// \[S\] where rolls-chip.md quotes MN's `defaultBiases.txt` (the IF group except `IF_DC_P`,
 /// `IF_BUF_P`, `IF_CASC_N`; the FB group; `NPA_WEIGHT_STD_N`, `NPA_WEIGHT_EXC0_P/EXC1_P`;
-/// `PA_WDRIFT_P` = 105p, 99). Everything else is [A] "off" (15 pA, fine 0, HighBias), including
+/// `PA_WDRIFT_P` = 105p, 99). Everything else is \[A\] "off" (15 pA, fine 0, HighBias), including
 /// `IF_DC_P` (MN: 3.2u, 7): the DC current drives all 256 neurons alike, and compiled networks
 /// make tonic activity with input routes (controller.md).
 pub const LAB_BIASES: [BiasDefault; BIAS_COUNT] = lab_biases();
