@@ -14,6 +14,7 @@
 
 pub mod arena;
 mod build;
+pub mod dump;
 pub mod ir;
 pub mod place;
 pub mod profile;
