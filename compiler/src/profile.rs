@@ -119,7 +119,7 @@ impl<'a, 'i> Fields<'a, 'i> {
             if !known.contains(&k.get_ref().as_ref()) {
                 self.errs.push(
                     err(
-                        "E0351",
+                        "E1051",
                         format!("unknown key `{}` in {}", k.get_ref(), self.what),
                         k.span(),
                         "unknown key",
@@ -140,7 +140,7 @@ impl<'a, 'i> Fields<'a, 'i> {
         let v = self.table.get(key);
         if v.is_none() && required {
             self.errs.push(err(
-                "E0352",
+                "E1052",
                 format!("missing key `{key}` in {}", self.what),
                 self.span.clone(),
                 "in this table",
@@ -151,7 +151,7 @@ impl<'a, 'i> Fields<'a, 'i> {
 
     fn wrong_type(&mut self, key: &str, v: &Spanned<DeValue<'_>>, want: &str) {
         self.errs.push(err(
-            "E0353",
+            "E1053",
             format!("`{key}` must be {want}, found {}", v.get_ref().type_str()),
             v.span(),
             "wrong type",
@@ -179,7 +179,7 @@ impl<'a, 'i> Fields<'a, 'i> {
         if !x.is_finite() || x < 0.0 || (positive && x == 0.0) {
             let want = if positive { "positive" } else { "non-negative" };
             self.errs.push(err(
-                "E0354",
+                "E1054",
                 format!("`{key}` must be finite and {want}, found {x}"),
                 v.span(),
                 "invalid value",
@@ -224,7 +224,7 @@ impl MismatchProfile {
             .map(|e| {
                 let span = e.span().unwrap_or(0..0);
                 err(
-                    "E0350",
+                    "E1050",
                     format!("TOML syntax: {}", e.message().trim()),
                     span,
                     "here",
@@ -248,7 +248,7 @@ impl MismatchProfile {
             let ok = matches!(v.get_ref(), DeValue::Integer(i) if i.as_str() == FORMAT_VERSION.to_string());
             if !ok {
                 f.errs.push(err(
-                    "E0355",
+                    "E1055",
                     format!(
                         "unsupported profile format, this compiler reads format = {FORMAT_VERSION}"
                     ),
@@ -445,7 +445,7 @@ fn protocol(
                 .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b)))
     {
         errs.push(err(
-            "E0356",
+            "E1056",
             "`bias_hash` must be a blake3 hash: 64 lower-case hex digits",
             v.span(),
             format!("{} characters", h.len()).as_str(),
@@ -473,7 +473,7 @@ fn neurons(
     for item in a.iter() {
         let Some(t) = item.get_ref().as_table() else {
             errs.push(err(
-                "E0353",
+                "E1053",
                 "each neuron entry must be a table `{ id = .., rate_hz = .. }`",
                 item.span(),
                 "not a table",
@@ -499,7 +499,7 @@ fn neurons(
                 }
                 _ => {
                     f.errs.push(err(
-                        "E0357",
+                        "E1057",
                         format!("neuron id must be an integer in 0..{n} (one entry per neuron)"),
                         v.span(),
                         "bad id",
@@ -518,7 +518,7 @@ fn neurons(
         if let Some(first) = &id_spans[id] {
             errs.push(
                 err(
-                    "E0358",
+                    "E1058",
                     format!("duplicate neuron id {id}"),
                     id_span,
                     "second entry",
@@ -539,7 +539,7 @@ fn neurons(
         && n != want as usize
     {
         errs.push(err(
-            "E0359",
+            "E1059",
             format!("the profile has {n} neuron entries but {name} has {want} neurons"),
             span.clone(),
             "entries",
@@ -556,7 +556,7 @@ fn neurons(
         if !missing.is_empty() {
             // Unreachable with ids checked to be in 0..n and unique, kept as a guard.
             errs.push(err(
-                "E0357",
+                "E1057",
                 format!("missing neuron ids: {}", missing.join(", ")),
                 span,
                 "entries",

@@ -246,7 +246,7 @@ pub fn quantise(
         let nl = spec.levels(inh) as usize;
         if !nl.is_power_of_two() {
             errs.push(Diagnostic::error(
-                "E0330",
+                "E1030",
                 format!(
                     "{} has {nl} {} levels; quantisation needs a power of two (base + branches)",
                     spec.name,
@@ -283,7 +283,7 @@ pub fn quantise(
             let j = &net.projections[proj];
             errs.push(
                 Diagnostic::error(
-                    "E0331",
+                    "E1031",
                     format!("weight {w} of `{}` is beyond the largest level current {} of {}", j.name, spec.max_level_current, spec.name),
                     j.span,
                     "weight out of range",

@@ -107,7 +107,7 @@ fn check_structure(net: &Network, errs: &mut Vec<Diagnostic>) {
     for (p, pop) in net.populations.iter() {
         if pop.first.index() != next {
             errs.push(Diagnostic::error(
-                "E0300",
+                "E1000",
                 format!(
                     "internal: population `{}` ({p}) does not start at n{next}",
                     pop.name
@@ -120,7 +120,7 @@ fn check_structure(net: &Network, errs: &mut Vec<Diagnostic>) {
             match net.neurons.get(n) {
                 Some(neu) if neu.pop == p && neu.index as usize == i => {}
                 _ => errs.push(Diagnostic::error(
-                    "E0300",
+                    "E1000",
                     format!("internal: {n} is not neuron {i} of `{}`", pop.name),
                     pop.span,
                     "neuron numbering broken here",
@@ -131,7 +131,7 @@ fn check_structure(net: &Network, errs: &mut Vec<Diagnostic>) {
     }
     if next != net.neurons.len() {
         errs.push(Diagnostic::error(
-            "E0300",
+            "E1000",
             format!(
                 "internal: populations cover {next} neurons but the network has {}",
                 net.neurons.len()
@@ -145,7 +145,7 @@ fn check_structure(net: &Network, errs: &mut Vec<Diagnostic>) {
         let bad_proj = net.projections.get(syn.projection).is_none();
         if syn.pre.index() >= nn || syn.post.index() >= nn || bad_proj {
             errs.push(Diagnostic::error(
-                "E0300",
+                "E1000",
                 format!("internal: {s} refers to a missing neuron or projection"),
                 Span::default(),
                 "here",
@@ -155,7 +155,7 @@ fn check_structure(net: &Network, errs: &mut Vec<Diagnostic>) {
     for (i, r) in net.inputs.iter() {
         if r.target.index() >= nn {
             errs.push(Diagnostic::error(
-                "E0300",
+                "E1000",
                 format!("internal: {i} targets a missing neuron"),
                 r.span,
                 "here",
@@ -165,7 +165,7 @@ fn check_structure(net: &Network, errs: &mut Vec<Diagnostic>) {
     for (_, o) in net.outputs.iter() {
         if o.neurons.iter().any(|n| n.index() >= nn) {
             errs.push(Diagnostic::error(
-                "E0300",
+                "E1000",
                 format!("internal: output `{}` counts a missing neuron", o.name),
                 o.span,
                 "here",
@@ -189,7 +189,7 @@ fn check_size(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) {
         return;
     };
     let mut d = Diagnostic::error(
-        "E0301",
+        "E1001",
         format!(
             "the network needs {total} neurons but {} has {}",
             spec.name, spec.neurons
@@ -223,7 +223,7 @@ fn check_pins(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) {
         if pin.count != pop.len() {
             errs.push(
                 Diagnostic::error(
-                    "E0310",
+                    "E1010",
                     format!(
                         "pin of `{}` covers {} neurons but the population has {}",
                         pop.name,
@@ -238,7 +238,7 @@ fn check_pins(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) {
         }
         if end > u64::from(spec.neurons) {
             errs.push(Diagnostic::error(
-                "E0309",
+                "E1009",
                 format!(
                     "pin of `{}` ends at {end} but {} has neurons 0..{}",
                     pop.name, spec.name, spec.neurons
@@ -252,7 +252,7 @@ fn check_pins(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) {
             if pin.first < e && f < end as u32 {
                 errs.push(
                     Diagnostic::error(
-                        "E0311",
+                        "E1011",
                         format!("pins of `{}` and `{other}` overlap", pop.name),
                         pin.span,
                         format!("{}..{end}", pin.first),
@@ -272,7 +272,7 @@ fn check_settings(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>
     for (_, pop) in net.populations.iter() {
         if pop.settings.tau != TauSelect::Default {
             errs.push(Diagnostic::error(
-                "E0312",
+                "E1012",
                 format!(
                     "`{}` selects the alternative leak but {} has one leak for all neurons",
                     pop.name,
@@ -316,30 +316,30 @@ fn check_synapses(
             let max = spec.levels(l < 0);
             if l == 0 || l.unsigned_abs() > max {
                 let d = Diagnostic::error(
-                    "E0313",
+                    "E1013",
                     format!("weight level {l} of `{proj}` is not one of ±1..±{max}"),
                     span,
                     "level out of range",
                 );
-                report(errs, s, "E0313", d);
+                report(errs, s, "E1013", d);
             }
         }
         if let Weight::Real(w) = syn.weight
             && (w == 0.0 || !w.is_finite())
         {
             let d = Diagnostic::error(
-                "E0313",
+                "E1013",
                 format!("weight {w} of `{proj}` must be finite and non-zero"),
                 span,
                 "invalid weight",
             );
-            report(errs, s, "E0313", d);
+            report(errs, s, "E1013", d);
         }
         if syn.array == ArrayKind::Plastic {
             match &spec.plastic_array {
                 None => {
                     let d = Diagnostic::error(
-                        "E0306",
+                        "E1006",
                         format!(
                             "`{proj}` is plastic but {} has no plastic synapses",
                             spec.name
@@ -347,11 +347,11 @@ fn check_synapses(
                         span,
                         "plastic projection",
                     );
-                    report(errs, s, "E0306", d);
+                    report(errs, s, "E1006", d);
                 }
                 Some(a) if a.excitatory_only && syn.weight.is_inhibitory() => {
                     let d = Diagnostic::error(
-                        "E0307",
+                        "E1007",
                         format!(
                             "`{proj}` is inhibitory but the {} array is excitatory only",
                             a.name
@@ -360,7 +360,7 @@ fn check_synapses(
                         "inhibitory plastic projection",
                     )
                     .with_note("make the plastic projection excitatory, or use a static one");
-                    report(errs, s, "E0307", d);
+                    report(errs, s, "E1007", d);
                 }
                 Some(_) => {}
             }
@@ -373,9 +373,9 @@ fn check_synapses(
                 continue;
             }
             let (code, what) = if f.weight.is_inhibitory() != syn.weight.is_inhibitory() {
-                ("E0304", "both excitatory and inhibitory")
+                ("E1004", "both excitatory and inhibitory")
             } else {
-                ("E0303", "twice with different weights")
+                ("E1003", "twice with different weights")
             };
             let d = Diagnostic::error(
                 code,
@@ -432,7 +432,7 @@ fn check_fan_in(
                 && let Some(s) = last_syn[n][a]
             {
                 errs.push(Diagnostic::error(
-                    "E0308",
+                    "E1008",
                     format!(
                         "{} receives {f} synapses on the {} array, at most {max} fit",
                         neuron_name(net, NeuronId::from_index(n)),
@@ -457,7 +457,7 @@ fn check_inputs(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) 
     for (i, r) in net.inputs.iter() {
         if !(r.rate_hz.is_finite() && r.rate_hz > 0.0) {
             errs.push(Diagnostic::error(
-                "E0314",
+                "E1014",
                 format!("input rate {} Hz must be finite and positive", r.rate_hz),
                 r.span,
                 "invalid rate",
@@ -481,7 +481,7 @@ fn check_inputs(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) 
         }
         let (_, extra) = streams[usize::from(max)];
         let mut d = Diagnostic::error(
-            "E0305",
+            "E1005",
             format!(
                 "{} receives {} distinct {pol} input streams but has {max} virtual {pol} synapses",
                 neuron_name(net, *n),

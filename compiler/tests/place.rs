@@ -164,5 +164,5 @@ fn pins_on_flagged_neurons_and_capacity_are_rejected() {
     insta::assert_snapshot!(render(&d, &src.text));
     let wrong = MismatchProfile::ideal("other", 64, 95.0);
     let d = place(&net, &info, &target, &wrong, &cfg).unwrap_err();
-    assert_eq!(d[0].code, "E0320");
+    assert_eq!(d[0].code, "E1020");
 }

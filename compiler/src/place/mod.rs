@@ -48,7 +48,7 @@ pub fn place(
     let phys_count = spec.neurons as usize;
     if profile.neurons.len() != phys_count {
         return Err(vec![Diagnostic::error(
-            "E0320",
+            "E1020",
             format!(
                 "the profile of `{}` has {} neurons but {} has {}",
                 profile.chip,
@@ -62,7 +62,7 @@ pub fn place(
     }
     if info.neurons as usize != net.neurons.len() {
         return Err(vec![Diagnostic::error(
-            "E0300",
+            "E1000",
             "internal: NetworkInfo does not belong to this network",
             Span::default(),
             "here",
@@ -79,7 +79,7 @@ pub fn place(
             if p >= phys_count || taken[p] {
                 // Validation rejects these; guard so a hand-made NetworkInfo cannot panic here.
                 errs.push(Diagnostic::error(
-                    "E0309",
+                    "E1009",
                     format!("pin of `{}` is out of range or overlaps", pop.name),
                     pin.span,
                     "pin",
@@ -95,7 +95,7 @@ pub fn place(
                 };
                 errs.push(
                     Diagnostic::error(
-                        "E0321",
+                        "E1021",
                         format!(
                             "pin of `{}` covers physical neuron {p}, which is {why}",
                             pop.name
@@ -170,7 +170,7 @@ fn capacity_error(
     let span = largest.map_or(Span::default(), |p| p.span);
     let flagged = profile.neurons.iter().filter(|n| !n.usable()).count();
     let mut d = Diagnostic::error(
-        "E0322",
+        "E1022",
         format!("{need} unpinned neurons do not fit in the {free} free neurons"),
         span,
         largest.map_or(String::new(), |p| {
