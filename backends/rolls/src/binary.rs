@@ -185,8 +185,8 @@ fn sections(b: &[u8]) -> Result<Vec<(usize, &[u8])>, BinaryError> {
         return fail(b.len(), "file truncated inside the section table");
     }
     let data_end = b.len() - TRAILER_LEN;
-    let mut expected_offset = table_end;
-    let mut out = Vec::with_capacity(n);
+    // Pass 1: ids, flags and where each section starts, all from the table.
+    let mut starts = Vec::with_capacity(n);
     for (i, name) in SECTIONS.iter().enumerate() {
         let t = HEADER_LEN + ENTRY_LEN * i;
         let id = field16(b, t)?;
@@ -200,22 +200,37 @@ fn sections(b: &[u8]) -> Result<Vec<(usize, &[u8])>, BinaryError> {
             return fail(t + 2, format!("section `{name}`: reserved flags are not 0"));
         }
         let offset = field32(b, t + 4)? as usize;
-        if offset != expected_offset {
+        let lowest = starts.last().copied().unwrap_or(table_end);
+        let ok = if i == 0 {
+            offset == table_end
+        } else {
+            (lowest..=data_end).contains(&offset)
+        };
+        if !ok {
             return fail(
                 t + 4,
-                format!("section `{name}` starts at {offset}, expected {expected_offset}"),
+                format!("section `{name}` starts at {offset}, outside {lowest}..={data_end}"),
             );
         }
+        starts.push(offset);
+    }
+    // Pass 2: each length must fill the space up to the next section (or the trailer), then
+    // each payload must match its checksum.
+    let mut out = Vec::with_capacity(n);
+    for (i, name) in SECTIONS.iter().enumerate() {
+        let t = HEADER_LEN + ENTRY_LEN * i;
+        let offset = starts[i];
+        let end = starts.get(i + 1).copied().unwrap_or(data_end);
         let len = field32(b, t + 8)? as usize;
-        let end = offset.checked_add(len).filter(|&e| e <= data_end);
-        let Some(end) = end else {
+        if len != end - offset {
             return fail(
                 t + 8,
                 format!(
-                    "section `{name}` has wrong length {len}: it runs past the data end {data_end}"
+                    "section `{name}` has wrong length {len} (it spans bytes {offset}..{end}, {} bytes)",
+                    end - offset
                 ),
             );
-        };
+        }
         let payload = &b[offset..end];
         if crc32fast::hash(payload) != field32(b, t + 12)? {
             return fail(
@@ -226,16 +241,6 @@ fn sections(b: &[u8]) -> Result<Vec<(usize, &[u8])>, BinaryError> {
             );
         }
         out.push((offset, payload));
-        expected_offset = end;
-    }
-    if expected_offset != data_end {
-        return fail(
-            expected_offset,
-            format!(
-                "{} bytes between the last section and the checksum",
-                data_end - expected_offset
-            ),
-        );
     }
     if crc32fast::hash(&b[..data_end]) != field32(b, data_end)? {
         return fail(data_end, "file checksum mismatch, the file is corrupt");
