@@ -220,6 +220,9 @@ pub enum AerWordError {
         /// Bias name.
         name: &'static str,
     },
+    /// [`AerWord::bias_bits23`] was asked for a word that is not a bias word.
+    #[error("not a bias word")]
+    NotABias,
     /// A field of a typed word is out of its range (only from [`AerWord::encode`]).
     #[error("field `{field}` = {value} is out of range (must be < {limit})")]
     FieldRange {
@@ -338,11 +341,7 @@ impl AerWord {
             enable,
         } = *self
         else {
-            return Err(AerWordError::FieldRange {
-                field: "bias",
-                value: 0,
-                limit: 0,
-            });
+            return Err(AerWordError::NotABias);
         };
         check("id", u32::from(id), bias::BIAS_COUNT as u32)?;
         let flags = u32::from(high) << 3

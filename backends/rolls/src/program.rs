@@ -232,6 +232,29 @@ pub fn replay(img: &ChipImage) -> Result<ChipImage, ProgramError> {
     Ok(hw)
 }
 
+/// Raw words as a byte stream, 4 little-endian bytes per word (the `--emit aer` file).
+pub fn to_bytes(words: &[u32]) -> Vec<u8> {
+    words.iter().flat_map(|w| w.to_le_bytes()).collect()
+}
+
+/// Raw words from a byte stream written by [`to_bytes`]; a length that is not a multiple of 4
+/// is an error naming the byte offset of the incomplete word.
+pub fn from_bytes(bytes: &[u8]) -> Result<Vec<u32>, crate::binary::BinaryError> {
+    let chunks = bytes.chunks_exact(4);
+    if !chunks.remainder().is_empty() {
+        return Err(crate::binary::BinaryError {
+            offset: bytes.len() - chunks.remainder().len(),
+            message: format!(
+                "AER stream of {} bytes ends inside a word (words are 4 bytes)",
+                bytes.len()
+            ),
+        });
+    }
+    Ok(chunks
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect())
+}
+
 /// A readable listing of a stream, one `index  0xWORD  meaning` line per word (`--emit aer`).
 pub fn listing(words: &[AerWord]) -> String {
     let mut o = String::new();

@@ -164,7 +164,10 @@ fn out_of_range_fields_do_not_encode() {
     assert!(bias(3, 8, 0).encode().is_err());
     assert!(bias(65, 1, 0).encode().is_err());
     assert!(bias(65, 0, 64).encode().is_err());
-    assert!(AerWord::Mux { select: 0 }.bias_bits23().is_err());
+    assert_eq!(
+        AerWord::Mux { select: 0 }.bias_bits23(),
+        Err(AerWordError::NotABias)
+    );
 }
 
 fn arb_word() -> impl Strategy<Value = AerWord> {

@@ -110,6 +110,22 @@ fn listing_shows_index_word_and_meaning() {
     );
 }
 
+#[test]
+fn raw_streams_travel_as_little_endian_bytes() {
+    let words = raw(&common::sample());
+    let bytes = program::to_bytes(&words);
+    assert_eq!(bytes.len(), 4 * words.len());
+    assert_eq!(bytes[..4], words[0].to_le_bytes());
+    assert_eq!(program::from_bytes(&bytes), Ok(words));
+    let e = program::from_bytes(&bytes[..9])
+        .err()
+        .map(|e| e.to_string());
+    assert_eq!(
+        e.as_deref(),
+        Some("byte 8: AER stream of 9 bytes ends inside a word (words are 4 bytes)")
+    );
+}
+
 proptest! {
     #[test]
     fn arbitrary_raw_streams_never_panic(words in prop::collection::vec(any::<u32>(), 0..64)) {
