@@ -14,7 +14,8 @@
 //!    params that would overwrite the quantised level currents are errors at the param's span;
 //! 5. the image is validated as a whole.
 //!
-//! Errors are [`Diagnostic`]s with codes `E0701`..`E0709` (docs/image-format.md).
+//! Errors are [`Diagnostic`]s with codes `E2001`..`E2009` (the back-end range; snn-lang uses
+//! E0xxx, snn-compiler E1xxx; listed in docs/image-format.md).
 
 use snn_compiler::arena::Handle;
 use snn_compiler::ir::{
@@ -185,7 +186,7 @@ pub fn emit(
     };
     img.validate().map_err(|e| {
         vec![diag(
-            "E0709",
+            "E2009",
             format!("the emitted image is invalid: {e}"),
             Span::default(),
             "emitted from this program",
@@ -212,7 +213,7 @@ fn map_neurons(
         let p = pl.phys_of(n);
         let Some(p) = p.and_then(|p| u8::try_from(p).ok()) else {
             errs.push(diag(
-                "E0701",
+                "E2001",
                 format!("{name} is placed on physical neuron {p:?}, outside 0..256"),
                 span,
                 "population placed here",
@@ -221,7 +222,7 @@ fn map_neurons(
         };
         if let Some(other) = &owner[usize::from(p)] {
             errs.push(diag(
-                "E0701",
+                "E2001",
                 format!("{name} and {other} are both placed on physical neuron {p}"),
                 span,
                 "population placed here",
@@ -279,7 +280,7 @@ fn synapses(
         let (Some(&pre), Some(&post)) = (phys.get(syn.pre.index()), phys.get(syn.post.index()))
         else {
             errs.push(diag(
-                "E0701",
+                "E2001",
                 format!("synapse {what} names a neuron without placement"),
                 span,
                 "synapse made here",
@@ -293,7 +294,7 @@ fn synapses(
                 let cell = StpLevel::from_level(level).filter(|_| level != 0 && (level < 0) == inh);
                 let Some(cell) = cell else {
                     errs.push(diag(
-                        "E0702",
+                        "E2002",
                         format!(
                             "synapse {what} has level {level}: it must be {} 1..=4",
                             if inh { "-" } else { "+" }
@@ -317,7 +318,7 @@ fn synapses(
                     }
                     _ => {
                         errs.push(diag(
-                        "E0702",
+                        "E2002",
                         format!("plastic synapse {what} must be excitatory and have an initial state"),
                         span,
                         "synapse made here",
@@ -340,7 +341,7 @@ fn synapses(
                 .map_or(Span::default(), |p| p.span);
             errs.push(
                 diag(
-                    "E0703",
+                    "E2003",
                     format!("cell {what} (physical {pre} -> {post}) is written twice with different values"),
                     span,
                     "second write",
@@ -395,7 +396,7 @@ fn interface(
         let neuron = phys.get(r.target.index()).copied();
         let (Some(row), Some(neuron)) = (row, neuron) else {
             errs.push(diag(
-                "E0704",
+                "E2004",
                 format!(
                     "input route onto {} needs virtual row {:?} of the {} group {}..{}: outside the address map",
                     neuron_name(net, r.target),
@@ -466,7 +467,7 @@ fn biases(net: &Network, q: &Quantized, img: &mut ChipImage) -> Result<(), Vec<D
     let (exc, inh) = (&q.exc, &q.inh);
     if exc.branches.len() != 2 || inh.branches.len() != 2 {
         errs.push(diag(
-            "E0709",
+            "E2009",
             "quantisation must give a base and two branch currents per sign (ROLLS W0, W1)",
             Span::default(),
             "compiled from this program",
@@ -505,7 +506,7 @@ fn biases(net: &Network, q: &Quantized, img: &mut ChipImage) -> Result<(), Vec<D
     for (b, v, p) in requested {
         if LEVEL_BIASES.contains(&b) {
             errs.push(diag(
-                "E0708",
+                "E2008",
                 format!("param `{}` sets {}, which weight quantisation sets; scale weights with `weight_unit` instead", p.name, spec::bias_name(b)),
                 p.span,
                 "param set here",
@@ -532,7 +533,7 @@ fn param_biases(p: &ChipParam, img: &ChipImage) -> Result<ParamEffect, Box<Diagn
                 let known: Vec<&str> = PARAMS.iter().map(|(n, _, _)| *n).collect();
                 return Err(Box::new(
                     diag(
-                        "E0705",
+                        "E2005",
                         format!("unknown ROLLS param `{}`", p.name),
                         p.span,
                         "unknown name",
@@ -552,7 +553,7 @@ fn param_biases(p: &ChipParam, img: &ChipImage) -> Result<ParamEffect, Box<Diagn
             p.unit.as_str()
         };
         return Err(Box::new(diag(
-            "E0706",
+            "E2006",
             format!("param `{}` takes a value in {unit}, found {shown}", p.name),
             p.span,
             "wrong unit",
@@ -564,7 +565,7 @@ fn param_biases(p: &ChipParam, img: &ChipImage) -> Result<ParamEffect, Box<Diagn
     );
     if !p.value.is_finite() || p.value < 0.0 || (positive && p.value == 0.0) {
         return Err(Box::new(diag(
-            "E0707",
+            "E2007",
             format!(
                 "param `{}` = {} {unit} is not a physical value",
                 p.name, p.value
@@ -602,7 +603,7 @@ fn set_bias(
     match BiasSetting::for_current(b, current, origin) {
         Some(s) if usize::from(b) < BIAS_COUNT => img.biases[usize::from(b)] = s,
         _ => errs.push(diag(
-            "E0707",
+            "E2007",
             format!("bias {} = {current} A has no code", spec::bias_name(b)),
             span,
             "value set here",

@@ -221,10 +221,10 @@ fn params_are_checked_at_their_span() {
     assert_eq!(
         codes,
         vec![
-            ("E0705", sp(200, 210)),
-            ("E0706", sp(211, 220)),
-            ("E0707", sp(221, 230)),
-            ("E0708", sp(231, 240))
+            ("E2005", sp(200, 210)),
+            ("E2006", sp(211, 220)),
+            ("E2007", sp(221, 230)),
+            ("E2008", sp(231, 240))
         ]
     );
     assert_eq!(e[0].1, "unknown ROLLS param `tau_men`");
@@ -259,7 +259,7 @@ fn levels_out_of_range_or_of_the_wrong_sign_are_rejected() {
     c.quantized.levels = vec![5, 3, 1, 1];
     let e = errors(&c);
     assert_eq!(e.len(), 2);
-    assert_eq!(e[0].0, "E0702");
+    assert_eq!(e[0].0, "E2002");
     assert_eq!(
         e[0].1,
         "synapse goal[0] -> m[0,0] has level 5: it must be + 1..=4"
@@ -288,7 +288,7 @@ fn a_cell_written_twice_with_different_values_is_rejected() {
         Err(e) => e,
     };
     assert_eq!(e.len(), 1);
-    assert_eq!(e[0].code, "E0703");
+    assert_eq!(e[0].code, "E2003");
     assert_eq!(e[0].primary.span, sp(300, 310));
     assert_eq!(e[0].secondary[0].span, sp(40, 50));
 }
@@ -301,7 +301,7 @@ fn placement_and_routes_outside_the_chip_are_rejected() {
     let e = errors(&c);
     assert_eq!(
         e.iter().map(|x| x.0.as_str()).collect::<Vec<_>>(),
-        vec!["E0701", "E0701"]
+        vec!["E2001", "E2001"]
     );
     assert!(
         e[0].1
@@ -312,6 +312,6 @@ fn placement_and_routes_outside_the_chip_are_rejected() {
     let mut c = compiled();
     c.info.input_rows[1] = 4;
     let e = errors(&c);
-    assert_eq!(e[0].0, "E0704");
+    assert_eq!(e[0].0, "E2004");
     assert_eq!(e[0].2, sp(86, 90));
 }
