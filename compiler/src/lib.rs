@@ -14,10 +14,14 @@
 
 pub mod arena;
 mod build;
+pub mod compile;
 pub mod dump;
 pub mod ir;
+pub mod lower;
 pub mod place;
 pub mod profile;
 pub mod quant;
 pub mod target;
 pub mod validate;
+
+pub use compile::{Compiled, compile};

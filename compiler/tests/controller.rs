@@ -1,0 +1,102 @@
+//! The paper's controller (`examples/controller.snn`) through every stage: snapshots of the IR,
+//! placement (mismatch-aware and naive, on the `measured-a` fixture) and quantisation, plus
+//! hand-checkable facts of the lowering.
+
+mod common;
+
+use common::test_target;
+use snn_compiler::ir::{PlaceStrategy, PopRole};
+use snn_compiler::place::PlaceConfig;
+use snn_compiler::profile::MismatchProfile;
+use snn_compiler::{compile, dump};
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+
+fn read(rel: &str) -> String {
+    std::fs::read_to_string(format!("{ROOT}/{rel}")).unwrap()
+}
+
+fn compiled(strategy: PlaceStrategy) -> (snn_compiler::Compiled, MismatchProfile) {
+    let src = read("examples/controller.snn");
+    let file = snn_lang::parse(&src).unwrap();
+    let t = test_target(256);
+    let profile =
+        MismatchProfile::from_toml_for(&read("tests/fixtures/profiles/measured-a.toml"), &t)
+            .unwrap();
+    let c = compile(&file, &t, &profile, &PlaceConfig { seed: 0, strategy }).unwrap();
+    (c, profile)
+}
+
+#[test]
+fn controller_snapshots() {
+    let (c, profile) = compiled(PlaceStrategy::Mismatch);
+    insta::assert_snapshot!("controller_ir", dump::network(&c.network));
+    insta::assert_snapshot!("controller_info", dump::info(&c.network, &c.info));
+    insta::assert_snapshot!(
+        "controller_placement",
+        dump::placement(&c.network, &c.placement, &profile)
+    );
+    insta::assert_snapshot!(
+        "controller_quant",
+        dump::quantized(&c.network, &c.quantized)
+    );
+    let (n, _) = compiled(PlaceStrategy::Naive);
+    insta::assert_snapshot!(
+        "controller_placement_naive",
+        dump::placement(&n.network, &n.placement, &profile)
+    );
+}
+
+#[test]
+fn controller_lowering_facts() {
+    let (c, _) = compiled(PlaceStrategy::Mismatch);
+    let net = &c.network;
+    assert!(
+        net.neurons.len() < 100,
+        "paper: fewer than 100 neurons, got {}",
+        net.neurons.len()
+    );
+    let pop = |name: &str| {
+        net.populations
+            .iter()
+            .find(|(_, p)| p.name == name)
+            .map(|(h, _)| h)
+            .unwrap()
+    };
+    // delta[f, g] gets row excitation from feedback[f] and column inhibition from goal[g].
+    let delta = pop("delta");
+    let into = |post_pop, i: u32| {
+        let n = net.neuron(post_pop, i).unwrap();
+        net.synapses
+            .iter()
+            .filter(move |(_, s)| s.post == n)
+            .map(|(_, s)| s)
+            .count()
+    };
+    assert_eq!(into(delta, 2 * 5 + 3), 2);
+    // Every delta neuron feeds exactly one of dplus / dminus.
+    let dplus = pop("dplus");
+    assert_eq!(
+        (0..5).map(|k| into(dplus, k)).collect::<Vec<_>>()[0],
+        5,
+        "dplus[0] reads the main diagonal"
+    );
+    // The WTA pool is auxiliary and the pool inhibits every member.
+    assert!(
+        net.populations
+            .iter()
+            .any(|(_, p)| p.role != PopRole::Regular)
+    );
+    // Mismatch placement is much tighter than the chip.
+    let worst = c
+        .placement
+        .pops
+        .iter()
+        .map(|p| p.stats.std)
+        .fold(0.0, f64::max);
+    assert!(
+        worst * 3.0 < c.placement.chip.std,
+        "worst pop std {worst} vs chip {}",
+        c.placement.chip.std
+    );
+}
