@@ -198,3 +198,18 @@ fn bad_files_give_located_errors() {
     }
     insta::assert_snapshot!(out);
 }
+
+#[test]
+fn plant_errors_point_at_the_value() {
+    let src = "duration = 20\n[plant]\ndead_zone = 1.0\n[plant.hold]\ndrag = -2.0\n";
+    let err = Experiment::parse(src).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "5:8: plant.hold.drag: must be >= 0, got -2"
+    );
+    let src = "duration = 20\n[plant]\nsaturation = 300\n";
+    assert_eq!(
+        Experiment::parse(src).unwrap_err().to_string(),
+        "3:14: plant.saturation: must be in 1..=100, got 300"
+    );
+}

@@ -78,6 +78,25 @@ fn line_col(src: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
+/// The span of the value at a dotted key path (e.g. `plant.hold.drag`), if it is written in `src`.
+fn value_span(src: &str, path: &[&str]) -> Option<Range<usize>> {
+    use toml::de::{DeTable, DeValue};
+    let root = DeTable::parse(src).ok()?;
+    let mut table = root.get_ref();
+    let mut span = None;
+    for (k, key) in path.iter().enumerate() {
+        let (_, v) = table.iter().find(|(name, _)| name.get_ref() == key)?;
+        span = Some(v.span());
+        if k + 1 < path.len() {
+            match v.get_ref() {
+                DeValue::Table(t) => table = t,
+                _ => return None,
+            }
+        }
+    }
+    span
+}
+
 fn located(src: &str, span: Range<usize>, message: impl Into<String>) -> ExperimentError {
     let (line, col) = line_col(src, span.start);
     ExperimentError {
@@ -364,10 +383,8 @@ impl Experiment {
             errors.push(located(src, raw.duration.span(), "duration must be > 0"));
         }
         for (field, problem) in raw.plant.problems() {
-            let key = field.rsplit('.').next().unwrap_or(field);
-            let span = src
-                .find(&format!("\n{key}"))
-                .map_or(0..0, |o| o + 1..o + 1 + key.len());
+            let path: Vec<&str> = std::iter::once("plant").chain(field.split('.')).collect();
+            let span = value_span(src, &path).unwrap_or(0..0);
             errors.push(located(src, span, format!("plant.{field}: {problem}")));
         }
         let mut events = Vec::new();

@@ -176,6 +176,11 @@ impl<'a> Runner<'a> {
             chip.advance(to, &stimuli, &mut spikes);
             trace.spikes.extend_from_slice(&spikes);
             for (ts, line) in robot.poll(to)? {
+                // A real robot also sends other lines (echoes, other sensors): only gyro lines
+                // matter here, and a malformed gyro line is an error.
+                if !line.trim_start().starts_with("-S7") {
+                    continue;
+                }
                 let RobotReply::Gyro(xyz) = parse_reply(&line)?;
                 let bin = sensor.sample(xyz);
                 trace.rows.push(TraceRow {
