@@ -88,8 +88,9 @@ pub const MAX_LEVEL: i8 = 4;
 pub const MAX_LEVEL_CURRENT: f64 = 8.0;
 
 /// \[A\] Relative strength of the four virtual rows of each group (row 0..4 of the group), as
-/// `rolls-chip.md` §3.4 proposes: MN `test_all.py` only says row 515 is the "stronger exc syn".
-pub const VIRTUAL_ROW_GAIN: [f64; 4] = [0.125, 0.25, 0.5, 1.0];
+/// `rolls-chip.md` §3.4 proposes (MN `test_all.py` only says row 515 is the "stronger exc
+/// syn"); defined with the other circuit constants.
+pub use crate::circuit::VIRTUAL_ROW_GAIN;
 
 /// What a synapse row of a neuron is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
