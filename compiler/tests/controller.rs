@@ -70,7 +70,6 @@ fn controller_lowering_facts() {
         net.synapses
             .iter()
             .filter(move |(_, s)| s.post == n)
-            .map(|(_, s)| s)
             .count()
     };
     assert_eq!(into(delta, 2 * 5 + 3), 2);

@@ -49,7 +49,8 @@ pub(crate) struct Cx<'a> {
 }
 
 impl Cx<'_> {
-    /// Records an evaluation error from the front end's evaluator.
+    /// Records an evaluation error from the front end's evaluator (boxed there).
+    #[allow(clippy::boxed_local)]
     pub fn eval_err(&mut self, d: Box<Diagnostic>) {
         self.errs.push(*d);
     }

@@ -69,18 +69,16 @@ pub(crate) fn expand(
         Pattern::Pairs { pairs, .. } => {
             let mut out = Vec::new();
             for p in pairs {
-                let from = cx.res.eval(&p.from, &[]).map_err(|d| *d).and_then(|f| {
+                let from = cx.res.eval(&p.from, &[]).and_then(|f| {
                     check_within(f..f.saturating_add(1), ns, p.from.span, "the source")
-                        .map_err(|d| *d)
                 });
                 let to = cx
                     .res
                     .eval_index(&p.to, nd, &[])
-                    .map_err(|d| *d)
-                    .and_then(|r| check_within(r, nd, p.to.span(), dst).map_err(|d| *d));
+                    .and_then(|r| check_within(r, nd, p.to.span(), dst));
                 match (from, to) {
                     (Ok(f), Ok(t)) => out.extend(t.map(|b| (f.start, b))),
-                    (Err(d), _) | (_, Err(d)) => cx.errs.push(d),
+                    (Err(d), _) | (_, Err(d)) => cx.errs.push(*d),
                 }
             }
             out
