@@ -28,6 +28,7 @@
 //! validates names and values against the [`ImageDescription`] of the chip image, still before
 //! anything runs.
 
+mod image;
 mod runner;
 
 use std::fmt;
