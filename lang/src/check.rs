@@ -103,7 +103,7 @@ fn suggest<'a>(name: &str, candidates: impl Iterator<Item = &'a String>) -> Opti
     if name.chars().count() < 3 {
         return None;
     }
-    let limit = (name.chars().count() + 2) / 3;
+    let limit = name.chars().count().div_ceil(3);
     candidates
         .map(|c| (distance(name, c), c))
         .filter(|(d, _)| *d <= limit)

@@ -389,8 +389,60 @@ fn sp(p: &P<'_>) -> Span {
 /// Children that carry meaning (keywords are dropped).
 fn kids<'i>(p: P<'i>) -> Vec<P<'i>> {
     p.into_inner()
-        .filter(|c| !format!("{:?}", c.as_rule()).starts_with("k_"))
+        .filter(|c| !is_keyword(c.as_rule()))
         .collect()
+}
+
+/// True for the keyword rules (`k_*`), which carry no information once parsed.
+fn is_keyword(r: Rule) -> bool {
+    matches!(
+        r,
+        Rule::k_const
+            | Rule::k_params
+            | Rule::k_pop
+            | Rule::k_relation
+            | Rule::k_wta
+            | Rule::k_connect
+            | Rule::k_plastic
+            | Rule::k_sensor
+            | Rule::k_command
+            | Rule::k_motor
+            | Rule::k_tonic
+            | Rule::k_leak
+            | Rule::k_at
+            | Rule::k_on
+            | Rule::k_rows
+            | Rule::k_cols
+            | Rule::k_release
+            | Rule::k_readout
+            | Rule::k_out
+            | Rule::k_difference
+            | Rule::k_sum
+            | Rule::k_when
+            | Rule::k_and
+            | Rule::k_pool
+            | Rule::k_excite
+            | Rule::k_inhibit
+            | Rule::k_self
+            | Rule::k_from
+            | Rule::k_all
+            | Rule::k_one_to_one
+            | Rule::k_map
+            | Rule::k_pairs
+            | Rule::k_init
+            | Rule::k_low
+            | Rule::k_high
+            | Rule::k_gate
+            | Rule::k_silent
+            | Rule::k_active
+            | Rule::k_always
+            | Rule::k_bins
+            | Rule::k_row
+            | Rule::k_count
+            | Rule::k_clamp
+            | Rule::k_min
+            | Rule::k_max
+    )
 }
 
 fn ident(p: P<'_>) -> Ident {
