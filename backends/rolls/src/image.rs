@@ -479,6 +479,18 @@ impl ChipImage {
         stp_level(self.stp.get(post, pre)).level()
     }
 
+    /// What the chip gets: the nominal current of every bias code, in A, by id (the input of
+    /// [`crate::circuit::PhysicalParams::from_biases`]); missing ids read as 0.
+    pub fn code_currents(&self) -> [f64; BIAS_COUNT] {
+        let mut out = [0.0; BIAS_COUNT];
+        for b in &self.biases {
+            if let Some(o) = out.get_mut(usize::from(b.id)) {
+                *o = b.code_current();
+            }
+        }
+        out
+    }
+
     /// Number of used neurons.
     pub fn neurons_used(&self) -> usize {
         self.neurons.iter().filter(|n| n.used).count()
@@ -707,6 +719,9 @@ mod tests {
         // τ2 leak 3.546 pA -> coarse 7 (15 pA) fine 60.5 -> 61 (largest fine on near-tie).
         let tau2 = img.bias("IF_TAU2_N").map(|b| (b.code.coarse, b.code.fine));
         assert_eq!(tau2, Some((7, 61)));
+        // The codes read back as the emulator's calibrated defaults.
+        let p = crate::circuit::PhysicalParams::from_biases(&img.code_currents());
+        assert_eq!(p, Ok(crate::circuit::PhysicalParams::default()));
     }
 
     #[test]

@@ -261,3 +261,35 @@ fn text_errors_point_at_line_and_column() {
         "3:9: unterminated string"
     );
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn arbitrary_bytes_are_rejected_without_panic(tail in prop::collection::vec(any::<u8>(), 0..300)) {
+        let mut b = binary::MAGIC.to_vec();
+        b.extend_from_slice(&tail);
+        prop_assert!(binary::decode(&b).is_err());
+        prop_assert!(binary::decode(&tail).is_err());
+    }
+
+    #[test]
+    fn edited_text_is_parsed_or_rejected_without_panic(
+        edits in prop::collection::vec((any::<prop::sample::Index>(), "[ -~\n]{0,3}"), 1..4)
+    ) {
+        let mut t = text::to_text(&common::sample());
+        for (at, s) in &edits {
+            let mut i = at.index(t.len());
+            while !t.is_char_boundary(i) {
+                i -= 1;
+            }
+            let end = (i + s.len()).min(t.len());
+            let end = (end..=t.len()).find(|&e| t.is_char_boundary(e)).unwrap_or(t.len());
+            t.replace_range(i..end, s);
+        }
+        match text::from_text(&t) {
+            Ok(img) => prop_assert!(img.validate().is_ok()),
+            Err(e) => prop_assert!(e.line >= 1 && e.col >= 1),
+        }
+    }
+}
