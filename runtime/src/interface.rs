@@ -31,10 +31,21 @@ pub fn stimulus_address(row: u16, neuron: u8) -> u32 {
 pub trait SpikingChip {
     /// Runs the chip up to `until_us`, applying `stimuli` (sorted by time, all `< until_us` and
     /// not before the previous `until_us`), and appends output spikes `(t_us, neuron)` in time order.
-    fn advance(&mut self, until_us: u64, stimuli: &[(u64, u32)], out: &mut Vec<(u64, u8)>);
+    /// An error (a stimulus the chip rejects, a lost connection to real hardware) ends the run.
+    fn advance(
+        &mut self,
+        until_us: u64,
+        stimuli: &[(u64, u32)],
+        out: &mut Vec<(u64, u8)>,
+    ) -> Result<(), ChipError>;
     /// Enables (true) or freezes (false) on-chip plasticity.
     fn set_learning(&mut self, enabled: bool);
 }
+
+/// A chip that could not run a step.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("chip: {0}")]
+pub struct ChipError(pub String);
 
 /// A bad interface description.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -448,7 +459,12 @@ impl RateChip {
 }
 
 impl SpikingChip for RateChip {
-    fn advance(&mut self, _until_us: u64, stimuli: &[(u64, u32)], out: &mut Vec<(u64, u8)>) {
+    fn advance(
+        &mut self,
+        _until_us: u64,
+        stimuli: &[(u64, u32)],
+        out: &mut Vec<(u64, u8)>,
+    ) -> Result<(), ChipError> {
         for &(t, a) in stimuli {
             let (row, n) = (a / 256, (a % 256) as usize);
             let w = if (516..520).contains(&row) {
@@ -462,6 +478,7 @@ impl SpikingChip for RateChip {
                 out.push((t, n as u8));
             }
         }
+        Ok(())
     }
 
     fn set_learning(&mut self, enabled: bool) {

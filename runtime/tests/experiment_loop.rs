@@ -4,7 +4,9 @@
 use std::ops::ControlFlow;
 
 use snn_runtime::experiment::{Experiment, ImageDescription, PopulationDesc, Runner};
-use snn_runtime::interface::{CommandSpec, MotorSpec, SensorSpec, SpikingChip, stimulus_address};
+use snn_runtime::interface::{
+    ChipError, CommandSpec, MotorSpec, SensorSpec, SpikingChip, stimulus_address,
+};
 use snn_runtime::metrics::summarize;
 use snn_runtime::plant::Time;
 use snn_runtime::robot::SimPushbot;
@@ -41,7 +43,12 @@ impl LawChip {
 }
 
 impl SpikingChip for LawChip {
-    fn advance(&mut self, until_us: u64, stimuli: &[(u64, u32)], out: &mut Vec<(u64, u8)>) {
+    fn advance(
+        &mut self,
+        until_us: u64,
+        stimuli: &[(u64, u32)],
+        out: &mut Vec<(u64, u8)>,
+    ) -> Result<(), ChipError> {
         for &(_, a) in stimuli {
             let (row, n) = (a / 256, (a % 256) as u8);
             if row == 515 && (F0..F0 + 5).contains(&n) {
@@ -73,6 +80,7 @@ impl SpikingChip for LawChip {
             }
         }
         out.sort_by_key(|s| s.0);
+        Ok(())
     }
 
     fn set_learning(&mut self, enabled: bool) {
@@ -310,4 +318,33 @@ fn write_outputs_writes_every_file_and_a_readable_summary() {
     assert!(json["hold"]["recovery_s"].as_f64().unwrap() > 0.0);
     assert_eq!(json["neurons_used"], 15);
     assert!(json["real_time_factor"].as_f64().unwrap() > 0.0);
+}
+
+/// A chip that fails after 1 s, like a lost connection to hardware.
+struct FailingChip;
+
+impl SpikingChip for FailingChip {
+    fn advance(
+        &mut self,
+        until_us: u64,
+        _stimuli: &[(u64, u32)],
+        _out: &mut Vec<(u64, u8)>,
+    ) -> Result<(), ChipError> {
+        if until_us > 1_000_000 {
+            return Err(ChipError("connection lost".into()));
+        }
+        Ok(())
+    }
+    fn set_learning(&mut self, _: bool) {}
+}
+
+#[test]
+fn a_chip_error_ends_the_run_with_that_error() {
+    let exp = Experiment::parse(EXP).unwrap();
+    let img = image();
+    let mut robot = SimPushbot::new(&exp.plant, 1).unwrap();
+    let err = Runner::new(&exp, &img)
+        .run(&mut FailingChip, &mut robot)
+        .unwrap_err();
+    assert_eq!(err.to_string(), "chip: connection lost");
 }

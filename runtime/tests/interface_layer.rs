@@ -165,7 +165,7 @@ fn rate_chip_fires_in_proportion_to_its_input() {
         .map(|k| (k * 1250, stimulus_address(515, 3)))
         .collect();
     let mut out = Vec::new();
-    chip.advance(1_000_000, &stim, &mut out);
+    chip.advance(1_000_000, &stim, &mut out).unwrap();
     assert_eq!(out.len(), 200);
     assert!(out.iter().all(|s| s.1 == 3));
     // Equal excitation and double-weight inhibition: silent.
@@ -175,7 +175,7 @@ fn rate_chip_fires_in_proportion_to_its_input() {
         mixed.push((k * 2500 + 1, stimulus_address(517, 4)));
     }
     out.clear();
-    chip.advance(2_000_000, &mixed, &mut out);
+    chip.advance(2_000_000, &mixed, &mut out).unwrap();
     assert!(out.is_empty());
     chip.set_learning(true);
     assert!(chip.learning());

@@ -1,7 +1,9 @@
 //! The run figure and the settling plot are produced, decode, and carry the expected labels.
 
 use snn_runtime::experiment::{Experiment, ImageDescription, PopulationDesc, Runner};
-use snn_runtime::interface::{CommandSpec, MotorSpec, SensorSpec, SpikingChip, stimulus_address};
+use snn_runtime::interface::{
+    ChipError, CommandSpec, MotorSpec, SensorSpec, SpikingChip, stimulus_address,
+};
 use snn_runtime::metrics::summarize;
 use snn_runtime::plant::Time;
 use snn_runtime::plot::{FigureSpec, write_run_figure, write_settling_figure};
@@ -26,7 +28,12 @@ struct FakeController {
 }
 
 impl SpikingChip for FakeController {
-    fn advance(&mut self, until_us: u64, stimuli: &[(u64, u32)], out: &mut Vec<(u64, u8)>) {
+    fn advance(
+        &mut self,
+        until_us: u64,
+        stimuli: &[(u64, u32)],
+        out: &mut Vec<(u64, u8)>,
+    ) -> Result<(), ChipError> {
         for &(_, a) in stimuli {
             let (row, n) = (a / 256, (a % 256) as u8);
             match row {
@@ -71,6 +78,7 @@ impl SpikingChip for FakeController {
             }
         }
         out.sort_by_key(|s| s.0);
+        Ok(())
     }
     fn set_learning(&mut self, _: bool) {}
 }

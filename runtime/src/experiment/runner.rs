@@ -70,6 +70,9 @@ pub enum RunError {
     /// A route or tap of the image is malformed.
     #[error(transparent)]
     Interface(#[from] InterfaceError),
+    /// The chip failed.
+    #[error(transparent)]
+    Chip(#[from] crate::interface::ChipError),
     /// The robot sent something unreadable or refused a command.
     #[error(transparent)]
     Robot(#[from] RobotError),
@@ -173,7 +176,7 @@ impl<'a> Runner<'a> {
             commands.stimuli(t, to, &mut stimuli);
             stimuli.sort_by_key(|&(ts, _)| ts);
             spikes.clear();
-            chip.advance(to, &stimuli, &mut spikes);
+            chip.advance(to, &stimuli, &mut spikes)?;
             trace.spikes.extend_from_slice(&spikes);
             for (ts, line) in robot.poll(to)? {
                 // A real robot also sends other lines (echoes, other sensors): only gyro lines
