@@ -74,6 +74,28 @@ pub fn neuron_name(net: &Network, n: NeuronId) -> String {
     }
 }
 
+/// How messages name an input source: `tonic`, `imu bin 2`, `goal_cmd = 3`, `freeze`.
+pub fn source_name(net: &Network, src: &crate::ir::InputSource) -> String {
+    use crate::ir::InputSource;
+    match *src {
+        InputSource::Tonic => "tonic".into(),
+        InputSource::SensorBin { sensor, bin } => net
+            .sensors
+            .get(sensor)
+            .map_or_else(|| src.to_string(), |s| format!("{} bin {bin}", s.name)),
+        InputSource::Command { command, value } => {
+            let name = net
+                .commands
+                .get(command)
+                .map_or_else(|| command.to_string(), |c| c.name.clone());
+            match value {
+                Some(v) => format!("{name} = {v}"),
+                None => name,
+            }
+        }
+    }
+}
+
 /// Validates `net` against `target`; returns every error found, or the network's facts.
 pub fn validate(net: &Network, target: &dyn Target) -> Result<NetworkInfo, Vec<Diagnostic>> {
     let mut errs = Vec::new();
@@ -427,21 +449,35 @@ fn check_fan_in(
         let Some(max) = array.max_fan_in else {
             continue;
         };
+        // One diagnostic per projection that overflows a neuron (at its first such neuron),
+        // so an all-to-all onto a large population does not repeat the same error.
+        let mut per_proj: BTreeMap<crate::ir::ProjectionId, (usize, u32, SynapseId, u32)> =
+            BTreeMap::new();
         for (n, &f) in fan[a].iter().enumerate() {
             if f > max
                 && let Some(s) = last_syn[n][a]
             {
-                errs.push(Diagnostic::error(
-                    "E1008",
-                    format!(
-                        "{} receives {f} synapses on the {} array, at most {max} fit",
-                        neuron_name(net, NeuronId::from_index(n)),
-                        array.name
-                    ),
-                    syn_span(net, s),
-                    "the last one is added here",
-                ));
+                per_proj
+                    .entry(net.synapses[s].projection)
+                    .and_modify(|e| e.3 += 1)
+                    .or_insert((n, f, s, 1));
             }
+        }
+        for (_, (n, f, s, count)) in per_proj {
+            let mut d = Diagnostic::error(
+                "E1008",
+                format!(
+                    "{} receives {f} synapses on the {} array, at most {max} fit",
+                    neuron_name(net, NeuronId::from_index(n)),
+                    array.name
+                ),
+                syn_span(net, s),
+                "the last one is added here",
+            );
+            if count > 1 {
+                d = d.with_note(format!("{} more neurons exceed the limit here", count - 1));
+            }
+            errs.push(d);
         }
     }
     let [s, p] = fan;
@@ -492,7 +528,10 @@ fn check_inputs(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) 
         );
         for ((src, _), first) in streams.iter().take(usize::from(max)) {
             let r = &net.inputs[*first];
-            d = d.with_secondary(r.span, format!("{src} at {} Hz", r.rate_hz));
+            d = d.with_secondary(
+                r.span,
+                format!("{} at {} Hz", source_name(net, src), r.rate_hz),
+            );
         }
         errs.push(d.with_note(
             "streams differ by source or rate; merge some or spread them over more neurons",
