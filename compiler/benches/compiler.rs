@@ -3,7 +3,6 @@
 //! `cargo bench -p snn-compiler --bench compiler`; numbers are recorded in docs/performance.md.
 
 #[path = "../tests/common/mod.rs"]
-#[allow(dead_code)]
 mod common;
 
 use common::{pops_network, test_target};
