@@ -1,0 +1,126 @@
+//! The examples in `examples/*.snn`: every one checks clean and is in canonical formatting;
+//! the controller expresses the paper's architecture at N = 5 (under 100 neurons) and stays
+//! valid when the resolution constant is changed to 7 or 9.
+
+mod common;
+
+use snn_lang::ast::{Gate, Item, Readout};
+use snn_lang::{PopKind, Resolved};
+
+fn examples() -> Vec<(String, String)> {
+    let files = common::corpus("examples");
+    assert!(files.iter().any(|(n, _)| n == "controller"));
+    files
+}
+
+fn resolve(name: &str, src: &str) -> Resolved {
+    let file = snn_lang::parse(src)
+        .unwrap_or_else(|d| panic!("{name}:\n{}", common::render(name, src, &d)));
+    snn_lang::resolve(&file)
+        .unwrap_or_else(|d| panic!("{name}:\n{}", common::render(name, src, &d)))
+}
+
+#[test]
+fn every_example_checks_clean_and_is_canonical() {
+    for (name, src) in examples() {
+        resolve(&name, &src);
+        let formatted = snn_lang::format_source(&src).unwrap();
+        assert_eq!(
+            formatted, src,
+            "{name}.snn is not in canonical formatting (run `snn fmt`)"
+        );
+    }
+}
+
+#[test]
+fn controller_has_the_papers_populations_and_fewer_than_100_neurons() {
+    let src = common::read("examples/controller.snn");
+    let res = resolve("controller", &src);
+    let size = |n: &str| {
+        res.pop(n)
+            .map(|(_, p)| p.size)
+            .unwrap_or_else(|| panic!("no population {n}"))
+    };
+    // 5 + 5 + 25 + 5 + 4 + 25 + 5 + 5 + 5 + pool + 5 + 5
+    let expected = [
+        ("goal", 5),
+        ("feedback", 5),
+        ("delta", 25),
+        ("dplus", 5),
+        ("dminus", 4),
+        ("transform", 25),
+        ("rplus", 5),
+        ("rminus", 5),
+        ("ms", 5),
+        ("mr", 5),
+        ("learn", 5),
+    ];
+    for (n, s) in expected {
+        assert_eq!(size(n), s, "{n}");
+    }
+    let Some((_, ms)) = res.pop("ms") else {
+        unreachable!()
+    };
+    assert_eq!(ms.kind, PopKind::Wta { pool: 2 });
+    assert_eq!(res.neuron_count(), 96);
+    assert!(res.neuron_count() < 100);
+}
+
+#[test]
+fn controller_uses_every_first_class_construct() {
+    let src = common::read("examples/controller.snn");
+    let file = snn_lang::parse(&src).unwrap();
+    let mut kinds = std::collections::BTreeMap::<&str, usize>::new();
+    for item in &file.items {
+        let k = match item {
+            Item::Relation(r) => {
+                let general = r
+                    .readouts
+                    .iter()
+                    .any(|o| matches!(o, Readout::General { .. }));
+                if general {
+                    "relation (general read-out)"
+                } else {
+                    "relation (preset read-out)"
+                }
+            }
+            Item::Plastic(p) => {
+                assert!(
+                    matches!(p.gate, Some(Gate::Silent { .. })),
+                    "learning gated by silence of D+[1..], D-"
+                );
+                "plastic"
+            }
+            Item::Command(c) if c.size.is_some() => "indexed command",
+            Item::Command(_) => "switch command",
+            Item::Const(_) => "const",
+            Item::Params(_) => "params",
+            Item::Pop(_) => "pop",
+            Item::Wta(_) => "wta",
+            Item::Connect(_) => "connect",
+            Item::Sensor(_) => "sensor",
+            Item::Motor(_) => "motor",
+        };
+        *kinds.entry(k).or_default() += 1;
+    }
+    let text: Vec<String> = kinds.iter().map(|(k, n)| format!("{k}: {n}")).collect();
+    insta::with_settings!({ snapshot_path => "snapshots", prepend_module_to_snapshot => false }, {
+        insta::assert_snapshot!("controller_constructs", text.join("\n"));
+        insta::assert_snapshot!("controller_ast", file.dump());
+    });
+}
+
+#[test]
+fn controller_scales_with_the_resolution_constant() {
+    let src = common::read("examples/controller.snn");
+    assert!(src.contains("const N = 5;"));
+    for (n, neurons) in [(7usize, 162usize), (9, 244)] {
+        let scaled = src.replace("const N = 5;", &format!("const N = {n};"));
+        let res = resolve(&format!("controller at N = {n}"), &scaled);
+        assert_eq!(res.pop("dminus").map(|(_, p)| p.size), Some(n - 1));
+        assert_eq!(res.pop("transform").map(|(_, p)| p.size), Some(n * n));
+        // 2 N^2 arrays + 9 N - 1 one-dimensional neurons + the WTA pool of 2.
+        assert_eq!(res.neuron_count(), 2 * n * n + 9 * n - 1 + 2);
+        assert_eq!(res.neuron_count(), neurons);
+    }
+}
