@@ -70,6 +70,10 @@ pub struct StepMetrics {
     pub std: f64,
     /// Length of the step, s.
     pub length_s: f64,
+    /// The plant's own gyro noise std at `mean` (no controller), if known
+    /// ([`Summary::with_plant_noise`]); `std / plant_std` is the controller's added fluctuation.
+    #[serde(default)]
+    pub plant_std: Option<f64>,
 }
 
 /// One hold-back.
@@ -374,6 +378,7 @@ fn step_metrics(
         mean,
         std,
         length_s: secs(t1 - t0),
+        plant_std: None,
     }
 }
 
@@ -412,6 +417,15 @@ fn hold_metrics(
 }
 
 impl Summary {
+    /// Fills each step's `plant_std`: the std the plant's gyro shows at the step's steady mean with
+    /// a constant command and no controller (`PlantConfig::noise_std`).
+    pub fn with_plant_noise(mut self, plant: &crate::plant::PlantConfig) -> Summary {
+        for s in &mut self.steps {
+            s.plant_std = Some(plant.noise_std(s.mean));
+        }
+        self
+    }
+
     /// The `summary.json` text (pretty-printed, stable field order).
     pub fn to_json(&self) -> String {
         // Plain data with finite floats: serialisation cannot fail.

@@ -318,6 +318,15 @@ fn write_outputs_writes_every_file_and_a_readable_summary() {
     assert!(json["hold"]["recovery_s"].as_f64().unwrap() > 0.0);
     assert_eq!(json["neurons_used"], 15);
     assert!(json["real_time_factor"].as_f64().unwrap() > 0.0);
+    // The law adds nothing to the plant's own noise at the steady speed (within 15 %).
+    let down = &summary.steps[1];
+    let ratio = down.std / down.plant_std.unwrap();
+    assert!(
+        ratio > 0.8 && ratio < 1.15,
+        "std {} vs plant {:?}",
+        down.std,
+        down.plant_std
+    );
 }
 
 /// A chip that fails after 1 s, like a lost connection to hardware.

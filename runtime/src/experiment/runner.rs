@@ -252,7 +252,8 @@ pub fn write_outputs(
         image.neurons_used(),
         out.wall_s,
         out.interrupted,
-    );
+    )
+    .with_plant_noise(&exp.plant);
     let pops = crate::trace::PopulationMap::new(
         image
             .populations
