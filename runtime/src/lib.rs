@@ -4,16 +4,16 @@
 //! - `emu/`: the emulated chip (DPI neurons, synapse arrays, bistable plastic synapses,
 //!   mismatch frozen per chip seed), programmed only by replaying AER words.
 //! - `profile`: the paper's mismatch-measurement protocol.
-//! - `plant`: the Pushbot turning in place, and the `Robot` boundary.
+//! - `plant`: the Pushbot turning in place; `robot`: the `Robot` boundary (Pushbot command set).
 //! - `interface`: IMU bins to stimulation, spike counts to motor commands.
 //! - `experiment`, `metrics`, `trace`, `plot`: closed-loop runs and what they produce.
 
 pub mod emu;
-pub mod plant;
-pub mod profile;
-pub mod interface;
-pub mod robot;
-pub mod metrics;
-pub mod trace;
 pub mod experiment;
+pub mod interface;
+pub mod metrics;
+pub mod plant;
 pub mod plot;
+pub mod profile;
+pub mod robot;
+pub mod trace;
