@@ -31,14 +31,18 @@ fn parse_controller(b: divan::Bencher) {
 #[divan::bench]
 fn check_controller(b: divan::Bencher) {
     let src = controller();
-    let Ok(file) = snn_lang::parse(&src) else { return };
+    let Ok(file) = snn_lang::parse(&src) else {
+        return;
+    };
     b.bench(|| snn_lang::check(black_box(&file)).len());
 }
 
 #[divan::bench]
 fn fmt_controller(b: divan::Bencher) {
     let src = controller();
-    let Ok(file) = snn_lang::parse(&src) else { return };
+    let Ok(file) = snn_lang::parse(&src) else {
+        return;
+    };
     b.bench(|| snn_lang::format_file(black_box(&file), &src).len());
 }
 
