@@ -166,3 +166,27 @@ fn pins_on_flagged_neurons_and_capacity_are_rejected() {
     let d = place(&net, &info, &target, &wrong, &cfg).unwrap_err();
     assert_eq!(d[0].code, "E1020");
 }
+
+#[test]
+fn large_targets_use_the_fast_refinement_and_keep_the_properties() {
+    for pseed in 0..3 {
+        let profile = MismatchProfile::synthetic("big", 4096, 94.7, 0.12, 40, 40, pseed);
+        let sizes: Vec<u32> = [400, 25, 200, 5, 100, 50, 3, 300].repeat(2);
+        let net = pops_network(&sizes);
+        let m = run(&net, &profile, PlaceStrategy::Mismatch, 0);
+        let n = run(&net, &profile, PlaceStrategy::Naive, 0);
+        let mut seen = m.phys.clone();
+        seen.sort_unstable();
+        seen.dedup();
+        assert_eq!(seen.len(), m.phys.len());
+        assert!(m.phys.iter().all(|&p| profile.neurons[p as usize].usable()));
+        assert!(m.objective <= n.objective);
+        assert!(
+            3.0 * mean_std(&m) <= mean_std(&n),
+            "{} vs {}",
+            mean_std(&m),
+            mean_std(&n)
+        );
+        assert_eq!(m, run(&net, &profile, PlaceStrategy::Mismatch, 0));
+    }
+}

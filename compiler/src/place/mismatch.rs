@@ -21,8 +21,11 @@
 //!    objective decreases (the alternation of capacitated k-means, Bradley, Bennett & Demiriz,
 //!    "Constrained k-means clustering", MSR-TR-2000-65). Each round cannot increase the
 //!    objective: the assignment is optimal for the old centres and the mean is optimal for the
-//!    new assignment. Above [`HUNGARIAN_MAX`] the O(n³) step is skipped: seeding alone is
-//!    O(P · n) and places 50 000 neurons on a 64K target in well under a second.
+//!    new assignment. Above [`HUNGARIAN_MAX`] the O(n³) step is replaced by an O(n log n)
+//!    round of the same alternation restricted to simple moves: re-deal the chosen neurons in
+//!    sorted order to the populations in centre order (optimal for a fixed set of neurons and
+//!    fixed centres, by the exchange argument), then swap each population's farthest member
+//!    for the nearest free neuron while that is closer; re-centre and repeat.
 //!
 //! Changes from the cited methods: sizes are fixed per population (not free cluster sizes), the
 //! seeding is greedy (largest population first) instead of the DP, and the final answer is the
@@ -89,11 +92,13 @@ pub(crate) fn assign(
     // Solutions are index lists into `cands`, one per population (same order as `unpinned`).
     let mut best = seed_windows(&cands, &sizes);
     let mut best_cost = objective(&cands, &best);
-    if cands.len() <= HUNGARIAN_MAX {
-        let (refined, cost) = refine(&cands, best.clone(), best_cost);
-        if cost < best_cost {
-            (best, best_cost) = (refined, cost);
-        }
+    let (refined, cost) = if cands.len() <= HUNGARIAN_MAX {
+        refine(&cands, best.clone(), best_cost)
+    } else {
+        reblock(&cands, best.clone(), best_cost)
+    };
+    if cost < best_cost {
+        (best, best_cost) = (refined, cost);
     }
     let in_order = in_physical_order(&cands, &sizes);
     if objective(&cands, &in_order) < best_cost {
@@ -212,4 +217,135 @@ fn refine(cands: &[Cand], mut sol: Vec<Vec<usize>>, mut cost: f64) -> (Vec<Vec<u
         (sol, cost) = (next, next_cost);
     }
     (sol, cost)
+}
+
+/// Mean rate of a population's members (mHz, f64: only used to order and compare).
+fn centre(cands: &[Cand], idx: &[usize]) -> f64 {
+    idx.iter().map(|&i| cands[i].rate as f64).sum::<f64>() / idx.len().max(1) as f64
+}
+
+/// Step 2 for large targets, O(n log n) per round: with the centres fixed, (a) re-deal the
+/// chosen neurons in sorted order to the populations in centre order, consecutive blocks
+/// (optimal for a fixed set and fixed centres: any crossing pair can be swapped without loss),
+/// then (b) replace a population's member farthest from its centre by the free neuron nearest
+/// to it while that is closer; re-centre and repeat while the objective decreases.
+fn reblock(cands: &[Cand], mut sol: Vec<Vec<usize>>, mut cost: f64) -> (Vec<Vec<usize>>, f64) {
+    for _ in 0..MAX_ROUNDS {
+        let centres: Vec<f64> = sol.iter().map(|idx| centre(cands, idx)).collect();
+        let mut order: Vec<usize> = (0..sol.len()).filter(|&p| !sol[p].is_empty()).collect();
+        order.sort_by(|&a, &b| centres[a].total_cmp(&centres[b]).then(a.cmp(&b)));
+        let mut chosen: Vec<usize> = sol.iter().flatten().copied().collect();
+        // `cands` is sorted by rate, so index order is rate order.
+        chosen.sort_unstable();
+        let mut next = vec![Vec::new(); sol.len()];
+        let mut it = chosen.into_iter();
+        for &p in &order {
+            next[p] = it.by_ref().take(sol[p].len()).collect();
+        }
+        let mut used = vec![false; cands.len()];
+        next.iter().flatten().for_each(|&i| used[i] = true);
+        let mut free: std::collections::BTreeSet<usize> =
+            (0..cands.len()).filter(|&i| !used[i]).collect();
+        for &p in &order {
+            let c = centres[p];
+            let members = &mut next[p];
+            members.sort_unstable();
+            loop {
+                // Farthest member: one of the two extremes of the sorted members.
+                let (lo, hi) = (members[0], members[members.len() - 1]);
+                let d = |i: usize| (cands[i].rate as f64 - c).abs();
+                let (far_pos, far) = if d(lo) >= d(hi) {
+                    (0, lo)
+                } else {
+                    (members.len() - 1, hi)
+                };
+                let split = cands.partition_point(|x| (x.rate as f64) < c);
+                let below = free.range(..split).next_back().copied();
+                let above = free.range(split..).next().copied();
+                let near = match (below, above) {
+                    (Some(a), Some(b)) => Some(if d(a) <= d(b) { a } else { b }),
+                    (a, b) => a.or(b),
+                };
+                match near {
+                    Some(f) if d(f) < d(far) => {
+                        free.remove(&f);
+                        free.insert(far);
+                        members.remove(far_pos);
+                        let at = members.partition_point(|&m| m < f);
+                        members.insert(at, f);
+                    }
+                    _ => break,
+                }
+            }
+        }
+        let next_cost = objective(cands, &next);
+        if next_cost >= cost {
+            break;
+        }
+        (sol, cost) = (next, next_cost);
+    }
+    (sol, cost)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cands(profile: &MismatchProfile) -> Vec<Cand> {
+        let mut c: Vec<Cand> = (0..profile.neurons.len() as u32)
+            .filter(|&p| profile.neurons[p as usize].usable())
+            .map(|p| Cand {
+                rate: milli_hz(profile.neurons[p as usize].rate_hz),
+                key: mix(0, p),
+                phys: p,
+            })
+            .collect();
+        c.sort_unstable();
+        c
+    }
+
+    fn is_partial_permutation(sol: &[Vec<usize>], sizes: &[usize]) -> bool {
+        let mut all: Vec<usize> = sol.iter().flatten().copied().collect();
+        let n = all.len();
+        all.sort_unstable();
+        all.dedup();
+        all.len() == n && sol.iter().zip(sizes).all(|(s, &k)| s.len() == k)
+    }
+
+    #[test]
+    fn reblock_and_hungarian_never_worsen_the_seeding() {
+        for seed in 0..6 {
+            let profile = MismatchProfile::synthetic("t", 1024, 95.0, 0.12, 5, 5, seed);
+            let c = cands(&profile);
+            let sizes: Vec<usize> = [300, 7, 120, 3, 64, 25, 200, 1, 50].to_vec();
+            let s = seed_windows(&c, &sizes);
+            let cost = objective(&c, &s);
+            let (r, rc) = reblock(&c, s.clone(), cost);
+            assert!(
+                rc <= cost && is_partial_permutation(&r, &sizes),
+                "seed {seed}: {rc} > {cost}"
+            );
+            let small: Vec<Cand> = c[..400].to_vec();
+            let sizes = [120, 30, 5, 5, 60];
+            let s = seed_windows(&small, &sizes);
+            let cost = objective(&small, &s);
+            let (h, hc) = refine(&small, s, cost);
+            assert!(hc <= cost && is_partial_permutation(&h, &sizes));
+        }
+    }
+
+    #[test]
+    fn windows_are_tight_and_near_the_median() {
+        // Rates 0, 1, ..., 9 Hz and one population of 3: every window has the same spread, the
+        // tie goes to the window whose mean is closest to the median (5 Hz): 4, 5, 6.
+        let c: Vec<Cand> = (0..10)
+            .map(|i| Cand {
+                rate: i * 1000,
+                key: 0,
+                phys: i as u32,
+            })
+            .collect();
+        let s = seed_windows(&c, &[3]);
+        assert_eq!(s, [vec![4, 5, 6]]);
+    }
 }
