@@ -99,3 +99,34 @@ fn controller_lowering_facts() {
         c.placement.chip.std
     );
 }
+
+#[test]
+fn controller_on_the_ideal_chip_has_zero_spread() {
+    let src = read("examples/controller.snn");
+    let file = snn_lang::parse(&src).unwrap();
+    let t = test_target(256);
+    let ideal =
+        MismatchProfile::from_toml_for(&read("tests/fixtures/profiles/ideal.toml"), &t).unwrap();
+    let b = MismatchProfile::from_toml_for(&read("tests/fixtures/profiles/measured-b.toml"), &t)
+        .unwrap();
+    let cfg = PlaceConfig {
+        seed: 3,
+        strategy: PlaceStrategy::Mismatch,
+    };
+    let c = compile(&file, &t, &ideal, &cfg).unwrap();
+    assert_eq!(c.placement.objective, 0.0);
+    assert!(c.placement.pops.iter().all(|p| p.stats.range == 0.0));
+    // On the other measured chip every population is still far tighter than the chip.
+    let c = compile(&file, &t, &b, &cfg).unwrap();
+    assert!(
+        c.placement
+            .pops
+            .iter()
+            .all(|p| p.stats.std * 5.0 < c.placement.chip.std && p.flagged == 0)
+    );
+    assert_eq!(
+        c,
+        compile(&file, &t, &b, &cfg).unwrap(),
+        "identical on every run"
+    );
+}
