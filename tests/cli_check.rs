@@ -1,0 +1,66 @@
+//! End-to-end tests of `snn check` and `snn fmt`: exit codes and located diagnostics.
+
+use std::process::Command;
+
+fn snn(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_snn"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run snn");
+    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+    (
+        out.status.code().unwrap_or(-1),
+        text(&out.stdout),
+        text(&out.stderr),
+    )
+}
+
+#[test]
+fn check_exit_codes() {
+    let (code, out, _) = snn(&["check", "examples/controller.snn"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("ok (96 neurons)"), "{out}");
+    let (code, _, err) = snn(&["check", "tests/corpus/check/three_mistakes.snn"]);
+    assert_eq!(code, 1);
+    for place in [
+        "three_mistakes.snn:8:9",
+        "three_mistakes.snn:9:37",
+        "three_mistakes.snn:10:56",
+    ] {
+        assert!(err.contains(place), "missing {place} in:\n{err}");
+    }
+    assert!(err.contains("3 errors"), "{err}");
+    assert_eq!(snn(&["check"]).0, 2);
+    assert_eq!(snn(&["check", "no/such/file.snn"]).0, 2);
+}
+
+#[test]
+fn invalid_utf8_is_a_located_diagnostic() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("bad.snn");
+    std::fs::write(&path, b"const N = 5;\npop a[N];\xff\n").expect("write");
+    let (code, _, err) = snn(&["check", path.to_str().expect("utf-8 path")]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("E0001") && err.contains("bad.snn:2:10"),
+        "{err}"
+    );
+}
+
+#[test]
+fn fmt_prints_the_canonical_form() {
+    let (code, out, _) = snn(&["fmt", "examples/controller.snn"]);
+    assert_eq!(code, 0);
+    let src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/controller.snn"
+    ))
+    .expect("read");
+    assert_eq!(out, src);
+    assert_eq!(snn(&["fmt", "--check", "examples/controller.snn"]).0, 0);
+    assert_eq!(
+        snn(&["fmt", "tests/corpus/syntax/err/missing_weight.snn"]).0,
+        1
+    );
+}
