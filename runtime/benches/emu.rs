@@ -24,7 +24,7 @@ fn network(cfg: ChipConfig, until_us: u64) -> Chip {
     chip
 }
 
-fn run(cfg: ChipConfig, until_us: u64) -> (Vec<OutEvent>, f64) {
+fn run(cfg: ChipConfig, until_us: u64) -> (Vec<OutEvent>, f64, u64) {
     let mut chip = network(cfg, until_us);
     let mut out = Vec::new();
     let t = Instant::now();
@@ -34,7 +34,7 @@ fn run(cfg: ChipConfig, until_us: u64) -> (Vec<OutEvent>, f64) {
         now += 5_000;
         chip.run_until(now, &mut out);
     }
-    (out, t.elapsed().as_secs_f64())
+    (out, t.elapsed().as_secs_f64(), chip.soma_steps())
 }
 
 fn rates(out: &[OutEvent], dur_s: f64) -> Vec<f64> {
@@ -47,8 +47,15 @@ fn rates(out: &[OutEvent], dur_s: f64) -> Vec<f64> {
 
 fn summary() {
     let dur = SIM_US as f64 * 1e-6;
-    let (fo, fw) = run(ChipConfig::default(), SIM_US);
-    let (ro, rw) = run(ChipConfig::reference(), SIM_US);
+    let mut cfg = ChipConfig::default();
+    if let Some(w) = std::env::var("EMU_WINDOW")
+        .ok()
+        .and_then(|s| s.parse().ok())
+    {
+        cfg.window_ticks = w;
+    }
+    let (fo, fw, fs) = run(cfg, SIM_US);
+    let (ro, rw, rs) = run(ChipConfig::reference(), SIM_US);
     let (fr, rr) = (rates(&fo, dur), rates(&ro, dur));
     let active: Vec<usize> = (0..256).filter(|&n| rr[n] >= 5.0).collect();
     let mean = |r: &[f64]| active.iter().map(|&n| r[n]).sum::<f64>() / active.len().max(1) as f64;
@@ -63,8 +70,16 @@ fn summary() {
         fo.len(),
         ro.len()
     );
-    println!("  fast:      {:8.1}x real time ({fw:.4} s wall)", dur / fw);
-    println!("  reference: {:8.1}x real time ({rw:.4} s wall)", dur / rw);
+    println!(
+        "  fast:      {:8.1}x real time ({fw:.4} s wall, {:.0} soma steps per simulated s)",
+        dur / fw,
+        fs as f64 / dur
+    );
+    println!(
+        "  reference: {:8.1}x real time ({rw:.4} s wall, {:.0} soma steps per simulated s)",
+        dur / rw,
+        rs as f64 / dur
+    );
     println!(
         "  mean rate of active neurons: fast {mf:.2} Hz, reference {mr:.2} Hz, error {:+.2} %; worst neuron {:.2} %",
         100.0 * (mf / mr - 1.0),

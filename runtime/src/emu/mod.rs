@@ -71,7 +71,7 @@ impl Default for ChipConfig {
         ChipConfig {
             mismatch: MismatchSpec::default(),
             integrator: Integrator::Fast(FastTol::default()),
-            window_ticks: 10,
+            window_ticks: 128,
         }
     }
 }
@@ -393,6 +393,11 @@ impl Chip {
         SynParams::new(&self.params.learn, &self.mm.ltp[idx])
     }
 
+    /// The full dynamic state of `neuron` (debugging and white-box tests).
+    pub fn neuron_state(&self, neuron: u8) -> &NeuronState {
+        &self.state[usize::from(neuron)]
+    }
+
     /// Membrane current I_mem of `neuron` (A) at its own time.
     pub fn membrane(&self, neuron: u8) -> f64 {
         self.state[usize::from(neuron)].x
@@ -541,6 +546,7 @@ impl Chip {
         };
         // The cap on a recurrent post's step (a power of two not above the window).
         let cap_level = (63 - win.leading_zeros() as usize).min(LEVELS - 1);
+        let first = out.len();
         while self.now < end {
             let w_end = (self.now + win).min(end);
             while let Some(&Reverse((tick, n))) = self.wake.peek() {
@@ -556,6 +562,8 @@ impl Chip {
                 }
             }
             self.spikes.clear();
+            // Canonical order, so the result never depends on how neurons were woken.
+            self.active.sort_unstable();
             let mut k = 0;
             while k < self.active.len() {
                 let n = usize::from(self.active[k]);
@@ -575,6 +583,9 @@ impl Chip {
                 self.deliver_spikes(out);
             }
         }
+        // A neuron's last step in a window may end after the window, so its spike can come
+        // out one window early; restore the global time order.
+        out[first..].sort_unstable();
     }
 
     /// Advance neuron `n` to `w_end` (possibly beyond it by less than one step), delivering
@@ -653,14 +664,20 @@ impl Chip {
     fn recurrent(&mut self, post: u8, row: u16, t: u64) {
         let n = usize::from(post);
         if !self.awake[n] {
+            // A sleeping post is stationary: bring it to the present.
             self.awake[n] = true;
+            self.state[n].t = self.state[n].t.max(self.now);
             self.active.push(post);
         }
-        let st = &mut self.state[n];
-        if st.t < t {
-            // A sleeping or lagging post: its state is stationary up to t.
-            st.t = t;
+        if self.state[n].t < t {
+            // The spike lies ahead of the post (the pre's last step ended past the window):
+            // queue it like a stimulus of the same synapse row, delivered on time.
+            let q = &mut self.pending[n];
+            let pos = q.iter().rposition(|&(e, _)| e <= t).map_or(0, |p| p + 1);
+            q.insert(pos, (t, row));
+            return;
         }
+        let st = &mut self.state[n];
         deliver(
             st,
             &self.consts[n],

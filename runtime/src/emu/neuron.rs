@@ -70,8 +70,10 @@ pub struct NeuronConsts {
     pub theta_ca: [f64; 3],
     /// Membrane threshold of the learning rule (A).
     pub theta_mem: f64,
-    /// True if, with no synaptic input, the soma relaxes to the floor (the neuron may sleep).
-    pub rest_stable: bool,
+    /// Per leak select (τ2, τ1): true if, with no synaptic input, the soma relaxes to the
+    /// floor I_0 (so the neuron may sleep). On τ1 the soma gain is ≈20 and the rest sits a
+    /// few pA above the floor, so a τ1 neuron never sleeps.
+    pub rest_stable: [bool; 2],
 }
 
 impl NeuronConsts {
@@ -135,10 +137,10 @@ impl NeuronConsts {
             tau_ca: l.tau_ca / slf[1],
             theta_ca: [l.theta1 * slf[2], l.theta2 * slf[3], l.theta3 * slf[4]],
             theta_mem: l.theta_mem * slf[5],
-            rest_stable: true,
+            rest_stable: [true; 2],
         };
         let iin = (I_0 + i_dc).max(I_0);
-        c.rest_stable = [0usize, 1].iter().all(|&sel| {
+        c.rest_stable = [0usize, 1].map(|sel| {
             let (a, b, _) = c.coeffs(sel, I_0, iin, 0.0);
             a - b * I_0 <= 0.0
         });
@@ -223,6 +225,8 @@ pub struct NeuronState {
     pub level: usize,
     /// Soma step attempts so far (accepted and rejected; statistics only).
     pub steps: u64,
+    /// Earliest pulse end of all DPIs (`u64::MAX` if none).
+    next_end: u64,
 }
 
 impl NeuronState {
@@ -242,13 +246,14 @@ impl NeuronState {
             sel: 0,
             level: 0,
             steps: 0,
+            next_end: u64::MAX,
         }
     }
 
     /// True if nothing changes until the next input: soma at the floor, synapses idle,
     /// no adaptation, not refractory and the rest is stable.
     pub fn quiescent(&self, c: &NeuronConsts) -> bool {
-        c.rest_stable
+        c.rest_stable[self.sel]
             && self.x <= I_0
             && self.ahp <= 0.0
             && self.t >= self.free
@@ -271,19 +276,35 @@ impl NeuronState {
         if iw <= 0.0 {
             return;
         }
-        let d = &mut self.dpi[k];
+        if self.quiescent(c) {
+            // Waking from rest: start the step-size ladder afresh, so the trajectory does not
+            // depend on whether the neuron slept or idled awake before this input.
+            self.level = 0;
+        }
         let end = t0 + c.pulse[k];
         let el = self.t.saturating_sub(t0);
         if el > 0 {
-            let e = |m: u64| (-(m as f64) * DT / c.tau_lin[k]).exp();
+            let ts = c.tau_lin[k];
+            let e = |m: u64| (-(m as f64) * DT / ts).exp();
             let inf = c.gain[k] * iw;
+            let a = el.min(c.pulse[k]);
+            let peak = inf * (1.0 - e(a));
+            // Charge ∫ δI dt the synapse delivered during the lag [t0, t] (pulse phase, then
+            // decay phase), for the first-order soma correction below.
+            let mut q = inf * (a as f64 * DT - ts * (1.0 - e(a)));
+            if el > a {
+                q += peak * ts * (1.0 - e(el - a));
+            }
+            self.soma_catch_up(c, k, q);
+            let d = &mut self.dpi[k];
             if el < c.pulse[k] {
-                d.i += inf * (1.0 - e(el));
+                d.i += peak;
             } else {
-                d.i += inf * (1.0 - e(c.pulse[k])) * e(el - c.pulse[k]);
+                d.i += peak * e(el - c.pulse[k]);
                 return;
             }
         }
+        let d = &mut self.dpi[k];
         d.drive += iw;
         // Pulses of one class have equal widths, so ends arrive in start order; a retroactive
         // pulse may end before queued ones, so insert in order.
@@ -293,6 +314,26 @@ impl NeuronState {
             .rposition(|&(e, _)| e <= end)
             .map_or(0, |p| p + 1);
         d.pulses.insert(pos, (end, iw));
+        self.next_end = self.next_end.min(end);
+    }
+
+    /// First-order correction of the soma for synaptic charge `q` (A·s) of DPI `k` that it
+    /// missed because the spike reached this neuron after its current step had started: near
+    /// the current state, `δx ≈ (I_th/I_τ) q / τ_eff` (the soma's response to a short input is
+    /// its gain times the input charge over its effective time constant). Nothing happens
+    /// while refractory (input is ignored then).
+    fn soma_catch_up(&mut self, c: &NeuronConsts, k: usize, q: f64) {
+        if self.t < self.free || q <= 0.0 {
+            return;
+        }
+        let sign = match k {
+            1 | 4 => -1.0,
+            2 if self.x <= c.i_nmda => 0.0,
+            _ => 1.0,
+        };
+        let sel = self.sel;
+        let te = c.tau[sel] * (1.0 + c.i_th / (self.x + I_0));
+        self.x = (self.x + sign * c.i_th / c.i_tau[sel] * q / te).max(I_0);
     }
 
     /// The post neuron fired at tick `t`: calcium jump and adaptation jump.
@@ -312,6 +353,10 @@ impl NeuronState {
 
     /// End pulses whose end tick is `<= t`.
     fn retire(&mut self, t: u64) {
+        if t < self.next_end {
+            return;
+        }
+        let mut next = u64::MAX;
         for d in self.dpi.iter_mut() {
             while let Some(&(e, iw)) = d.pulses.front() {
                 if e > t {
@@ -320,19 +365,17 @@ impl NeuronState {
                 d.drive -= iw;
                 d.pulses.pop_front();
             }
-            if d.pulses.is_empty() {
-                d.drive = 0.0;
+            match d.pulses.front() {
+                Some(&(e, _)) => next = next.min(e),
+                None => d.drive = 0.0,
             }
         }
+        self.next_end = next;
     }
 
     /// Next pulse end after `self.t`, if any.
     fn next_pulse_end(&self) -> u64 {
-        self.dpi
-            .iter()
-            .filter_map(|d| d.pulses.front().map(|p| p.0))
-            .min()
-            .unwrap_or(u64::MAX)
+        self.next_end
     }
 
     /// Reference: one forward-Euler tick from `t` to `t + 1`. Returns true on a spike (at
