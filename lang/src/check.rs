@@ -733,36 +733,19 @@ impl Checker {
 
     /// Checks `map(v -> target when ...)` for every source index `0..n_src` against `0..n_dst`.
     fn map(&mut self, m: &Map, n_src: usize, n_dst: usize, dst: &str) {
-        let ok = m
+        let mut ok = m
             .when
             .iter()
             .all(|c| self.consts_ok(&c.lhs) & self.consts_ok(&c.rhs));
-        let ok = ok
-            & match &m.target {
-                Index::One(e) => self.consts_ok(e),
-                Index::Range(r) => {
-                    r.lo.as_ref().is_none_or(|e| self.consts_ok(e))
-                        & r.hi.as_ref().is_none_or(|e| self.consts_ok(e))
-                }
-            };
-        if !ok {
-            return;
-        }
-        let v = m.var.name.as_str();
-        for k in 0..n_src as i64 {
-            let vars = [(v, k)];
-            let step = self.res.holds(&m.when, &vars).and_then(|on| {
-                if on {
-                    let r = self.res.eval_index(&m.target, n_dst, &vars)?;
-                    check_within(r, n_dst, m.target.span(), dst).map(|_| ())
-                } else {
-                    Ok(())
-                }
-            });
-            if let Err(d) = step {
-                self.push(d.with_note(format!("for `{v}` = {k}")));
-                return;
+        ok &= match &m.target {
+            Index::One(e) => self.consts_ok(e),
+            Index::Range(r) => {
+                r.lo.as_ref().is_none_or(|e| self.consts_ok(e))
+                    & r.hi.as_ref().is_none_or(|e| self.consts_ok(e))
             }
+        };
+        if ok && let Err(d) = self.res.map_pairs(m, n_src, n_dst, dst) {
+            self.push(d);
         }
     }
 
@@ -812,7 +795,6 @@ impl Checker {
                 }
             }
             Readout::General {
-                out,
                 index,
                 weight,
                 when,
@@ -820,36 +802,12 @@ impl Checker {
             } => {
                 self.weight(weight, Sign::Exc, "out");
                 let Some((rows, cols)) = shape else { return };
-                let Some((_, info)) = self.res.pop(&out.name.name) else {
-                    return;
-                };
-                let n = info.size;
                 let ok = self.consts_ok(index)
                     & when
                         .iter()
                         .all(|c| self.consts_ok(&c.lhs) & self.consts_ok(&c.rhs));
-                if !ok {
-                    return;
-                }
-                for i in 0..rows as i64 {
-                    for j in 0..cols as i64 {
-                        let vars = [("i", i), ("j", j)];
-                        let step = self.res.holds(when, &vars).and_then(|on| {
-                            if on {
-                                let v = self.res.eval(index, &vars)?;
-                                check_within(v..v.saturating_add(1), n, index.span, &out.name.name)
-                                    .map(|_| ())
-                            } else {
-                                Ok(())
-                            }
-                        });
-                        if let Err(d) = step {
-                            self.push(d.with_note(format!(
-                                "for i = {i}, j = {j}; restrict it with `when`"
-                            )));
-                            return;
-                        }
-                    }
+                if ok && let Err(d) = self.res.readout_synapses(ro, rows, cols) {
+                    self.push(d);
                 }
             }
         }

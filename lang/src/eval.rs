@@ -10,7 +10,9 @@
 
 use std::collections::BTreeMap;
 
-use crate::ast::{CmpOp, Cond, Expr, ExprKind, Func, Index, PopRef, Range};
+use crate::ast::{
+    CmpOp, Cond, Expr, ExprKind, Func, Index, Map, Pattern, PopRef, Preset, Range, Readout,
+};
 use crate::{Diagnostic, Span};
 
 /// Default size of a WTA group's inhibitory pool when the source gives no `pool` line.
@@ -230,6 +232,164 @@ impl Resolved {
             }
         }
         Ok(true)
+    }
+}
+
+/// One read-out synapse of a relation array.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ReadoutSynapse {
+    /// The output population.
+    pub out: String,
+    /// The array neuron, row-major (`i * cols + j`).
+    pub from: usize,
+    /// The output neuron.
+    pub to: usize,
+}
+
+impl Resolved {
+    /// Every `(source, target)` pair of `map(v -> ...)` from `0..n_src` into `0..n_dst`
+    /// (indices relative to the slices), in source order. Out-of-range targets are errors
+    /// with a note naming the variable's value.
+    pub fn map_pairs(
+        &self,
+        m: &Map,
+        n_src: usize,
+        n_dst: usize,
+        dst: &str,
+    ) -> Result<Vec<(usize, usize)>, Box<Diagnostic>> {
+        let v = m.var.name.as_str();
+        let mut out = Vec::new();
+        for k in 0..n_src {
+            let vars = [(v, k as i64)];
+            let step = self.holds(&m.when, &vars).and_then(|on| {
+                if !on {
+                    return Ok(None);
+                }
+                let r = self.eval_index(&m.target, n_dst, &vars)?;
+                check_within(r, n_dst, m.target.span(), dst).map(Some)
+            });
+            match step {
+                Ok(Some(r)) => out.extend(r.map(|t| (k, t))),
+                Ok(None) => {}
+                Err(d) => return Err(Box::new(d.with_note(format!("for `{v}` = {k}")))),
+            }
+        }
+        Ok(out)
+    }
+
+    /// Every `(source, target)` pair of a projection pattern between `n_src` and `n_dst`
+    /// neurons (indices relative to the slices), sorted by source then target.
+    pub fn pattern_pairs(
+        &self,
+        p: &Pattern,
+        n_src: usize,
+        n_dst: usize,
+        dst: &str,
+    ) -> Result<Vec<(usize, usize)>, Box<Diagnostic>> {
+        let mut pairs = match p {
+            Pattern::OneToOne(span) => {
+                if n_src != n_dst {
+                    return Err(err(
+                        "E0320",
+                        "size mismatch in a one-to-one projection",
+                        *span,
+                        format!("{n_src} source and {n_dst} target neurons"),
+                    ));
+                }
+                (0..n_src).map(|k| (k, k)).collect()
+            }
+            Pattern::All(_) => (0..n_src)
+                .flat_map(|s| (0..n_dst).map(move |t| (s, t)))
+                .collect(),
+            Pattern::Map(m) => self.map_pairs(m, n_src, n_dst, dst)?,
+            Pattern::Pairs { pairs, .. } => {
+                let mut out = Vec::new();
+                for pair in pairs {
+                    let from = self.eval(&pair.from, &[])?;
+                    let from = check_within(
+                        from..from.saturating_add(1),
+                        n_src,
+                        pair.from.span,
+                        "the source",
+                    )?;
+                    let to = self.eval_index(&pair.to, n_dst, &[])?;
+                    let to = check_within(to, n_dst, pair.to.span(), dst)?;
+                    out.extend(to.map(|t| (from.start, t)));
+                }
+                out
+            }
+        };
+        pairs.sort_unstable();
+        pairs.dedup();
+        Ok(pairs)
+    }
+
+    /// Every read-out synapse of a relation array of `rows x cols` neurons, in array order.
+    pub fn readout_synapses(
+        &self,
+        r: &Readout,
+        rows: usize,
+        cols: usize,
+    ) -> Result<Vec<ReadoutSynapse>, Box<Diagnostic>> {
+        let mut out = Vec::new();
+        let syn = |o: &str, from: usize, to: usize| ReadoutSynapse {
+            out: o.to_string(),
+            from,
+            to,
+        };
+        for i in 0..rows {
+            for j in 0..cols {
+                let from = i * cols + j;
+                match r {
+                    Readout::Preset {
+                        preset: Preset::Difference,
+                        plus,
+                        minus,
+                        ..
+                    } => {
+                        if j >= i {
+                            out.push(syn(&plus.name.name, from, j - i));
+                        } else {
+                            out.push(syn(&minus.name.name, from, i - j - 1));
+                        }
+                    }
+                    Readout::Preset {
+                        preset: Preset::Sum,
+                        plus,
+                        minus,
+                        ..
+                    } => {
+                        out.push(syn(
+                            &plus.name.name,
+                            from,
+                            (i + j).min(cols.saturating_sub(1)),
+                        ));
+                        out.push(syn(&minus.name.name, from, j.saturating_sub(i)));
+                    }
+                    Readout::General {
+                        out: o,
+                        index,
+                        when,
+                        ..
+                    } => {
+                        let vars = [("i", i as i64), ("j", j as i64)];
+                        if !self.holds(when, &vars)? {
+                            continue;
+                        }
+                        let n = self.pop(&o.name.name).map_or(0, |(_, p)| p.size);
+                        let v = self.eval(index, &vars)?;
+                        let t = check_within(v..v.saturating_add(1), n, index.span, &o.name.name)
+                            .map_err(|d| {
+                            Box::new(d.with_note(format!(
+                                "for i = {i}, j = {j}; restrict it with `when`"
+                            )))
+                        })?;
+                        out.push(syn(&o.name.name, from, t.start));
+                    }
+                }
+            }
+        }
+        Ok(out)
     }
 }
 

@@ -1,0 +1,124 @@
+//! The elaboration helpers the lowering uses (`Resolved::pattern_pairs`, `map_pairs`,
+//! `readout_synapses`), against hand-derived connectivity.
+
+mod common;
+
+use snn_lang::ast::{Item, RelInput, RelationDecl};
+use snn_lang::eval::ReadoutSynapse;
+
+fn relation<'a>(file: &'a snn_lang::ast::File, name: &str) -> &'a RelationDecl {
+    file.items
+        .iter()
+        .find_map(|i| match i {
+            Item::Relation(r) if r.name.name == name => Some(r),
+            _ => None,
+        })
+        .unwrap_or_else(|| panic!("no relation {name}"))
+}
+
+fn syn(out: &str, from: usize, to: usize) -> ReadoutSynapse {
+    ReadoutSynapse {
+        out: out.into(),
+        from,
+        to,
+    }
+}
+
+#[test]
+fn difference_preset_wires_the_diagonals() {
+    let src = "pop x[3];\npop y[3];\nrelation d[3, 3] {\n    rows x +3;\n    release y -4;\n    readout difference -> p[3], m[2] +3;\n}\n";
+    let file = snn_lang::parse(src).unwrap();
+    let res = snn_lang::resolve(&file).unwrap();
+    let got = res
+        .readout_synapses(&relation(&file, "d").readouts[0], 3, 3)
+        .unwrap();
+    // Row i (x), column j (y), neuron 3i + j: p[j - i] for j >= i, m[i - j - 1] for i > j.
+    let want = vec![
+        syn("p", 0, 0),
+        syn("p", 1, 1),
+        syn("p", 2, 2),
+        syn("m", 3, 0),
+        syn("p", 4, 0),
+        syn("p", 5, 1),
+        syn("m", 6, 1),
+        syn("m", 7, 0),
+        syn("p", 8, 0),
+    ];
+    assert_eq!(got, want);
+}
+
+#[test]
+fn sum_preset_saturates_and_clamps() {
+    let src = "pop x[3];\npop y[3];\nrelation s[3, 3] {\n    rows x +2;\n    cols y +2;\n    readout sum -> p[3], m[3] +3;\n}\n";
+    let file = snn_lang::parse(src).unwrap();
+    let res = snn_lang::resolve(&file).unwrap();
+    let got = res
+        .readout_synapses(&relation(&file, "s").readouts[0], 3, 3)
+        .unwrap();
+    assert_eq!(got.len(), 18);
+    // Neuron (1, 2) = 5: p[min(3, 2)] = p[2], m[max(1, 0)] = m[1]. Neuron (2, 0) = 6: p[2], m[0].
+    assert!(got.contains(&syn("p", 5, 2)) && got.contains(&syn("m", 5, 1)));
+    assert!(got.contains(&syn("p", 6, 2)) && got.contains(&syn("m", 6, 0)));
+}
+
+#[test]
+fn controller_transformation_and_rate_code() {
+    let src = common::read("examples/controller.snn");
+    let file = snn_lang::parse(&src).unwrap();
+    let res = snn_lang::resolve(&file).unwrap();
+    let t = relation(&file, "transform");
+    // General read-outs equal the `sum` preset: rplus[min(d + m, 4)], rminus[max(m - d, 0)].
+    let plus = res.readout_synapses(&t.readouts[0], 5, 5).unwrap();
+    let minus = res.readout_synapses(&t.readouts[1], 5, 5).unwrap();
+    assert_eq!(plus.len(), 25);
+    assert!(plus.contains(&syn("rplus", 3 * 5 + 4, 4)));
+    assert!(plus.contains(&syn("rplus", 5 + 2, 3)));
+    assert!(minus.contains(&syn("rminus", 2 * 5 + 1, 0)));
+    assert!(minus.contains(&syn("rminus", 5 + 4, 3)));
+    // dminus[k] drives row k + 1.
+    let rows_dminus: &RelInput = &t.inputs[1];
+    let map = rows_dminus.map.as_ref().unwrap();
+    assert_eq!(
+        res.map_pairs(map, 4, 5, "transform").unwrap(),
+        vec![(0, 1), (1, 2), (2, 3), (3, 4)]
+    );
+    // ms[m] -> mr[0..=m]: 1 + 2 + 3 + 4 + 5 synapses.
+    let connect = file
+        .items
+        .iter()
+        .find_map(|i| match i {
+            Item::Connect(c) if c.source.name.name == "ms" => Some(c),
+            _ => None,
+        })
+        .unwrap();
+    let pairs = res.pattern_pairs(&connect.pattern, 5, 5, "mr").unwrap();
+    assert_eq!(pairs.len(), 15);
+    assert!(pairs.contains(&(4, 0)) && pairs.contains(&(4, 4)) && !pairs.contains(&(0, 1)));
+}
+
+#[test]
+fn explicit_pairs_and_one_to_one() {
+    let src = "pop a[4];\npop b[4];\nconnect a -> b pairs(0 -> 1, 2 -> 3, 3 -> 0..2) +2;\nconnect a -> b one_to_one +1;\n";
+    let file = snn_lang::parse(src).unwrap();
+    let res = snn_lang::resolve(&file).unwrap();
+    let pats: Vec<_> = file
+        .items
+        .iter()
+        .filter_map(|i| match i {
+            Item::Connect(c) => Some(&c.pattern),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        res.pattern_pairs(pats[0], 4, 4, "b").unwrap(),
+        vec![(0, 1), (2, 3), (3, 0), (3, 1)]
+    );
+    assert_eq!(
+        res.pattern_pairs(pats[1], 4, 4, "b").unwrap(),
+        vec![(0, 0), (1, 1), (2, 2), (3, 3)]
+    );
+    assert_eq!(
+        res.pattern_pairs(pats[1], 4, 3, "b").unwrap_err().code,
+        "E0320"
+    );
+}
