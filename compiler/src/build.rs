@@ -112,6 +112,7 @@ impl Network {
             target,
             polarity,
             rate_hz,
+            row: None,
             span,
         })
     }

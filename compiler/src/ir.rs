@@ -409,6 +409,8 @@ pub struct InputRoute {
     pub polarity: Polarity,
     /// Spike rate while on, in Hz.
     pub rate_hz: f64,
+    /// Virtual row requested by the source (`row k`), or `None` to let validation choose.
+    pub row: Option<u8>,
     /// Span of the construct that created the route.
     pub span: Span,
 }

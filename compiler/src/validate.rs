@@ -12,8 +12,9 @@
 //!    with a plastic array and only excitatory there if the array is excitatory-only, a
 //!    (pre, post) pair of one array connected at most once (identical repeats are merged);
 //! 6. fan-in per array against `max_fan_in`;
-//! 7. input routes: finite positive rates, and at most `virtual_exc_rows` / `virtual_inh_rows`
-//!    distinct streams per neuron; each stream is given its virtual row here.
+//! 7. input routes: finite positive rates, at most `virtual_exc_rows` / `virtual_inh_rows`
+//!    distinct streams per neuron, requested rows in range and not claimed by two streams;
+//!    each stream is given its virtual row here.
 
 use std::collections::BTreeMap;
 
@@ -29,7 +30,8 @@ pub struct NetworkInfo {
     /// Number of logical neurons (`0..neurons` are the valid `NeuronId`s).
     pub neurons: u32,
     /// Virtual row (within its polarity group, `0..virtual_*_rows`) of every input route,
-    /// indexed by `InputId`. Routes of the same stream onto the same neuron share a row.
+    /// indexed by `InputId`. Routes of the same stream onto the same neuron share a row; a
+    /// route's requested `row` is honoured, the other streams get the lowest free rows.
     pub input_rows: Vec<u8>,
     /// Distinct pre-synaptic neurons per post neuron on the static array, by `NeuronId`.
     pub fan_in_static: Vec<u32>,
@@ -486,10 +488,11 @@ fn check_fan_in(
 
 fn check_inputs(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) -> Vec<u8> {
     let spec = target.spec();
-    let mut rows = vec![0u8; net.inputs.len()];
-    // (neuron, polarity) -> distinct streams in first-seen order, with the first route of each.
+    // (neuron, polarity) -> distinct streams in first-seen order, with the first route of each;
+    // and for every route, the index of its stream in that list.
     type Streams = Vec<((crate::ir::InputSource, u64), InputId)>;
     let mut per: BTreeMap<(NeuronId, Polarity), Streams> = BTreeMap::new();
+    let mut stream_of = vec![0usize; net.inputs.len()];
     for (i, r) in net.inputs.iter() {
         if !(r.rate_hz.is_finite() && r.rate_hz > 0.0) {
             errs.push(Diagnostic::error(
@@ -501,15 +504,92 @@ fn check_inputs(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) 
         }
         let streams = per.entry((r.target, r.polarity)).or_default();
         let key = (r.source, r.rate_hz.to_bits());
-        let row = match streams.iter().position(|(k, _)| *k == key) {
-            Some(row) => row,
+        stream_of[i.index()] = match streams.iter().position(|(k, _)| *k == key) {
+            Some(k) => k,
             None => {
                 streams.push((key, i));
                 streams.len() - 1
             }
         };
-        rows[i.index()] = u8::try_from(row).unwrap_or(u8::MAX);
     }
+    // Row of every stream: requested rows first, then the lowest free rows in stream order.
+    let mut stream_rows: BTreeMap<(NeuronId, Polarity), Vec<u8>> = BTreeMap::new();
+    for (&(n, pol), streams) in &per {
+        let max = spec.virtual_rows(pol == Polarity::Inh);
+        let mut owner: Vec<Option<InputId>> = vec![None; usize::from(max)];
+        let mut row_of: Vec<Option<u8>> = vec![None; streams.len()];
+        for (i, r) in net
+            .inputs
+            .iter()
+            .filter(|(_, r)| r.target == n && r.polarity == pol)
+        {
+            let Some(want) = r.row else { continue };
+            let si = stream_of[i.index()];
+            // A construct stimulating many neurons reports a bad row once, at its first neuron.
+            if errs
+                .iter()
+                .any(|d| matches!(d.code, "E1015" | "E1016") && d.primary.span == r.span)
+            {
+                continue;
+            }
+            if want >= max {
+                errs.push(Diagnostic::error(
+                    "E1015",
+                    format!(
+                        "virtual {pol} row {want} does not exist, {} has rows 0..{max}",
+                        spec.name
+                    ),
+                    r.span,
+                    "row out of range",
+                ));
+            } else if row_of[si].is_some_and(|k| k != want) {
+                errs.push(Diagnostic::error(
+                    "E1016",
+                    format!(
+                        "one input stream onto {} asks for two virtual rows",
+                        neuron_name(net, n)
+                    ),
+                    r.span,
+                    format!("row {want}"),
+                ));
+            } else if let Some(other) =
+                owner[usize::from(want)].filter(|&o| stream_of[o.index()] != si)
+            {
+                errs.push(
+                    Diagnostic::error(
+                        "E1016",
+                        format!(
+                            "two input streams onto {} ask for virtual {pol} row {want}",
+                            neuron_name(net, n)
+                        ),
+                        r.span,
+                        format!("row {want}"),
+                    )
+                    .with_secondary(net.inputs[other].span, "also asks for it"),
+                );
+            } else {
+                owner[usize::from(want)] = Some(i);
+                row_of[si] = Some(want);
+            }
+        }
+        let mut next = 0u8;
+        for slot in row_of.iter_mut().filter(|r| r.is_none()) {
+            while usize::from(next) < owner.len() && owner[usize::from(next)].is_some() {
+                next += 1;
+            }
+            *slot = Some(next);
+            next = next.saturating_add(1);
+        }
+        stream_rows.insert(
+            (n, pol),
+            row_of.into_iter().map(|r| r.unwrap_or(u8::MAX)).collect(),
+        );
+    }
+    let rows: Vec<u8> = net
+        .inputs
+        .iter()
+        .map(|(i, r)| stream_rows[&(r.target, r.polarity)][stream_of[i.index()]])
+        .collect();
     for ((n, pol), streams) in &per {
         let max = spec.virtual_rows(*pol == Polarity::Inh);
         if streams.len() <= usize::from(max) {

@@ -103,3 +103,16 @@ fn the_controller_compiles_on_every_fixture() {
     .unwrap();
     assert_eq!(errors(&src, rolls), "compiled without errors");
 }
+
+#[test]
+fn requested_virtual_rows() {
+    let src = "pop f[2] {\n    tonic 50 Hz;\n}\nsensor s1: gyro bins(2, 0 .. 10) -> f at 800 Hz row 1;\nsensor s2: accel bins(2, 0 .. 10) -> f at 700 Hz row 1;\nsensor s3: light bins(2, 0 .. 10) -> f at 600 Hz row 7;\n";
+    insta::assert_snapshot!(errors(src, rolls));
+    // Honoured when valid: the sensor keeps row 2, the tonic drive takes the lowest free row.
+    let ok = "pop f[2] {\n    tonic 50 Hz;\n}\nsensor s1: gyro bins(2, 0 .. 10) -> f at 800 Hz row 0;\nsensor s2: accel bins(2, 0 .. 10) -> f at 700 Hz row 2;\n";
+    let file = snn_lang::parse(ok).unwrap();
+    let net = snn_compiler::lower::lower(&file).unwrap();
+    let info = snn_compiler::validate::validate(&net, &test_target(256)).unwrap();
+    // Routes: tonic f[0], tonic f[1], s1 bin0, s1 bin1, s2 bin0, s2 bin1.
+    assert_eq!(info.input_rows, [1, 1, 0, 0, 2, 2]);
+}

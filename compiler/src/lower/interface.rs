@@ -1,8 +1,9 @@
 //! The interface computed in software around the chip, and chip-global parameters.
 //!
 //! Steps:
-//! - `sensor S: ch bins(n, lo..hi) -> P at r`: a [`Sensor`]; bin b adds an excitatory input
-//!   route `S.bin b` at rate r onto P[b] (P selected, `n` neurons);
+//! - `sensor S: ch bins(n, lo..hi) -> P at r [row k]`: a [`Sensor`]; bin b adds an excitatory
+//!   input route `S.bin b` at rate r onto P[b] (P selected, `n` neurons), on virtual row k if
+//!   given (validation checks it against the target);
 //! - `command C[n]: excite|inhibit P at r, ...`: a select command; value g adds a route
 //!   `C = g` onto P[g] of every target P, on the excitatory or inhibitory virtual synapses;
 //!   `command C: ...` (switch): a route `C` onto every neuron of every target;
@@ -74,17 +75,29 @@ pub(crate) fn sensor(cx: &mut Cx<'_>, s: &ast::Sensor) {
         ));
         return;
     }
+    let row = match &s.row {
+        None => None,
+        Some(e) => match cx.res.eval(e, &[]) {
+            Ok(k) if (0..=i64::from(u8::MAX)).contains(&k) => Some(k as u8),
+            Ok(k) => {
+                cx.errs.push(Diagnostic::error(
+                    "E1105",
+                    format!("virtual row {k} is not a row index"),
+                    e.span,
+                    "row",
+                ));
+                return;
+            }
+            Err(d) => return cx.eval_err(d),
+        },
+    };
     for (b, n) in ns.into_iter().enumerate() {
-        cx.net.add_input(
-            InputSource::SensorBin {
-                sensor: id,
-                bin: b as u32,
-            },
-            n,
-            Polarity::Exc,
-            s.rate.si(),
-            s.span,
-        );
+        let src = InputSource::SensorBin {
+            sensor: id,
+            bin: b as u32,
+        };
+        let i = cx.net.add_input(src, n, Polarity::Exc, s.rate.si(), s.span);
+        cx.net.inputs[i].row = row;
     }
 }
 
