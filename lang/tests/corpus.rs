@@ -125,3 +125,45 @@ fn check_files_report_exactly_the_expected_codes() {
         "need at least 30 distinct error cases"
     );
 }
+
+#[test]
+fn every_documented_code_is_exercised_and_every_emitted_code_documented() {
+    let docs = common::read("docs/language.md");
+    let documented: std::collections::BTreeSet<String> = docs
+        .lines()
+        .filter_map(|l| l.strip_prefix("| E"))
+        .filter_map(|rest| rest.split_whitespace().next().map(|n| format!("E{n}")))
+        .collect();
+    let mut emitted = std::collections::BTreeSet::new();
+    for (_, src) in corpus("tests/corpus/check") {
+        let file = snn_lang::parse(&src).unwrap();
+        emitted.extend(
+            snn_lang::check(&file)
+                .into_iter()
+                .map(|d| d.code.to_string()),
+        );
+    }
+    for (_, src) in corpus("tests/corpus/syntax/err") {
+        emitted.extend(
+            snn_lang::parse(&src)
+                .unwrap_err()
+                .into_iter()
+                .map(|d| d.code.to_string()),
+        );
+    }
+    // E0001 (invalid UTF-8) is produced by the CLI and tested in tests/cli_check.rs; E0305
+    // (min/max without arguments) cannot be written, the grammar requires an argument.
+    let untestable = ["E0001", "E0305"];
+    for code in &documented {
+        assert!(
+            emitted.contains(code) || untestable.contains(&code.as_str()),
+            "{code} has no corpus case"
+        );
+    }
+    for code in &emitted {
+        assert!(
+            documented.contains(code),
+            "{code} is not in the table of docs/language.md"
+        );
+    }
+}

@@ -163,7 +163,9 @@ fn tidy_expected(src: &str, pos: usize, expected: &mut Vec<String>) {
         });
     }
     // Right after a name, "a name" only means the name could go on: not useful.
-    let after_word = src[..pos.min(src.len())]
+    let after_word = src
+        .get(..pos)
+        .unwrap_or("")
         .chars()
         .next_back()
         .is_some_and(|c| c.is_alphanumeric() || c == '_');
