@@ -68,7 +68,8 @@ fn read_source(path: &std::path::Path) -> Result<String, i32> {
             return Err(2);
         }
     };
-    decode_source(bytes).map_err(|(lossy, d)| {
+    decode_source(bytes).map_err(|bad| {
+        let (lossy, d) = *bad;
         eprint!(
             "{}",
             render_diagnostics(&path.display().to_string(), &lossy, &[d])

@@ -44,7 +44,7 @@ pub fn render_diagnostics_with(
 
 /// Decodes a source file; invalid UTF-8 becomes a located diagnostic (code `E0001`) and the
 /// text is returned lossily decoded so that the diagnostic can still show the line.
-pub fn decode_source(bytes: Vec<u8>) -> Result<String, (String, Diagnostic)> {
+pub fn decode_source(bytes: Vec<u8>) -> Result<String, Box<(String, Diagnostic)>> {
     String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
         let len = e.utf8_error().error_len().unwrap_or(1);
@@ -59,6 +59,6 @@ pub fn decode_source(bytes: Vec<u8>) -> Result<String, (String, Diagnostic)> {
             format!("{len} invalid byte(s) here"),
         )
         .with_note(".snn files must be UTF-8 text");
-        (lossy, d)
+        Box::new((lossy, d))
     })
 }
