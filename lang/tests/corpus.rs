@@ -10,7 +10,7 @@
 
 mod common;
 
-use common::{corpus, render};
+use common::{corpus, render, without_spans};
 
 fn snapshot(name: &str, text: &str) {
     insta::with_settings!({ snapshot_path => "snapshots", prepend_module_to_snapshot => false }, {
@@ -24,24 +24,6 @@ fn expected_codes(src: &str) -> Vec<String> {
         .filter_map(|l| l.trim().strip_prefix("// expect:"))
         .flat_map(|rest| rest.split_whitespace().map(str::to_string))
         .collect()
-}
-
-/// Debug text of a tree with every span and comment removed, for "same tree" comparisons.
-pub fn without_spans(file: &snn_lang::ast::File) -> String {
-    let mut f = file.clone();
-    f.comments.clear();
-    let text = format!("{:?}", f.items);
-    let mut out = String::with_capacity(text.len());
-    let mut rest = text.as_str();
-    while let Some(k) = rest.find("Span { start: ") {
-        out.push_str(&rest[..k]);
-        let after = &rest[k..];
-        let close = after.find('}').map_or(after.len(), |c| c + 1);
-        out.push('S');
-        rest = &after[close..];
-    }
-    out.push_str(rest);
-    out.replace("-0.0", "0.0")
 }
 
 #[test]

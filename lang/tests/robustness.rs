@@ -2,7 +2,7 @@
 //!
 //! Random truncations and byte edits of `examples/controller.snn` (proptest, fixed case
 //! count), the empty file, a 10 MB file, and deeply nested or very long expressions. Where a
-//! mutated file still parses, the formatter must keep its tree and be idempotent.
+//! mutated file still parses, the formatter must keep its tree and comments and be idempotent.
 
 mod common;
 

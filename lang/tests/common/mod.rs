@@ -51,3 +51,21 @@ pub fn render(path: &str, src: &str, diags: &[Diagnostic]) -> String {
     }
     out
 }
+
+/// Debug text of a tree with every span and comment removed, for "same tree" comparisons.
+pub fn without_spans(file: &snn_lang::ast::File) -> String {
+    let mut f = file.clone();
+    f.comments.clear();
+    let text = format!("{:?}", f.items);
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text.as_str();
+    while let Some(k) = rest.find("Span { start: ") {
+        out.push_str(&rest[..k]);
+        let after = &rest[k..];
+        let close = after.find('}').map_or(after.len(), |c| c + 1);
+        out.push('S');
+        rest = &after[close..];
+    }
+    out.push_str(rest);
+    out.replace("-0.0", "0.0")
+}
