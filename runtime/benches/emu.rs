@@ -88,6 +88,12 @@ fn summary() {
 }
 
 fn main() {
+    if std::env::var_os("EMU_PROFILE_FAST").is_some() {
+        // For `perf`: only the fast integrator, 10 simulated seconds.
+        let (o, w, _) = run(ChipConfig::default(), 10_000_000);
+        println!("{} spikes, {:.1}x real time", o.len(), 10.0 / w);
+        return;
+    }
     summary();
     divan::main();
 }

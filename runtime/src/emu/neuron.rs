@@ -34,6 +34,10 @@ pub struct NeuronConsts {
     pub tau: [f64; 2],
     /// Soma gain current.
     pub i_th: f64,
+    /// I_th / I_τ per leak select (precomputed: the soma step is division-bound).
+    pub gain_soma: [f64; 2],
+    /// 1 / I_τ per leak select.
+    pub inv_i_tau: [f64; 2],
     /// Constant input current.
     pub i_dc: f64,
     /// Refractory period in ticks.
@@ -119,6 +123,8 @@ impl NeuronConsts {
             i_tau,
             tau,
             i_th,
+            gain_soma: i_tau.map(|it| i_th / it),
+            inv_i_tau: i_tau.map(|it| 1.0 / it),
             i_dc,
             n_ref: ticks_ceil(t_ref),
             i_reset: (s.i_reset * f[sf::RESET]).max(I_0),
@@ -165,10 +171,9 @@ impl NeuronConsts {
     #[inline]
     pub fn coeffs(&self, sel: usize, x: f64, iin: f64, ahp: f64) -> (f64, f64, f64) {
         let ia = self.ia(x);
-        let it = self.i_tau[sel];
-        let g = self.i_th / it;
+        let (g, inv_it) = (self.gain_soma[sel], self.inv_i_tau[sel]);
         let a = g * (iin + I_0 + ia - ahp) - self.i_th;
-        let b = 1.0 + (ahp - ia) / it;
+        let b = 1.0 + (ahp - ia) * inv_it;
         let te = self.tau[sel] * (1.0 + self.i_th / (x + I_0));
         (a, b, te)
     }
@@ -463,7 +468,12 @@ impl NeuronState {
             let x_half = x_half.max(I_0);
             let (a2, b2, te2) = c.coeffs(self.sel, x_half, iin, ahp);
             let d2 = a2 - b2 * x0;
-            let x_new = x0 + d2 * h / te2 * phi(b2 * h / te2);
+            let z2 = b2 * h / te2;
+            let x_new = if z2.abs() < 1e-9 {
+                x0 + d2 * h / te2
+            } else {
+                x0 - d2 / b2 * (-z2).exp_m1()
+            };
             let err = (x_new - x_ee).abs();
             let scale = tol.rtol * x_new.abs().max(x0) + tol.atol;
             if err > scale && k > 0 {
@@ -532,16 +542,6 @@ impl Default for FastTol {
             rtol: 2e-3,
             atol: 0.2e-12,
         }
-    }
-}
-
-/// `(1 − e^{−z}) / z`, 1 at z = 0.
-#[inline]
-fn phi(z: f64) -> f64 {
-    if z.abs() < 1e-8 {
-        1.0 - 0.5 * z
-    } else {
-        -(-z).exp_m1() / z
     }
 }
 

@@ -131,7 +131,7 @@ pub fn stimuli(t0_us: u64, t1_us: u64) -> Vec<Stimulus> {
             a,
             b,
         ));
-        if t % 1_000_000 == 0 || a == t0_us {
+        if t.is_multiple_of(1_000_000) || a == t0_us {
             let g = ((t / 1_000_000) % 5) as u32;
             let e = (t - t % 1_000_000 + 1_000_000).min(t1_us);
             v.extend(regular_train(
