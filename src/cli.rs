@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
+use crate::image_cmds;
 use crate::render::{decode_source, render_diagnostics};
 
 /// snn: compile spiking controllers to ROLLS chip images and run them on an emulated chip.
@@ -36,6 +37,41 @@ pub enum Command {
         #[arg(long)]
         check: bool,
     },
+    /// Compile a `.snn` file into a ROLLS chip image (or print a stage with `--emit`).
+    Compile {
+        /// The `.snn` source.
+        file: PathBuf,
+        /// Measured mismatch profile of the target chip (`snn profile`); default: an ideal chip.
+        #[arg(long)]
+        profile: Option<PathBuf>,
+        /// How logical neurons are placed on physical ones.
+        #[arg(long, value_enum, default_value = "mismatch")]
+        placement: image_cmds::Placement,
+        /// Placement seed (breaks ties between equal measured rates).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output file (written atomically).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        /// What to produce.
+        #[arg(long, value_enum, default_value = "image")]
+        emit: image_cmds::Emit,
+    },
+    /// Print a readable summary of a `.rolls` image (or its JSON form).
+    Inspect {
+        /// The image.
+        image: PathBuf,
+        /// Print JSON (documented in docs/image-format.md).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Show what changed between two `.rolls` images (exit 0 if identical, 1 if not).
+    Diff {
+        /// The old image.
+        a: PathBuf,
+        /// The new image.
+        b: PathBuf,
+    },
 }
 
 /// Parses the process arguments, runs the subcommand and returns the exit code.
@@ -55,6 +91,23 @@ pub fn main() -> i32 {
         }
         Command::Check { files } => run_check(&files),
         Command::Fmt { file, check } => run_fmt(&file, check),
+        Command::Compile {
+            file,
+            profile,
+            placement,
+            seed,
+            out,
+            emit,
+        } => image_cmds::compile(&image_cmds::CompileArgs {
+            file: &file,
+            profile: profile.as_deref(),
+            placement,
+            seed,
+            out: out.as_deref(),
+            emit,
+        }),
+        Command::Inspect { image, json } => image_cmds::inspect(&image, json),
+        Command::Diff { a, b } => image_cmds::diff(&a, &b),
     }
 }
 

@@ -82,7 +82,10 @@ mod tests {
         write_atomic(&p, b"one").unwrap();
         write_atomic(&p, b"two").unwrap();
         assert_eq!(fs::read(&p).unwrap(), b"two");
-        let names: Vec<_> = fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let names: Vec<_> = fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         assert_eq!(names.len(), 1, "{names:?}");
     }
 
@@ -100,6 +103,9 @@ mod tests {
         let p = dir.path().join("bad.snn");
         fs::write(&p, b"const N = 5;\xff").unwrap();
         let e = read_text(&p).unwrap_err();
-        assert!(e.to_string().ends_with("invalid UTF-8 at byte offset 12"), "{e}");
+        assert!(
+            e.to_string().ends_with("invalid UTF-8 at byte offset 12"),
+            "{e}"
+        );
     }
 }

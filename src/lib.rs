@@ -4,4 +4,6 @@
 
 pub mod cli;
 pub mod fsio;
+pub mod image_cmds;
+pub mod pipeline;
 pub mod render;

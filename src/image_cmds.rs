@@ -1,0 +1,169 @@
+//! `snn compile`, `snn inspect` and `snn diff`: from a `.snn` file to a chip image, and reading
+//! images back for people.
+
+use std::path::{Path, PathBuf};
+
+use clap::ValueEnum;
+use snn_compiler::dump;
+use snn_compiler::ir::PlaceStrategy;
+
+use crate::pipeline::{self, Failure};
+
+/// Placement strategies offered on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Placement {
+    /// Similar neurons for one population, from the measured profile.
+    Mismatch,
+    /// The first free neurons in order (baseline for comparison).
+    Naive,
+}
+
+impl From<Placement> for PlaceStrategy {
+    fn from(p: Placement) -> Self {
+        match p {
+            Placement::Mismatch => PlaceStrategy::Mismatch,
+            Placement::Naive => PlaceStrategy::Naive,
+        }
+    }
+}
+
+/// What `snn compile --emit` prints or writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Emit {
+    /// The binary `.rolls` image (the default; needs `-o`).
+    Image,
+    /// The lowered network IR (text, stdout).
+    Ir,
+    /// The validation facts: numbering, virtual rows, fan-in (text, stdout).
+    Info,
+    /// The placement table with per-population rate statistics (text, stdout).
+    Placement,
+    /// The quantisation report (text, stdout).
+    Quant,
+    /// The chip image in its readable text form (stdout, or `-o`).
+    Text,
+    /// The AER programming word stream (binary, needs `-o`; `--listing` to print it).
+    Aer,
+}
+
+/// Options of `snn compile`.
+pub struct CompileArgs<'a> {
+    /// The `.snn` source.
+    pub file: &'a Path,
+    /// Measured mismatch profile of the target chip.
+    pub profile: Option<&'a Path>,
+    /// Placement strategy.
+    pub placement: Placement,
+    /// Placement seed.
+    pub seed: u64,
+    /// Output file.
+    pub out: Option<&'a Path>,
+    /// What to produce.
+    pub emit: Emit,
+}
+
+/// Runs `snn compile`; returns the exit code.
+pub fn compile(a: &CompileArgs<'_>) -> i32 {
+    match compile_inner(a) {
+        Ok(()) => 0,
+        Err(f) => {
+            eprint!("{}", f.report);
+            f.code
+        }
+    }
+}
+
+fn compile_inner(a: &CompileArgs<'_>) -> Result<(), Failure> {
+    let src = pipeline::read_source(a.file)?;
+    let profile = pipeline::load_profile(a.profile)?;
+    let built = pipeline::build(a.file, &src, profile, a.placement.into(), a.seed)?;
+    let c = &built.compiled;
+    let text = match a.emit {
+        Emit::Ir => Some(dump::network(&c.network)),
+        Emit::Info => Some(dump::info(&c.network, &c.info)),
+        Emit::Placement => Some(dump::placement(&c.network, &c.placement, &built.profile)),
+        Emit::Quant => Some(dump::quantized(&c.network, &c.quantized)),
+        Emit::Text => Some(snn_rolls::text::to_text(&built.image)),
+        Emit::Image | Emit::Aer => None,
+    };
+    if let Some(text) = text {
+        return match a.out {
+            Some(out) => write(out, text.as_bytes()),
+            None => {
+                print!("{text}");
+                Ok(())
+            }
+        };
+    }
+    let out = a
+        .out
+        .ok_or_else(|| Failure::msg("`-o FILE` is required to write a binary output"))?;
+    let bytes = match a.emit {
+        Emit::Aer => {
+            let words = snn_rolls::program::encode_raw(&built.image)
+                .map_err(|e| Failure::msg(format!("cannot encode AER words: {e}")))?;
+            snn_rolls::program::to_bytes(&words)
+        }
+        _ => snn_rolls::binary::encode(&built.image)
+            .map_err(|e| Failure::msg(format!("cannot encode image: {e}")))?,
+    };
+    write(out, &bytes)?;
+    eprintln!(
+        "{}: {} neurons, {} bytes, blake3 {}",
+        out.display(),
+        built.image.neurons.iter().filter(|n| n.used).count(),
+        bytes.len(),
+        snn_rolls::binary::digest(&bytes)
+    );
+    Ok(())
+}
+
+fn write(path: &Path, data: &[u8]) -> Result<(), Failure> {
+    crate::fsio::write_atomic(path, data).map_err(|e| Failure::msg(e.to_string()))
+}
+
+/// Runs `snn inspect IMAGE [--json]`.
+pub fn inspect(path: &Path, json: bool) -> i32 {
+    match pipeline::read_image(path) {
+        Ok(img) => {
+            if json {
+                let v = snn_rolls::inspect::to_json(&img);
+                match serde_json::to_string_pretty(&v) {
+                    Ok(s) => println!("{s}"),
+                    Err(e) => {
+                        eprintln!("error: cannot write JSON: {e}");
+                        return 1;
+                    }
+                }
+            } else {
+                print!("{}", snn_rolls::inspect::summary(&img));
+            }
+            0
+        }
+        Err(f) => {
+            eprint!("{}", f.report);
+            f.code
+        }
+    }
+}
+
+/// Runs `snn diff A B`: 0 if the images are equal, 1 if they differ or cannot be read.
+pub fn diff(a: &PathBuf, b: &PathBuf) -> i32 {
+    let (ia, ib) = match (pipeline::read_image(a), pipeline::read_image(b)) {
+        (Ok(x), Ok(y)) => (x, y),
+        (Err(f), _) | (_, Err(f)) => {
+            eprint!("{}", f.report);
+            return f.code;
+        }
+    };
+    let changes = snn_rolls::inspect::diff(&ia, &ib);
+    if changes.is_empty() {
+        println!("images are identical");
+        0
+    } else {
+        for c in &changes {
+            println!("{c}");
+        }
+        1
+    }
+}

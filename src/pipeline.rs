@@ -1,0 +1,125 @@
+//! The source-to-image pipeline shared by `snn compile`, `snn run FILE.snn` and `snn demo`:
+//! read and parse the `.snn` file, load the mismatch profile, compile for ROLLS and emit the
+//! chip image. Every failure is returned as rendered text naming the file, line and column.
+
+use std::path::Path;
+
+use snn_compiler::Compiled;
+use snn_compiler::ir::PlaceStrategy;
+use snn_compiler::place::PlaceConfig;
+use snn_compiler::profile::MismatchProfile;
+use snn_rolls::emit::{EmitMeta, emit};
+use snn_rolls::image::ChipImage;
+use snn_rolls::spec::Rolls;
+
+use crate::render::{decode_source, render_diagnostics};
+
+/// A failure, already rendered for a person (diagnostics with their source lines).
+#[derive(Debug)]
+pub struct Failure {
+    /// The rendered report.
+    pub report: String,
+    /// The process exit code it calls for (1: bad input, 2: unreadable file or usage).
+    pub code: i32,
+}
+
+impl Failure {
+    /// A one-line failure with exit code 1.
+    pub fn msg(message: impl Into<String>) -> Self {
+        Failure {
+            report: format!("error: {}\n", message.into()),
+            code: 1,
+        }
+    }
+}
+
+/// Reads a UTF-8 text file; invalid UTF-8 is a located diagnostic.
+pub fn read_source(path: &Path) -> Result<String, Failure> {
+    let bytes = crate::fsio::read_bytes(path).map_err(|e| Failure {
+        report: format!("error: {e}\n"),
+        code: 2,
+    })?;
+    decode_source(bytes).map_err(|e| {
+        let (lossy, d) = *e;
+        Failure {
+            report: render_diagnostics(&path.display().to_string(), &lossy, &[d]),
+            code: 1,
+        }
+    })
+}
+
+/// Loads a mismatch profile for ROLLS, or the ideal chip (every neuron alike) if `path` is
+/// `None`.
+pub fn load_profile(path: Option<&Path>) -> Result<MismatchProfile, Failure> {
+    let Some(path) = path else {
+        return Ok(MismatchProfile::ideal(
+            "ideal",
+            snn_rolls::spec::NEURONS as u32,
+            100.0,
+        ));
+    };
+    let src = read_source(path)?;
+    MismatchProfile::from_toml_for(&src, &Rolls::new()).map_err(|diags| Failure {
+        report: render_diagnostics(&path.display().to_string(), &src, &diags),
+        code: 1,
+    })
+}
+
+/// What the pipeline produced.
+pub struct Built {
+    /// The compiler's outputs (network, facts, placement, quantisation).
+    pub compiled: Compiled,
+    /// The chip image.
+    pub image: ChipImage,
+    /// The profile used for placement.
+    pub profile: MismatchProfile,
+}
+
+/// Compiles the source text `src` (read from `path`) for ROLLS with `profile`.
+pub fn build(
+    path: &Path,
+    src: &str,
+    profile: MismatchProfile,
+    strategy: PlaceStrategy,
+    seed: u64,
+) -> Result<Built, Failure> {
+    let name = path.display().to_string();
+    let located = |diags: Vec<snn_lang::Diagnostic>| Failure {
+        report: render_diagnostics(&name, src, &diags),
+        code: 1,
+    };
+    let file = snn_lang::parse(src).map_err(located)?;
+    let diags = snn_lang::check(&file);
+    if diags.iter().any(|d| d.is_error()) {
+        return Err(located(diags));
+    }
+    let cfg = PlaceConfig { seed, strategy };
+    let compiled = snn_compiler::compile(&file, &Rolls::new(), &profile, &cfg).map_err(located)?;
+    let meta = EmitMeta {
+        source: src.to_string(),
+        profile_chip_id: profile.chip.clone(),
+    };
+    let image = emit(
+        &compiled.network,
+        &compiled.info,
+        &compiled.placement,
+        &compiled.quantized,
+        &meta,
+    )
+    .map_err(located)?;
+    Ok(Built {
+        compiled,
+        image,
+        profile,
+    })
+}
+
+/// Reads a `.rolls` image, naming the file and byte offset of any defect.
+pub fn read_image(path: &Path) -> Result<ChipImage, Failure> {
+    let bytes = crate::fsio::read_bytes(path).map_err(|e| Failure {
+        report: format!("error: {e}\n"),
+        code: 1,
+    })?;
+    snn_rolls::binary::decode(&bytes)
+        .map_err(|e| Failure::msg(format!("{}: not a valid ROLLS image: {e}", path.display())))
+}
