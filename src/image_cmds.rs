@@ -1,7 +1,7 @@
 //! `snn compile`, `snn inspect` and `snn diff`: from a `.snn` file to a chip image, and reading
 //! images back for people.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use clap::ValueEnum;
 use snn_compiler::dump;
@@ -148,7 +148,7 @@ pub fn inspect(path: &Path, json: bool) -> i32 {
 }
 
 /// Runs `snn diff A B`: 0 if the images are equal, 1 if they differ or cannot be read.
-pub fn diff(a: &PathBuf, b: &PathBuf) -> i32 {
+pub fn diff(a: &Path, b: &Path) -> i32 {
     let (ia, ib) = match (pipeline::read_image(a), pipeline::read_image(b)) {
         (Ok(x), Ok(y)) => (x, y),
         (Err(f), _) | (_, Err(f)) => {
