@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use snn_runtime::emu::{Chip, ChipConfig, OutEvent, testnet};
+use snn_runtime::emu::{Chip, ChipConfig, FastTol, Integrator, OutEvent, testnet};
 
 const SIM_US: u64 = 2_000_000;
 
@@ -53,6 +53,13 @@ fn summary() {
         .and_then(|s| s.parse().ok())
     {
         cfg.window_ticks = w;
+    }
+    // EMU_TOL=rtol,atol overrides the fast integrator's tolerances (for tuning).
+    if let Some((r, a)) = std::env::var("EMU_TOL").ok().and_then(|s| {
+        let (r, a) = s.split_once(',')?;
+        Some((r.parse().ok()?, a.parse().ok()?))
+    }) {
+        cfg.integrator = Integrator::Fast(FastTol { rtol: r, atol: a });
     }
     let (fo, fw, fs) = run(cfg, SIM_US);
     let (ro, rw, rs) = run(ChipConfig::reference(), SIM_US);
