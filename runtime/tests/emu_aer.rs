@@ -112,3 +112,44 @@ fn a_bias_word_changes_behaviour_like_set_bias() {
     assert_eq!(a, run(by_api));
     assert_ne!(a, run(low_level()));
 }
+
+/// Drive the network through the closed-loop trait in `slice_us` slices.
+fn through_trait(slice_us: u64) -> Vec<(u64, u8)> {
+    use snn_runtime::interface::SpikingChip;
+    let mut chip = low_level();
+    let stim: Vec<(u64, u32)> = testnet::stimuli(0, 600_000)
+        .iter()
+        .map(|s| (s.t_us, s.addr))
+        .collect();
+    let mut out = Vec::new();
+    let mut a = 0;
+    while a < 600_000 {
+        let b = (a + slice_us).min(600_000);
+        let slice: Vec<(u64, u32)> = stim
+            .iter()
+            .copied()
+            .filter(|&(t, _)| t >= a && t < b)
+            .collect();
+        SpikingChip::advance(&mut chip, b, &slice, &mut out).expect("valid stimuli");
+        a = b;
+    }
+    assert!(SpikingChip::advance(&mut chip, 700_000, &[(0, 0)], &mut out).is_err());
+    out
+}
+
+#[test]
+fn the_closed_loop_trait_drives_the_same_chip() {
+    // One slice: exactly the direct run.
+    let direct: Vec<(u64, u8)> = run(low_level())
+        .iter()
+        .map(|e| (e.t_us, e.neuron))
+        .collect();
+    assert_eq!(through_trait(600_000), direct);
+    // 5 ms slices: deterministic, and the same network activity. (A run boundary also bounds
+    // the fast integrator's steps, so slicing moves spikes at the tolerance level and this
+    // competitive network then diverges spike by spike.)
+    let sliced = through_trait(5_000);
+    assert_eq!(sliced, through_trait(5_000));
+    let (n, m) = (sliced.len() as f64, direct.len() as f64);
+    assert!((n / m - 1.0).abs() < 0.01, "{n} vs {m} spikes");
+}

@@ -763,3 +763,27 @@ pub fn regular_train(addr: u32, rate_hz: f64, phase: f64, t0_us: u64, t1_us: u64
 
 /// The bias id table, re-exported for users of [`Chip::set_bias`].
 pub use bias::id as bias_id;
+
+impl crate::interface::SpikingChip for Chip {
+    /// Queues `stimuli` (time µs, address) and runs to `until_us`; a stimulus the chip rejects
+    /// (bad address, in the past) ends the run with its message.
+    fn advance(
+        &mut self,
+        until_us: u64,
+        stimuli: &[(u64, u32)],
+        out: &mut Vec<(u64, u8)>,
+    ) -> Result<(), crate::interface::ChipError> {
+        for &(t_us, addr) in stimuli {
+            self.push_stimulus(Stimulus { t_us, addr })
+                .map_err(|e| crate::interface::ChipError(e.to_string()))?;
+        }
+        let mut ev = Vec::new();
+        self.run_until(until_us, &mut ev);
+        out.extend(ev.iter().map(|e| (e.t_us, e.neuron)));
+        Ok(())
+    }
+
+    fn set_learning(&mut self, enabled: bool) {
+        Chip::set_learning(self, enabled);
+    }
+}
