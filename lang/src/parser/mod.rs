@@ -228,9 +228,45 @@ fn ident(p: P<'_>) -> Ident {
     }
 }
 
-/// Takes the next child, which the grammar guarantees to exist.
-fn next<'i>(it: &mut std::vec::IntoIter<P<'i>>, at: Span) -> R<P<'i>> {
+/// Takes the next child, which the grammar guarantees to exist (an internal error at the end of
+/// `at` otherwise).
+fn next<'i>(it: &mut impl Iterator<Item = P<'i>>, at: Span) -> R<P<'i>> {
     it.next().ok_or_else(|| internal(at.end as usize))
+}
+
+/// The first child of `p`, which the grammar guarantees to exist.
+fn first_child(p: P<'_>) -> R<P<'_>> {
+    let span = sp(&p);
+    next(&mut p.into_inner(), span)
+}
+
+/// `name size` then an optional `{ ... }` block whose children `each` converts: the common head
+/// of `pop` and `wta`. Returns the items and whether the block was written.
+fn name_size_block<T>(p: P<'_>, each: fn(P<'_>) -> R<T>) -> R<(Ident, Expr, Vec<T>, bool)> {
+    let span = sp(&p);
+    let mut it = kids(p).into_iter();
+    let name = ident(next(&mut it, span)?);
+    let size = expr(next(&mut it, span)?, &[])?;
+    let mut items = Vec::new();
+    let mut block = false;
+    if let Some(b) = it.next() {
+        block = true;
+        for c in kids(b) {
+            items.push(each(c)?);
+        }
+    }
+    Ok((name, size, items, block))
+}
+
+/// `source -> target pattern`: the common head of `connect` and `plastic`.
+fn projection_head<'i>(
+    it: &mut impl Iterator<Item = P<'i>>,
+    span: Span,
+) -> R<(PopRef, PopRef, Pattern)> {
+    let source = pop_ref(next(it, span)?)?;
+    let target = pop_ref(next(it, span)?)?;
+    let pattern = pattern(next(it, span)?)?;
+    Ok((source, target, pattern))
 }
 
 fn item(p: P<'_>) -> R<Item> {
@@ -276,17 +312,7 @@ fn params_decl(p: P<'_>) -> R<ParamsBlock> {
 
 fn pop_decl(p: P<'_>) -> R<PopDecl> {
     let span = sp(&p);
-    let mut it = kids(p).into_iter();
-    let name = ident(next(&mut it, span)?);
-    let size = expr(next(&mut it, span)?, &[])?;
-    let mut settings = Vec::new();
-    let mut block = false;
-    if let Some(s) = it.next() {
-        block = true;
-        for c in kids(s) {
-            settings.push(setting(c)?);
-        }
-    }
+    let (name, size, settings, block) = name_size_block(p, setting)?;
     Ok(PopDecl {
         name,
         size,
@@ -362,12 +388,12 @@ fn rel_input(p: P<'_>) -> R<RelInput> {
         _ => InputRole::Release,
     };
     let mut it = kids(p).into_iter().peekable();
-    let source = pop_ref(it.next().ok_or_else(|| internal(span.end as usize))?)?;
+    let source = pop_ref(next(&mut it, span)?)?;
     let map = match it.peek() {
         Some(c) if c.as_rule() == Rule::map_pat => it.next().map(map_pat).transpose()?,
         _ => None,
     };
-    let weight = weight(it.next().ok_or_else(|| internal(span.end as usize))?);
+    let weight = weight(next(&mut it, span)?);
     Ok(RelInput {
         role,
         source,
@@ -427,17 +453,7 @@ fn out_decl(p: P<'_>) -> R<OutDecl> {
 
 fn wta_decl(p: P<'_>) -> R<WtaDecl> {
     let span = sp(&p);
-    let mut it = kids(p).into_iter();
-    let name = ident(next(&mut it, span)?);
-    let size = expr(next(&mut it, span)?, &[])?;
-    let mut items = Vec::new();
-    let mut block = false;
-    if let Some(b) = it.next() {
-        block = true;
-        for c in kids(b) {
-            items.push(wta_item(c)?);
-        }
-    }
+    let (name, size, items, block) = name_size_block(p, wta_item)?;
     Ok(WtaDecl {
         name,
         size,
@@ -454,7 +470,7 @@ fn wta_item(p: P<'_>) -> R<WtaItem> {
         return Ok(WtaItem::Setting(setting(p)?));
     }
     let mut cs = kids(p);
-    let last = cs.pop().ok_or_else(|| internal(span.end as usize))?;
+    let last = next(&mut cs.pop().into_iter(), span)?;
     Ok(match rule {
         Rule::wta_pool => WtaItem::Pool {
             size: expr(last, &[])?,
@@ -482,10 +498,7 @@ fn wta_item(p: P<'_>) -> R<WtaItem> {
 
 fn pattern(p: P<'_>) -> R<Pattern> {
     let span = sp(&p);
-    let inner = p
-        .into_inner()
-        .next()
-        .ok_or_else(|| internal(span.end as usize))?;
+    let inner = first_child(p)?;
     Ok(match inner.as_rule() {
         Rule::one_pat => Pattern::OneToOne(span),
         Rule::all_pat => Pattern::All(span),
@@ -529,9 +542,7 @@ fn map_pat(p: P<'_>) -> R<Map> {
 fn connect_decl(p: P<'_>) -> R<Connect> {
     let span = sp(&p);
     let mut it = kids(p).into_iter();
-    let source = pop_ref(next(&mut it, span)?)?;
-    let target = pop_ref(next(&mut it, span)?)?;
-    let pattern = pattern(next(&mut it, span)?)?;
+    let (source, target, pattern) = projection_head(&mut it, span)?;
     let weight = weight(next(&mut it, span)?);
     Ok(Connect {
         source,
@@ -545,9 +556,7 @@ fn connect_decl(p: P<'_>) -> R<Connect> {
 fn plastic_decl(p: P<'_>) -> R<Plastic> {
     let span = sp(&p);
     let mut it = kids(p).into_iter();
-    let source = pop_ref(next(&mut it, span)?)?;
-    let target = pop_ref(next(&mut it, span)?)?;
-    let pattern = pattern(next(&mut it, span)?)?;
+    let (source, target, pattern) = projection_head(&mut it, span)?;
     let (mut w, mut init, mut g) = (None, None, None);
     for c in it {
         match c.as_rule() {
@@ -577,8 +586,10 @@ fn plastic_decl(p: P<'_>) -> R<Plastic> {
 
 fn gate(p: P<'_>) -> R<Gate> {
     let span = sp(&p);
-    let inner = p.into_inner().find(|c| c.as_rule() != Rule::k_gate);
-    let inner = inner.ok_or_else(|| internal(span.end as usize))?;
+    let inner = next(
+        &mut p.into_inner().filter(|c| c.as_rule() != Rule::k_gate),
+        span,
+    )?;
     let rule = inner.as_rule();
     if rule == Rule::gate_always {
         return Ok(Gate::Always(span));
@@ -592,25 +603,18 @@ fn gate(p: P<'_>) -> R<Gate> {
             pops.push(pop_ref(c)?);
         }
     }
-    Ok(if rule == Rule::gate_silent {
-        Gate::Silent {
-            pops,
-            weight: w,
-            span,
-        }
+    let make = if rule == Rule::gate_silent {
+        |pops, weight, span| Gate::Silent { pops, weight, span }
     } else {
-        Gate::Active {
-            pops,
-            weight: w,
-            span,
-        }
-    })
+        |pops, weight, span| Gate::Active { pops, weight, span }
+    };
+    Ok(make(pops, w, span))
 }
 
 fn sensor_decl(p: P<'_>) -> R<Sensor> {
     let span = sp(&p);
-    let mut it = kids(p).into_iter().peekable();
-    let mut nx = || it.next().ok_or_else(|| internal(span.end as usize));
+    let mut it = kids(p).into_iter();
+    let mut nx = || next(&mut it, span);
     let name = ident(nx()?);
     let channel = ident(nx()?);
     let b = nx()?;
@@ -647,7 +651,7 @@ fn sensor_decl(p: P<'_>) -> R<Sensor> {
 fn command_decl(p: P<'_>) -> R<Command> {
     let span = sp(&p);
     let mut it = kids(p).into_iter().peekable();
-    let name = ident(it.next().ok_or_else(|| internal(span.end as usize))?);
+    let name = ident(next(&mut it, span)?);
     let size = match it.peek() {
         Some(c) if c.as_rule() == Rule::expr => it.next().map(|c| expr(c, &[])).transpose()?,
         _ => None,
@@ -656,7 +660,7 @@ fn command_decl(p: P<'_>) -> R<Command> {
     for a in it {
         let aspan = sp(&a);
         let mut cs = kids(a);
-        let rate = quantity(cs.pop().ok_or_else(|| internal(aspan.end as usize))?)?;
+        let rate = quantity(next(&mut cs.pop().into_iter(), aspan)?)?;
         let mut ci = cs.into_iter();
         let kind = if next(&mut ci, aspan)?.as_str() == "excite" {
             ActionKind::Excite
@@ -719,8 +723,7 @@ fn number(p: P<'_>) -> Number {
 fn quantity(p: P<'_>) -> R<Quantity> {
     let span = sp(&p);
     let mut it = p.into_inner();
-    let n = it.next().ok_or_else(|| internal(span.end as usize))?;
-    let value = number(n).value;
+    let value = number(next(&mut it, span)?).value;
     let unit = it.next().map(|u| UnitLit {
         unit: Unit::from_text(u.as_str()),
         span: sp(&u),
@@ -749,17 +752,13 @@ fn weight(p: P<'_>) -> Weight {
 fn pop_ref(p: P<'_>) -> R<PopRef> {
     let span = sp(&p);
     let mut it = p.into_inner();
-    let name = ident(it.next().ok_or_else(|| internal(span.end as usize))?);
+    let name = ident(next(&mut it, span)?);
     let slice = it.next().map(|c| index(c, &[])).transpose()?;
     Ok(PopRef { name, slice, span })
 }
 
 fn index(p: P<'_>, vars: &[&str]) -> R<Index> {
-    let span = sp(&p);
-    let inner = p
-        .into_inner()
-        .next()
-        .ok_or_else(|| internal(span.end as usize))?;
+    let inner = first_child(p)?;
     Ok(match inner.as_rule() {
         Rule::range => Index::Range(range(inner, vars)?),
         _ => Index::One(expr(inner, vars)?),
@@ -789,7 +788,7 @@ fn conds(p: P<'_>, vars: &[&str]) -> R<Vec<Cond>> {
     for c in kids(p) {
         let span = sp(&c);
         let mut it = c.into_inner();
-        let mut nx = || it.next().ok_or_else(|| internal(span.end as usize));
+        let mut nx = || next(&mut it, span);
         let lhs = expr(nx()?, vars)?;
         let op = match nx()?.as_str() {
             "<" => CmpOp::Lt,
@@ -827,38 +826,39 @@ fn binary(op: BinOp, lhs: Expr, rhs: Expr) -> R<Expr> {
         },
         span,
     };
+    shallow(e)
+}
+
+/// Passes `e` on unless its tree is deeper than [`MAX_DEPTH`].
+fn shallow(e: Expr) -> R<Expr> {
     if depth(&e) > MAX_DEPTH {
-        return Err(too_deep(span));
+        return Err(too_deep(e.span));
     }
     Ok(e)
 }
 
 fn expr(p: P<'_>, vars: &[&str]) -> R<Expr> {
-    let mut it = p.into_inner();
-    let first = it.next().ok_or_else(|| internal(0))?;
-    let mut acc = term(first, vars)?;
-    while let (Some(op), Some(rhs)) = (it.next(), it.next()) {
-        let op = if op.as_str() == "+" {
-            BinOp::Add
-        } else {
-            BinOp::Sub
-        };
-        acc = binary(op, acc, term(rhs, vars)?)?;
-    }
-    Ok(acc)
+    let op = |s: &str| if s == "+" { BinOp::Add } else { BinOp::Sub };
+    left_chain(p, vars, term, op)
 }
 
 fn term(p: P<'_>, vars: &[&str]) -> R<Expr> {
+    let op = |s: &str| if s == "*" { BinOp::Mul } else { BinOp::Div };
+    left_chain(p, vars, unary, op)
+}
+
+/// `operand (op operand)*`, folded to the left: one precedence level of the grammar.
+fn left_chain(
+    p: P<'_>,
+    vars: &[&str],
+    operand: fn(P<'_>, &[&str]) -> R<Expr>,
+    op_of: fn(&str) -> BinOp,
+) -> R<Expr> {
     let mut it = p.into_inner();
     let first = it.next().ok_or_else(|| internal(0))?;
-    let mut acc = unary(first, vars)?;
+    let mut acc = operand(first, vars)?;
     while let (Some(op), Some(rhs)) = (it.next(), it.next()) {
-        let op = if op.as_str() == "*" {
-            BinOp::Mul
-        } else {
-            BinOp::Div
-        };
-        acc = binary(op, acc, unary(rhs, vars)?)?;
+        acc = binary(op_of(op.as_str()), acc, operand(rhs, vars)?)?;
     }
     Ok(acc)
 }
@@ -877,13 +877,10 @@ fn unary(p: P<'_>, vars: &[&str]) -> R<Expr> {
     let mut e = primary(atom, vars)?;
     for s in negs.into_iter().rev() {
         let span = s.join(e.span);
-        e = Expr {
+        e = shallow(Expr {
             kind: ExprKind::Neg(Box::new(e)),
             span,
-        };
-        if depth(&e) > MAX_DEPTH {
-            return Err(too_deep(span));
-        }
+        })?;
     }
     Ok(e)
 }
@@ -906,11 +903,7 @@ fn primary(p: P<'_>, vars: &[&str]) -> R<Expr> {
             }
         },
         Rule::name => {
-            let id = ident(
-                p.into_inner()
-                    .next()
-                    .ok_or_else(|| internal(span.end as usize))?,
-            );
+            let id = ident(first_child(p)?);
             let kind = if vars.contains(&id.name.as_str()) {
                 ExprKind::Var(id)
             } else {
@@ -920,21 +913,17 @@ fn primary(p: P<'_>, vars: &[&str]) -> R<Expr> {
         }
         Rule::call => {
             let mut it = p.into_inner();
-            let f = it.next().ok_or_else(|| internal(span.end as usize))?;
+            let f = next(&mut it, span)?;
             let func = if f.as_str() == "min" {
                 Func::Min
             } else {
                 Func::Max
             };
             let args = it.map(|a| expr(a, vars)).collect::<R<Vec<_>>>()?;
-            let e = Expr {
+            shallow(Expr {
                 kind: ExprKind::Call { func, args },
                 span,
-            };
-            if depth(&e) > MAX_DEPTH {
-                return Err(too_deep(span));
-            }
-            e
+            })?
         }
         // Parenthesised expression: the grouping is in the tree, no node of its own.
         Rule::expr => expr(p, vars)?,
