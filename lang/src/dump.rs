@@ -9,6 +9,7 @@ use std::fmt::Write;
 
 use crate::Span;
 use crate::ast::*;
+use crate::fmt::IndexText;
 
 impl File {
     /// A stable, readable text dump of the tree (for snapshots and debugging).
@@ -38,42 +39,27 @@ pub fn dump_expr(e: &Expr) -> String {
     }
 }
 
+/// The dump's index printers (fully parenthesised expressions).
+const TEXT: IndexText = IndexText(dump_expr);
+
 fn range(r: &Range) -> String {
-    let lo = r.lo.as_ref().map(dump_expr).unwrap_or_default();
-    let hi = r.hi.as_ref().map(dump_expr).unwrap_or_default();
-    format!("{lo}{}{hi}", if r.inclusive { "..=" } else { ".." })
+    TEXT.range(r)
 }
 
 fn index(i: &Index) -> String {
-    match i {
-        Index::One(e) => dump_expr(e),
-        Index::Range(r) => range(r),
-    }
+    TEXT.index(i)
 }
 
 fn pop_ref(p: &PopRef) -> String {
-    match &p.slice {
-        None => p.name.name.clone(),
-        Some(s) => format!("{}[{}]", p.name.name, index(s)),
-    }
+    TEXT.pop_ref(p)
 }
 
 fn pops(ps: &[PopRef]) -> String {
-    ps.iter().map(pop_ref).collect::<Vec<_>>().join(", ")
+    TEXT.pops(ps)
 }
 
 fn conds(cs: &[Cond]) -> String {
-    cs.iter()
-        .map(|c| {
-            format!(
-                "{} {} {}",
-                dump_expr(&c.lhs),
-                c.op.as_str(),
-                dump_expr(&c.rhs)
-            )
-        })
-        .collect::<Vec<_>>()
-        .join(" and ")
+    TEXT.conds(cs)
 }
 
 fn quantity(q: &Quantity) -> String {

@@ -109,35 +109,76 @@ pub fn expr(e: &Expr) -> String {
     }
 }
 
-fn range(r: &Range) -> String {
-    let lo = r.lo.as_ref().map(expr).unwrap_or_default();
-    let hi = r.hi.as_ref().map(expr).unwrap_or_default();
-    format!("{lo}{}{hi}", if r.inclusive { "..=" } else { ".." })
+/// Printers of the index-level syntax (ranges, indices, population references, conditions),
+/// shared by this formatter and the AST dump ([`crate::dump`]): the two differ only in how they
+/// print an expression, which is the wrapped function.
+#[derive(Clone, Copy)]
+pub(crate) struct IndexText(pub(crate) fn(&Expr) -> String);
+
+impl IndexText {
+    /// `lo..hi` or `lo..=hi`, either bound optional.
+    pub(crate) fn range(self, r: &Range) -> String {
+        let lo = r.lo.as_ref().map(self.0).unwrap_or_default();
+        let hi = r.hi.as_ref().map(self.0).unwrap_or_default();
+        format!("{lo}{}{hi}", if r.inclusive { "..=" } else { ".." })
+    }
+
+    /// One index expression or a range.
+    pub(crate) fn index(self, i: &Index) -> String {
+        match i {
+            Index::One(e) => (self.0)(e),
+            Index::Range(r) => self.range(r),
+        }
+    }
+
+    /// `name` or `name[index]`.
+    pub(crate) fn pop_ref(self, p: &PopRef) -> String {
+        match &p.slice {
+            None => p.name.name.clone(),
+            Some(s) => format!("{}[{}]", p.name.name, self.index(s)),
+        }
+    }
+
+    /// Population references separated by `, `.
+    pub(crate) fn pops(self, ps: &[PopRef]) -> String {
+        let each: Vec<String> = ps.iter().map(|p| self.pop_ref(p)).collect();
+        each.join(", ")
+    }
+
+    /// Comparisons joined by ` and `.
+    pub(crate) fn conds(self, cs: &[Cond]) -> String {
+        let each: Vec<String> = cs
+            .iter()
+            .map(|c| {
+                format!(
+                    "{} {} {}",
+                    (self.0)(&c.lhs),
+                    c.op.as_str(),
+                    (self.0)(&c.rhs)
+                )
+            })
+            .collect();
+        each.join(" and ")
+    }
 }
 
+/// The formatter's index printers (minimal parentheses).
+const TEXT: IndexText = IndexText(expr);
+
 fn index(i: &Index) -> String {
-    match i {
-        Index::One(e) => expr(e),
-        Index::Range(r) => range(r),
-    }
+    TEXT.index(i)
 }
 
 fn pop_ref(p: &PopRef) -> String {
-    match &p.slice {
-        None => p.name.name.clone(),
-        Some(s) => format!("{}[{}]", p.name.name, index(s)),
-    }
+    TEXT.pop_ref(p)
 }
 
 fn pops(ps: &[PopRef]) -> String {
-    ps.iter().map(pop_ref).collect::<Vec<_>>().join(", ")
+    TEXT.pops(ps)
 }
 
 fn conds(cs: &[Cond]) -> String {
-    cs.iter()
-        .map(|c| format!("{} {} {}", expr(&c.lhs), c.op.as_str(), expr(&c.rhs)))
-        .collect::<Vec<_>>()
-        .join(" and ")
+    TEXT.conds(cs)
 }
 
 fn quantity(q: &Quantity) -> String {
@@ -178,7 +219,7 @@ fn setting(s: &Setting) -> String {
             rate, on: Some(i), ..
         } => format!("tonic {} on [{}];", quantity(rate), index(i)),
         Setting::Leak { which, .. } => format!("leak {};", which.name),
-        Setting::Pins { range: r, .. } => format!("at {};", range(r)),
+        Setting::Pins { range: r, .. } => format!("at {};", TEXT.range(r)),
     }
 }
 
