@@ -7,6 +7,7 @@
 //! - `plant`: the Pushbot turning in place; `robot`: the `Robot` boundary (Pushbot command set).
 //! - `interface`: IMU bins to stimulation, spike counts to motor commands.
 //! - `experiment`, `metrics`, `trace`, `plot`: closed-loop runs and what they produce.
+//! - `session`: an image loaded on the emulated chip through AER, run in an experiment.
 
 pub mod emu;
 pub mod experiment;
@@ -16,4 +17,5 @@ pub mod plant;
 pub mod plot;
 pub mod profile;
 pub mod robot;
+pub mod session;
 pub mod trace;

@@ -1,0 +1,155 @@
+//! A closed-loop session on the emulated chip: load a chip image the way hardware is loaded,
+//! then run an experiment with the simulated Pushbot.
+//!
+//! - [`EmuChip`] adapts [`emu::Chip`](crate::emu::Chip) to the loop's [`SpikingChip`] trait:
+//!   the loop's `(t_us, address)` stimuli become emulator stimuli, the emulator's output events
+//!   become `(t_us, neuron)` spikes, and `set_learning` switches the plastic array.
+//! - [`load`] programs a fresh chip instance **only** by replaying the image's AER programming
+//!   stream ([`snn_rolls::program::encode`]) through [`Chip::apply`], the path a real ROLLS is
+//!   programmed by. Host-side parts of the image (routes, taps, sensors, commands) never reach
+//!   the chip; the interface layer uses them through [`ImageDescription`].
+//! - [`run_experiment`] checks the experiment against the image (located errors before anything
+//!   runs), loads the chip, builds the [`SimPushbot`] from the experiment's plant settings and
+//!   plant seed, and runs the [`Runner`].
+//!
+//! Everything is deterministic: the chip's mismatch comes from `chip_seed`, the plant's noise
+//! from the experiment's `plant_seed`, so the same inputs give the same trace bit for bit (only
+//! the wall-clock fields of the output differ).
+
+use std::ops::ControlFlow;
+
+use snn_rolls::image::ChipImage;
+use snn_rolls::program::{self, ProgramError};
+
+use crate::emu::{Chip, ChipConfig, EmuError, OutEvent, Stimulus};
+use crate::experiment::{
+    Experiment, ExperimentErrors, ImageDescription, Progress, RunError, RunOutput, Runner,
+};
+use crate::interface::{ChipError, InterfaceError, SpikingChip};
+use crate::robot::{RobotError, SimPushbot};
+
+/// Why a session could not be set up or run.
+#[derive(Debug, thiserror::Error)]
+pub enum SessionError {
+    /// The image has no valid programming stream.
+    #[error("cannot program the chip: {0}")]
+    Program(#[from] ProgramError),
+    /// The emulator refused a programming word.
+    #[error("the emulated chip refused programming word {index}: {error}")]
+    Load {
+        /// Index of the word in the stream.
+        index: usize,
+        /// Why.
+        error: EmuError,
+    },
+    /// The image's routes or taps cannot drive the interface layer.
+    #[error("the image's interface is unusable: {0}")]
+    Interface(#[from] InterfaceError),
+    /// The experiment does not fit the image (located in the experiment file).
+    #[error("{0}")]
+    Experiment(#[from] ExperimentErrors),
+    /// The simulated robot could not be built from the plant settings.
+    #[error("cannot build the simulated robot: {0}")]
+    Robot(#[from] RobotError),
+    /// The run failed after it started.
+    #[error("the run failed: {0}")]
+    Run(#[from] RunError),
+}
+
+/// The emulated chip behind the loop's [`SpikingChip`] trait.
+#[derive(Clone, Debug)]
+pub struct EmuChip {
+    chip: Chip,
+    /// Reused buffer of output events (avoids one allocation per loop tick).
+    events: Vec<OutEvent>,
+}
+
+impl EmuChip {
+    /// Wraps a chip (already programmed, at any time).
+    pub fn new(chip: Chip) -> EmuChip {
+        EmuChip {
+            chip,
+            events: Vec::new(),
+        }
+    }
+
+    /// The emulated chip.
+    pub fn chip(&self) -> &Chip {
+        &self.chip
+    }
+
+    /// The emulated chip, mutable (e.g. to read plastic synapses back by spikes).
+    pub fn chip_mut(&mut self) -> &mut Chip {
+        &mut self.chip
+    }
+
+    /// The emulated chip, unwrapped.
+    pub fn into_inner(self) -> Chip {
+        self.chip
+    }
+}
+
+impl SpikingChip for EmuChip {
+    fn advance(
+        &mut self,
+        until_us: u64,
+        stimuli: &[(u64, u32)],
+        out: &mut Vec<(u64, u8)>,
+    ) -> Result<(), ChipError> {
+        self.chip
+            .push_stimuli(stimuli.iter().map(|&(t_us, addr)| Stimulus { t_us, addr }))
+            .map_err(|e| ChipError(e.to_string()))?;
+        self.events.clear();
+        self.chip.run_until(until_us, &mut self.events);
+        out.extend(self.events.iter().map(|e| (e.t_us, e.neuron)));
+        Ok(())
+    }
+
+    fn set_learning(&mut self, enabled: bool) {
+        self.chip.set_learning(enabled);
+    }
+}
+
+/// A fresh chip instance `chip_seed` programmed with `image` by replaying its AER programming
+/// stream word by word (the hardware path), at time 0.
+pub fn load(image: &ChipImage, chip_seed: u64, cfg: ChipConfig) -> Result<EmuChip, SessionError> {
+    let words = program::encode(image)?;
+    let mut chip = Chip::new(chip_seed, cfg);
+    for (index, w) in words.into_iter().enumerate() {
+        chip.apply(w)
+            .map_err(|error| SessionError::Load { index, error })?;
+    }
+    Ok(EmuChip::new(chip))
+}
+
+/// Runs `exp` on chip instance `chip_seed` (default [`ChipConfig`]) programmed with `image`, in
+/// closed loop with a [`SimPushbot`] built from the experiment's plant settings and plant seed.
+///
+/// The experiment is checked against [`ImageDescription::from_chip_image`] first, so a
+/// mismatch (unknown command, value out of range, no sensor or motor) is reported, located in
+/// the experiment file, before the chip is built or anything runs. `progress` is called every
+/// 100 ms of simulated time; `ControlFlow::Break(())` stops the run early (the output is then
+/// marked `interrupted`).
+pub fn run_experiment(
+    image: &ChipImage,
+    chip_seed: u64,
+    exp: &Experiment,
+    progress: impl FnMut(&Progress) -> ControlFlow<()>,
+) -> Result<RunOutput, SessionError> {
+    let desc = ImageDescription::from_chip_image(image)?;
+    exp.check(&desc)?;
+    let mut chip = load(image, chip_seed, ChipConfig::default())?;
+    let mut robot = SimPushbot::new(&exp.plant, exp.plant_seed)?;
+    Ok(Runner::new(exp, &desc)
+        .on_progress(progress)
+        .run(&mut chip, &mut robot)?)
+}
+
+/// [`run_experiment`] without a progress callback.
+pub fn run_experiment_quiet(
+    image: &ChipImage,
+    chip_seed: u64,
+    exp: &Experiment,
+) -> Result<RunOutput, SessionError> {
+    run_experiment(image, chip_seed, exp, |_| ControlFlow::Continue(()))
+}
