@@ -34,7 +34,15 @@ fn run(cfg: ChipConfig, until_us: u64) -> (Vec<OutEvent>, f64, u64) {
         now += 5_000;
         chip.run_until(now, &mut out);
     }
-    (out, t.elapsed().as_secs_f64(), chip.soma_steps())
+    let el = t.elapsed().as_secs_f64();
+    if std::env::var_os("EMU_REJECTS").is_some() {
+        println!(
+            "  rejected attempts: {} of {}",
+            chip.rejected_steps(),
+            chip.soma_steps()
+        );
+    }
+    (out, el, chip.soma_steps())
 }
 
 fn rates(out: &[OutEvent], dur_s: f64) -> Vec<f64> {

@@ -413,6 +413,11 @@ impl Chip {
         self.state.iter().map(|s| s.steps).sum()
     }
 
+    /// Rejected step attempts of the fast integrator so far (statistics for the benchmarks).
+    pub fn rejected_steps(&self) -> u64 {
+        self.state.iter().map(|s| s.rejects).sum()
+    }
+
     /// Calcium of `neuron` now (A).
     pub fn calcium(&self, neuron: u8) -> f64 {
         let n = usize::from(neuron);

@@ -230,6 +230,8 @@ pub struct NeuronState {
     pub level: usize,
     /// Soma step attempts so far (accepted and rejected; statistics only).
     pub steps: u64,
+    /// Rejected fast-integrator attempts (statistics only).
+    pub rejects: u64,
     /// Earliest pulse end of all DPIs (`u64::MAX` if none).
     next_end: u64,
 }
@@ -251,6 +253,7 @@ impl NeuronState {
             sel: 0,
             level: 0,
             steps: 0,
+            rejects: 0,
             next_end: u64::MAX,
         }
     }
@@ -477,6 +480,7 @@ impl NeuronState {
             let err = (x_new - x_ee).abs();
             let scale = tol.rtol * x_new.abs().max(x0) + tol.atol;
             if err > scale && k > 0 {
+                self.rejects += 1;
                 k -= 1;
                 continue;
             }
