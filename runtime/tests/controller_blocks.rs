@@ -1,0 +1,330 @@
+//! The paper's controller (`examples/controller.snn`) block by block, in open loop, on emulated
+//! chips 1, 2 and 3: each chip is profiled (the paper's 200 Hz protocol), the controller is
+//! compiled with mismatch-aware placement from that chip's own profile, and a fresh chip with the
+//! same seed is programmed by replaying the image's AER words. The test then plays the host: it
+//! drives the image's routes itself (tonic routes always on, the sensor bin's route, goal and
+//! freeze commands) with regular trains and reads each population's spikes through the image's
+//! logical -> physical map. Assertions are bounds on rates (docs/tuning.md has the measured
+//! numbers), never exact spike counts.
+
+use std::collections::BTreeMap;
+use std::sync::OnceLock;
+
+use snn_compiler::ir::PlaceStrategy;
+use snn_compiler::place::PlaceConfig;
+use snn_rolls::emit::{EmitMeta, emit};
+use snn_rolls::image::{ChipImage, RouteSource};
+use snn_rolls::program;
+use snn_rolls::spec::Rolls;
+use snn_runtime::emu::{Chip, ChipConfig, OutEvent, Stimulus, regular_train};
+use snn_runtime::profile::{ProfileProtocol, profile_chip};
+
+/// The chip seeds every block is checked on.
+const SEEDS: [u64; 3] = [1, 2, 3];
+
+fn source() -> String {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/controller.snn");
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// Compiles the controller for chip `seed` with the placement from that chip's profile.
+fn compile_for(seed: u64, strategy: PlaceStrategy) -> ChipImage {
+    let src = source();
+    let file = snn_lang::parse(&src).unwrap_or_else(|e| panic!("parse: {e:?}"));
+    let prof = profile_chip(seed, ChipConfig::default(), &ProfileProtocol::default())
+        .expect("default protocol is valid")
+        .to_mismatch_profile();
+    let cfg = PlaceConfig {
+        seed: 0,
+        strategy,
+    };
+    let c = snn_compiler::compile(&file, &Rolls::new(), &prof, &cfg)
+        .unwrap_or_else(|e| panic!("compile: {e:?}"));
+    let meta = EmitMeta {
+        source: src.clone(),
+        profile_chip_id: prof.chip.clone(),
+    };
+    emit(&c.network, &c.info, &c.placement, &c.quantized, &meta)
+        .unwrap_or_else(|e| panic!("emit: {e:?}"))
+}
+
+/// The image of chip `seed` (profiling costs a few seconds, so each chip is compiled once).
+fn image(seed: u64) -> &'static ChipImage {
+    static IMAGES: [OnceLock<ChipImage>; 3] = [const { OnceLock::new() }; 3];
+    let k = SEEDS.iter().position(|&s| s == seed).expect("a known seed");
+    IMAGES[k].get_or_init(|| compile_for(seed, PlaceStrategy::Mismatch))
+}
+
+/// What the host is doing during one segment.
+#[derive(Clone, Debug, Default)]
+struct Drive {
+    /// The sensor bin (feedback neuron) stimulated, if any.
+    bin: Option<u32>,
+    /// The goal command's value, if set.
+    goal: Option<u32>,
+    /// The freeze_feedback switch.
+    freeze: bool,
+    /// Extra stimuli: (population, index, virtual row, rate Hz), e.g. to force an ms command.
+    extra: Vec<(&'static str, usize, u16, f64)>,
+}
+
+/// Spike rates per population over a window, Hz, by logical index.
+#[derive(Clone, Debug, Default)]
+struct Rates(BTreeMap<String, Vec<f64>>);
+
+impl Rates {
+    fn of(&self, pop: &str) -> &[f64] {
+        self.0
+            .get(pop)
+            .map(Vec::as_slice)
+            .unwrap_or_else(|| panic!("no population {pop}"))
+    }
+
+    fn at(&self, pop: &str, i: usize) -> f64 {
+        self.of(pop)[i]
+    }
+
+    /// Indices of the neurons of `pop` firing above `hz`.
+    fn active(&self, pop: &str, hz: f64) -> Vec<usize> {
+        let v = self.of(pop);
+        (0..v.len()).filter(|&i| v[i] > hz).collect()
+    }
+
+    /// Highest rate of `pop` outside the indices `except`.
+    fn max_except(&self, pop: &str, except: &[usize]) -> f64 {
+        let v = self.of(pop);
+        (0..v.len())
+            .filter(|i| !except.contains(i))
+            .map(|i| v[i])
+            .fold(0.0, f64::max)
+    }
+}
+
+/// A programmed chip plus the host side of its image.
+struct Rig {
+    chip: Chip,
+    img: &'static ChipImage,
+    n: usize,
+}
+
+impl Rig {
+    fn new(seed: u64) -> Self {
+        let img = image(seed);
+        let mut chip = Chip::new(seed, ChipConfig::default());
+        for w in program::encode(img).expect("an emitted image is valid") {
+            chip.apply(w).expect("the image's own words are valid");
+        }
+        let n = img
+            .meta
+            .populations
+            .iter()
+            .find(|p| p.name == "goal")
+            .expect("the controller has a goal population")
+            .phys
+            .len();
+        Rig { chip, img, n }
+    }
+
+    fn phys(&self, pop: &str, i: usize) -> u8 {
+        let p = self
+            .img
+            .meta
+            .populations
+            .iter()
+            .find(|p| p.name == pop)
+            .unwrap_or_else(|| panic!("no population {pop}"));
+        p.phys[i]
+    }
+
+    /// The stimuli of `drive` over `[t0, t1)`: every route whose source is on, as a regular
+    /// train with a fixed per-route phase (so streams onto one neuron are not in lock-step).
+    fn stimuli(&self, d: &Drive, t0: u64, t1: u64) -> Vec<Stimulus> {
+        let mut v = Vec::new();
+        for (k, r) in self.img.routes.iter().enumerate() {
+            let on = match &r.source {
+                RouteSource::Tonic => true,
+                RouteSource::Sensor { bin, .. } => d.bin == Some(*bin),
+                RouteSource::Command { command, value } => match command.as_str() {
+                    "goal_cmd" => d.goal.is_some() && (value.is_none() || *value == d.goal),
+                    "freeze_feedback" => d.freeze,
+                    other => panic!("unexpected command {other}"),
+                },
+            };
+            if on {
+                let addr = u32::from(r.row) * 256 + u32::from(r.neuron);
+                let phase = (k as f64 * 0.618_034).fract();
+                v.extend(regular_train(addr, r.rate_hz, phase, t0, t1));
+            }
+        }
+        for &(pop, i, row, rate) in &d.extra {
+            let addr = u32::from(row) * 256 + u32::from(self.phys(pop, i));
+            v.extend(regular_train(addr, rate, 0.5, t0, t1));
+        }
+        v.sort_by_key(|s| s.t_us);
+        v
+    }
+
+    /// Runs `ms` milliseconds with `drive`; returns the rates over the last `measure_ms`.
+    fn run(&mut self, ms: u64, measure_ms: u64, d: &Drive) -> Rates {
+        let t0 = self.chip.now_us();
+        let t1 = t0 + ms * 1000;
+        let stim = self.stimuli(d, t0, t1);
+        self.chip.push_stimuli(stim).expect("stimuli in time order");
+        let mut out: Vec<OutEvent> = Vec::new();
+        self.chip.run_until(t1, &mut out);
+        let from = t1 - measure_ms * 1000;
+        let mut by_phys = [0u64; 256];
+        for e in out.iter().filter(|e| e.t_us >= from) {
+            by_phys[usize::from(e.neuron)] += 1;
+        }
+        let secs = measure_ms as f64 / 1000.0;
+        let map = self
+            .img
+            .meta
+            .populations
+            .iter()
+            .map(|p| {
+                let r = p
+                    .phys
+                    .iter()
+                    .map(|&n| by_phys[usize::from(n)] as f64 / secs)
+                    .collect();
+                (p.name.clone(), r)
+            })
+            .collect();
+        Rates(map)
+    }
+
+    /// The learned state of learn[g] -> mr[j] (the emulator's debug read-out).
+    fn learned(&self, g: usize) -> Vec<bool> {
+        (0..self.n)
+            .map(|j| {
+                self.chip
+                    .plastic_state(self.phys("learn", g), self.phys("mr", j))
+            })
+            .collect()
+    }
+}
+
+fn fmt(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| format!("{x:.0}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Prints every population's rates for a few operating points (run with `--ignored
+/// --nocapture`; the numbers in docs/tuning.md come from here).
+#[test]
+#[ignore = "survey for docs/tuning.md"]
+#[allow(clippy::print_stdout)]
+fn survey() {
+    for &seed in &SEEDS {
+        for (f, g) in [(0, 0), (1, 3), (3, 1), (2, 2), (4, 0)] {
+            let mut rig = Rig::new(seed);
+            let d = Drive {
+                bin: Some(f),
+                goal: Some(g),
+                ..Drive::default()
+            };
+            let r = rig.run(400, 200, &d);
+            println!("chip {seed} f={f} g={g}");
+            for (name, v) in &r.0 {
+                println!("  {name:10} {}", fmt(v));
+            }
+        }
+    }
+}
+
+/// Prints the ms / rplus / rminus / transform activity, 50 ms bins, after forcing ms[m].
+#[test]
+#[ignore = "survey for docs/tuning.md"]
+#[allow(clippy::print_stdout)]
+fn survey_inner_loop() {
+    for &seed in &SEEDS {
+        for (f, g, m) in [(2, 2, 2), (1, 3, 1), (3, 1, 3), (2, 2, 0)] {
+            let mut rig = Rig::new(seed);
+            let base = Drive {
+                bin: Some(f),
+                goal: Some(g),
+                ..Drive::default()
+            };
+            let mut kick = base.clone();
+            kick.extra.push(("ms", m, 515, 400.0));
+            let r = rig.run(100, 50, &kick);
+            println!("chip {seed} f={f} g={g} m={m}: kick ms {}", fmt(r.of("ms")));
+            for k in 0..8 {
+                let r = rig.run(50, 50, &base);
+                println!(
+                    "  {:3} ms: ms {} | r+ {} | r- {} | d+ {} | d- {} | mr {} | L {} | pool {} | T {}",
+                    150 + 50 * k,
+                    fmt(r.of("ms")),
+                    fmt(r.of("rplus")),
+                    fmt(r.of("rminus")),
+                    fmt(r.of("dplus")),
+                    fmt(r.of("dminus")),
+                    fmt(r.of("mr")),
+                    fmt(r.of("learn")),
+                    fmt(r.of("ms.pool")),
+                    fmt(r.of("transform"))
+                );
+            }
+        }
+    }
+}
+
+/// Operating points (feedback bin, goal) covering converged, above, below and the corners.
+const POINTS: [(u32, u32); 6] = [(0, 0), (2, 2), (1, 3), (3, 1), (0, 4), (4, 0)];
+
+/// Runs the upstream operating point (f, g) on chip `seed`: 300 ms, rates of the last 200 ms.
+fn upstream(seed: u64, f: u32, g: u32) -> (Rig, Rates) {
+    let mut rig = Rig::new(seed);
+    let d = Drive {
+        bin: Some(f),
+        goal: Some(g),
+        ..Drive::default()
+    };
+    let r = rig.run(300, 200, &d);
+    (rig, r)
+}
+
+/// (a) goal: every goal neuron fires except goal[g], which the goal command silences.
+/// (b) delta: only delta[f, g] fires. (c) only dplus[g - f] or dminus[f - g - 1] fires.
+/// (d) learn[g] fires only when f == g.
+#[test]
+fn goal_delta_difference_and_learning_command_select_one_neuron() {
+    for &seed in &SEEDS {
+        for (f, g) in POINTS {
+            let (rig, r) = upstream(seed, f, g);
+            let (fu, gu) = (f as usize, g as usize);
+            let ctx = format!("chip {seed} f={f} g={g}: {:?}", r.0);
+            // (a)
+            assert!(r.at("goal", gu) < 2.0, "goal[g] silent; {ctx}");
+            for k in (0..rig.n).filter(|&k| k != gu) {
+                assert!(r.at("goal", k) > 80.0, "goal[{k}] active; {ctx}");
+            }
+            assert_eq!(r.active("feedback", 20.0), vec![fu], "{ctx}");
+            // (b)
+            let cell = fu * rig.n + gu;
+            assert!(r.at("delta", cell) > 60.0, "delta[f,g] active; {ctx}");
+            assert!(r.max_except("delta", &[cell]) < 5.0, "other deltas; {ctx}");
+            // (c)
+            let (pop, k) = if g >= f {
+                ("dplus", gu - fu)
+            } else {
+                ("dminus", fu - gu - 1)
+            };
+            assert!(r.at(pop, k) > 30.0, "{pop}[{k}] active; {ctx}");
+            assert!(r.max_except(pop, &[k]) < 5.0, "other {pop}; {ctx}");
+            let other = if pop == "dplus" { "dminus" } else { "dplus" };
+            assert!(r.max_except(other, &[]) < 5.0, "no {other}; {ctx}");
+            // (d)
+            if f == g {
+                assert!(r.at("learn", gu) > 20.0, "learn[g] on converged; {ctx}");
+                assert!(r.max_except("learn", &[gu]) < 2.0, "{ctx}");
+            } else {
+                assert!(r.max_except("learn", &[]) < 2.0, "learn gated off; {ctx}");
+            }
+        }
+    }
+}
