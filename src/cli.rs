@@ -1,13 +1,14 @@
 //! Argument parsing and dispatch of the `snn` subcommands.
 //!
-//! Exit codes: 0 success, 1 the input was wrong (diagnostics printed), 2 usage error.
+//! Exit codes: 0 success, 1 the input was wrong (diagnostics printed) or a run failed,
+//! 2 usage error or unreadable file. Every subcommand is documented in `docs/cli.md`.
 
 use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
-use crate::image_cmds;
 use crate::render::{decode_source, render_diagnostics};
+use crate::{image_cmds, run_cmds};
 
 /// snn: compile spiking controllers to ROLLS chip images and run them on an emulated chip.
 #[derive(Parser, Debug)]
@@ -72,6 +73,54 @@ pub enum Command {
         /// The new image.
         b: PathBuf,
     },
+    /// Measure an emulated chip's mismatch with the paper's protocol (every neuron at 200 Hz
+    /// for 2 s) and write the profile the compiler reads.
+    Profile {
+        /// The emulated chip instance (its frozen mismatch).
+        #[arg(long)]
+        chip: u64,
+        /// Output profile (TOML, written atomically).
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        /// Print a JSON summary on stdout instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run an experiment in closed loop: a `.rolls` image, or a `.snn` file (profiled on the
+    /// chip and compiled with that profile first), on an emulated chip with the Pushbot.
+    Run {
+        /// A `.rolls` image or a `.snn` source.
+        input: PathBuf,
+        /// The emulated chip instance; default: the experiment's `chip_seed`.
+        #[arg(long)]
+        chip: Option<u64>,
+        /// The experiment file (TOML, docs/experiments.md).
+        #[arg(long)]
+        experiment: PathBuf,
+        /// Output folder for traces, summary and figures.
+        #[arg(long)]
+        out: PathBuf,
+        /// Placement strategy (for a `.snn` input).
+        #[arg(long, value_enum, default_value = "mismatch")]
+        placement: image_cmds::Placement,
+        /// Placement seed (for a `.snn` input).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
+    /// Reproduce the paper: profile a chip, compile examples/controller.snn for it, run the
+    /// sweep, stop-and-go and learning experiments and print the results next to the paper's.
+    Demo {
+        /// The emulated chip instance.
+        #[arg(long, default_value_t = 1)]
+        chip: u64,
+        /// Output folder (one subfolder per experiment).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Folder with `controller.snn` and `experiments/`; default: `examples/` here, else the
+        /// source tree's.
+        #[arg(long)]
+        examples: Option<PathBuf>,
+    },
 }
 
 /// Parses the process arguments, runs the subcommand and returns the exit code.
@@ -108,6 +157,35 @@ pub fn main() -> i32 {
         }),
         Command::Inspect { image, json } => image_cmds::inspect(&image, json),
         Command::Diff { a, b } => image_cmds::diff(&a, &b),
+        Command::Profile { chip, out, json } => run_cmds::profile(&run_cmds::ProfileArgs {
+            chip,
+            out: out.as_deref(),
+            json,
+        }),
+        Command::Run {
+            input,
+            chip,
+            experiment,
+            out,
+            placement,
+            seed,
+        } => run_cmds::run(&run_cmds::RunArgs {
+            input: &input,
+            chip,
+            experiment: &experiment,
+            out: &out,
+            placement,
+            seed,
+        }),
+        Command::Demo {
+            chip,
+            out,
+            examples,
+        } => run_cmds::demo(&run_cmds::DemoArgs {
+            chip,
+            out: &out,
+            examples: examples.as_deref(),
+        }),
     }
 }
 

@@ -7,3 +7,4 @@ pub mod fsio;
 pub mod image_cmds;
 pub mod pipeline;
 pub mod render;
+pub mod run_cmds;
