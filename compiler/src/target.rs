@@ -85,34 +85,44 @@ impl TargetSpec {
     }
 }
 
-/// A ROLLS-like spec (256 neurons, all-to-all static and plastic arrays, 4 + 4 levels,
-/// 4 + 4 virtual rows) with `neurons` neurons, for unit tests; integration tests and benches
-/// build the same in `tests/common/mod.rs` (they cannot see `cfg(test)` items).
+/// A single-core target with an all-to-all static array (both signs) and an all-to-all,
+/// excitatory-only plastic array, 4 + 4 weight levels, 4 + 4 virtual rows, per-neuron τ select
+/// and levels up to 8 unit weights: the shape of ROLLS. The ROLLS back end builds its spec from
+/// this, and the compiler's unit tests, integration tests and benches use it as their test
+/// target (so the compiler never depends on a back end).
+impl TargetSpec {
+    /// That target, named `name`, with `neurons` neurons in the one core `0..neurons`.
+    pub fn single_core(name: &str, neurons: u32) -> TargetSpec {
+        TargetSpec {
+            name: name.into(),
+            neurons,
+            cores: std::iter::once(0..neurons).collect(),
+            static_array: ArraySpec {
+                name: "non-plastic".into(),
+                max_fan_in: None,
+                excitatory_only: false,
+                plastic: false,
+            },
+            plastic_array: Some(ArraySpec {
+                name: "plastic".into(),
+                max_fan_in: None,
+                excitatory_only: true,
+                plastic: true,
+            }),
+            exc_levels: 4,
+            inh_levels: 4,
+            virtual_exc_rows: 4,
+            virtual_inh_rows: 4,
+            per_neuron_tau_select: true,
+            max_level_current: 8.0,
+        }
+    }
+}
+
+/// The unit tests' target: [`TargetSpec::single_core`] named `TEST`.
 #[cfg(test)]
 pub(crate) fn test_spec(neurons: u32) -> TargetSpec {
-    TargetSpec {
-        name: "TEST".into(),
-        neurons,
-        cores: std::iter::once(0..neurons).collect(),
-        static_array: ArraySpec {
-            name: "non-plastic".into(),
-            max_fan_in: None,
-            excitatory_only: false,
-            plastic: false,
-        },
-        plastic_array: Some(ArraySpec {
-            name: "plastic".into(),
-            max_fan_in: None,
-            excitatory_only: true,
-            plastic: true,
-        }),
-        exc_levels: 4,
-        inh_levels: 4,
-        virtual_exc_rows: 4,
-        virtual_inh_rows: 4,
-        per_neuron_tau_select: true,
-        max_level_current: 8.0,
-    }
+    TargetSpec::single_core("TEST", neurons)
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@
 use std::ops::Range;
 
 use serde::{Deserialize, Serialize};
-use snn_compiler::target::{ArraySpec, Target, TargetSpec};
+use snn_compiler::target::{Target, TargetSpec};
 
 use crate::bias::{self, BIAS_COUNT, BIASES};
 
@@ -307,29 +307,15 @@ impl Rolls {
     /// one excitatory only), 4 + 4 levels, 4 + 4 virtual rows, per-neuron τ select.
     pub fn new() -> Rolls {
         Rolls {
+            // The generic single-core shape, with the numbers taken from the chip facts above
+            // (one core: ROLLS has a single bias generator for all neurons).
             spec: TargetSpec {
-                name: "ROLLS".into(),
-                neurons: NEURONS as u32,
-                // One core: ROLLS has a single bias generator for all neurons.
-                cores: std::iter::once(0..NEURONS as u32).collect(),
-                static_array: ArraySpec {
-                    name: "non-plastic".into(),
-                    max_fan_in: None,
-                    excitatory_only: false,
-                    plastic: false,
-                },
-                plastic_array: Some(ArraySpec {
-                    name: "plastic".into(),
-                    max_fan_in: None,
-                    excitatory_only: true,
-                    plastic: true,
-                }),
                 exc_levels: MAX_LEVEL.unsigned_abs(),
                 inh_levels: MAX_LEVEL.unsigned_abs(),
                 virtual_exc_rows: VIRTUAL_EXC_ROWS.len() as u8,
                 virtual_inh_rows: VIRTUAL_INH_ROWS.len() as u8,
-                per_neuron_tau_select: true,
                 max_level_current: MAX_LEVEL_CURRENT,
+                ..TargetSpec::single_core("ROLLS", NEURONS as u32)
             },
         }
     }

@@ -3,36 +3,13 @@
 //! real spans, and a plain-text diagnostic renderer for snapshots.
 #![allow(dead_code)]
 
-use snn_compiler::target::{ArraySpec, TargetSpec};
+use snn_compiler::target::TargetSpec;
 use snn_lang::diag::line_col;
 use snn_lang::{Diagnostic, Span};
 
-/// ROLLS-like numbers: all-to-all static and plastic (excitatory-only) arrays, 4 + 4 levels,
-/// 4 + 4 virtual rows, per-neuron tau select, levels up to 8 unit weights.
+/// The test target: [`TargetSpec::single_core`] (ROLLS-like numbers) named `TEST`.
 pub fn test_target(neurons: u32) -> TargetSpec {
-    TargetSpec {
-        name: "TEST".into(),
-        neurons,
-        cores: std::iter::once(0..neurons).collect(),
-        static_array: ArraySpec {
-            name: "non-plastic".into(),
-            max_fan_in: None,
-            excitatory_only: false,
-            plastic: false,
-        },
-        plastic_array: Some(ArraySpec {
-            name: "plastic".into(),
-            max_fan_in: None,
-            excitatory_only: true,
-            plastic: true,
-        }),
-        exc_levels: 4,
-        inh_levels: 4,
-        virtual_exc_rows: 4,
-        virtual_inh_rows: 4,
-        per_neuron_tau_select: true,
-        max_level_current: 8.0,
-    }
+    TargetSpec::single_core("TEST", neurons)
 }
 
 /// A source text built line by line; each line's span labels one hand-built IR item.
