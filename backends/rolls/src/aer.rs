@@ -13,6 +13,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::bias;
+use crate::image::BiasCode;
 
 pub use crate::spec::addr;
 
@@ -331,7 +332,34 @@ impl AerWord {
     /// `id<<16 | reverse3(coarse)<<12 | fine<<4 | high<<3 | normal<<2 | ntype<<1 | enable`,
     /// or for SSP/SSN `id<<16 | 63<<10 | fine<<4 | flags`. Fails for non-bias words.
     pub fn bias_bits23(&self) -> Result<u32, AerWordError> {
-        let AerWord::Bias {
+        let (id, c) = self.bias_code().ok_or(AerWordError::NotABias)?;
+        check("id", u32::from(id), bias::BIAS_COUNT as u32)?;
+        let flags = u32::from(c.high) << 3
+            | u32::from(!c.cascode) << 2
+            | u32::from(c.ntype) << 1
+            | u32::from(c.enable);
+        let id_bits = u32::from(id) << 16;
+        if bias::is_special(id) {
+            check("coarse (SSP/SSN)", u32::from(c.coarse), 1)?;
+            check("fine (SSP/SSN)", u32::from(c.fine), 64)?;
+            Ok(id_bits | 63 << 10 | u32::from(c.fine) << 4 | flags)
+        } else {
+            check("coarse", u32::from(c.coarse), u32::from(bias::COARSE_COUNT))?;
+            Ok(id_bits | u32::from(reverse3(c.coarse)) << 12 | u32::from(c.fine) << 4 | flags)
+        }
+    }
+
+    /// The bias word setting bias `id` to `code` (the image's form of the same fields).
+    pub fn bias(id: u8, code: BiasCode) -> AerWord {
+        let BiasCode {
+            coarse,
+            fine,
+            high,
+            ntype,
+            cascode,
+            enable,
+        } = code;
+        AerWord::Bias {
             id,
             coarse,
             fine,
@@ -339,23 +367,32 @@ impl AerWord {
             ntype,
             cascode,
             enable,
-        } = *self
-        else {
-            return Err(AerWordError::NotABias);
-        };
-        check("id", u32::from(id), bias::BIAS_COUNT as u32)?;
-        let flags = u32::from(high) << 3
-            | u32::from(!cascode) << 2
-            | u32::from(ntype) << 1
-            | u32::from(enable);
-        let id_bits = u32::from(id) << 16;
-        if bias::is_special(id) {
-            check("coarse (SSP/SSN)", u32::from(coarse), 1)?;
-            check("fine (SSP/SSN)", u32::from(fine), 64)?;
-            Ok(id_bits | 63 << 10 | u32::from(fine) << 4 | flags)
-        } else {
-            check("coarse", u32::from(coarse), u32::from(bias::COARSE_COUNT))?;
-            Ok(id_bits | u32::from(reverse3(coarse)) << 12 | u32::from(fine) << 4 | flags)
+        }
+    }
+
+    /// The id and code of a bias word (`None` for other words): the inverse of [`AerWord::bias`].
+    pub fn bias_code(&self) -> Option<(u8, BiasCode)> {
+        match *self {
+            AerWord::Bias {
+                id,
+                coarse,
+                fine,
+                high,
+                ntype,
+                cascode,
+                enable,
+            } => Some((
+                id,
+                BiasCode {
+                    coarse,
+                    fine,
+                    high,
+                    ntype,
+                    cascode,
+                    enable,
+                },
+            )),
+            _ => None,
         }
     }
 
@@ -464,15 +501,15 @@ impl AerWord {
             }
             (reverse3(((low >> 12) & 7) as u8), ((low >> 4) & 0xff) as u8)
         };
-        Ok(AerWord::Bias {
-            id,
+        let code = BiasCode {
             coarse,
             fine,
             high,
             ntype,
             cascode,
             enable,
-        })
+        };
+        Ok(AerWord::bias(id, code))
     }
 
     /// The nominal current in A of a bias word (`None` for other words and for SSP/SSN, whose

@@ -21,7 +21,7 @@
 use std::fmt::Write as _;
 
 use crate::aer::{self, AerDecodeError, AerWord, LtpLatch, StpLatch};
-use crate::image::{BiasCode, ChipImage, ImageError, LTP_BROADCAST, LTP_CONNECT, LTP_HIGH};
+use crate::image::{ChipImage, ImageError, LTP_BROADCAST, LTP_CONNECT, LTP_HIGH};
 use crate::spec::TauSelect;
 
 /// A word of a programming stream that cannot be applied, located by its index.
@@ -48,16 +48,7 @@ pub fn encode(img: &ChipImage) -> Result<Vec<AerWord>, ProgramError> {
     img.validate()?;
     let mut w = Vec::new();
     for b in &img.biases {
-        let c = b.code;
-        w.push(AerWord::Bias {
-            id: b.id,
-            coarse: c.coarse,
-            fine: c.fine,
-            high: c.high,
-            ntype: c.ntype,
-            cascode: c.cascode,
-            enable: c.enable,
-        });
+        w.push(AerWord::bias(b.id, b.code));
     }
     w.push(AerWord::ResetTau2Assert);
     w.push(AerWord::ResetTau2Deassert);
@@ -126,15 +117,10 @@ pub fn decode(words: &[AerWord]) -> Result<ChipImage, ProgramError> {
     for (index, &word) in words.iter().enumerate() {
         match word {
             AerWord::Stimulus { .. } => return Err(ProgramError::NotProgramming { index, word }),
-            AerWord::Bias {
-                id,
-                coarse,
-                fine,
-                high,
-                ntype,
-                cascode,
-                enable,
-            } => {
+            AerWord::Bias { .. } => {
+                let Some((id, code)) = word.bias_code() else {
+                    continue; // `bias_code` is `Some` for every bias word
+                };
                 // Decoded or typed bias words carry an id; an id beyond 66 cannot be applied.
                 let Some(b) = img.biases.get_mut(usize::from(id)) else {
                     return Err(ProgramError::Word(AerDecodeError {
@@ -143,14 +129,7 @@ pub fn decode(words: &[AerWord]) -> Result<ChipImage, ProgramError> {
                         error: aer::AerWordError::UnknownBias(id),
                     }));
                 };
-                b.code = BiasCode {
-                    coarse,
-                    fine,
-                    high,
-                    ntype,
-                    cascode,
-                    enable,
-                };
+                b.code = code;
                 b.current = b.code_current();
             }
             AerWord::ResetTau2Assert => {
