@@ -1,0 +1,339 @@
+//! End-to-end tests of `snn profile`, `snn run` and `snn demo`: files written, determinism,
+//! and bad input rejected with a located error, exit 1 and no output files.
+
+use std::path::Path;
+use std::process::Command;
+
+fn snn(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_snn"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run snn");
+    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+    (
+        out.status.code().unwrap_or(-1),
+        text(&out.stdout),
+        text(&out.stderr),
+    )
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 temp path")
+}
+
+/// Two goals; goal 0 silences one of the two tonic drive neurons, so goal 0 runs the motor on
+/// one drive neuron and goal 1 on two (gyro bins 0 and 1, see runtime/tests/session_loop.rs).
+const NET: &str = r#"// A two-level speed setter.
+const N = 2;
+params {
+    tau_mem = 20 ms;
+}
+pop sense[N];
+pop sel[N];
+pop drive[N] {
+    tonic 800 Hz;
+}
+sensor imu: gyro bins(N, 0 .. 2000) -> sense at 800 Hz;
+command goal[N]: excite sel at 800 Hz;
+connect sel -> drive pairs(0 -> 1) -4;
+motor wheel = count(drive, 100 ms) * 4.5 clamp 0 .. 100;
+"#;
+
+const EXP: &str = r#"duration = "8 s"
+chip_seed = 2
+plant_seed = 4
+[[event]]
+at = "0 s"
+set = "goal"
+value = 0
+[[event]]
+at = "4 s"
+set = "goal"
+value = 1
+"#;
+
+const OUTPUTS: [&str; 7] = [
+    "figure.png",
+    "figure.svg",
+    "settling.png",
+    "settling.svg",
+    "spikes.csv",
+    "summary.json",
+    "trace.csv",
+];
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("output folder")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn profile_writes_a_profile_the_compiler_reads() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("chip2.toml");
+    let (code, out, err) = snn(&["profile", "--chip", "2", "-o", s(&path)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.starts_with("chip 2 (rolls-0002): 256 neurons at 200 Hz for 2 s: mean "),
+        "{out}"
+    );
+    let text = std::fs::read_to_string(&path).expect("profile written");
+    let p = snn_compiler::profile::MismatchProfile::from_toml(&text).expect("parses");
+    assert_eq!(p.chip, "rolls-0002");
+    assert_eq!(p.neurons.len(), 256);
+    // The JSON summary agrees with the file: mean and std over the usable neurons.
+    let (code, json, _) = snn(&["profile", "--chip", "2", "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&json).expect("JSON");
+    let rates: Vec<f64> = p
+        .neurons
+        .iter()
+        .filter(|n| n.usable())
+        .map(|n| n.rate_hz)
+        .collect();
+    let mean = rates.iter().sum::<f64>() / rates.len() as f64;
+    let std = (rates.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / rates.len() as f64).sqrt();
+    assert!((v["mean_hz"].as_f64().expect("mean") - mean).abs() < 1e-9);
+    assert!((v["std_hz"].as_f64().expect("std") - std).abs() < 1e-9);
+    assert_eq!(v["chip"], "rolls-0002");
+    assert_eq!(
+        v["hot"].as_array().map(Vec::len),
+        Some(p.neurons.iter().filter(|n| n.hot).count())
+    );
+    // The same chip measures the same: the file is byte-identical on a second run.
+    let again = dir.path().join("again.toml");
+    assert_eq!(snn(&["profile", "--chip", "2", "-o", s(&again)]).0, 0);
+    assert_eq!(std::fs::read_to_string(&again).expect("written"), text);
+}
+
+#[test]
+fn run_a_source_then_its_image_gives_the_same_trace() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let src = dir.path().join("two.snn");
+    let exp = dir.path().join("steps.toml");
+    std::fs::write(&src, NET).expect("write");
+    std::fs::write(&exp, EXP).expect("write");
+    let out1 = dir.path().join("a");
+    let (code, table, err) = snn(&["run", s(&src), "--experiment", s(&exp), "--out", s(&out1)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("profiled chip 2 (rolls-0002)"),
+        "the experiment's chip: {err}"
+    );
+    let mut expected: Vec<String> = OUTPUTS.iter().map(|n| n.to_string()).collect();
+    expected.extend(["image.rolls".into(), "profile.toml".into()]);
+    expected.sort();
+    assert_eq!(names(&out1), expected);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out1.join("summary.json")).expect("summary"))
+            .expect("JSON");
+    let steps = summary["steps"].as_array().expect("steps");
+    assert_eq!(steps.len(), 2);
+    assert!(steps.iter().all(|st| st["reached"] == true), "{summary}");
+    assert_eq!(summary["neurons_used"], 6);
+    // The table: a title line, a header, one line per step with `yes`.
+    let lines: Vec<&str> = table.lines().collect();
+    assert!(
+        lines[0].starts_with("steps on chip 2: 8.0 s simulated in "),
+        "{table}"
+    );
+    assert!(
+        lines[2].contains("- -> 0") && lines[2].contains("yes"),
+        "{table}"
+    );
+    assert!(
+        lines[3].contains("0 -> 1") && lines[3].contains("yes"),
+        "{table}"
+    );
+    // The written image on the same chip reproduces the run exactly.
+    let out2 = dir.path().join("b");
+    let image = out1.join("image.rolls");
+    let (code, _, err) = snn(&[
+        "run",
+        s(&image),
+        "--chip",
+        "2",
+        "--experiment",
+        s(&exp),
+        "--out",
+        s(&out2),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("note:"), "placed for this chip: {err}");
+    assert_eq!(names(&out2), OUTPUTS);
+    for f in ["trace.csv", "spikes.csv"] {
+        let a = std::fs::read(out1.join(f)).expect("read");
+        assert!(
+            a == std::fs::read(out2.join(f)).expect("read"),
+            "{f} differs"
+        );
+    }
+    // On another chip the image runs with a note that it was placed for chip 2.
+    let out3 = dir.path().join("c");
+    let (code, _, err) = snn(&[
+        "run",
+        s(&image),
+        "--chip",
+        "3",
+        "--experiment",
+        s(&exp),
+        "--out",
+        s(&out3),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("placed for `rolls-0002` and runs on rolls-0003"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_experiments_are_located_and_write_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let src = dir.path().join("two.snn");
+    std::fs::write(&src, NET).expect("write");
+    let out = dir.path().join("out");
+    let cases = [
+        // An unknown key, on its own (E4001).
+        (
+            EXP.replace("plant_seed = 4", "plant_seed = 4\nspeed = 3"),
+            "bad.toml:4:1",
+            "E4001",
+        ),
+        // A time without a unit.
+        (EXP.replace("\"4 s\"", "\"4\""), "bad.toml:9:6", "E4001"),
+        // A command the image does not have (E4002, after compiling).
+        (
+            EXP.replace("set = \"goal\"\nvalue = 1", "set = \"speed\"\nvalue = 1"),
+            "bad.toml:10:7",
+            "E4002",
+        ),
+        // A value out of range.
+        (
+            EXP.replace("value = 1", "value = 2"),
+            "bad.toml:11:9",
+            "E4002",
+        ),
+    ];
+    for (text, place, code_name) in cases {
+        let exp = dir.path().join("bad.toml");
+        std::fs::write(&exp, &text).expect("write");
+        let (code, stdout, err) = snn(&["run", s(&src), "--experiment", s(&exp), "--out", s(&out)]);
+        assert_eq!(code, 1, "{err}");
+        assert!(
+            err.contains(place) && err.contains(code_name),
+            "{place}:\n{err}"
+        );
+        assert!(stdout.is_empty(), "{stdout}");
+        assert!(!out.exists(), "no output for {place}");
+    }
+    // Unreadable files are exit 2; an input that is neither an image nor UTF-8 text is 1.
+    let exp = dir.path().join("ok.toml");
+    std::fs::write(&exp, EXP).expect("write");
+    let missing = dir.path().join("missing.toml");
+    assert_eq!(
+        snn(&[
+            "run",
+            s(&src),
+            "--experiment",
+            s(&missing),
+            "--out",
+            s(&out)
+        ])
+        .0,
+        2
+    );
+    let junk = dir.path().join("junk.rolls");
+    std::fs::write(&junk, b"ROLLSIMG\x00\x01").expect("write");
+    let (code, _, err) = snn(&["run", s(&junk), "--experiment", s(&exp), "--out", s(&out)]);
+    assert_eq!(code, 1);
+    assert!(err.contains("not a valid ROLLS image"), "{err}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn demo_runs_three_experiments_and_prints_the_paper_next_to_ours() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let ex = dir.path().join("examples");
+    std::fs::create_dir_all(ex.join("experiments")).expect("mkdir");
+    std::fs::write(ex.join("controller.snn"), NET).expect("write");
+    let hold = format!("{EXP}[[event]]\nat = \"5 s\"\nhold = \"1 s\"\n");
+    let probe = EXP.replace(
+        "at = \"4 s\"\nset",
+        "at = \"4 s\"\nprobe = \"learned_1\"\nlength = \"4 s\"\n[[event]]\nat = \"4 s\"\nset",
+    );
+    for (name, text) in [
+        ("sweep", EXP.to_string()),
+        ("stop_and_go", hold),
+        ("learning", probe),
+    ] {
+        std::fs::write(ex.join("experiments").join(format!("{name}.toml")), text).expect("write");
+    }
+    let out = dir.path().join("out");
+    let (code, table, err) = snn(&[
+        "demo",
+        "--chip",
+        "2",
+        "--examples",
+        s(&ex),
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(table.contains("on chip 2, 3 experiments;"), "{table}");
+    let row = |what: &str| {
+        table
+            .lines()
+            .find(|l| l.starts_with(what))
+            .unwrap_or_else(|| panic!("no row `{what}`:\n{table}"))
+    };
+    assert!(row("mismatch").contains("94.7 ± 11.9 Hz"));
+    assert!(row("neurons used").ends_with(" 6"));
+    assert!(row("sweep: goals reached").ends_with("2 of 2"), "{table}");
+    assert!(
+        row("learning: learned commands alone reach").ends_with("1 of 1 goals"),
+        "{table}"
+    );
+    let mut top = names(&out);
+    top.sort();
+    assert_eq!(
+        top,
+        [
+            "controller.rolls",
+            "learning",
+            "profile.toml",
+            "stop_and_go",
+            "sweep"
+        ]
+    );
+    for n in ["sweep", "stop_and_go", "learning"] {
+        assert_eq!(names(&out.join(n)), OUTPUTS, "{n}");
+    }
+    // Deterministic: a second demo gives the same traces.
+    let out2 = dir.path().join("out2");
+    assert_eq!(
+        snn(&[
+            "demo",
+            "--chip",
+            "2",
+            "--examples",
+            s(&ex),
+            "--out",
+            s(&out2)
+        ])
+        .0,
+        0
+    );
+    for n in ["sweep", "stop_and_go", "learning"] {
+        let a = std::fs::read(out.join(n).join("trace.csv")).expect("read");
+        assert!(
+            a == std::fs::read(out2.join(n).join("trace.csv")).expect("read"),
+            "{n}"
+        );
+    }
+}
