@@ -169,6 +169,42 @@ pub enum BiasOrigin {
     Weights,
 }
 
+impl BiasOrigin {
+    /// The word the text form and `snn inspect` print (`default`, `param`, `weights`).
+    pub fn name(self) -> &'static str {
+        match self {
+            BiasOrigin::Default => "default",
+            BiasOrigin::Param => "param",
+            BiasOrigin::Weights => "weights",
+        }
+    }
+}
+
+impl BiasCode {
+    /// The four flags as the text form and `snn inspect` print them: `high`/`low`,
+    /// `cascode`/`normal`, `n`/`p`, `on`/`off`.
+    pub fn flag_words(self) -> [&'static str; 4] {
+        [
+            if self.high { "high" } else { "low" },
+            if self.cascode { "cascode" } else { "normal" },
+            if self.ntype { "n" } else { "p" },
+            if self.enable { "on" } else { "off" },
+        ]
+    }
+}
+
+impl NeuronSetting {
+    /// The words `used`/`unused` and `tau1`/`tau2` for a neuron the text forms list (one that is
+    /// used or selects τ1, i.e. differs from a cleared chip), `None` for the others.
+    pub fn listed_words(&self) -> Option<(&'static str, &'static str)> {
+        let tau1 = self.tau == TauSelect::Tau1;
+        (self.used || tau1).then_some((
+            if self.used { "used" } else { "unused" },
+            if tau1 { "tau1" } else { "tau2" },
+        ))
+    }
+}
+
 /// One bias: the requested physical value and its code.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BiasSetting {

@@ -13,26 +13,12 @@ use crate::image::{
     RouteSource, stp_level,
 };
 use crate::spec::{self, TauSelect};
-
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().fold(String::new(), |mut s, b| {
-        let _ = write!(s, "{b:02x}");
-        s
-    })
-}
+use crate::text::hex;
 
 fn shape_text(s: PopShape) -> String {
     match s {
         PopShape::D1(n) => format!("[{n}]"),
         PopShape::D2(r, c) => format!("[{r}x{c}]"),
-    }
-}
-
-fn origin_text(o: BiasOrigin) -> &'static str {
-    match o {
-        BiasOrigin::Default => "default",
-        BiasOrigin::Param => "param",
-        BiasOrigin::Weights => "weights",
     }
 }
 
@@ -140,7 +126,7 @@ pub fn summary(img: &ChipImage) -> String {
             b.current,
             b.code.coarse,
             b.code.fine,
-            origin_text(b.origin)
+            b.origin.name()
         );
     }
     let _ = writeln!(o, "placement ({} populations):", m.populations.len());
@@ -230,19 +216,14 @@ pub fn to_json(img: &ChipImage) -> Value {
             json!({"id": b.id, "name": spec::bias_name(b.id), "current": b.current,
                    "code_current": b.code_current(), "coarse": b.code.coarse, "fine": b.code.fine,
                    "high": b.code.high, "ntype": b.code.ntype, "cascode": b.code.cascode,
-                   "enable": b.code.enable, "origin": origin_text(b.origin)})
+                   "enable": b.code.enable, "origin": b.origin.name()})
         })
         .collect();
     let neurons: Vec<Value> = (0u8..=255)
         .zip(&img.neurons)
-        .filter(|(_, s)| s.used || s.tau == TauSelect::Tau1)
-        .map(|(n, s)| {
-            let tau = if s.tau == TauSelect::Tau1 {
-                "tau1"
-            } else {
-                "tau2"
-            };
-            json!({"phys": n, "used": s.used, "tau": tau, "name": name(n)})
+        .filter_map(|(n, s)| {
+            let (_, tau) = s.listed_words()?;
+            Some(json!({"phys": n, "used": s.used, "tau": tau, "name": name(n)}))
         })
         .collect();
     let routes: Vec<Value> = img
@@ -320,26 +301,17 @@ fn items(img: &ChipImage) -> BTreeMap<String, String> {
         it.insert(
             format!("bias {:02} {}", b.id, spec::bias_name(b.id)),
             format!(
-                "{:e} A (coarse {} fine {} {} {} {} {}, {})",
+                "{:e} A (coarse {} fine {} {}, {})",
                 b.current,
                 b.code.coarse,
                 b.code.fine,
-                if b.code.high { "high" } else { "low" },
-                if b.code.cascode { "cascode" } else { "normal" },
-                if b.code.ntype { "n" } else { "p" },
-                if b.code.enable { "on" } else { "off" },
-                origin_text(b.origin)
+                b.code.flag_words().join(" "),
+                b.origin.name()
             ),
         );
     }
     for (n, s) in (0u8..=255).zip(&img.neurons) {
-        if s.used || s.tau == TauSelect::Tau1 {
-            let used = if s.used { "used" } else { "unused" };
-            let tau = if s.tau == TauSelect::Tau1 {
-                "tau1"
-            } else {
-                "tau2"
-            };
+        if let Some((used, tau)) = s.listed_words() {
             it.insert(format!("neuron {n:03}"), format!("{used} {tau}"));
         }
     }

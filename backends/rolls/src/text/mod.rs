@@ -26,10 +26,9 @@ use std::fmt::Write as _;
 
 use crate::aer::StpLatch;
 use crate::image::{
-    self, BiasOrigin, ChipImage, CommandKind, FORMAT_VERSION, LTP_BROADCAST, LTP_CONNECT, LTP_HIGH,
-    PopShape, RouteSource,
+    self, ChipImage, CommandKind, FORMAT_VERSION, LTP_BROADCAST, LTP_CONNECT, LTP_HIGH, PopShape,
+    RouteSource,
 };
-use crate::spec::TauSelect;
 
 /// Section headers in their required order.
 pub const SECTIONS: [&str; 10] = [
@@ -73,7 +72,8 @@ fn quote(s: &str) -> String {
     o
 }
 
-fn hex(bytes: &[u8]) -> String {
+/// Lower-case hex of `bytes` (hashes in the text form and `snn inspect`).
+pub(crate) fn hex(bytes: &[u8]) -> String {
     bytes.iter().fold(String::new(), |mut s, b| {
         let _ = write!(s, "{b:02x}");
         s
@@ -112,21 +112,14 @@ pub fn to_text(img: &ChipImage) -> String {
         let c = b.code;
         let _ = writeln!(
             o,
-            "bias {} {} coarse {} fine {} {} {} {} {} current {:e} {}",
+            "bias {} {} coarse {} fine {} {} current {:e} {}",
             b.id,
             crate::spec::bias_name(b.id),
             c.coarse,
             c.fine,
-            if c.high { "high" } else { "low" },
-            if c.cascode { "cascode" } else { "normal" },
-            if c.ntype { "n" } else { "p" },
-            if c.enable { "on" } else { "off" },
+            c.flag_words().join(" "),
             b.current,
-            match b.origin {
-                BiasOrigin::Default => "default",
-                BiasOrigin::Param => "param",
-                BiasOrigin::Weights => "weights",
-            }
+            b.origin.name()
         );
     }
     let rev = img.reverse_map();
@@ -136,13 +129,7 @@ pub fn to_text(img: &ChipImage) -> String {
     };
     let _ = writeln!(o, "[neurons]");
     for (n, s) in (0u8..=255).zip(&img.neurons) {
-        if s.used || s.tau == TauSelect::Tau1 {
-            let used = if s.used { "used" } else { "unused" };
-            let tau = if s.tau == TauSelect::Tau1 {
-                "tau1"
-            } else {
-                "tau2"
-            };
+        if let Some((used, tau)) = s.listed_words() {
             let _ = writeln!(o, "neuron {n} {used} {tau}  # {}", name(n));
         }
     }
