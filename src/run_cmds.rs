@@ -473,9 +473,6 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
         source_path.display(),
         measured.to_mismatch_profile().chip
     );
-    for f in &files {
-        check_against(f, &image)?;
-    }
     std::fs::create_dir_all(a.out)
         .map_err(|e| Failure::msg(format!("{}: cannot create: {e}", a.out.display())))?;
     write_file(
@@ -502,7 +499,13 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
             .map(|((f, n), bar)| {
                 let (image, out) = (&image, a.out.join(n));
                 let title = format!("{n} on chip {}", a.chip);
-                s.spawn(move || run_into(image, a.chip, f, &out, &title, bar))
+                // An experiment that does not fit the image fails here, before simulating,
+                // with its located errors; the others still run.
+                s.spawn(move || {
+                    let r = run_into(image, a.chip, f, &out, &title, bar);
+                    bar.finish_and_clear();
+                    r
+                })
             })
             .collect();
         handles
@@ -541,11 +544,23 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
             print!("{}", run_table(n, s));
         }
     }
+    let ran: Vec<&str> = summaries
+        .iter()
+        .filter(|(_, s)| s.is_some())
+        .map(|(n, _)| *n)
+        .collect();
     println!();
     println!(
-        "outputs in {}/ (profile.toml, controller.rolls, and per experiment trace.csv, \
-         spikes.csv, summary.json, figure.png/svg, settling.png/svg)",
-        a.out.display()
+        "outputs in {}/: profile.toml, controller.rolls{}",
+        a.out.display(),
+        if ran.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; {}/ with trace.csv, spikes.csv, summary.json, figure.png/svg, settling.png/svg",
+                ran.join("/, ")
+            )
+        }
     );
     Ok(code)
 }

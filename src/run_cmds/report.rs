@@ -248,7 +248,11 @@ pub fn demo_table(ctx: &DemoContext<'_>, runs: &[(&str, Option<Summary>)]) -> St
     rows.push((
         "real-time factor (runs side by side)".into(),
         "1× (the chip)".into(),
-        speeds.join(", "),
+        if speeds.is_empty() {
+            "—".to_string()
+        } else {
+            speeds.join(", ")
+        },
     ));
     let w0 = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
     let w1 = rows
