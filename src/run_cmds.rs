@@ -285,7 +285,7 @@ fn progress_bar(duration_us: u64, label: &str) -> ProgressBar {
     }
     let bar = ProgressBar::new(duration_us / 100_000);
     let style = ProgressStyle::with_template(
-        "{prefix:>12} [{bar:40}] {msg} simulated, {elapsed} wall, eta {eta}",
+        "{prefix:>12} [{bar:30}] {msg} simulated, {elapsed} wall, eta {eta}",
     )
     .map(|s| s.progress_chars("=> "))
     .unwrap_or_else(|_| ProgressStyle::default_bar());
