@@ -64,6 +64,8 @@ pub struct NeuronConsts {
     pub decay: [[f64; LEVELS]; 6],
     /// (1 - decay) / (2^k DT / τ): mean over a step of a unit exponential excess.
     pub meanfac: [[f64; LEVELS]; 6],
+    /// DT / τ per linear integrator.
+    pub z1: [f64; 6],
     /// Virtual row weights (A), rows 512..520, row gain and mismatch included.
     pub virt_w: [f64; 8],
     /// Calcium jump per post spike (A).
@@ -138,6 +140,7 @@ impl NeuronConsts {
             tau_lin,
             decay,
             meanfac,
+            z1: tau_lin.map(|t| DT / t),
             virt_w,
             ca_jump: l.ca_jump * slf[0],
             tau_ca: l.tau_ca / slf[1],
@@ -428,6 +431,9 @@ impl NeuronState {
             return None;
         }
         let room = lim - t;
+        if let Some(r) = self.step_exact(c, room) {
+            return r;
+        }
         let mut k = self.level.min(LEVELS - 1);
         while (1u64 << k) > room {
             k -= 1;
@@ -506,6 +512,195 @@ impl NeuronState {
             }
             self.x = x_new.max(I_0);
             return None;
+        }
+    }
+
+    /// Decay factors `e^{−m DT/τ}` of the five DPIs and the adaptation over `m` ticks, and
+    /// the mean soma input and adaptation over that step (exact for the constant drive
+    /// between breakpoints: the mean of a unit exponential excess is `(1 − e)/(m DT/τ)`).
+    #[inline]
+    fn step_means(&self, c: &NeuronConsts, m: u64) -> ([f64; 6], f64, f64) {
+        let mut e = [1.0; 6];
+        let mut ex = [I_0; 5];
+        let mf = m as f64;
+        for (j, d) in self.dpi.iter().enumerate() {
+            if d.idle() {
+                continue;
+            }
+            e[j] = c.decay[j][0].powi(m as i32);
+            let inf = c.gain[j] * d.drive;
+            ex[j] = (inf + (d.i - inf) * (1.0 - e[j]) / (mf * c.z1[j])).max(I_0);
+        }
+        let mut ahp = 0.0;
+        if self.ahp > 0.0 {
+            e[AHP] = c.decay[AHP][0].powi(m as i32);
+            ahp = self.ahp * (1.0 - e[AHP]) / (mf * c.z1[AHP]);
+        }
+        (e, self.iin(c, &ex), ahp)
+    }
+
+    /// Apply the decay factors of [`Self::step_means`] (constant drive over the step).
+    #[inline]
+    fn linear_by(&mut self, c: &NeuronConsts, e: &[f64; 6]) {
+        for (j, d) in self.dpi.iter_mut().enumerate() {
+            if d.idle() {
+                continue;
+            }
+            let inf = c.gain[j] * d.drive;
+            d.i = (inf + (d.i - inf) * e[j]).max(I_0);
+        }
+        self.ahp *= e[AHP];
+        if self.ahp < 1e-18 {
+            self.ahp = 0.0;
+        }
+    }
+
+    /// The exact soma step where the positive feedback is constant (`I_a` = 0 below
+    /// `I_ath − 12 I_anorm`, `I_a = I_again` above `I_ath + 12 I_anorm`; the sigmoid differs
+    /// from these by < 6e-6 I_again there). With the input frozen at its exact mean over the
+    /// step the soma ODE `τ(1 + I_th/u) du/dt = D − B u` (u = I_mem + I_0, D = A + B I_0) is
+    /// separable: with `u∞ = D/B`, `P = I_th/u∞`, `w = −ln((u∞ − u)/(u∞ − u0))`,
+    /// `B t/τ = (1 + P) w + P ln(u/u0)`. The time to reach a level is explicit (threshold
+    /// crossing, the floor, regime boundaries) and `u(h)` is one safeguarded Newton solve in
+    /// `w` (`f'(w) = 1 + I_th/u > 0`). The step is `m ≤ 128` ticks, any length (no power-of-two
+    /// ladder up to a breakpoint). Returns `None` (use the adaptive midpoint step) in the
+    /// transition region around `I_ath`, when the step would leave the regime within one tick,
+    /// or in degenerate cases (`u∞ ≈ 0`, no convergence).
+    fn step_exact(&mut self, c: &NeuronConsts, room: u64) -> Option<Option<u64>> {
+        let x0 = self.x;
+        let lo = c.i_ath - 12.0 * I_ANORM;
+        let hi = c.i_ath + 12.0 * I_ANORM;
+        let ia = if x0 <= lo {
+            0.0
+        } else if x0 >= hi {
+            c.i_again
+        } else {
+            return None;
+        };
+        let sel = self.sel;
+        let (g, inv_it, tau) = (c.gain_soma[sel], c.inv_i_tau[sel], c.tau[sel]);
+        let mut m = room.min(1 << (LEVELS - 1));
+        let mut cut = false;
+        loop {
+            let (e, iin, ahp) = self.step_means(c, m);
+            let a = g * (iin + I_0 + ia - ahp) - c.i_th;
+            let b = 1.0 + (ahp - ia) * inv_it;
+            if b.abs() < 1e-6 {
+                return None;
+            }
+            let u0 = x0 + I_0;
+            let uinf = (a + b * I_0) / b;
+            if uinf.abs() < 0.5 * I_0 {
+                return None;
+            }
+            let p = c.i_th / uinf;
+            let q = 1.0 + p;
+            let d0 = uinf - u0;
+            let h = m as f64 * DT;
+            let floor_u = 2.0 * I_0;
+            // At the floor and pushed down: the reference's clamp holds it there exactly.
+            if ia == 0.0 && uinf <= u0 && x0 <= I_0 {
+                self.steps += 1;
+                self.linear_by(c, &e);
+                self.t += m;
+                self.retire(self.t);
+                self.x = I_0;
+                return Some(None);
+            }
+            // Time to reach level u (infinite if the trajectory never gets there).
+            let time_to = |u: f64| {
+                let r = (uinf - u) / d0;
+                if r.is_nan() || r <= 0.0 || u <= 0.0 {
+                    return f64::INFINITY;
+                }
+                let tt = tau / b * (q * -r.ln() + p * (u / u0).ln());
+                if tt >= 0.0 { tt } else { f64::INFINITY }
+            };
+            let rising = d0 * b > 0.0;
+            if ia > 0.0 && rising {
+                let ts = time_to(c.i_spkthr + I_0);
+                if ts <= h {
+                    self.steps += 1;
+                    let spike = self.t + ((ts / DT - 1e-9).ceil().max(1.0) as u64).min(m);
+                    let (e, _, _) = self.step_means(c, spike - self.t);
+                    self.linear_by(c, &e);
+                    self.t = spike;
+                    self.retire(spike);
+                    self.on_spike(c, spike);
+                    return Some(Some(spike));
+                }
+            }
+            // The regime boundary this trajectory can reach.
+            let bound = match (ia > 0.0, rising) {
+                (false, true) if uinf > lo + I_0 => Some(lo + I_0),
+                (true, false) => Some(hi + I_0),
+                _ => None,
+            };
+            if !cut && let Some(ub) = bound {
+                let tb = time_to(ub);
+                if tb < h {
+                    let fit = (tb / DT).floor() as u64;
+                    if fit == 0 {
+                        return None;
+                    }
+                    m = fit;
+                    cut = true;
+                    continue;
+                }
+            }
+            self.steps += 1;
+            let x_new = if ia == 0.0 && uinf < floor_u && time_to(floor_u) <= h {
+                I_0
+            } else if d0.abs() <= 1e-12 * uinf.abs() {
+                x0
+            } else {
+                let s = b * h / tau;
+                // Start from the tangent at w = 0 unless P is small (then w ≈ s/(1+P)).
+                let mut w = if p.abs() < 0.5 {
+                    s / q
+                } else {
+                    s / (1.0 + c.i_th / u0)
+                };
+                let mut w_ok = 0.0;
+                let mut ok = false;
+                for _ in 0..30 {
+                    let u = uinf - d0 * (-w).exp();
+                    if u.is_nan() || u <= 0.5 * I_0 {
+                        // Overshot into the invalid side: back off towards the last valid w.
+                        w = 0.5 * (w + w_ok);
+                        continue;
+                    }
+                    w_ok = w;
+                    let f = q * w + p * (u / u0).ln() - s;
+                    let dw = f / (1.0 + c.i_th / u);
+                    w -= dw;
+                    if dw.abs() <= 1e-12 * (1.0 + w.abs()) {
+                        ok = true;
+                        break;
+                    }
+                }
+                if !ok {
+                    self.steps -= 1;
+                    return None;
+                }
+                (uinf - d0 * (-w).exp() - I_0).max(I_0)
+            };
+            // Past the boundary by more than the frozen-mean slack: not this regime after all.
+            if (ia == 0.0 && x_new > lo + 2.0 * I_ANORM) || (ia > 0.0 && x_new < hi - 2.0 * I_ANORM)
+            {
+                self.steps -= 1;
+                return None;
+            }
+            self.linear_by(c, &e);
+            self.t += m;
+            self.retire(self.t);
+            if x_new > c.i_spkthr {
+                // Rounding at the threshold: spike at the end of the step.
+                self.on_spike(c, self.t);
+                return Some(Some(self.t));
+            }
+            self.x = x_new;
+            return Some(None);
         }
     }
 
