@@ -5,7 +5,7 @@
 //! blake3 hashes (so an unintended change of the binary output shows in review).
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::place::PlaceConfig;
@@ -18,7 +18,7 @@ use snn_rolls::{binary, text};
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
 
-fn read(path: &PathBuf) -> String {
+fn read(path: &Path) -> String {
     std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
@@ -39,7 +39,7 @@ fn corpus() -> Vec<PathBuf> {
     files
 }
 
-fn stem(path: &PathBuf) -> String {
+fn stem(path: &Path) -> String {
     path.file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default()
@@ -52,7 +52,7 @@ fn profile() -> MismatchProfile {
 }
 
 /// Parse, compile (mismatch-aware placement, seed 1) and emit one corpus file.
-fn build(path: &PathBuf, profile: &MismatchProfile) -> (Compiled, ChipImage) {
+fn build(path: &Path, profile: &MismatchProfile) -> (Compiled, ChipImage) {
     let name = stem(path);
     let src = read(path);
     let file = snn_lang::parse(&src).unwrap_or_else(|e| panic!("{name}: parse: {e:?}"));
