@@ -120,6 +120,9 @@ pub enum Command {
         /// source tree's.
         #[arg(long)]
         examples: Option<PathBuf>,
+        /// How the controller is placed (`naive` for the comparison with mismatch-aware).
+        #[arg(long, value_enum, default_value = "mismatch")]
+        placement: image_cmds::Placement,
     },
 }
 
@@ -181,10 +184,12 @@ pub fn main() -> i32 {
             chip,
             out,
             examples,
+            placement,
         } => run_cmds::demo(&run_cmds::DemoArgs {
             chip,
             out: &out,
             examples: examples.as_deref(),
+            placement,
         }),
     }
 }

@@ -429,6 +429,8 @@ pub struct DemoArgs<'a> {
     pub out: &'a Path,
     /// Where `controller.snn` and `experiments/` are.
     pub examples: Option<&'a Path>,
+    /// Placement strategy (mismatch-aware by default; `naive` for the comparison).
+    pub placement: Placement,
 }
 
 /// The paper's three experiments, in the order the demo reports them.
@@ -466,7 +468,7 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
         .collect::<Result<Vec<_>, _>>()?;
     let src = pipeline::read_source(&source_path)?;
     eprintln!("profiling chip {} ...", a.chip);
-    let (image, measured) = compile_for_chip(&source_path, &src, a.chip, Placement::Mismatch, 0)?;
+    let (image, measured) = compile_for_chip(&source_path, &src, a.chip, a.placement, 0)?;
     let neurons = image.neurons.iter().filter(|n| n.used).count();
     eprintln!(
         "compiled {} for {}: {neurons} neurons",
