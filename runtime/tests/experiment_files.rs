@@ -22,7 +22,7 @@ fn image() -> ImageDescription {
         }],
         commands: vec![
             CommandSpec {
-                name: "goal".into(),
+                name: "goal_cmd".into(),
                 values: (0..5).map(|n| vec![stimulus_address(516, n)]).collect(),
                 rate_hz: 800.0,
                 initial: None,
@@ -57,7 +57,7 @@ fn goals(e: &Experiment) -> Vec<(f64, usize)> {
     e.events
         .iter()
         .filter_map(|ev| match &ev.action {
-            Action::Set { command, value } if command == "goal" => Some((ev.at.secs(), *value)),
+            Action::Set { command, value } if command == "goal_cmd" => Some((ev.at.secs(), *value)),
             _ => None,
         })
         .collect()
@@ -181,11 +181,11 @@ fn bad_files_give_located_errors() {
         ),
         (
             "value out of range",
-            "duration = 20\n[[event]]\nat = 1\nset = \"goal\"\nvalue = 5\n",
+            "duration = 20\ngoal = \"goal_cmd\"\n[[event]]\nat = 1\nset = \"goal_cmd\"\nvalue = 5\n",
         ),
         (
             "switch on an indexed command",
-            "duration = 20\n[[event]]\nat = 1\nswitch = \"goal\"\non = true\n",
+            "duration = 20\ngoal = \"goal_cmd\"\n[[event]]\nat = 1\nswitch = \"goal_cmd\"\non = true\n",
         ),
         (
             "bad plant value",
