@@ -34,10 +34,7 @@ fn compile_for(seed: u64, strategy: PlaceStrategy) -> ChipImage {
     let prof = profile_chip(seed, ChipConfig::default(), &ProfileProtocol::default())
         .expect("default protocol is valid")
         .to_mismatch_profile();
-    let cfg = PlaceConfig {
-        seed: 0,
-        strategy,
-    };
+    let cfg = PlaceConfig { seed: 0, strategy };
     let c = snn_compiler::compile(&file, &Rolls::new(), &prof, &cfg)
         .unwrap_or_else(|e| panic!("compile: {e:?}"));
     let meta = EmitMeta {
@@ -265,7 +262,7 @@ fn survey_inner_loop() {
                     fmt(r.of("dminus")),
                     fmt(r.of("mr")),
                     fmt(r.of("learn")),
-                    fmt(r.of("ms.pool")),
+                    fmt(r.of("ms_pool")),
                     fmt(r.of("transform"))
                 );
             }
@@ -324,6 +321,98 @@ fn goal_delta_difference_and_learning_command_select_one_neuron() {
                 assert!(r.max_except("learn", &[gu]) < 2.0, "{ctx}");
             } else {
                 assert!(r.max_except("learn", &[]) < 2.0, "learn gated off; {ctx}");
+            }
+        }
+    }
+}
+
+/// Prints the WTA alone (no feedback, no goal): kick ms[2], let it hold, push ms[4].
+#[test]
+#[ignore = "survey for docs/tuning.md"]
+#[allow(clippy::print_stdout)]
+fn survey_wta() {
+    for &seed in &SEEDS {
+        let mut rig = Rig::new(seed);
+        let steps: [(&str, Option<(usize, f64)>, u64); 6] = [
+            ("start", None, 100),
+            ("kick 2", Some((2, 800.0)), 50),
+            ("free", None, 150),
+            ("push 4", Some((4, 300.0)), 100),
+            ("free", None, 150),
+            ("free", None, 100),
+        ];
+        println!("chip {seed}");
+        for (what, kick, ms) in steps {
+            let mut d = Drive::default();
+            if let Some((m, rate)) = kick {
+                d.extra.push(("ms", m, 515, rate));
+            }
+            for _ in 0..ms / 50 {
+                let r = rig.run(50, 50, &d);
+                println!(
+                    "  {what:7} ms {} | pool {} | T {} | r+ {} | mr {}",
+                    fmt(r.of("ms")),
+                    fmt(r.of("ms_pool")),
+                    fmt(r.of("transform")),
+                    fmt(r.of("rplus")),
+                    fmt(r.of("mr"))
+                );
+            }
+        }
+    }
+}
+
+/// Prints each population's mean profiled rate (Hz) on each chip: which rate class the
+/// mismatch-aware placement gave it.
+#[test]
+#[ignore = "survey for docs/tuning.md"]
+#[allow(clippy::print_stdout)]
+fn survey_placement() {
+    for &seed in &SEEDS {
+        let prof = profile_chip(seed, ChipConfig::default(), &ProfileProtocol::default())
+            .expect("default protocol is valid");
+        let img = image(seed);
+        let line: Vec<String> = img
+            .meta
+            .populations
+            .iter()
+            .map(|p| {
+                let m = p
+                    .phys
+                    .iter()
+                    .map(|&n| prof.rates_hz[usize::from(n)])
+                    .sum::<f64>()
+                    / p.phys.len() as f64;
+                format!("{} {m:.1}", p.name)
+            })
+            .collect();
+        println!("chip {seed}: {}", line.join(", "));
+    }
+}
+
+/// Prints transform row 0 and rplus with ms[m] held by a sustained stimulus and D+[0] on.
+#[test]
+#[ignore = "survey for docs/tuning.md"]
+#[allow(clippy::print_stdout)]
+fn survey_transform_row() {
+    for &seed in &SEEDS {
+        for m in 0..5 {
+            for rate in [200.0, 400.0] {
+                let mut rig = Rig::new(seed);
+                let mut d = Drive {
+                    bin: Some(2),
+                    goal: Some(2),
+                    ..Drive::default()
+                };
+                d.extra.push(("ms", m, 515, rate));
+                let r = rig.run(300, 200, &d);
+                println!(
+                    "chip {seed} ms[{m}] forced {rate}: ms {} | pool {} | T row0 {} | r+ {}",
+                    fmt(r.of("ms")),
+                    fmt(r.of("ms_pool")),
+                    fmt(&r.of("transform")[..5]),
+                    fmt(r.of("rplus"))
+                );
             }
         }
     }
