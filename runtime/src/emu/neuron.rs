@@ -6,17 +6,18 @@
 //! * **reference**: forward Euler at the 10 µs tick for soma and synapses, in exactly the order of
 //!   `shared/reference/rolls_dpi_calibration.py`;
 //! * **fast**: synapses and adaptation integrated exactly (exponential decay with constant drive
-//!   between breakpoints, looked up per power-of-two step), the soma by an adaptive exponential
-//!   midpoint rule (second order) whose step doubles or halves on the difference to the
-//!   exponential Euler estimate. All times stay on the tick grid; a threshold crossing inside a
-//!   step is located analytically and the spike is put at the end of the tick that contains
-//!   it, as the reference does.
+//!   between breakpoints), the soma exactly where its equation is separable and by an adaptive
+//!   Dormand–Prince 5(4) step around the positive-feedback threshold (`neuron/soma.rs`). All
+//!   times stay on the tick grid; a threshold crossing inside a step is located analytically
+//!   and the spike is put at the end of the tick that contains it, as the reference does.
 
 use std::collections::VecDeque;
 
 use snn_rolls::circuit::{self, I_0, I_ANORM, PhysicalParams};
 
 use super::mismatch::{ChipMismatch, soma as sf};
+
+mod soma;
 
 /// The tick: AER times are quantised to it, the reference integrator steps by it (10 µs).
 pub const DT: f64 = 10e-6;
@@ -62,8 +63,6 @@ pub struct NeuronConsts {
     pub tau_lin: [f64; 6],
     /// exp(-2^k DT / τ) per linear integrator and level.
     pub decay: [[f64; LEVELS]; 6],
-    /// (1 - decay) / (2^k DT / τ): mean over a step of a unit exponential excess.
-    pub meanfac: [[f64; LEVELS]; 6],
     /// DT / τ per linear integrator.
     pub z1: [f64; 6],
     /// Virtual row weights (A), rows 512..520, row gain and mismatch included.
@@ -103,12 +102,9 @@ impl NeuronConsts {
         let it_ahp = (s.i_tau_ahp * f[sf::TAU_AHP]).max(I_0);
         tau_lin[AHP] = circuit::tau_for(circuit::C_AHP, it_ahp);
         let mut decay = [[0.0; LEVELS]; 6];
-        let mut meanfac = [[0.0; LEVELS]; 6];
-        for j in 0..6 {
-            for k in 0..LEVELS {
-                let z = (1u64 << k) as f64 * DT / tau_lin[j];
-                decay[j][k] = (-z).exp();
-                meanfac[j][k] = -(-z).exp_m1() / z;
+        for (row, tl) in decay.iter_mut().zip(tau_lin) {
+            for (k, d) in row.iter_mut().enumerate() {
+                *d = (-((1u64 << k) as f64) * DT / tl).exp();
             }
         }
         let mut virt_w = [0.0; 8];
@@ -139,7 +135,6 @@ impl NeuronConsts {
             pulse,
             tau_lin,
             decay,
-            meanfac,
             z1: tau_lin.map(|t| DT / t),
             virt_w,
             ca_jump: l.ca_jump * slf[0],
@@ -229,7 +224,7 @@ pub struct NeuronState {
     pub t_ca: u64,
     /// Leak select: 0 = τ2, 1 = τ1.
     pub sel: usize,
-    /// Fast integrator: current step level.
+    /// Fast integrator: the next step length (ticks) of the transition-region solver.
     pub level: usize,
     /// Soma step attempts so far (accepted and rejected; statistics only).
     pub steps: u64,
@@ -434,274 +429,7 @@ impl NeuronState {
         if let Some(r) = self.step_exact(c, room) {
             return r;
         }
-        let mut k = self.level.min(LEVELS - 1);
-        while (1u64 << k) > room {
-            k -= 1;
-        }
-        loop {
-            self.steps += 1;
-            let m = 1u64 << k;
-            let h = m as f64 * DT;
-            // Mean synaptic currents over the step (exact for constant drive).
-            let mut ex = [0.0; 5];
-            for (j, d) in self.dpi.iter().enumerate() {
-                if d.idle() {
-                    ex[j] = I_0;
-                    continue;
-                }
-                let inf = c.gain[j] * d.drive;
-                ex[j] = (inf + (d.i - inf) * c.meanfac[j][k]).max(I_0);
-            }
-            let ahp = self.ahp * c.meanfac[AHP][k];
-            let iin = self.iin(c, &ex);
-            let x0 = self.x;
-            let (a1, b1, te1) = c.coeffs(self.sel, x0, iin, ahp);
-            let d1 = a1 - b1 * x0;
-            // Exponential Euler over h and h/2 share one exponential:
-            // 1 − e^{−z} = (1 − e^{−z/2})(1 + e^{−z/2}).
-            let zh = 0.5 * b1 * h / te1;
-            let (one_m_half, one_p_half) = if zh.abs() < 1e-9 {
-                (zh, 2.0 - zh)
-            } else {
-                let em = (-zh).exp_m1();
-                (-em, 2.0 + em)
-            };
-            let (x_ee, x_half) = if zh.abs() < 1e-9 {
-                (x0 + d1 * h / te1, x0 + d1 * 0.5 * h / te1)
-            } else {
-                (
-                    x0 + d1 / b1 * one_m_half * one_p_half,
-                    x0 + d1 / b1 * one_m_half,
-                )
-            };
-            let x_half = x_half.max(I_0);
-            let (a2, b2, te2) = c.coeffs(self.sel, x_half, iin, ahp);
-            let d2 = a2 - b2 * x0;
-            let z2 = b2 * h / te2;
-            let x_new = if z2.abs() < 1e-9 {
-                x0 + d2 * h / te2
-            } else {
-                x0 - d2 / b2 * (-z2).exp_m1()
-            };
-            let err = (x_new - x_ee).abs();
-            let scale = tol.rtol * x_new.abs().max(x0) + tol.atol;
-            if err > scale && k > 0 {
-                self.rejects += 1;
-                k -= 1;
-                continue;
-            }
-            // Local error ∝ h²: grow by one level per factor 4 of margin (at most two).
-            self.level = if err < scale / 16.0 {
-                (k + 2).min(LEVELS - 1)
-            } else if err < 0.25 * scale {
-                (k + 1).min(LEVELS - 1)
-            } else {
-                k
-            };
-            self.linear_to(c, m);
-            self.t = t + m;
-            self.retire(self.t);
-            if x_new > c.i_spkthr {
-                // Where inside the step did x cross? Solve the frozen exponential of stage 2.
-                let s = crossing(x0, c.i_spkthr, a2, b2, te2, h).unwrap_or(h);
-                let spike = t + ((s / DT - 1e-9).ceil().max(1.0) as u64).min(m);
-                // The tail of the step after the spike tick is refractory anyway: the soma is
-                // held at reset from the spike tick on.
-                self.on_spike(c, spike);
-                return Some(spike);
-            }
-            self.x = x_new.max(I_0);
-            return None;
-        }
-    }
-
-    /// Decay factors `e^{−m DT/τ}` of the five DPIs and the adaptation over `m` ticks, and
-    /// the mean soma input and adaptation over that step (exact for the constant drive
-    /// between breakpoints: the mean of a unit exponential excess is `(1 − e)/(m DT/τ)`).
-    #[inline]
-    fn step_means(&self, c: &NeuronConsts, m: u64) -> ([f64; 6], f64, f64) {
-        let mut e = [1.0; 6];
-        let mut ex = [I_0; 5];
-        let mf = m as f64;
-        for (j, d) in self.dpi.iter().enumerate() {
-            if d.idle() {
-                continue;
-            }
-            e[j] = c.decay[j][0].powi(m as i32);
-            let inf = c.gain[j] * d.drive;
-            ex[j] = (inf + (d.i - inf) * (1.0 - e[j]) / (mf * c.z1[j])).max(I_0);
-        }
-        let mut ahp = 0.0;
-        if self.ahp > 0.0 {
-            e[AHP] = c.decay[AHP][0].powi(m as i32);
-            ahp = self.ahp * (1.0 - e[AHP]) / (mf * c.z1[AHP]);
-        }
-        (e, self.iin(c, &ex), ahp)
-    }
-
-    /// Apply the decay factors of [`Self::step_means`] (constant drive over the step).
-    #[inline]
-    fn linear_by(&mut self, c: &NeuronConsts, e: &[f64; 6]) {
-        for (j, d) in self.dpi.iter_mut().enumerate() {
-            if d.idle() {
-                continue;
-            }
-            let inf = c.gain[j] * d.drive;
-            d.i = (inf + (d.i - inf) * e[j]).max(I_0);
-        }
-        self.ahp *= e[AHP];
-        if self.ahp < 1e-18 {
-            self.ahp = 0.0;
-        }
-    }
-
-    /// The exact soma step where the positive feedback is constant (`I_a` = 0 below
-    /// `I_ath − 12 I_anorm`, `I_a = I_again` above `I_ath + 12 I_anorm`; the sigmoid differs
-    /// from these by < 6e-6 I_again there). With the input frozen at its exact mean over the
-    /// step the soma ODE `τ(1 + I_th/u) du/dt = D − B u` (u = I_mem + I_0, D = A + B I_0) is
-    /// separable: with `u∞ = D/B`, `P = I_th/u∞`, `w = −ln((u∞ − u)/(u∞ − u0))`,
-    /// `B t/τ = (1 + P) w + P ln(u/u0)`. The time to reach a level is explicit (threshold
-    /// crossing, the floor, regime boundaries) and `u(h)` is one safeguarded Newton solve in
-    /// `w` (`f'(w) = 1 + I_th/u > 0`). The step is `m ≤ 128` ticks, any length (no power-of-two
-    /// ladder up to a breakpoint). Returns `None` (use the adaptive midpoint step) in the
-    /// transition region around `I_ath`, when the step would leave the regime within one tick,
-    /// or in degenerate cases (`u∞ ≈ 0`, no convergence).
-    fn step_exact(&mut self, c: &NeuronConsts, room: u64) -> Option<Option<u64>> {
-        let x0 = self.x;
-        let lo = c.i_ath - 12.0 * I_ANORM;
-        let hi = c.i_ath + 12.0 * I_ANORM;
-        let ia = if x0 <= lo {
-            0.0
-        } else if x0 >= hi {
-            c.i_again
-        } else {
-            return None;
-        };
-        let sel = self.sel;
-        let (g, inv_it, tau) = (c.gain_soma[sel], c.inv_i_tau[sel], c.tau[sel]);
-        let mut m = room.min(1 << (LEVELS - 1));
-        let mut cut = false;
-        loop {
-            let (e, iin, ahp) = self.step_means(c, m);
-            let a = g * (iin + I_0 + ia - ahp) - c.i_th;
-            let b = 1.0 + (ahp - ia) * inv_it;
-            if b.abs() < 1e-6 {
-                return None;
-            }
-            let u0 = x0 + I_0;
-            let uinf = (a + b * I_0) / b;
-            if uinf.abs() < 0.5 * I_0 {
-                return None;
-            }
-            let p = c.i_th / uinf;
-            let q = 1.0 + p;
-            let d0 = uinf - u0;
-            let h = m as f64 * DT;
-            let floor_u = 2.0 * I_0;
-            // At the floor and pushed down: the reference's clamp holds it there exactly.
-            if ia == 0.0 && uinf <= u0 && x0 <= I_0 {
-                self.steps += 1;
-                self.linear_by(c, &e);
-                self.t += m;
-                self.retire(self.t);
-                self.x = I_0;
-                return Some(None);
-            }
-            // Time to reach level u (infinite if the trajectory never gets there).
-            let time_to = |u: f64| {
-                let r = (uinf - u) / d0;
-                if r.is_nan() || r <= 0.0 || u <= 0.0 {
-                    return f64::INFINITY;
-                }
-                let tt = tau / b * (q * -r.ln() + p * (u / u0).ln());
-                if tt >= 0.0 { tt } else { f64::INFINITY }
-            };
-            let rising = d0 * b > 0.0;
-            if ia > 0.0 && rising {
-                let ts = time_to(c.i_spkthr + I_0);
-                if ts <= h {
-                    self.steps += 1;
-                    let spike = self.t + ((ts / DT - 1e-9).ceil().max(1.0) as u64).min(m);
-                    let (e, _, _) = self.step_means(c, spike - self.t);
-                    self.linear_by(c, &e);
-                    self.t = spike;
-                    self.retire(spike);
-                    self.on_spike(c, spike);
-                    return Some(Some(spike));
-                }
-            }
-            // The regime boundary this trajectory can reach.
-            let bound = match (ia > 0.0, rising) {
-                (false, true) if uinf > lo + I_0 => Some(lo + I_0),
-                (true, false) => Some(hi + I_0),
-                _ => None,
-            };
-            if !cut && let Some(ub) = bound {
-                let tb = time_to(ub);
-                if tb < h {
-                    let fit = (tb / DT).floor() as u64;
-                    if fit == 0 {
-                        return None;
-                    }
-                    m = fit;
-                    cut = true;
-                    continue;
-                }
-            }
-            self.steps += 1;
-            let x_new = if ia == 0.0 && uinf < floor_u && time_to(floor_u) <= h {
-                I_0
-            } else if d0.abs() <= 1e-12 * uinf.abs() {
-                x0
-            } else {
-                let s = b * h / tau;
-                // Start from the tangent at w = 0 unless P is small (then w ≈ s/(1+P)).
-                let mut w = if p.abs() < 0.5 {
-                    s / q
-                } else {
-                    s / (1.0 + c.i_th / u0)
-                };
-                let mut w_ok = 0.0;
-                let mut ok = false;
-                for _ in 0..30 {
-                    let u = uinf - d0 * (-w).exp();
-                    if u.is_nan() || u <= 0.5 * I_0 {
-                        // Overshot into the invalid side: back off towards the last valid w.
-                        w = 0.5 * (w + w_ok);
-                        continue;
-                    }
-                    w_ok = w;
-                    let f = q * w + p * (u / u0).ln() - s;
-                    let dw = f / (1.0 + c.i_th / u);
-                    w -= dw;
-                    if dw.abs() <= 1e-12 * (1.0 + w.abs()) {
-                        ok = true;
-                        break;
-                    }
-                }
-                if !ok {
-                    self.steps -= 1;
-                    return None;
-                }
-                (uinf - d0 * (-w).exp() - I_0).max(I_0)
-            };
-            // Past the boundary by more than the frozen-mean slack: not this regime after all.
-            if (ia == 0.0 && x_new > lo + 2.0 * I_ANORM) || (ia > 0.0 && x_new < hi - 2.0 * I_ANORM)
-            {
-                self.steps -= 1;
-                return None;
-            }
-            self.linear_by(c, &e);
-            self.t += m;
-            self.retire(self.t);
-            if x_new > c.i_spkthr {
-                // Rounding at the threshold: spike at the end of the step.
-                self.on_spike(c, self.t);
-                return Some(Some(self.t));
-            }
-            self.x = x_new;
-            return Some(None);
-        }
+        self.step_dp(c, room, tol)
     }
 
     /// Exact linear integrators over `m` ticks (constant drive: no pulse ends inside).
@@ -738,19 +466,8 @@ pub struct FastTol {
 impl Default for FastTol {
     fn default() -> Self {
         FastTol {
-            rtol: 2e-3,
-            atol: 0.2e-12,
+            rtol: 1e-4,
+            atol: 0.01e-12,
         }
     }
-}
-
-/// Time in (0, h] at which `x(s) = x_inf + (x0 − x_inf) e^{−B s/τ}` reaches `thr`.
-fn crossing(x0: f64, thr: f64, a: f64, b: f64, te: f64, h: f64) -> Option<f64> {
-    if b.abs() < 1e-12 {
-        let rate = a / te;
-        return (rate > 0.0).then(|| ((thr - x0) / rate).clamp(0.0, h));
-    }
-    let xinf = a / b;
-    let r = (thr - xinf) / (x0 - xinf);
-    (r > 0.0).then(|| (-te / b * r.ln()).clamp(0.0, h))
 }

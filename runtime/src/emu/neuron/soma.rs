@@ -1,0 +1,302 @@
+//! The fast soma solvers of [`NeuronState`] (method and measured errors in
+//! `docs/emulator.md`).
+//!
+//! Between breakpoints (pulse starts and ends, recurrent arrivals, window caps) the synaptic
+//! drive is constant, so the DPIs are exact exponentials and the soma sees their exact mean
+//! over the step. The soma equation `τ(1 + I_th/u) du/dt = A(x) − B(x) x` (u = I_mem + I_0,
+//! teili `i_model_template`) is then solved
+//! * **exactly** where the positive feedback `I_a` is constant, i.e. more than 12 I_anorm
+//!   below or above I_ath (`I_a` = 0 or I_again to 6e-6): the equation is separable, time to
+//!   any level (threshold, floor, regime boundary) is explicit and `u(h)` one Newton solve;
+//! * by an adaptive **Dormand–Prince 5(4)** step (Dormand & Prince 1980) in the transition
+//!   region around I_ath, where `I_a` is the sigmoid, and in the rare degenerate cases.
+//!
+//! Steps are any whole number of ticks up to 128 (`2^(LEVELS−1)`); decays use `e^{−m DT/τ}`
+//! as a power of the one-tick decay.
+
+use snn_rolls::circuit::{I_0, I_ANORM};
+
+use super::{AHP, DT, FastTol, LEVELS, NeuronConsts, NeuronState};
+
+/// Dormand–Prince 5(4) tableau (the stages of an autonomous scalar ODE need no c_i).
+const A2: [f64; 1] = [1.0 / 5.0];
+const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
+const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
+const A5: [f64; 4] = [
+    19372.0 / 6561.0,
+    -25360.0 / 2187.0,
+    64448.0 / 6561.0,
+    -212.0 / 729.0,
+];
+const A6: [f64; 5] = [
+    9017.0 / 3168.0,
+    -355.0 / 33.0,
+    46732.0 / 5247.0,
+    49.0 / 176.0,
+    -5103.0 / 18656.0,
+];
+/// Fifth-order weights (k2 has weight 0).
+const B5: [f64; 6] = [
+    35.0 / 384.0,
+    0.0,
+    500.0 / 1113.0,
+    125.0 / 192.0,
+    -2187.0 / 6784.0,
+    11.0 / 84.0,
+];
+/// Fifth minus fourth order weights, k1..k7.
+const E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+
+impl NeuronState {
+    /// Decay factors `e^{−m DT/τ}` of the five DPIs and the adaptation over `m` ticks, and
+    /// the mean soma input and adaptation over that step (exact for the constant drive
+    /// between breakpoints: the mean of a unit exponential excess is `(1 − e)/(m DT/τ)`).
+    #[inline]
+    fn step_means(&self, c: &NeuronConsts, m: u64) -> ([f64; 6], f64, f64) {
+        let mut e = [1.0; 6];
+        let mut ex = [I_0; 5];
+        let mf = m as f64;
+        for (j, d) in self.dpi.iter().enumerate() {
+            if d.idle() {
+                continue;
+            }
+            e[j] = c.decay[j][0].powi(m as i32);
+            let inf = c.gain[j] * d.drive;
+            ex[j] = (inf + (d.i - inf) * (1.0 - e[j]) / (mf * c.z1[j])).max(I_0);
+        }
+        let mut ahp = 0.0;
+        if self.ahp > 0.0 {
+            e[AHP] = c.decay[AHP][0].powi(m as i32);
+            ahp = self.ahp * (1.0 - e[AHP]) / (mf * c.z1[AHP]);
+        }
+        (e, self.iin(c, &ex), ahp)
+    }
+
+    /// Apply the decay factors of [`Self::step_means`] (constant drive over the step).
+    #[inline]
+    fn linear_by(&mut self, c: &NeuronConsts, e: &[f64; 6]) {
+        for (j, d) in self.dpi.iter_mut().enumerate() {
+            if d.idle() {
+                continue;
+            }
+            let inf = c.gain[j] * d.drive;
+            d.i = (inf + (d.i - inf) * e[j]).max(I_0);
+        }
+        self.ahp *= e[AHP];
+        if self.ahp < 1e-18 {
+            self.ahp = 0.0;
+        }
+    }
+
+    /// The exact soma step where the positive feedback is constant (`I_a` = 0 below
+    /// `I_ath − 12 I_anorm`, `I_a = I_again` above `I_ath + 12 I_anorm`; the sigmoid differs
+    /// from these by < 6e-6 I_again there). With the input frozen at its exact mean over the
+    /// step the soma ODE `τ(1 + I_th/u) du/dt = D − B u` (u = I_mem + I_0, D = A + B I_0) is
+    /// separable: with `u∞ = D/B`, `P = I_th/u∞`, `w = −ln((u∞ − u)/(u∞ − u0))`,
+    /// `B t/τ = (1 + P) w + P ln(u/u0)`. The time to reach a level is explicit (threshold
+    /// crossing, the floor, regime boundaries) and `u(h)` is one safeguarded Newton solve in
+    /// `w` (`f'(w) = 1 + I_th/u > 0`). The step is `m ≤ 128` ticks, any length (no power-of-two
+    /// ladder up to a breakpoint). Returns `None` (use the adaptive midpoint step) in the
+    /// transition region around `I_ath`, when the step would leave the regime within one tick,
+    /// or in degenerate cases (`u∞ ≈ 0`, no convergence).
+    pub(super) fn step_exact(&mut self, c: &NeuronConsts, room: u64) -> Option<Option<u64>> {
+        let x0 = self.x;
+        let lo = c.i_ath - 12.0 * I_ANORM;
+        let hi = c.i_ath + 12.0 * I_ANORM;
+        let ia = if x0 <= lo {
+            0.0
+        } else if x0 >= hi {
+            c.i_again
+        } else {
+            return None;
+        };
+        let sel = self.sel;
+        let (g, inv_it, tau) = (c.gain_soma[sel], c.inv_i_tau[sel], c.tau[sel]);
+        let mut m = room.min(1 << (LEVELS - 1));
+        let mut cut = false;
+        loop {
+            let (e, iin, ahp) = self.step_means(c, m);
+            let a = g * (iin + I_0 + ia - ahp) - c.i_th;
+            let b = 1.0 + (ahp - ia) * inv_it;
+            if b.abs() < 1e-6 {
+                return None;
+            }
+            let u0 = x0 + I_0;
+            let uinf = (a + b * I_0) / b;
+            if uinf.abs() < 0.5 * I_0 {
+                return None;
+            }
+            let p = c.i_th / uinf;
+            let q = 1.0 + p;
+            let d0 = uinf - u0;
+            let h = m as f64 * DT;
+            let floor_u = 2.0 * I_0;
+            // At the floor and pushed down: the reference's clamp holds it there exactly.
+            if ia == 0.0 && uinf <= u0 && x0 <= I_0 {
+                self.steps += 1;
+                self.linear_by(c, &e);
+                self.t += m;
+                self.retire(self.t);
+                self.x = I_0;
+                return Some(None);
+            }
+            // Time to reach level u (infinite if the trajectory never gets there).
+            let time_to = |u: f64| {
+                let r = (uinf - u) / d0;
+                if r.is_nan() || r <= 0.0 || u <= 0.0 {
+                    return f64::INFINITY;
+                }
+                let tt = tau / b * (q * -r.ln() + p * (u / u0).ln());
+                if tt >= 0.0 { tt } else { f64::INFINITY }
+            };
+            let rising = d0 * b > 0.0;
+            if ia > 0.0 && rising {
+                let ts = time_to(c.i_spkthr + I_0);
+                if ts <= h {
+                    self.steps += 1;
+                    let spike = self.t + ((ts / DT - 1e-9).ceil().max(1.0) as u64).min(m);
+                    let (e, _, _) = self.step_means(c, spike - self.t);
+                    self.linear_by(c, &e);
+                    self.t = spike;
+                    self.retire(spike);
+                    self.on_spike(c, spike);
+                    return Some(Some(spike));
+                }
+            }
+            // The regime boundary this trajectory can reach.
+            let bound = match (ia > 0.0, rising) {
+                (false, true) if uinf > lo + I_0 => Some(lo + I_0),
+                (true, false) => Some(hi + I_0),
+                _ => None,
+            };
+            if !cut && let Some(ub) = bound {
+                let tb = time_to(ub);
+                if tb < h {
+                    let fit = (tb / DT).floor() as u64;
+                    if fit == 0 {
+                        return None;
+                    }
+                    m = fit;
+                    cut = true;
+                    continue;
+                }
+            }
+            self.steps += 1;
+            let x_new = if ia == 0.0 && uinf < floor_u && time_to(floor_u) <= h {
+                I_0
+            } else if d0.abs() <= 1e-12 * uinf.abs() {
+                x0
+            } else {
+                let s = b * h / tau;
+                // Start from the tangent at w = 0 unless P is small (then w ≈ s/(1+P)).
+                let mut w = if p.abs() < 0.5 {
+                    s / q
+                } else {
+                    s / (1.0 + c.i_th / u0)
+                };
+                let mut w_ok = 0.0;
+                let mut ok = false;
+                for _ in 0..30 {
+                    let u = uinf - d0 * (-w).exp();
+                    if u.is_nan() || u <= 0.5 * I_0 {
+                        // Overshot into the invalid side: back off towards the last valid w.
+                        w = 0.5 * (w + w_ok);
+                        continue;
+                    }
+                    w_ok = w;
+                    let f = q * w + p * (u / u0).ln() - s;
+                    let dw = f / (1.0 + c.i_th / u);
+                    w -= dw;
+                    if dw.abs() <= 1e-12 * (1.0 + w.abs()) {
+                        ok = true;
+                        break;
+                    }
+                }
+                if !ok {
+                    self.steps -= 1;
+                    return None;
+                }
+                (uinf - d0 * (-w).exp() - I_0).max(I_0)
+            };
+            // Past the boundary by more than the frozen-mean slack: not this regime after all.
+            if (ia == 0.0 && x_new > lo + 2.0 * I_ANORM) || (ia > 0.0 && x_new < hi - 2.0 * I_ANORM)
+            {
+                self.steps -= 1;
+                return None;
+            }
+            self.linear_by(c, &e);
+            self.t += m;
+            self.retire(self.t);
+            if x_new > c.i_spkthr {
+                // Rounding at the threshold: spike at the end of the step.
+                self.on_spike(c, self.t);
+                return Some(Some(self.t));
+            }
+            self.x = x_new;
+            return Some(None);
+        }
+    }
+
+    /// One adaptive Dormand–Prince 5(4) step of at most `room` ticks (and at most 128), the
+    /// input frozen at its exact mean over the step. The local error estimate (5th minus 4th
+    /// order) must stay below `rtol·|x| + atol`; the next step length follows the usual
+    /// `0.9 (tol/err)^{1/5}` rule, kept in ticks in [`NeuronState::level`]. A step that would
+    /// cross the spike threshold is shortened until it does not (or is one tick), so the
+    /// crossing itself is found by the exact solver above I_ath.
+    pub(super) fn step_dp(&mut self, c: &NeuronConsts, room: u64, tol: &FastTol) -> Option<u64> {
+        let mmax = room.min(1 << (LEVELS - 1));
+        let mut m = (self.level as u64).clamp(1, mmax);
+        let sel = self.sel;
+        let x0 = self.x;
+        loop {
+            self.steps += 1;
+            let (e, iin, ahp) = self.step_means(c, m);
+            let h = m as f64 * DT;
+            let f = |x: f64| {
+                let x = x.max(I_0);
+                let (a, b, te) = c.coeffs(sel, x, iin, ahp);
+                (a - b * x) / te
+            };
+            let k1 = f(x0);
+            let k2 = f(x0 + h * A2[0] * k1);
+            let k3 = f(x0 + h * (A3[0] * k1 + A3[1] * k2));
+            let k4 = f(x0 + h * (A4[0] * k1 + A4[1] * k2 + A4[2] * k3));
+            let k5 = f(x0 + h * (A5[0] * k1 + A5[1] * k2 + A5[2] * k3 + A5[3] * k4));
+            let k6 = f(x0 + h * (A6[0] * k1 + A6[1] * k2 + A6[2] * k3 + A6[3] * k4 + A6[4] * k5));
+            let x5 = x0 + h * (B5[0] * k1 + B5[2] * k3 + B5[3] * k4 + B5[4] * k5 + B5[5] * k6);
+            let k7 = f(x5);
+            let err =
+                (h * (E[0] * k1 + E[2] * k3 + E[3] * k4 + E[4] * k5 + E[5] * k6 + E[6] * k7)).abs();
+            let scale = tol.rtol * x5.abs().max(x0) + tol.atol;
+            let fac = if err > 0.0 {
+                (0.9 * (scale / err).powf(0.2)).clamp(0.2, 5.0)
+            } else {
+                5.0
+            };
+            if m > 1 && (err > scale || x5 > c.i_spkthr) {
+                self.rejects += 1;
+                let shrink = if err > scale { fac } else { 0.5 };
+                m = ((m as f64 * shrink) as u64).clamp(1, m - 1);
+                continue;
+            }
+            self.level = ((m as f64 * fac) as u64).clamp(1, 1 << (LEVELS - 1)) as usize;
+            self.linear_by(c, &e);
+            self.t += m;
+            self.retire(self.t);
+            if x5 > c.i_spkthr {
+                self.on_spike(c, self.t);
+                return Some(self.t);
+            }
+            self.x = x5.max(I_0);
+            return None;
+        }
+    }
+}
