@@ -116,3 +116,18 @@ fn requested_virtual_rows() {
     // Routes: tonic f[0], tonic f[1], s1 bin0, s1 bin1, s2 bin0, s2 bin1.
     assert_eq!(info.input_rows, [1, 1, 0, 0, 2, 2]);
 }
+
+#[test]
+fn networks_too_large_to_lower_are_refused_before_allocation() {
+    // Sizes that would exhaust memory (and overflow a saturating-free neuron count) are one
+    // located error, not an allocation: E1106 at the largest population.
+    let huge = "pop a[3];\nwta w[3] {\n    pool 5000000000;\n}\npop b[9223372036854775807];\npop c[9223372036854775807];\npop d[9223372036854775807];\n";
+    insta::assert_snapshot!(errors(huge, rolls));
+    // Within the neuron limit but a cross product beyond the synapse budget: E1107, once.
+    let dense = "pop a[5000];\npop b[5000];\nconnect a -> b all +1;\nconnect b -> a all +1;\n";
+    insta::assert_snapshot!(errors(dense, rolls));
+    // The limits leave room for every real target: 4096 x 4096 `all` is within budget.
+    let file = snn_lang::parse("pop a[4096];\npop b[4096];\nconnect a -> b all +1;\n").unwrap();
+    let net = snn_compiler::lower::lower(&file).unwrap();
+    assert_eq!(net.synapses.len(), 4096 * 4096);
+}

@@ -59,6 +59,12 @@ pub struct PopInfo {
     pub span: Span,
 }
 
+/// Largest elaboration (index pairs of a `map`, cells of a read-out) the checker walks to
+/// check indices: 2^24. Beyond it those per-index checks are skipped, so `snn check` on an
+/// absurd size returns at once instead of looping for hours; such a network is far larger than
+/// any chip and the compiler refuses it with a located error before elaborating it.
+pub const MAX_ELABORATION: usize = 1 << 24;
+
 /// The elaborated facts of a file: constant values and population sizes.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Resolved {
@@ -82,15 +88,16 @@ impl Resolved {
         self.pops.get(id.0 as usize).map(|p| (id, p))
     }
 
-    /// Total neurons: every population plus every WTA pool.
+    /// Total neurons: every population plus every WTA pool (saturating: sizes come from the
+    /// source and may be as large as `i64::MAX` each).
     pub fn neuron_count(&self) -> usize {
         self.pops
             .iter()
             .map(|p| match p.kind {
-                PopKind::Wta { pool } => p.size + pool,
+                PopKind::Wta { pool } => p.size.saturating_add(pool),
                 _ => p.size,
             })
-            .sum()
+            .fold(0, usize::saturating_add)
     }
 
     /// Evaluates an integer expression; `vars` binds index variables by name.

@@ -122,3 +122,15 @@ fn explicit_pairs_and_one_to_one() {
         "E0320"
     );
 }
+
+#[test]
+fn absurd_sizes_neither_overflow_nor_stall_the_checker() {
+    // A 2^32 x 2^32 array (its size saturates instead of overflowing), a read-out over it that
+    // would take 2^64 steps to walk (skipped beyond `MAX_ELABORATION`), and sizes whose sum
+    // overflows 64 bits: the checker returns at once; the compiler refuses the file (E1106).
+    let src = "pop s[3];\nrelation x[4294967296, 4294967296] {\n    rows s map(k -> k) +1;\n    cols s map(k -> k) +1;\n    out o[2] = [0] +1 when i == j;\n}\npop b[9223372036854775807];\npop c[9223372036854775807];\n";
+    let file = snn_lang::parse(src).unwrap();
+    let res = snn_lang::resolve(&file).unwrap();
+    assert_eq!(res.neuron_count(), usize::MAX);
+    assert_eq!(res.pop("x").map(|(_, p)| p.size), Some(usize::MAX));
+}

@@ -27,7 +27,7 @@ mod wta;
 use std::collections::BTreeMap;
 
 use snn_lang::ast::{self, Item, PopRef};
-use snn_lang::eval::Resolved;
+use snn_lang::eval::{PopInfo, PopKind, Resolved};
 use snn_lang::{Diagnostic, Span};
 
 use crate::ir::{Network, NeuronId, PopId, ProjectionKind, Weight};
@@ -35,6 +35,16 @@ use crate::ir::{Network, NeuronId, PopId, ProjectionKind, Weight};
 /// Rate of the tonic drive of a gate inverter neuron (Hz): high enough to fire it reliably
 /// while no gate neuron inhibits it.
 pub const INVERTER_TONIC_HZ: f64 = 300.0;
+
+/// Most neurons lowering builds: 2^20, sixteen times the largest target benchmarked (64K). A
+/// bigger network is refused before anything is allocated, so a slip such as `pop a[4000000000]`
+/// is an error (E1106) rather than memory exhaustion, and every size fits the IR's `u32` handles.
+pub const MAX_NEURONS: usize = 1 << 20;
+
+/// Most synapses lowering builds, all projections together: 2^24 (a 4096 × 4096 `all`). The
+/// cross products (`all`, `map`, WTA pools, gates, relation inputs) are counted before they are
+/// expanded; beyond the budget lowering stops with E1107 instead of allocating.
+pub const MAX_SYNAPSES: usize = 1 << 24;
 
 /// Shared state of one lowering run.
 pub(crate) struct Cx<'a> {
@@ -46,6 +56,8 @@ pub(crate) struct Cx<'a> {
     pub pops: BTreeMap<String, PopId>,
     /// Every error so far.
     pub errs: Vec<Diagnostic>,
+    /// Synapses promised so far by [`Cx::budget`] (an upper bound of those built).
+    pub planned_synapses: usize,
 }
 
 impl Cx<'_> {
@@ -53,6 +65,30 @@ impl Cx<'_> {
     #[allow(clippy::boxed_local)]
     pub fn eval_err(&mut self, d: Box<Diagnostic>) {
         self.errs.push(*d);
+    }
+
+    /// Reserves room for at most `count` synapses of the construct at `span`; false (and
+    /// error E1107, reported once) when that would exceed [`MAX_SYNAPSES`].
+    pub fn budget(&mut self, count: usize, span: Span) -> bool {
+        let over = self.planned_synapses > MAX_SYNAPSES;
+        self.planned_synapses = self.planned_synapses.saturating_add(count);
+        if self.planned_synapses <= MAX_SYNAPSES {
+            return true;
+        }
+        if !over {
+            self.errs.push(
+                Diagnostic::error(
+                    "E1107",
+                    "too many synapses to lower",
+                    span,
+                    format!("up to {count} synapses here"),
+                )
+                .with_note(format!(
+                    "the network would have more than {MAX_SYNAPSES} synapses; no chip holds that many"
+                )),
+            );
+        }
+        false
     }
 
     /// The population and the selected index range of a reference.
@@ -120,11 +156,13 @@ pub fn lower(file: &ast::File) -> Result<Network, Vec<Diagnostic>> {
 
 /// Lowers `file` with the checker's facts `res` already computed.
 pub fn lower_resolved(file: &ast::File, res: &Resolved) -> Result<Network, Vec<Diagnostic>> {
+    too_large(res)?;
     let mut cx = Cx {
         res,
         net: Network::new(),
         pops: BTreeMap::new(),
         errs: Vec::new(),
+        planned_synapses: 0,
     };
     population::declare(&mut cx);
     for item in &file.items {
@@ -146,4 +184,33 @@ pub fn lower_resolved(file: &ast::File, res: &Resolved) -> Result<Network, Vec<D
     } else {
         Err(cx.errs)
     }
+}
+
+/// E1106 when the file declares more than [`MAX_NEURONS`] neurons, at its largest population.
+fn too_large(res: &Resolved) -> Result<(), Vec<Diagnostic>> {
+    let total = res.neuron_count();
+    // A WTA group's neurons include its pool.
+    let own = |p: &PopInfo| match p.kind {
+        PopKind::Wta { pool } => p.size.saturating_add(pool),
+        _ => p.size,
+    };
+    let Some(largest) = res.pops.iter().max_by_key(|p| own(p)) else {
+        return Ok(());
+    };
+    if total <= MAX_NEURONS {
+        return Ok(());
+    }
+    Err(vec![
+        Diagnostic::error(
+            "E1106",
+            "network too large to lower",
+            largest.span,
+            format!("`{}` declares {} neurons", largest.name, own(largest)),
+        )
+        .with_note(if total == usize::MAX {
+            format!("the file declares more neurons than a 64-bit count holds; the compiler builds at most {MAX_NEURONS}")
+        } else {
+            format!("the file declares {total} neurons; the compiler builds at most {MAX_NEURONS}")
+        }),
+    ])
 }

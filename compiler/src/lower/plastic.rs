@@ -67,6 +67,14 @@ pub(crate) fn lower(cx: &mut Cx<'_>, p: &Plastic) {
     };
     let gw = gw.as_ref().map_or(DEFAULT_GATE_WEIGHT, weight);
     let gate_neurons: Vec<_> = pops.iter().flat_map(|r| cx.neurons(r)).collect();
+    // `silent`: every gate neuron to every pre neuron; `active`: into and out of the inverter.
+    let most = match mode {
+        GateMode::WhenSilent => gate_neurons.len().saturating_mul(src.len()),
+        GateMode::WhenActive => gate_neurons.len().saturating_add(src.len()),
+    };
+    if !cx.budget(most, span) {
+        return;
+    }
     let pre = &p.source.name.name;
     let inverter = match mode {
         GateMode::WhenSilent => {

@@ -39,6 +39,15 @@ pub(crate) fn expand(
     nd: usize,
     dst: &str,
 ) -> Vec<(usize, usize)> {
+    let (most, span) = match pattern {
+        Pattern::OneToOne(span) => (ns, *span),
+        Pattern::All(span) => (ns.saturating_mul(nd), *span),
+        Pattern::Map(m) => (ns.saturating_mul(nd), m.span),
+        Pattern::Pairs { pairs, span } => (pairs.len().saturating_mul(nd), *span),
+    };
+    if !cx.budget(most, span) {
+        return Vec::new();
+    }
     match pattern {
         Pattern::OneToOne(span) => {
             if ns != nd {

@@ -203,6 +203,15 @@ fn lower_input(cx: &mut Cx<'_>, arr: PopId, rows: usize, cols: usize, input: &Re
     } else {
         "columns"
     };
+    // Each input neuron drives whole rows (columns); a map may give it many.
+    let per_neuron = if input.map.is_some() {
+        rows * cols
+    } else {
+        rows * cols / lines.max(1)
+    };
+    if !cx.budget(src.len().saturating_mul(per_neuron), input.span) {
+        return;
+    }
     let mut pairs = Vec::new();
     for (k, &pre) in src.iter().enumerate() {
         let targets = match &input.map {

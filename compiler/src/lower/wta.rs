@@ -29,6 +29,11 @@ pub(crate) fn lower(cx: &mut Cx<'_>, w: &WtaDecl) {
     };
     let ms: Vec<_> = cx.net.populations[members].neurons().collect();
     let ps: Vec<_> = cx.net.populations[pool].neurons().collect();
+    // Members to pool and back, plus self-excitation and one-to-one inputs (one per member).
+    let most = ms.len().saturating_mul(2 * ps.len() + w.items.len());
+    if !cx.budget(most, w.span) {
+        return;
+    }
     let find = |f: fn(&WtaItem) -> Option<&AstWeight>| {
         w.items
             .iter()

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use super::{Checker, Sign, WINDOW_RANGE_S, unit_hint};
 use crate::ast::*;
-use crate::eval::{PopInfo, PopKind, check_within};
+use crate::eval::{MAX_ELABORATION, PopInfo, PopKind, check_within};
 use crate::{Diagnostic, Span};
 
 impl Checker {
@@ -256,6 +256,7 @@ impl Checker {
                     & r.hi.as_ref().is_none_or(|e| self.consts_ok(e))
             }
         };
+        ok &= n_src.saturating_mul(n_dst) <= MAX_ELABORATION;
         if ok && let Err(d) = self.res.map_pairs(m, n_src, n_dst, dst) {
             self.push(d);
         }
@@ -317,7 +318,8 @@ impl Checker {
                 let ok = self.consts_ok(index)
                     & when
                         .iter()
-                        .all(|c| self.consts_ok(&c.lhs) & self.consts_ok(&c.rhs));
+                        .all(|c| self.consts_ok(&c.lhs) & self.consts_ok(&c.rhs))
+                    & (rows.saturating_mul(cols) <= MAX_ELABORATION);
                 if ok && let Err(d) = self.res.readout_synapses(ro, rows, cols) {
                     self.push(d);
                 }

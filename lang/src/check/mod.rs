@@ -241,7 +241,9 @@ impl Checker {
                     rows: rows.unwrap_or(0),
                     cols: cols.unwrap_or(0),
                 };
-                let size = rows.zip(cols).map(|(a, b)| a * b);
+                // Saturating: an absurd size stays absurd (lowering refuses it, E1106) instead
+                // of overflowing.
+                let size = rows.zip(cols).map(|(a, b)| a.saturating_mul(b));
                 self.declare_pop(&r.name, size, kind);
                 for ro in &r.readouts {
                     let outs: Vec<&OutDecl> = match ro {
