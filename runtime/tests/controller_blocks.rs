@@ -239,7 +239,17 @@ fn survey() {
 #[allow(clippy::print_stdout)]
 fn survey_inner_loop() {
     for &seed in &SEEDS {
-        for (f, g, m) in [(2, 2, 2), (1, 3, 1), (3, 1, 3), (2, 2, 0)] {
+        for (f, g, m) in [
+            (2, 2, 0),
+            (2, 2, 1),
+            (2, 2, 2),
+            (2, 2, 3),
+            (2, 2, 4),
+            (1, 3, 1),
+            (3, 1, 3),
+            (0, 1, 0),
+            (4, 3, 4),
+        ] {
             let mut rig = Rig::new(seed);
             let base = Drive {
                 bin: Some(f),
@@ -412,6 +422,191 @@ fn survey_transform_row() {
                     fmt(r.of("ms_pool")),
                     fmt(&r.of("transform")[..5]),
                     fmt(r.of("rplus"))
+                );
+            }
+        }
+    }
+}
+
+/// Holds command `m` with a 100 ms stimulus on ms[m] (row 515, 400 Hz) while (f, g) is set,
+/// then runs `free_ms` without it; returns the rates of the last 100 ms and the rig.
+fn held(seed: u64, f: u32, g: u32, m: usize, free_ms: u64) -> (Rig, Rates) {
+    let mut rig = Rig::new(seed);
+    let base = Drive {
+        bin: Some(f),
+        goal: Some(g),
+        ..Drive::default()
+    };
+    let mut kick = base.clone();
+    kick.extra.push(("ms", m, 515, 400.0));
+    rig.run(100, 100, &kick);
+    let r = rig.run(free_ms, 100, &base);
+    (rig, r)
+}
+
+/// The one active ms neuron (> 40 Hz) with every other one below 10 Hz, if there is one.
+fn command(r: &Rates) -> Option<usize> {
+    let on = r.active("ms", 40.0);
+    (on.len() == 1 && r.max_except("ms", &on) < 10.0).then(|| on[0])
+}
+
+/// (e), (f): with D+[0] alone (converged) the inner loop holds the command; exactly one ms
+/// neuron is active. Only commands 1 and 2 hold on all three chips so far: 0, 3 and 4 drift to
+/// 1 on chip 1 or 2 (docs/tuning.md, "What does not work yet").
+#[test]
+fn converged_inner_loop_holds_the_command() {
+    for &seed in &SEEDS {
+        for m in [1, 2] {
+            let (_, r) = held(seed, 2, 2, m, 400);
+            assert_eq!(command(&r), Some(m), "chip {seed} m={m}: {:?}", r.of("ms"));
+            assert!(r.max_except("dplus", &[0]) < 5.0 && r.max_except("dminus", &[]) < 5.0);
+        }
+    }
+}
+
+/// (e), (f): a non-zero difference moves the command: D+[d] towards ms[min(m + d, N - 1)] and,
+/// held open loop, on up to N - 1; D-[d - 1] towards ms[max(m - d, 0)] and down to 0. One ms
+/// neuron at a time at the end.
+#[test]
+fn a_difference_moves_the_command_up_or_down() {
+    for &seed in &SEEDS {
+        // (f, g, m, first new command, final command)
+        for (f, g, m, first, last) in [(1, 3, 1, 3, 4), (3, 1, 3, 1, 0), (4, 3, 4, 3, 0)] {
+            let mut rig = Rig::new(seed);
+            let base = Drive {
+                bin: Some(f),
+                goal: Some(g),
+                ..Drive::default()
+            };
+            let mut kick = base.clone();
+            kick.extra.push(("ms", m, 515, 400.0));
+            rig.run(100, 100, &kick);
+            // Which other command is the first to fire 4 spikes after the kick (10 ms steps;
+            // a stray spike of the ms[0] start drive does not count as a move)?
+            let mut spikes = vec![0.0; rig.n];
+            let mut seen = None;
+            for _ in 0..30 {
+                let r = rig.run(10, 10, &base);
+                for (k, x) in r.of("ms").iter().enumerate() {
+                    spikes[k] += x / 100.0;
+                }
+                if let Some(k) = (0..rig.n).find(|&k| k != m && spikes[k] >= 3.5) {
+                    seen = Some(k);
+                    break;
+                }
+            }
+            // The first move goes the right way and no further than the clamp; on chip 1 a
+            // down-move can jump straight to 0 (docs/tuning.md, the clamp read-out cells).
+            let k = seen.unwrap_or_else(|| panic!("chip {seed} f={f} g={g} m={m}: no move"));
+            let ok = if first > m {
+                (first..=last).contains(&k)
+            } else {
+                (last..=first).contains(&k)
+            };
+            assert!(
+                ok,
+                "chip {seed} f={f} g={g} m={m}: first move to {k}, expected {first}"
+            );
+            let r = rig.run(400, 100, &base);
+            assert_eq!(
+                command(&r),
+                Some(last),
+                "chip {seed} f={f} g={g}: {:?}",
+                r.of("ms")
+            );
+        }
+    }
+}
+
+/// (g): ms[m] active -> exactly mr[0..=m] fire, at similar rates (the motor count grows as
+/// (m + 1) x rate). The command is imposed by a stimulus on ms[m] with no feedback and no
+/// goal (no difference, so the inner loop stays out of it).
+#[test]
+fn the_command_drives_m_plus_one_rate_neurons() {
+    for &seed in &SEEDS {
+        for m in 0..5 {
+            let mut rig = Rig::new(seed);
+            let mut d = Drive::default();
+            d.extra.push(("ms", m, 515, 400.0));
+            let r = rig.run(300, 200, &d);
+            assert_eq!(command(&r), Some(m), "chip {seed} m={m}: {:?}", r.of("ms"));
+            let mr = r.of("mr");
+            let on: Vec<usize> = (0..=m).collect();
+            assert_eq!(r.active("mr", 30.0), on, "chip {seed} m={m}: {mr:?}");
+            assert!(r.max_except("mr", &on) < 5.0, "chip {seed} m={m}: {mr:?}");
+            let (lo, hi) = on.iter().fold((f64::MAX, 0.0f64), |(a, b), &j| {
+                (a.min(mr[j]), b.max(mr[j]))
+            });
+            assert!(hi / lo < 2.5, "chip {seed} m={m}: similar rates {mr:?}");
+        }
+    }
+}
+
+/// (h): freeze_feedback silences the feedback controller (delta, D, transform, R, ms) and so
+/// the gate: with goal g set, learn[g] is the only learning command that fires, whatever the
+/// feedback says.
+#[test]
+fn freeze_silences_the_feedback_controller_and_frees_the_learning_command() {
+    for &seed in &SEEDS {
+        for (f, g) in [(2, 2), (0, 3), (4, 1)] {
+            let mut rig = Rig::new(seed);
+            let d = Drive {
+                bin: Some(f),
+                goal: Some(g),
+                freeze: true,
+                ..Drive::default()
+            };
+            let r = rig.run(300, 200, &d);
+            for pop in [
+                "delta",
+                "dplus",
+                "dminus",
+                "transform",
+                "rplus",
+                "rminus",
+                "ms",
+            ] {
+                assert!(
+                    r.max_except(pop, &[]) < 2.0,
+                    "chip {seed} {pop}: {:?}",
+                    r.of(pop)
+                );
+            }
+            assert!(
+                r.at("learn", g as usize) > 20.0,
+                "chip {seed}: {:?}",
+                r.of("learn")
+            );
+            assert!(r.max_except("learn", &[g as usize]) < 2.0);
+        }
+    }
+}
+
+/// Prints the ms / rminus trace in 10 ms steps after a kick (for the first-move analysis).
+#[test]
+#[ignore = "survey for docs/tuning.md"]
+#[allow(clippy::print_stdout)]
+fn survey_first_move() {
+    for &seed in &SEEDS {
+        for (f, g, m) in [(3, 1, 3), (1, 3, 1)] {
+            let mut rig = Rig::new(seed);
+            let base = Drive {
+                bin: Some(f),
+                goal: Some(g),
+                ..Drive::default()
+            };
+            let mut kick = base.clone();
+            kick.extra.push(("ms", m, 515, 400.0));
+            rig.run(100, 100, &kick);
+            println!("chip {seed} f={f} g={g} m={m}");
+            for k in 0..12 {
+                let r = rig.run(10, 10, &base);
+                println!(
+                    "  {:3} ms: ms {} | r+ {} | r- {}",
+                    10 * k + 10,
+                    fmt(r.of("ms")),
+                    fmt(r.of("rplus")),
+                    fmt(r.of("rminus"))
                 );
             }
         }
