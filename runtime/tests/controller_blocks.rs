@@ -612,3 +612,48 @@ fn survey_first_move() {
         }
     }
 }
+
+/// (i): while the loop has converged on goal g (feedback in bin g, command g held), learn[g]
+/// and mr[0..=g] fire together and exactly the synapses learn[g] -> mr[0..=g] potentiate;
+/// then, with the feedback controller frozen, learn[g] alone drives mr[0..=g].
+#[test]
+fn converged_learning_stores_the_command_and_recalls_it_frozen() {
+    for &seed in &SEEDS {
+        for g in [1usize, 2] {
+            let (mut rig, r) = held(seed, g as u32, g as u32, g, 600);
+            let ctx = format!("chip {seed} g={g}");
+            assert_eq!(command(&r), Some(g), "{ctx}: {:?}", r.of("ms"));
+            let want: Vec<bool> = (0..rig.n).map(|j| j <= g).collect();
+            assert_eq!(
+                rig.learned(g),
+                want,
+                "{ctx}: learned learn[g] -> mr; mr {:?} learn {:?}",
+                r.of("mr"),
+                r.of("learn")
+            );
+            for other in (0..rig.n).filter(|&k| k != g) {
+                assert!(
+                    rig.learned(other).iter().all(|&w| !w),
+                    "{ctx}: learn[{other}]"
+                );
+            }
+            // Probe: learning frozen, feedback controller frozen, goal g set.
+            rig.chip.set_learning(false);
+            let probe = Drive {
+                bin: Some(0),
+                goal: Some(g as u32),
+                freeze: true,
+                ..Drive::default()
+            };
+            let p = rig.run(400, 200, &probe);
+            assert!(
+                p.max_except("ms", &[]) < 2.0,
+                "{ctx}: ms frozen {:?}",
+                p.of("ms")
+            );
+            let on: Vec<usize> = (0..=g).collect();
+            assert_eq!(p.active("mr", 30.0), on, "{ctx}: recalled {:?}", p.of("mr"));
+            assert!(p.max_except("mr", &on) < 5.0, "{ctx}: {:?}", p.of("mr"));
+        }
+    }
+}
