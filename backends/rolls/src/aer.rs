@@ -266,6 +266,16 @@ fn check(field: &'static str, value: u32, limit: u32) -> Result<(), AerWordError
 }
 
 /// `(block, pre, post)` of a 65536-block region: `block*65536 + pre*256 + post`.
+/// The latch and the bit value of a latch-write word in 65536-word `block` of its region:
+/// blocks come in (clear, set) pairs per latch of `all`. The region bounds make the latch index
+/// valid; a region larger than `all` would be reported as unmapped, never indexed.
+fn latch_write<T: Copy>(all: &[T], block: u32, word: u32) -> Result<(T, bool), AerWordError> {
+    let latch = all
+        .get((block / 2) as usize)
+        .ok_or(AerWordError::Unmapped(word))?;
+    Ok((*latch, block % 2 == 1))
+}
+
 fn block_pre_post(offset: u32) -> (u32, u8, u8) {
     // `offset % 65536 / 256` and `offset % 256` are < 256 by construction.
     let pre = ((offset % 65_536) / 256) as u8;
@@ -415,18 +425,20 @@ impl AerWord {
             },
             _ if (addr::STP_LATCH..addr::STP_LATCH_END).contains(&a) => {
                 let (block, pre, post) = block_pre_post(a - addr::STP_LATCH);
+                let (latch, value) = latch_write(&self::StpLatch::ALL, block, a)?;
                 StpLatch {
-                    latch: self::StpLatch::ALL[(block / 2) as usize],
-                    value: block % 2 == 1,
+                    latch,
+                    value,
                     pre,
                     post,
                 }
             }
             _ if (addr::LTP_LATCH..addr::LTP_LATCH_END).contains(&a) => {
                 let (block, pre, post) = block_pre_post(a - addr::LTP_LATCH);
+                let (latch, value) = latch_write(&self::LtpLatch::ALL, block, a)?;
                 LtpLatch {
-                    latch: self::LtpLatch::ALL[(block / 2) as usize],
-                    value: block % 2 == 1,
+                    latch,
+                    value,
                     pre,
                     post,
                 }
@@ -446,7 +458,9 @@ impl AerWord {
             _ if (addr::MONITOR_DPI..addr::MONITOR_DPI_END).contains(&a) => {
                 let o = a - addr::MONITOR_DPI;
                 MonitorDpi {
-                    dpi: Dpi::ALL[(o / 256) as usize],
+                    dpi: *Dpi::ALL
+                        .get((o / 256) as usize)
+                        .ok_or(AerWordError::Unmapped(a))?,
                     neuron: (o % 256) as u8,
                 }
             }
