@@ -336,6 +336,9 @@ fn goal_delta_difference_and_learning_command_select_one_neuron() {
     }
 }
 
+/// A survey step: label, optional (ms index, stimulus rate), duration in ms.
+type Step = (&'static str, Option<(usize, f64)>, u64);
+
 /// Prints the WTA alone (no feedback, no goal): kick ms[2], let it hold, push ms[4].
 #[test]
 #[ignore = "survey for docs/tuning.md"]
@@ -343,7 +346,7 @@ fn goal_delta_difference_and_learning_command_select_one_neuron() {
 fn survey_wta() {
     for &seed in &SEEDS {
         let mut rig = Rig::new(seed);
-        let steps: [(&str, Option<(usize, f64)>, u64); 6] = [
+        let steps: [Step; 6] = [
             ("start", None, 100),
             ("kick 2", Some((2, 800.0)), 50),
             ("free", None, 150),
@@ -654,6 +657,54 @@ fn converged_learning_stores_the_command_and_recalls_it_frozen() {
             let on: Vec<usize> = (0..=g).collect();
             assert_eq!(p.active("mr", 30.0), on, "{ctx}: recalled {:?}", p.of("mr"));
             assert!(p.max_except("mr", &on) < 5.0, "{ctx}: {:?}", p.of("mr"));
+        }
+    }
+}
+
+/// Prints the mr rates for each imposed command and the upstream rates at (f, g) = (2, 2)
+/// and (1, 3), the numbers of docs/tuning.md.
+#[test]
+#[ignore = "survey for docs/tuning.md"]
+#[allow(clippy::print_stdout)]
+fn survey_rates() {
+    for &seed in &SEEDS {
+        let mut all = Vec::new();
+        for m in 0..5 {
+            let mut rig = Rig::new(seed);
+            let mut d = Drive::default();
+            d.extra.push(("ms", m, 515, 400.0));
+            let r = rig.run(300, 200, &d);
+            all.extend_from_slice(&r.of("mr")[..=m]);
+            println!(
+                "chip {seed} ms[{m}] {} -> mr {}",
+                fmt(r.of("ms")),
+                fmt(r.of("mr"))
+            );
+        }
+        let mean = all.iter().sum::<f64>() / all.len() as f64;
+        println!(
+            "chip {seed} mean active mr rate {mean:.1} Hz, gain 100/rate = {:.2}",
+            100.0 / mean
+        );
+        for (f, g) in [(2, 2), (1, 3)] {
+            let (_, r) = upstream(seed, f, g);
+            let act = |p: &str| {
+                let v = r.of(p);
+                let on: Vec<String> = (0..v.len())
+                    .filter(|&i| v[i] > 5.0)
+                    .map(|i| format!("[{i}] {:.0}", v[i]))
+                    .collect();
+                format!("{p} {}", on.join(" "))
+            };
+            println!(
+                "chip {seed} f={f} g={g}: {} | {} | {} | {} | {} | {}",
+                act("goal"),
+                act("feedback"),
+                act("delta"),
+                act("dplus"),
+                act("dminus"),
+                act("learn")
+            );
         }
     }
 }
