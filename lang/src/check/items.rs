@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use super::{Checker, Sign, WINDOW_RANGE_S, unit_hint};
+use super::{Checker, Sign, WINDOW_RANGE_S, declare_name, unit_hint};
 use crate::ast::*;
 use crate::eval::{MAX_ELABORATION, PopInfo, PopKind, check_within};
 use crate::{Diagnostic, Span};
@@ -481,17 +481,8 @@ impl Checker {
     }
 
     pub(super) fn iface_name(&mut self, name: &Ident) {
-        if let Some(first) = self.iface_names.get(&name.name) {
-            let d = Diagnostic::error(
-                "E0201",
-                format!("duplicate interface `{}`", name.name),
-                name.span,
-                "declared again here",
-            )
-            .with_secondary(*first, "first declared here");
+        if let Some(d) = declare_name(&mut self.iface_names, name, "interface") {
             self.push(d);
-        } else {
-            self.iface_names.insert(name.name.clone(), name.span);
         }
     }
 

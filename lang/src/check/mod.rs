@@ -302,18 +302,10 @@ impl Checker {
     }
 
     fn declare_pop(&mut self, name: &Ident, size: Option<usize>, kind: PopKind) {
-        if let Some(first) = self.pop_names.get(&name.name) {
-            let d = Diagnostic::error(
-                "E0201",
-                format!("duplicate population `{}`", name.name),
-                name.span,
-                "declared again here",
-            )
-            .with_secondary(*first, "first declared here");
+        if let Some(d) = declare_name(&mut self.pop_names, name, "population") {
             self.push(d);
             return;
         }
-        self.pop_names.insert(name.name.clone(), name.span);
         if let Some(size) = size {
             let id = PopId(self.res.pops.len() as u32);
             self.res.by_name.insert(name.name.clone(), id);
@@ -514,4 +506,26 @@ fn unit_hint(text: &str) -> String {
         Some(u) => format!("did you mean `{u}`? units are case-sensitive"),
         None => "units: Hz, kHz (rates); s, ms, us (times); pA, nA, uA (currents); mV, V".into(),
     }
+}
+
+/// Declares `name` in one namespace (`what`: "population", "interface"): `None` the first time,
+/// the E0201 duplicate diagnostic (pointing at both declarations) after that.
+pub(super) fn declare_name(
+    names: &mut BTreeMap<String, Span>,
+    name: &Ident,
+    what: &str,
+) -> Option<Diagnostic> {
+    if let Some(first) = names.get(&name.name) {
+        return Some(
+            Diagnostic::error(
+                "E0201",
+                format!("duplicate {what} `{}`", name.name),
+                name.span,
+                "declared again here",
+            )
+            .with_secondary(*first, "first declared here"),
+        );
+    }
+    names.insert(name.name.clone(), name.span);
+    None
 }
