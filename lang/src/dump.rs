@@ -42,26 +42,6 @@ pub fn dump_expr(e: &Expr) -> String {
 /// The dump's index printers (fully parenthesised expressions).
 const TEXT: IndexText = IndexText(dump_expr);
 
-fn range(r: &Range) -> String {
-    TEXT.range(r)
-}
-
-fn index(i: &Index) -> String {
-    TEXT.index(i)
-}
-
-fn pop_ref(p: &PopRef) -> String {
-    TEXT.pop_ref(p)
-}
-
-fn pops(ps: &[PopRef]) -> String {
-    TEXT.pops(ps)
-}
-
-fn conds(cs: &[Cond]) -> String {
-    TEXT.conds(cs)
-}
-
 fn quantity(q: &Quantity) -> String {
     match &q.unit {
         None => format!("{} (no unit)", q.value),
@@ -91,9 +71,9 @@ fn weight(w: &Weight) -> String {
 }
 
 fn map(m: &Map) -> String {
-    let mut s = format!("map ${} -> {}", m.var.name, index(&m.target));
+    let mut s = format!("map ${} -> {}", m.var.name, TEXT.index(&m.target));
     if !m.when.is_empty() {
-        let _ = write!(s, " when {}", conds(&m.when));
+        let _ = write!(s, " when {}", TEXT.conds(&m.when));
     }
     s
 }
@@ -106,7 +86,7 @@ fn pattern(p: &Pattern) -> String {
         Pattern::Pairs { pairs, .. } => {
             let ps: Vec<String> = pairs
                 .iter()
-                .map(|p| format!("{} -> {}", dump_expr(&p.from), index(&p.to)))
+                .map(|p| format!("{} -> {}", dump_expr(&p.from), TEXT.index(&p.to)))
                 .collect();
             format!("pairs {}", ps.join(", "))
         }
@@ -134,10 +114,10 @@ impl Dumper {
         let t = match s {
             Setting::Tonic { rate, on, .. } => match on {
                 None => format!("tonic {}", quantity(rate)),
-                Some(i) => format!("tonic {} on [{}]", quantity(rate), index(i)),
+                Some(i) => format!("tonic {} on [{}]", quantity(rate), TEXT.index(i)),
             },
             Setting::Leak { which, .. } => format!("leak {}", which.name),
-            Setting::Pins { range: r, .. } => format!("at {}", range(r)),
+            Setting::Pins { range: r, .. } => format!("at {}", TEXT.range(r)),
         };
         self.line(depth, &t);
     }
@@ -168,8 +148,8 @@ impl Dumper {
             Item::Connect(c) => self.head(
                 &format!(
                     "connect {} -> {} {} {}",
-                    pop_ref(&c.source),
-                    pop_ref(&c.target),
+                    TEXT.pop_ref(&c.source),
+                    TEXT.pop_ref(&c.target),
                     pattern(&c.pattern),
                     weight(&c.weight)
                 ),
@@ -192,7 +172,7 @@ impl Dumper {
                     ),
                 );
                 match &s.target {
-                    Some(t) => self.line(1, &format!("target {}", pop_ref(t))),
+                    Some(t) => self.line(1, &format!("target {}", TEXT.pop_ref(t))),
                     None => self.line(1, "target (none)"),
                 }
                 self.line(1, &format!("rate {}", quantity(&s.rate)));
@@ -219,13 +199,13 @@ impl Dumper {
                     };
                     self.line(
                         1,
-                        &format!("{k} {} at {}", pops(&a.targets), quantity(&a.rate)),
+                        &format!("{k} {} at {}", TEXT.pops(&a.targets), quantity(&a.rate)),
                     );
                 }
             }
             Item::Motor(m) => {
                 self.head(
-                    &format!("motor {} = count({})", m.name.name, pop_ref(&m.source)),
+                    &format!("motor {} = count({})", m.name.name, TEXT.pop_ref(&m.source)),
                     m.span,
                 );
                 self.line(1, &format!("window {}", quantity(&m.window)));
@@ -263,7 +243,7 @@ impl Dumper {
                         &format!(
                             "{} {}{m} {}",
                             i.role.as_str(),
-                            pop_ref(&i.source),
+                            TEXT.pop_ref(&i.source),
                             weight(&i.weight)
                         ),
                     );
@@ -297,7 +277,7 @@ impl Dumper {
                         let c = if when.is_empty() {
                             String::new()
                         } else {
-                            format!(" when {}", conds(when))
+                            format!(" when {}", TEXT.conds(when))
                         };
                         self.line(
                             1,
@@ -338,7 +318,7 @@ impl Dumper {
                 }
                 WtaItem::From {
                     sources, weight: x, ..
-                } => self.line(1, &format!("from {} {}", pops(sources), weight(x))),
+                } => self.line(1, &format!("from {} {}", TEXT.pops(sources), weight(x))),
                 WtaItem::Setting(s) => self.setting(1, s),
             }
         }
@@ -348,8 +328,8 @@ impl Dumper {
         self.head(
             &format!(
                 "plastic {} -> {} {}",
-                pop_ref(&p.source),
-                pop_ref(&p.target),
+                TEXT.pop_ref(&p.source),
+                TEXT.pop_ref(&p.target),
                 pattern(&p.pattern)
             ),
             p.span,
@@ -379,12 +359,12 @@ impl Dumper {
                 pops: ps,
                 weight: w,
                 ..
-            }) => self.line(1, &format!("gate silent({}){}", pops(ps), gw(w))),
+            }) => self.line(1, &format!("gate silent({}){}", TEXT.pops(ps), gw(w))),
             Some(Gate::Active {
                 pops: ps,
                 weight: w,
                 ..
-            }) => self.line(1, &format!("gate active({}){}", pops(ps), gw(w))),
+            }) => self.line(1, &format!("gate active({}){}", TEXT.pops(ps), gw(w))),
         }
     }
 }

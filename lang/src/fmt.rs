@@ -165,22 +165,6 @@ impl IndexText {
 /// The formatter's index printers (minimal parentheses).
 const TEXT: IndexText = IndexText(expr);
 
-fn index(i: &Index) -> String {
-    TEXT.index(i)
-}
-
-fn pop_ref(p: &PopRef) -> String {
-    TEXT.pop_ref(p)
-}
-
-fn pops(ps: &[PopRef]) -> String {
-    TEXT.pops(ps)
-}
-
-fn conds(cs: &[Cond]) -> String {
-    TEXT.conds(cs)
-}
-
 fn quantity(q: &Quantity) -> String {
     match &q.unit {
         None => number(q.value),
@@ -192,9 +176,9 @@ fn map(m: &Map) -> String {
     let when = if m.when.is_empty() {
         String::new()
     } else {
-        format!(" when {}", conds(&m.when))
+        format!(" when {}", TEXT.conds(&m.when))
     };
-    format!("map({} -> {}{when})", m.var.name, index(&m.target))
+    format!("map({} -> {}{when})", m.var.name, TEXT.index(&m.target))
 }
 
 fn pattern(p: &Pattern) -> String {
@@ -205,7 +189,7 @@ fn pattern(p: &Pattern) -> String {
         Pattern::Pairs { pairs, .. } => {
             let ps: Vec<String> = pairs
                 .iter()
-                .map(|p| format!("{} -> {}", expr(&p.from), index(&p.to)))
+                .map(|p| format!("{} -> {}", expr(&p.from), TEXT.index(&p.to)))
                 .collect();
             format!("pairs({})", ps.join(", "))
         }
@@ -217,7 +201,7 @@ fn setting(s: &Setting) -> String {
         Setting::Tonic { rate, on: None, .. } => format!("tonic {};", quantity(rate)),
         Setting::Tonic {
             rate, on: Some(i), ..
-        } => format!("tonic {} on [{}];", quantity(rate), index(i)),
+        } => format!("tonic {} on [{}];", quantity(rate), TEXT.index(i)),
         Setting::Leak { which, .. } => format!("leak {};", which.name),
         Setting::Pins { range: r, .. } => format!("at {};", TEXT.range(r)),
     }
@@ -239,12 +223,12 @@ fn gate(g: &Gate) -> String {
             pops: ps,
             weight: x,
             ..
-        } => format!("gate silent({}){}", pops(ps), w(x)),
+        } => format!("gate silent({}){}", TEXT.pops(ps), w(x)),
         Gate::Active {
             pops: ps,
             weight: x,
             ..
-        } => format!("gate active({}){}", pops(ps), w(x)),
+        } => format!("gate active({}){}", TEXT.pops(ps), w(x)),
     }
 }
 
@@ -417,8 +401,8 @@ impl Printer<'_> {
             Item::Connect(c) => {
                 let t = format!(
                     "connect {} -> {} {} {};",
-                    pop_ref(&c.source),
-                    pop_ref(&c.target),
+                    TEXT.pop_ref(&c.source),
+                    TEXT.pop_ref(&c.target),
                     pattern(&c.pattern),
                     weight(&c.weight)
                 );
@@ -427,8 +411,8 @@ impl Printer<'_> {
             Item::Plastic(p) => {
                 let mut t = format!(
                     "plastic {} -> {} {}",
-                    pop_ref(&p.source),
-                    pop_ref(&p.target),
+                    TEXT.pop_ref(&p.source),
+                    TEXT.pop_ref(&p.target),
                     pattern(&p.pattern)
                 );
                 if let Some(w) = &p.weight {
@@ -460,7 +444,7 @@ impl Printer<'_> {
                     number(b.hi.value)
                 );
                 if let Some(p) = &s.target {
-                    t.push_str(&format!(" -> {}", pop_ref(p)));
+                    t.push_str(&format!(" -> {}", TEXT.pop_ref(p)));
                 }
                 t.push_str(&format!(" at {}", quantity(&s.rate)));
                 if let Some(r) = &s.row {
@@ -484,7 +468,7 @@ impl Printer<'_> {
                         } else {
                             "inhibit"
                         };
-                        format!("{k} {} at {}", pops(&a.targets), quantity(&a.rate))
+                        format!("{k} {} at {}", TEXT.pops(&a.targets), quantity(&a.rate))
                     })
                     .collect();
                 self.line(
@@ -498,7 +482,7 @@ impl Printer<'_> {
                 let mut t = format!(
                     "motor {} = count({}, {})",
                     m.name.name,
-                    pop_ref(&m.source),
+                    TEXT.pop_ref(&m.source),
                     quantity(&m.window)
                 );
                 if let Some(g) = &m.gain {
@@ -532,7 +516,7 @@ fn rel_line(r: &RelationDecl, l: RelLine) -> Option<(crate::Span, String)> {
                 format!(
                     "{} {}{m} {};",
                     i.role.as_str(),
-                    pop_ref(&i.source),
+                    TEXT.pop_ref(&i.source),
                     weight(&i.weight)
                 ),
             )
@@ -564,7 +548,7 @@ fn rel_line(r: &RelationDecl, l: RelLine) -> Option<(crate::Span, String)> {
                 let c = if when.is_empty() {
                     String::new()
                 } else {
-                    format!(" when {}", conds(when))
+                    format!(" when {}", TEXT.conds(when))
                 };
                 (
                     *span,
@@ -587,7 +571,7 @@ fn wta_item(i: &WtaItem) -> String {
         WtaItem::SelfExcite { weight: w, .. } => format!("self {};", weight(w)),
         WtaItem::From {
             sources, weight: w, ..
-        } => format!("from {} {};", pops(sources), weight(w)),
+        } => format!("from {} {};", TEXT.pops(sources), weight(w)),
         WtaItem::Setting(s) => setting(s),
     }
 }
