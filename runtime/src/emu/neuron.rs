@@ -232,6 +232,11 @@ pub struct NeuronState {
     pub rejects: u64,
     /// Earliest pulse end of all DPIs (`u64::MAX` if none).
     next_end: u64,
+    /// The transition solver's first accepted step (ticks) of its last passage: the start
+    /// of the next passage (firing is nearly periodic, so it rarely needs a rejection).
+    dp_entry: u64,
+    /// Whether the last soma step was a transition-solver step.
+    in_dp: bool,
 }
 
 impl NeuronState {
@@ -253,6 +258,8 @@ impl NeuronState {
             steps: 0,
             rejects: 0,
             next_end: u64::MAX,
+            dp_entry: 1,
+            in_dp: false,
         }
     }
 
@@ -282,6 +289,7 @@ impl NeuronState {
         if iw <= 0.0 {
             return;
         }
+
         if self.quiescent(c) {
             // Waking from rest: start the step-size ladder afresh, so the trajectory does not
             // depend on whether the neuron slept or idled awake before this input.
@@ -291,7 +299,8 @@ impl NeuronState {
         let el = self.t.saturating_sub(t0);
         if el > 0 {
             let ts = c.tau_lin[k];
-            let e = |m: u64| (-(m as f64) * DT / ts).exp();
+            let d1 = c.decay[k][0];
+            let e = |m: u64| d1.powi(m.min(i32::MAX as u64) as i32);
             let inf = c.gain[k] * iw;
             let a = el.min(c.pulse[k]);
             let peak = inf * (1.0 - e(a));

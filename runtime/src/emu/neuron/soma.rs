@@ -118,6 +118,16 @@ impl NeuronState {
         } else {
             return None;
         };
+        if self.floor_pinned(c) {
+            // Held at the floor up to the next breakpoint, however far: one step.
+            self.steps += 1;
+            let (e, _, _) = self.step_means(c, room);
+            self.linear_by(c, &e);
+            self.t += room;
+            self.retire(self.t);
+            self.in_dp = false;
+            return Some(None);
+        }
         let sel = self.sel;
         let (g, inv_it, tau) = (c.gain_soma[sel], c.inv_i_tau[sel], c.tau[sel]);
         let mut m = room.min(1 << (LEVELS - 1));
@@ -146,6 +156,7 @@ impl NeuronState {
                 self.t += m;
                 self.retire(self.t);
                 self.x = I_0;
+                self.in_dp = false;
                 return Some(None);
             }
             // Time to reach level u (infinite if the trajectory never gets there).
@@ -157,39 +168,6 @@ impl NeuronState {
                 let tt = tau / b * (q * -r.ln() + p * (u / u0).ln());
                 if tt >= 0.0 { tt } else { f64::INFINITY }
             };
-            let rising = d0 * b > 0.0;
-            if ia > 0.0 && rising {
-                let ts = time_to(c.i_spkthr + I_0);
-                if ts <= h {
-                    self.steps += 1;
-                    let spike = self.t + ((ts / DT - 1e-9).ceil().max(1.0) as u64).min(m);
-                    let (e, _, _) = self.step_means(c, spike - self.t);
-                    self.linear_by(c, &e);
-                    self.t = spike;
-                    self.retire(spike);
-                    self.on_spike(c, spike);
-                    return Some(Some(spike));
-                }
-            }
-            // The regime boundary this trajectory can reach.
-            let bound = match (ia > 0.0, rising) {
-                (false, true) if uinf > lo + I_0 => Some(lo + I_0),
-                (true, false) => Some(hi + I_0),
-                _ => None,
-            };
-            if !cut && let Some(ub) = bound {
-                let tb = time_to(ub);
-                if tb < h {
-                    let fit = (tb / DT).floor() as u64;
-                    if fit == 0 {
-                        return None;
-                    }
-                    m = fit;
-                    cut = true;
-                    continue;
-                }
-            }
-            self.steps += 1;
             let x_new = if ia == 0.0 && uinf < floor_u && time_to(floor_u) <= h {
                 I_0
             } else if d0.abs() <= 1e-12 * uinf.abs() {
@@ -203,7 +181,7 @@ impl NeuronState {
                     s / (1.0 + c.i_th / u0)
                 };
                 let mut w_ok = 0.0;
-                let mut ok = false;
+                let mut u_end = f64::NAN;
                 for _ in 0..30 {
                     let u = uinf - d0 * (-w).exp();
                     if u.is_nan() || u <= 0.5 * I_0 {
@@ -215,34 +193,83 @@ impl NeuronState {
                     let f = q * w + p * (u / u0).ln() - s;
                     let dw = f / (1.0 + c.i_th / u);
                     w -= dw;
-                    if dw.abs() <= 1e-12 * (1.0 + w.abs()) {
-                        ok = true;
+                    if dw.abs() <= 1e-11 * (1.0 + w.abs()) {
+                        // du/dw = u∞ − u: the last correction to first order (it is tiny).
+                        u_end = u - dw * (uinf - u);
                         break;
                     }
                 }
-                if !ok {
-                    self.steps -= 1;
+                if u_end.is_nan() {
                     return None;
                 }
-                (uinf - d0 * (-w).exp() - I_0).max(I_0)
+                (u_end - I_0).max(I_0)
             };
-            // Past the boundary by more than the frozen-mean slack: not this regime after all.
-            if (ia == 0.0 && x_new > lo + 2.0 * I_ANORM) || (ia > 0.0 && x_new < hi - 2.0 * I_ANORM)
-            {
-                self.steps -= 1;
-                return None;
+            // The trajectory is monotone: it crossed a level inside the step iff it ends past it.
+            if ia > 0.0 && x_new > c.i_spkthr {
+                let ts = time_to(c.i_spkthr + I_0).min(h);
+                self.steps += 1;
+                let spike = self.t + ((ts / DT - 1e-9).ceil().max(1.0) as u64).min(m);
+                let (e, _, _) = self.step_means(c, spike - self.t);
+                self.linear_by(c, &e);
+                self.t = spike;
+                self.retire(spike);
+                self.on_spike(c, spike);
+                self.in_dp = false;
+                return Some(Some(spike));
             }
+            let crossed = if ia == 0.0 { x_new > lo } else { x_new < hi };
+            if crossed {
+                // Leaves the regime inside the step: end the step on the last tick before.
+                let ub = if ia == 0.0 { lo } else { hi } + I_0;
+                let fit = (time_to(ub).min(h) / DT).floor() as u64;
+                if cut || fit == 0 || fit >= m {
+                    // Within the slack of the frozen mean, accept the state; else hand over.
+                    let slack = if ia == 0.0 {
+                        x_new <= lo + 2.0 * I_ANORM
+                    } else {
+                        x_new >= hi - 2.0 * I_ANORM
+                    };
+                    if !slack {
+                        return None;
+                    }
+                } else {
+                    m = fit;
+                    cut = true;
+                    continue;
+                }
+            }
+            self.steps += 1;
+            self.in_dp = false;
             self.linear_by(c, &e);
             self.t += m;
             self.retire(self.t);
-            if x_new > c.i_spkthr {
-                // Rounding at the threshold: spike at the end of the step.
-                self.on_spike(c, self.t);
-                return Some(Some(self.t));
-            }
             self.x = x_new;
             return Some(None);
         }
+    }
+
+    /// True if the soma is at the floor and provably stays there until the next breakpoint:
+    /// not refractory, and even with every excitatory DPI at the larger and every inhibitory
+    /// one at the smaller end of its exponential (each moves monotonically towards its
+    /// drive level between breakpoints) and no adaptation, the drive at the floor is ≤ 0.
+    pub(crate) fn floor_pinned(&self, c: &NeuronConsts) -> bool {
+        if self.x > I_0 || self.t < self.free {
+            return false;
+        }
+        let mut ex = [I_0; 5];
+        for (j, d) in self.dpi.iter().enumerate() {
+            if d.idle() {
+                continue;
+            }
+            let inf = c.gain[j] * d.drive;
+            ex[j] = if j == 1 || j == 4 {
+                d.i.min(inf).max(I_0)
+            } else {
+                d.i.max(inf).max(I_0)
+            };
+        }
+        let (a, b, _) = c.coeffs(self.sel, I_0, self.iin(c, &ex), 0.0);
+        a - b * I_0 <= 0.0
     }
 
     /// One adaptive Dormand–Prince 5(4) step of at most `room` ticks (and at most 128), the
@@ -253,7 +280,13 @@ impl NeuronState {
     /// crossing itself is found by the exact solver above I_ath.
     pub(super) fn step_dp(&mut self, c: &NeuronConsts, room: u64, tol: &FastTol) -> Option<u64> {
         let mmax = room.min(1 << (LEVELS - 1));
-        let mut m = (self.level as u64).clamp(1, mmax);
+        let entry = !self.in_dp;
+        let start = if entry {
+            self.dp_entry
+        } else {
+            self.level as u64
+        };
+        let mut m = start.clamp(1, mmax);
         let sel = self.sel;
         let x0 = self.x;
         loop {
@@ -277,7 +310,7 @@ impl NeuronState {
                 (h * (E[0] * k1 + E[2] * k3 + E[3] * k4 + E[4] * k5 + E[5] * k6 + E[6] * k7)).abs();
             let scale = tol.rtol * x5.abs().max(x0) + tol.atol;
             let fac = if err > 0.0 {
-                (0.9 * (scale / err).powf(0.2)).clamp(0.2, 5.0)
+                (0.9 * (scale / err).powf(0.2)).clamp(0.2, 2.0)
             } else {
                 5.0
             };
@@ -288,6 +321,11 @@ impl NeuronState {
                 continue;
             }
             self.level = ((m as f64 * fac) as u64).clamp(1, 1 << (LEVELS - 1)) as usize;
+            if entry {
+                // Probe a slightly longer first step next time unless this one was cut.
+                self.dp_entry = if m == start { m + m / 4 + 1 } else { m };
+            }
+            self.in_dp = true;
             self.linear_by(c, &e);
             self.t += m;
             self.retire(self.t);
