@@ -708,3 +708,38 @@ fn survey_rates() {
         }
     }
 }
+
+/// Prints every non-plastic synapse and route onto a few transform and ms neurons of chip 1.
+#[test]
+#[ignore = "survey for docs/tuning.md"]
+#[allow(clippy::print_stdout)]
+fn survey_wiring() {
+    let rig = Rig::new(1);
+    let img = rig.img;
+    let rev = img.reverse_map();
+    for (pop, i) in [
+        ("transform", 0),
+        ("transform", 1),
+        ("transform", 2),
+        ("ms", 1),
+        ("ms", 2),
+    ] {
+        let post = rig.phys(pop, i);
+        let mut ins: Vec<String> = (0..=255u8)
+            .filter(|&pre| img.stp_level(post, pre) != 0)
+            .map(|pre| {
+                let name = img
+                    .logical_name(&rev, pre)
+                    .unwrap_or_else(|| format!("#{pre}"));
+                format!("{name} {}", img.stp_level(post, pre))
+            })
+            .collect();
+        for r in img.routes.iter().filter(|r| r.neuron == post) {
+            ins.push(format!(
+                "route {:?} row {} {} Hz",
+                r.source, r.row, r.rate_hz
+            ));
+        }
+        println!("{pop}[{i}] (phys {post}): {}", ins.join(", "));
+    }
+}
