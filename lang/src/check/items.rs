@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use super::{Checker, Sign, WINDOW_RANGE_S, declare_name, unit_hint};
+use super::{Checker, Sign, WINDOW_RANGE_S, declare_name, unknown_unit};
 use crate::ast::*;
 use crate::eval::{MAX_ELABORATION, PopInfo, PopKind, check_within};
 use crate::{Diagnostic, Span};
@@ -27,15 +27,7 @@ impl Checker {
             if let Some(u) = &x.value.unit
                 && u.unit.si().is_none()
             {
-                self.push(
-                    Diagnostic::error(
-                        "E0501",
-                        format!("unknown unit `{}`", u.unit.as_str()),
-                        u.span,
-                        "not a unit",
-                    )
-                    .with_note(unit_hint(u.unit.as_str())),
-                );
+                self.push(unknown_unit(u));
             }
         }
     }

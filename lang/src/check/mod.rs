@@ -463,15 +463,7 @@ impl Checker {
         };
         match u.unit.si() {
             None => {
-                self.push(
-                    Diagnostic::error(
-                        "E0501",
-                        format!("unknown unit `{}`", u.unit.as_str()),
-                        u.span,
-                        "not a unit",
-                    )
-                    .with_note(unit_hint(u.unit.as_str())),
-                );
+                self.push(unknown_unit(u));
                 None
             }
             Some((d, _)) if d != dim => {
@@ -506,6 +498,17 @@ fn unit_hint(text: &str) -> String {
         Some(u) => format!("did you mean `{u}`? units are case-sensitive"),
         None => "units: Hz, kHz (rates); s, ms, us (times); pA, nA, uA (currents); mV, V".into(),
     }
+}
+
+/// E0501 for a unit the front end does not know, with a hint at the nearest known spelling.
+pub(super) fn unknown_unit(u: &UnitLit) -> Diagnostic {
+    Diagnostic::error(
+        "E0501",
+        format!("unknown unit `{}`", u.unit.as_str()),
+        u.span,
+        "not a unit",
+    )
+    .with_note(unit_hint(u.unit.as_str()))
 }
 
 /// Declares `name` in one namespace (`what`: "population", "interface"): `None` the first time,
