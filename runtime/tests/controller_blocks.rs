@@ -447,10 +447,12 @@ fn held(seed: u64, f: u32, g: u32, m: usize, free_ms: u64) -> (Rig, Rates) {
     (rig, r)
 }
 
-/// The one active ms neuron (> 40 Hz) with every other one below 10 Hz, if there is one.
+/// The one active ms neuron (> 40 Hz) with every other one below 20 Hz and a tenth of it (a
+/// stray spike of a losing member does not make two commands), if there is one.
 fn command(r: &Rates) -> Option<usize> {
     let on = r.active("ms", 40.0);
-    (on.len() == 1 && r.max_except("ms", &on) < 10.0).then(|| on[0])
+    let rest = r.max_except("ms", &on);
+    (on.len() == 1 && rest < 20.0 && rest < r.at("ms", on[0]) / 10.0).then(|| on[0])
 }
 
 /// (e), (f): with D+[0] alone (converged) the inner loop holds the command; exactly one ms
