@@ -466,7 +466,9 @@ impl Checker {
                     self.pop_ref(x);
                 }
                 if let Some(w) = weight {
-                    self.weight(w, Sign::Any, "gate active");
+                    // The weight is the inhibition of both links through the inverter neuron
+                    // (gate -> inverter, inverter -> source): an excitatory one would invert the gate.
+                    self.weight(w, Sign::Inh, "gate active");
                 }
             }
         }
