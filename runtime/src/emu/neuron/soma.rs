@@ -193,8 +193,9 @@ impl NeuronState {
                     let f = q * w + p * (u / u0).ln() - s;
                     let dw = f / (1.0 + c.i_th / u);
                     w -= dw;
-                    if dw.abs() <= 1e-11 * (1.0 + w.abs()) {
-                        // du/dw = u∞ − u: the last correction to first order (it is tiny).
+                    if dw.abs() <= 1e-6 * (1.0 + w.abs()) {
+                        // Newton converges quadratically: after a correction this small the
+                        // error is O(dw²) ≈ 1e-12; apply it to first order (du/dw = u∞ − u).
                         u_end = u - dw * (uinf - u);
                         break;
                     }
