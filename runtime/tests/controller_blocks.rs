@@ -593,7 +593,7 @@ fn freeze_silences_the_feedback_controller_and_frees_the_learning_command() {
 #[allow(clippy::print_stdout)]
 fn survey_first_move() {
     for &seed in &SEEDS {
-        for (f, g, m) in [(3, 1, 3), (1, 3, 1)] {
+        for (f, g, m) in [(3, 1, 3), (1, 3, 1), (2, 2, 0)] {
             let mut rig = Rig::new(seed);
             let base = Drive {
                 bin: Some(f),
@@ -607,11 +607,13 @@ fn survey_first_move() {
             for k in 0..12 {
                 let r = rig.run(10, 10, &base);
                 println!(
-                    "  {:3} ms: ms {} | r+ {} | r- {}",
+                    "  {:3} ms: ms {} | r+ {} | r- {} | pool {} | T row0 {}",
                     10 * k + 10,
                     fmt(r.of("ms")),
                     fmt(r.of("rplus")),
-                    fmt(r.of("rminus"))
+                    fmt(r.of("rminus")),
+                    fmt(r.of("ms_pool")),
+                    fmt(&r.of("transform")[..5])
                 );
             }
         }
