@@ -14,7 +14,7 @@
 //!    params that would overwrite the quantised level currents are errors at the param's span;
 //! 5. the image is validated as a whole.
 //!
-//! Errors are [`Diagnostic`]s with codes `E2001`..`E2009` (the back-end range; snn-lang uses
+//! Errors are [`Diagnostic`]s with codes `E2001`..`E2010` (the back-end range; snn-lang uses
 //! E0xxx, snn-compiler E1xxx; listed in docs/image-format.md).
 
 use snn_compiler::arena::Handle;
@@ -263,7 +263,7 @@ fn synapses(
     phys: &[u8],
     img: &mut ChipImage,
 ) -> Result<(), Vec<Diagnostic>> {
-    let mut errs = Vec::new();
+    let mut errs = one_plastic_weight(net);
     // Which synapse wrote each cell first, to name both in a conflict.
     let mut writer: Vec<Option<usize>> = vec![None; 2 * spec::ARRAY_CELLS];
     for (s, syn) in net.synapses.iter() {
@@ -356,6 +356,47 @@ fn synapses(
         }
     }
     if errs.is_empty() { Ok(()) } else { Err(errs) }
+}
+
+/// ROLLS has one potentiated weight for every plastic synapse (the chip-wide `PA_WHIDN_N`):
+/// plastic projections asking for different weights cannot all be honoured, so that is an error
+/// (E2010) rather than a silent loss. The weight itself is set by the `PA_WHIDN_N` param.
+fn one_plastic_weight(net: &Network) -> Vec<Diagnostic> {
+    let mut first: Option<(snn_compiler::ir::Weight, Span)> = None;
+    let mut errs = Vec::new();
+    for (_, syn) in net.synapses.iter() {
+        if syn.array != ArrayKind::Plastic {
+            continue;
+        }
+        let span = net
+            .projections
+            .get(syn.projection)
+            .map_or(Span::default(), |p| p.span);
+        match first {
+            None => first = Some((syn.weight, span)),
+            Some((w, first_span)) if w != syn.weight && span != first_span => {
+                errs.push(
+                    diag(
+                        "E2010",
+                        "plastic projections with different weights",
+                        span,
+                        "this plastic weight differs",
+                    )
+                    .with_secondary(first_span, "from this one")
+                    .with_note(
+                        "ROLLS has one potentiated weight for all plastic synapses \
+                         (bias PA_WHIDN_N, set it in `params`); give every plastic projection \
+                         the same weight",
+                    ),
+                );
+                // One report per offending projection is enough.
+                first = Some((w, first_span));
+                break;
+            }
+            Some(_) => {}
+        }
+    }
+    errs
 }
 
 /// Step 3: sensors, commands, routes and taps.

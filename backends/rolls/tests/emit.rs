@@ -315,3 +315,36 @@ fn placement_and_routes_outside_the_chip_are_rejected() {
     assert_eq!(e[0].0, "E2004");
     assert_eq!(e[0].2, sp(86, 90));
 }
+
+#[test]
+fn plastic_projections_must_share_the_one_potentiated_weight() {
+    let mut c = compiled();
+    let (pre, post) = (
+        c.net.synapses.as_slice()[0].pre,
+        c.net.synapses.as_slice()[1].pre,
+    );
+    let proj = c
+        .net
+        .add_projection("second plastic", sp(320, 330), ProjectionKind::Plastic);
+    c.net
+        .connect_plastic(pre, post, Weight::Level(3), PlasticState::Low, proj);
+    c.quantized.levels.push(3);
+    let e = errors(&c);
+    assert_eq!(
+        e,
+        [(
+            "E2010".to_string(),
+            "plastic projections with different weights".to_string(),
+            sp(320, 330)
+        )]
+    );
+    // The same weight on a second projection is fine.
+    let mut same = compiled();
+    let proj = same
+        .net
+        .add_projection("second plastic", sp(320, 330), ProjectionKind::Plastic);
+    same.net
+        .connect_plastic(pre, post, Weight::Level(1), PlasticState::Low, proj);
+    same.quantized.levels.push(1);
+    assert!(run(&same).is_ok());
+}
