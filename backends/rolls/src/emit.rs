@@ -389,8 +389,7 @@ fn one_plastic_weight(net: &Network) -> Vec<Diagnostic> {
                          the same weight",
                     ),
                 );
-                // One report per offending projection is enough.
-                first = Some((w, first_span));
+                // One report is enough: the note says how to fix every projection.
                 break;
             }
             Some(_) => {}
