@@ -1,7 +1,8 @@
 //! The fast integrator against the reference (forward Euler at 10 µs): firing rates within 1 %
-//! on a grid of regular input rates covering the paper's operating points (200 and 800 Hz).
+//! on a grid of regular input rates covering the paper's operating points (200 and 800 Hz), and
+//! under a constant input alone (the soma solvers without synaptic breakpoints).
 
-use snn_runtime::emu::{Chip, ChipConfig, mismatch, regular_train};
+use snn_runtime::emu::{Chip, ChipConfig, bias_id, mismatch, regular_train};
 
 const NEURONS: u32 = 12;
 
@@ -42,6 +43,46 @@ fn fast_rates_match_the_reference_within_one_percent() {
             assert!(
                 (f - r).abs() <= (0.01 * r).max(2.0),
                 "{rate} Hz, neuron {n}: fast {f} vs reference {r}"
+            );
+        }
+    }
+}
+
+/// Spike counts of all 256 neurons of chip 2 driven only by a constant input `dc` (A) for
+/// `dur_us`: no synaptic breakpoints, so this isolates the soma solvers (exact separable
+/// solution below and above the positive-feedback transition, Dormand–Prince inside it).
+fn dc_counts(cfg: ChipConfig, dc: f64, dur_us: u64) -> Vec<u64> {
+    let mut chip = Chip::new(2, cfg);
+    chip.set_bias(bias_id::IF_DC_P, dc).expect("valid bias");
+    let mut out = Vec::new();
+    chip.run_until(dur_us, &mut out);
+    let mut c = vec![0u64; 256];
+    for e in out {
+        c[usize::from(e.neuron)] += 1;
+    }
+    c
+}
+
+#[test]
+fn constant_input_rates_match_the_reference_within_one_percent() {
+    // 0.3 nA: ≈70 Hz; 1 nA: ≈170 Hz (mismatch spreads the neurons around these).
+    for dc in [0.3e-9, 1e-9] {
+        let fast = dc_counts(ChipConfig::default(), dc, 1_000_000);
+        let refr = dc_counts(ChipConfig::reference(), dc, 1_000_000);
+        let (sf, sr): (u64, u64) = (fast.iter().sum(), refr.iter().sum());
+        assert!(
+            sr > 256 * 30,
+            "{dc} A: the neurons should fire ({sr} spikes)"
+        );
+        assert!(
+            (sf as f64 / sr as f64 - 1.0).abs() < 0.01,
+            "{dc} A: population {sf} vs {sr}"
+        );
+        for n in 0..256 {
+            let (f, r) = (fast[n] as f64, refr[n] as f64);
+            assert!(
+                (f - r).abs() <= (0.01 * r).max(2.0),
+                "{dc} A, neuron {n}: fast {f} vs reference {r}"
             );
         }
     }
