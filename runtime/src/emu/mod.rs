@@ -49,7 +49,7 @@ const TICK_US: u64 = 10;
 pub enum Integrator {
     /// Forward Euler at the 10 µs tick (the numpy reference).
     Reference,
-    /// Exact synapses, adaptive exponential-midpoint soma.
+    /// Exact synapses; soma exact where separable, Dormand–Prince 5(4) around I_ath.
     Fast(FastTol),
 }
 

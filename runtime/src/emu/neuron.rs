@@ -21,7 +21,8 @@ mod soma;
 
 /// The tick: AER times are quantised to it, the reference integrator steps by it (10 µs).
 pub const DT: f64 = 10e-6;
-/// Number of power-of-two step sizes of the fast integrator (1 .. 2^(LEVELS-1) ticks).
+/// Power-of-two decay tables 1 .. 2^(LEVELS-1) ticks; the fast soma step is at most
+/// 2^(LEVELS-1) = 128 ticks.
 pub const LEVELS: usize = 8;
 /// Index of the adaptation integrator in the decay tables (after the 5 DPIs).
 const AHP: usize = 5;
