@@ -323,6 +323,8 @@ pub enum ProjectionKind {
     WtaToPool,
     /// The WTA pool inhibiting the members.
     WtaInhibition,
+    /// Direct lateral inhibition between WTA members (`lateral`).
+    WtaLateral,
     /// Self-excitation of WTA members.
     WtaSelf,
     /// A plastic projection.

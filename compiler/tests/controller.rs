@@ -5,7 +5,7 @@
 mod common;
 
 use common::test_target;
-use snn_compiler::ir::{PlaceStrategy, PopRole};
+use snn_compiler::ir::{ArrayKind, PlaceStrategy, PopRole};
 use snn_compiler::place::PlaceConfig;
 use snn_compiler::profile::MismatchProfile;
 use snn_compiler::{compile, dump};
@@ -80,12 +80,44 @@ fn controller_lowering_facts() {
         5,
         "dplus[0] reads the main diagonal"
     );
-    // The WTA pool is auxiliary and the pool inhibits every member.
-    assert!(
-        net.populations
+    // The WTA `ms` has its pool, named `ms_pool` in the source (so a regular population, as the
+    // hand-written one was): every member drives both pool neurons, the pool inhibits no member
+    // (`lateral` without `inhibit`), and each member is inhibited by the 4 others directly.
+    let ms = pop("ms");
+    let ms_pool = pop("ms_pool");
+    assert_eq!(net.populations[ms_pool].len(), 2);
+    assert_eq!(net.populations[ms_pool].role, PopRole::Regular);
+    let in_pop = |n, p| net.populations[p].neurons().any(|m| m == n);
+    for k in 0..2 {
+        let pn = net.neuron(ms_pool, k).unwrap();
+        let from_ms = net
+            .synapses
             .iter()
-            .any(|(_, p)| p.role != PopRole::Regular)
+            .filter(|(_, s)| s.post == pn && in_pop(s.pre, ms))
+            .count();
+        assert_eq!(from_ms, 5, "ms -> ms_pool[{k}]");
+    }
+    assert!(
+        !net.synapses
+            .iter()
+            .any(|(_, s)| in_pop(s.pre, ms_pool) && in_pop(s.post, ms)),
+        "the pool must not inhibit the members"
     );
+    for k in 0..5 {
+        let m = net.neuron(ms, k).unwrap();
+        let lateral = net
+            .synapses
+            .iter()
+            .filter(|(_, s)| {
+                s.post == m
+                    && s.pre != m
+                    && in_pop(s.pre, ms)
+                    && s.array == ArrayKind::Static
+                    && s.weight.is_inhibitory()
+            })
+            .count();
+        assert_eq!(lateral, 4, "lateral inhibition onto ms[{k}]");
+    }
     // Mismatch placement is much tighter than the chip.
     let worst = c
         .placement

@@ -687,7 +687,7 @@ pub enum RelLine {
     Setting(usize),
 }
 
-/// `wta NAME[size] { pool 2; excite +3; inhibit -4; self +1; from a, b +3; settings }`
+/// `wta NAME[size] { pool 2 as NAME; excite +3; inhibit -4; lateral -4; self +1; from a, b +3; settings }`
 #[derive(Clone, Debug, PartialEq)]
 pub struct WtaDecl {
     /// The member population.
@@ -705,10 +705,13 @@ pub struct WtaDecl {
 /// One line of a `wta` block.
 #[derive(Clone, Debug, PartialEq)]
 pub enum WtaItem {
-    /// `pool 2;`: size of the auxiliary inhibitory pool (default chosen by the lowering).
+    /// `pool 2;` or `pool 2 as NAME;`: size (and optional population name, default
+    /// `<wta>.pool`) of the auxiliary inhibitory pool.
     Pool {
         /// The size.
         size: Expr,
+        /// The pool's population name, if given with `as`.
+        name: Option<Ident>,
         /// The whole line.
         span: Span,
     },
@@ -721,6 +724,13 @@ pub enum WtaItem {
     },
     /// `inhibit -4;`: pool -> member weight (inhibitory).
     Inhibit {
+        /// The weight.
+        weight: Weight,
+        /// The whole line.
+        span: Span,
+    },
+    /// `lateral -4;`: every member inhibits every other member directly (inhibitory).
+    Lateral {
         /// The weight.
         weight: Weight,
         /// The whole line.
@@ -753,6 +763,7 @@ impl WtaItem {
             WtaItem::Pool { span, .. }
             | WtaItem::Excite { span, .. }
             | WtaItem::Inhibit { span, .. }
+            | WtaItem::Lateral { span, .. }
             | WtaItem::SelfExcite { span, .. }
             | WtaItem::From { span, .. } => *span,
             WtaItem::Setting(s) => s.span(),

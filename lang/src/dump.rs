@@ -308,7 +308,15 @@ impl Dumper {
         );
         for it in &w.items {
             match it {
-                WtaItem::Pool { size, .. } => self.line(1, &format!("pool {}", dump_expr(size))),
+                WtaItem::Pool { size, name, .. } => {
+                    let name = name
+                        .as_ref()
+                        .map_or(String::new(), |n| format!(" as {}", n.name));
+                    self.line(1, &format!("pool {}{name}", dump_expr(size)))
+                }
+                WtaItem::Lateral { weight: x, .. } => {
+                    self.line(1, &format!("lateral {}", weight(x)))
+                }
                 WtaItem::Excite { weight: x, .. } => self.line(1, &format!("excite {}", weight(x))),
                 WtaItem::Inhibit { weight: x, .. } => {
                     self.line(1, &format!("inhibit {}", weight(x)))

@@ -39,10 +39,17 @@ pub enum PopKind {
         /// The relation's name.
         relation: String,
     },
-    /// The members of a `wta` group (the pool is not a named population).
+    /// The members of a `wta` group. Its pool is the next population, of kind
+    /// [`PopKind::WtaPool`].
     Wta {
         /// Size of the auxiliary inhibitory pool (explicit or [`DEFAULT_WTA_POOL`]).
         pool: usize,
+    },
+    /// The auxiliary inhibitory pool of a `wta` group, declared right after its members:
+    /// named by `pool K as NAME;`, else `<group>.pool` (which no source name can spell).
+    WtaPool {
+        /// The group's (members') name.
+        group: String,
     },
 }
 
@@ -88,15 +95,12 @@ impl Resolved {
         self.pops.get(id.0 as usize).map(|p| (id, p))
     }
 
-    /// Total neurons: every population plus every WTA pool (saturating: sizes come from the
+    /// Total neurons: every population, WTA pools included (saturating: sizes come from the
     /// source and may be as large as `i64::MAX` each).
     pub fn neuron_count(&self) -> usize {
         self.pops
             .iter()
-            .map(|p| match p.kind {
-                PopKind::Wta { pool } => p.size.saturating_add(pool),
-                _ => p.size,
-            })
+            .map(|p| p.size)
             .fold(0, usize::saturating_add)
     }
 

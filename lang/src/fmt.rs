@@ -565,7 +565,11 @@ fn rel_line(r: &RelationDecl, l: RelLine) -> Option<(crate::Span, String)> {
 
 fn wta_item(i: &WtaItem) -> String {
     match i {
-        WtaItem::Pool { size, .. } => format!("pool {};", expr(size)),
+        WtaItem::Pool { size, name, .. } => match name {
+            Some(n) => format!("pool {} as {};", expr(size), n.name),
+            None => format!("pool {};", expr(size)),
+        },
+        WtaItem::Lateral { weight: w, .. } => format!("lateral {};", weight(w)),
         WtaItem::Excite { weight: w, .. } => format!("excite {};", weight(w)),
         WtaItem::Inhibit { weight: w, .. } => format!("inhibit {};", weight(w)),
         WtaItem::SelfExcite { weight: w, .. } => format!("self {};", weight(w)),

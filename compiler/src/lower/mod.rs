@@ -27,7 +27,7 @@ mod wta;
 use std::collections::BTreeMap;
 
 use snn_lang::ast::{self, Item, PopRef};
-use snn_lang::eval::{PopInfo, PopKind, Resolved};
+use snn_lang::eval::Resolved;
 use snn_lang::{Diagnostic, Span};
 
 use crate::ir::{Network, NeuronId, PopId, ProjectionKind, Weight};
@@ -52,7 +52,7 @@ pub(crate) struct Cx<'a> {
     pub res: &'a Resolved,
     /// The network being built.
     pub net: Network,
-    /// Source name -> population (WTA pools are `<name>.pool`, not nameable in source).
+    /// Source name -> population (an unnamed WTA pool is `<name>.pool`, not nameable in source).
     pub pops: BTreeMap<String, PopId>,
     /// Every error so far.
     pub errs: Vec<Diagnostic>,
@@ -189,12 +189,7 @@ pub fn lower_resolved(file: &ast::File, res: &Resolved) -> Result<Network, Vec<D
 /// E1106 when the file declares more than [`MAX_NEURONS`] neurons, at its largest population.
 fn too_large(res: &Resolved) -> Result<(), Vec<Diagnostic>> {
     let total = res.neuron_count();
-    // A WTA group's neurons include its pool.
-    let own = |p: &PopInfo| match p.kind {
-        PopKind::Wta { pool } => p.size.saturating_add(pool),
-        _ => p.size,
-    };
-    let Some(largest) = res.pops.iter().max_by_key(|p| own(p)) else {
+    let Some(largest) = res.pops.iter().max_by_key(|p| p.size) else {
         return Ok(());
     };
     if total <= MAX_NEURONS {
@@ -205,7 +200,7 @@ fn too_large(res: &Resolved) -> Result<(), Vec<Diagnostic>> {
             "E1106",
             "network too large to lower",
             largest.span,
-            format!("`{}` declares {} neurons", largest.name, own(largest)),
+            format!("`{}` declares {} neurons", largest.name, largest.size),
         )
         .with_note(if total == usize::MAX {
             format!("the file declares more neurons than a 64-bit count holds; the compiler builds at most {MAX_NEURONS}")

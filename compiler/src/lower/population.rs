@@ -3,7 +3,8 @@
 //! Steps:
 //! 1. `declare`: one IR population per population the checker resolved, in declaration order:
 //!    `pop` (1-D), relation arrays (2-D, `rows × cols`, row-major) and their outputs (1-D), WTA
-//!    members (1-D) followed by their inhibitory pool `<name>.pool` (auxiliary).
+//!    members (1-D) followed by their inhibitory pool: auxiliary `<name>.pool`, or a regular
+//!    population when the source names it with `pool K as NAME`.
 //! 2. `settings` (per item, in source order): `tonic R` adds a tonic excitatory input route at
 //!    R to every selected neuron; `leak tau1` selects the alternative leak (`tau2` is the
 //!    chip default); `at a..b` pins the population to physical neurons `a..b`.
@@ -21,20 +22,19 @@ pub(crate) fn declare(cx: &mut Cx<'_>) {
             PopKind::RelationArray { rows, cols } => Shape::D2(rows as u32, cols as u32),
             _ => Shape::D1(info.size as u32),
         };
+        // An unnamed WTA pool is compiler-made (auxiliary); one the source names with
+        // `pool K as NAME` is a population of the file like any other (it can be connected,
+        // and `snn run` shows it), so it is regular.
+        let role = match &info.kind {
+            PopKind::WtaPool { group } if info.name == format!("{group}.pool") => {
+                PopRole::Auxiliary(AuxKind::WtaPool)
+            }
+            _ => PopRole::Regular,
+        };
         let p = cx
             .net
-            .add_population(info.name.clone(), shape, info.span, PopRole::Regular);
+            .add_population(info.name.clone(), shape, info.span, role);
         cx.pops.insert(info.name.clone(), p);
-        if let PopKind::Wta { pool } = info.kind {
-            let name = format!("{}.pool", info.name);
-            let q = cx.net.add_population(
-                name.clone(),
-                Shape::D1(pool as u32),
-                info.span,
-                PopRole::Auxiliary(AuxKind::WtaPool),
-            );
-            cx.pops.insert(name, q);
-        }
     }
 }
 

@@ -346,6 +346,10 @@ impl Checker {
                     self.weight(weight, Sign::Inh, "inhibit");
                     "inhibit"
                 }
+                WtaItem::Lateral { weight, .. } => {
+                    self.weight(weight, Sign::Inh, "lateral");
+                    "lateral"
+                }
                 WtaItem::SelfExcite { weight, .. } => {
                     self.weight(weight, Sign::Exc, "self");
                     "self"

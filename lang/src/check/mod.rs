@@ -261,13 +261,33 @@ impl Checker {
             }
             Item::Wta(w) => {
                 let size = self.size(&w.size, &format!("WTA group `{}`", w.name.name));
-                let mut pool = DEFAULT_WTA_POOL;
+                let mut pool = Some(DEFAULT_WTA_POOL);
+                let mut pool_name = None;
                 for it in &w.items {
-                    if let WtaItem::Pool { size: e, .. } = it {
-                        pool = self.size(e, "the WTA pool").unwrap_or(DEFAULT_WTA_POOL);
+                    if let WtaItem::Pool { size: e, name, .. } = it {
+                        pool = self.size(e, "the WTA pool");
+                        pool_name = name.clone();
                     }
                 }
-                self.declare_pop(&w.name, size, PopKind::Wta { pool });
+                let kind = PopKind::Wta {
+                    pool: pool.unwrap_or(DEFAULT_WTA_POOL),
+                };
+                let declared = self.declare_pop(&w.name, size, kind);
+                // The pool is a population of its own, right after the members; a name given
+                // with `as` is an ordinary population name (duplicates are E0201). The default
+                // `<name>.pool` is only taken if the members were (one E0201 per duplicate).
+                let pool_name = match pool_name {
+                    Some(n) => n,
+                    None if declared => Ident {
+                        name: format!("{}.pool", w.name.name),
+                        span: w.name.span,
+                    },
+                    None => return,
+                };
+                let kind = PopKind::WtaPool {
+                    group: w.name.name.clone(),
+                };
+                self.declare_pop(&pool_name, size.and(pool), kind);
             }
             _ => {}
         }
@@ -301,10 +321,11 @@ impl Checker {
         }
     }
 
-    fn declare_pop(&mut self, name: &Ident, size: Option<usize>, kind: PopKind) {
+    /// Declares a population; false (after reporting E0201) if the name is taken.
+    fn declare_pop(&mut self, name: &Ident, size: Option<usize>, kind: PopKind) -> bool {
         if let Some(d) = declare_name(&mut self.pop_names, name, "population") {
             self.push(d);
-            return;
+            return false;
         }
         if let Some(size) = size {
             let id = PopId(self.res.pops.len() as u32);
@@ -316,6 +337,7 @@ impl Checker {
                 span: name.span,
             });
         }
+        true
     }
 
     // ------------------------------------------------------------ pass 2: uses

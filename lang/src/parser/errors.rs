@@ -51,6 +51,8 @@ fn rule_words(r: Rule) -> Option<String> {
         Rule::k_pool => kw("pool"),
         Rule::k_excite => kw("excite"),
         Rule::k_inhibit => kw("inhibit"),
+        Rule::k_lateral => kw("lateral"),
+        Rule::k_as => kw("as"),
         Rule::k_self => kw("self"),
         Rule::k_from => kw("from"),
         Rule::k_all => kw("all"),

@@ -199,6 +199,8 @@ fn is_keyword(r: Rule) -> bool {
             | Rule::k_pool
             | Rule::k_excite
             | Rule::k_inhibit
+            | Rule::k_lateral
+            | Rule::k_as
             | Rule::k_self
             | Rule::k_from
             | Rule::k_all
@@ -470,17 +472,24 @@ fn wta_item(p: P<'_>) -> R<WtaItem> {
         return Ok(WtaItem::Setting(setting(p)?));
     }
     let mut cs = kids(p);
+    if rule == Rule::wta_pool {
+        // `pool K;` or `pool K as NAME;`: the size first, then the optional name.
+        let mut it = cs.into_iter();
+        let size = expr(next(&mut it, span)?, &[])?;
+        let name = it.next().map(ident);
+        return Ok(WtaItem::Pool { size, name, span });
+    }
     let last = next(&mut cs.pop().into_iter(), span)?;
     Ok(match rule {
-        Rule::wta_pool => WtaItem::Pool {
-            size: expr(last, &[])?,
-            span,
-        },
         Rule::wta_excite => WtaItem::Excite {
             weight: weight(last),
             span,
         },
         Rule::wta_inhibit => WtaItem::Inhibit {
+            weight: weight(last),
+            span,
+        },
+        Rule::wta_lateral => WtaItem::Lateral {
             weight: weight(last),
             span,
         },
