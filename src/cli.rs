@@ -7,7 +7,8 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
-use crate::render::{decode_source, render_diagnostics};
+use crate::pipeline;
+use crate::render::render_diagnostics;
 use crate::{image_cmds, run_cmds};
 
 /// snn: compile spiking controllers to ROLLS chip images and run them on an emulated chip.
@@ -194,23 +195,12 @@ pub fn main() -> i32 {
     }
 }
 
-/// Reads a source file: `Ok(text)`, or the exit code after printing why not
-/// (2: cannot read, 1: not UTF-8).
+/// Reads a source file through [`pipeline::read_source`]: `Ok(text)`, or the exit code after
+/// printing why not (2: cannot read, 1: not UTF-8).
 fn read_source(path: &std::path::Path) -> Result<String, i32> {
-    let bytes = match crate::fsio::read_bytes(path) {
-        Ok(b) => b,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Err(2);
-        }
-    };
-    decode_source(bytes).map_err(|bad| {
-        let (lossy, d) = *bad;
-        eprint!(
-            "{}",
-            render_diagnostics(&path.display().to_string(), &lossy, &[d])
-        );
-        1
+    pipeline::read_source(path).map_err(|f| {
+        eprint!("{}", f.report);
+        f.code
     })
 }
 

@@ -1,9 +1,9 @@
 //! File input and output at the edge of the tool.
 //!
-//! Reading gives a clear message naming the file (including for invalid UTF-8, with the byte
-//! offset). Writing is atomic: data goes to a temporary file in the destination folder, is flushed
-//! to disk and renamed over the destination, so a failed run never leaves a half-written output
-//! and never replaces a good file with a bad one.
+//! Reading gives a clear message naming the file; UTF-8 decoding, with a located diagnostic,
+//! is `render::decode_source`. Writing is atomic: data goes to a temporary file in the
+//! destination folder, is flushed to disk and renamed over the destination, so a failed run never
+//! leaves a half-written output and never replaces a good file with a bad one.
 
 use std::fs;
 use std::io::Write;
@@ -36,15 +36,6 @@ fn err(path: &Path, message: impl Into<String>) -> FileError {
 /// Reads a whole file as bytes.
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>, FileError> {
     fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))
-}
-
-/// Reads a whole file as UTF-8 text; invalid UTF-8 is reported with its byte offset.
-pub fn read_text(path: &Path) -> Result<String, FileError> {
-    let bytes = read_bytes(path)?;
-    String::from_utf8(bytes).map_err(|e| {
-        let at = e.utf8_error().valid_up_to();
-        err(path, format!("invalid UTF-8 at byte offset {at}"))
-    })
 }
 
 /// Writes `data` to `path` atomically (temporary file in the same folder, fsync, rename).
@@ -95,17 +86,5 @@ mod tests {
         let missing = dir.path().join("no/such/dir/out.bin");
         let e = write_atomic(&missing, b"x").unwrap_err();
         assert!(e.to_string().contains("cannot write"), "{e}");
-    }
-
-    #[test]
-    fn invalid_utf8_names_offset() {
-        let dir = tempfile::tempdir().unwrap();
-        let p = dir.path().join("bad.snn");
-        fs::write(&p, b"const N = 5;\xff").unwrap();
-        let e = read_text(&p).unwrap_err();
-        assert!(
-            e.to_string().ends_with("invalid UTF-8 at byte offset 12"),
-            "{e}"
-        );
     }
 }
