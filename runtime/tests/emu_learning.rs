@@ -1,9 +1,10 @@
 //! The plastic array's calcium-gated stop-learning rule (rolls-chip.md §3.5) on the emulator:
 //! correlated pre and post activity potentiates, pre alone does not, too much calcium stops
-//! learning, frozen learning changes nothing, and the spike-based read-out sees the states.
+//! learning, low membrane in the depression calcium window depresses (and nowhere else), frozen
+//! learning changes nothing, and the spike-based read-out sees the states.
 
 use snn_rolls::aer::AerWord;
-use snn_runtime::emu::{Chip, ChipConfig, regular_train};
+use snn_runtime::emu::{Chip, ChipConfig, MismatchSpec, Stimulus, regular_train};
 
 const POST: u32 = 10;
 const PRE: u32 = 3;
@@ -147,4 +148,117 @@ fn spike_based_read_out_matches_the_debug_read_out() {
     // The read-out restored the biases and left learning on.
     assert!(chip.learning());
     assert_eq!(chip.biases(), Chip::new(2, ChipConfig::default()).biases());
+}
+
+/// Drive the post on row 515 at `drive_hz` for `dur_us`; from 300 ms on (calcium settled), send
+/// one pre spike into the plastic synapse (PRE, POST) 200 µs after every post spike, i.e. inside
+/// the post's 2 ms refractory period, where I_mem is held at I_reset < θ_mem (low membrane).
+/// Returns the weight at the end, the post's calcium range at the pre spikes and the number of
+/// pre spikes sent.
+fn pre_after_post(chip: &mut Chip, drive_hz: f64, dur_us: u64) -> (f64, (f64, f64), usize) {
+    chip.push_stimuli(regular_train(515 * 256 + POST, drive_hz, 0.3, 0, dur_us))
+        .expect("valid");
+    let mut out = Vec::new();
+    let (mut lo, mut hi, mut sent) = (f64::INFINITY, 0.0f64, 0);
+    let mut seen = 0;
+    let mut now = 0;
+    while now < dur_us {
+        now += 100;
+        chip.run_until(now, &mut out);
+        for e in &out[seen..] {
+            if u32::from(e.neuron) == POST && e.t_us >= 300_000 {
+                let t = e.t_us.max(now) + 200;
+                if t < dur_us {
+                    chip.push_stimulus(Stimulus {
+                        t_us: t,
+                        addr: PRE * 256 + POST,
+                    })
+                    .expect("in the future");
+                    sent += 1;
+                }
+            }
+        }
+        seen = out.len();
+        // The calcium the rule sees at a pre spike: just after the post spike that caused it.
+        if sent > 0 && out.last().is_some_and(|e| now - e.t_us.min(now) <= 300) {
+            let ca = chip.calcium(POST as u8);
+            lo = lo.min(ca);
+            hi = hi.max(ca);
+        }
+    }
+    (chip.plastic_weight(PRE as u8, POST as u8), (lo, hi), sent)
+}
+
+/// A chip without mismatch (so the calcium window is the nominal θ1 = 3 pA, θ2 = 4 pA) with
+/// the synapse (PRE, POST) potentiated.
+fn potentiated_ideal_chip(reference: bool) -> Chip {
+    let base = if reference {
+        ChipConfig::reference()
+    } else {
+        ChipConfig::default()
+    };
+    let mut chip = Chip::new(
+        1,
+        ChipConfig {
+            mismatch: MismatchSpec::none(),
+            ..base
+        },
+    );
+    chip.apply(AerWord::LtpState {
+        high: true,
+        pre: PRE as u8,
+        post: POST as u8,
+    })
+    .expect("valid");
+    assert!(chip.plastic_state(PRE as u8, POST as u8));
+    chip
+}
+
+#[test]
+fn low_membrane_in_the_depression_window_depresses_to_low() {
+    for reference in [false, true] {
+        let mut chip = potentiated_ideal_chip(reference);
+        // 100 Hz on row 515 makes the post fire at ≈45 Hz: Ca ≈ J_Ca/(1 − e^{−T/τ_Ca})
+        // ≈ 3.4-3.6 pA just after its spikes, inside (θ1, θ2) = (3, 4) pA.
+        let (w, (lo, hi), sent) = pre_after_post(&mut chip, 100.0, 1_200_000);
+        assert!(
+            lo > 3e-12 && hi < 4e-12,
+            "calcium {lo:e}..{hi:e} in the window"
+        );
+        // Δ− = 0.1 per pre spike against a drift of +α·20 ms ≈ 0.02: below θ_w = 0.5 after
+        // ≈6 spikes, then the drift −β takes it to 0 within 0.5 s.
+        assert!(sent > 30, "{sent} pre spikes");
+        assert_eq!(
+            w, 0.0,
+            "reference {reference}: depressed and drifted to low"
+        );
+        assert!(!chip.plastic_state(PRE as u8, POST as u8));
+        // It stays low without further input (the drift holds it at 0).
+        let mut out = Vec::new();
+        chip.run_until(2_000_000, &mut out);
+        assert_eq!(chip.plastic_weight(PRE as u8, POST as u8), 0.0);
+    }
+}
+
+#[test]
+fn low_membrane_outside_the_depression_window_does_not_depress() {
+    for reference in [false, true] {
+        // 80 Hz in: post ≈35 Hz, Ca < θ1. 130 Hz in: post ≈58 Hz, θ2 < Ca < θ3 (the
+        // potentiation window, but the membrane is low: neither jump applies).
+        for (drive, below) in [(80.0, true), (130.0, false)] {
+            let mut chip = potentiated_ideal_chip(reference);
+            let (w, (lo, hi), sent) = pre_after_post(&mut chip, drive, 1_200_000);
+            assert!(sent > 25, "{sent} pre spikes");
+            if below {
+                assert!(hi < 3e-12, "calcium {hi:e} below θ1");
+            } else {
+                assert!(
+                    lo > 4e-12 && hi < 13e-12,
+                    "calcium {lo:e}..{hi:e} in (θ2, θ3)"
+                );
+            }
+            assert_eq!(w, 1.0, "{drive} Hz, reference {reference}: stays high");
+            assert!(chip.plastic_state(PRE as u8, POST as u8));
+        }
+    }
 }
