@@ -14,7 +14,12 @@ const SIM_US: u64 = 2_000_000;
 
 /// A programmed network chip with its stimuli queued for `[0, until_us)`.
 fn network(cfg: ChipConfig, until_us: u64) -> Chip {
-    let mut chip = Chip::new(3, cfg);
+    network_on(3, cfg, until_us)
+}
+
+/// [`network`] on chip `seed`.
+fn network_on(seed: u64, cfg: ChipConfig, until_us: u64) -> Chip {
+    let mut chip = Chip::new(seed, cfg);
     for w in testnet::words() {
         // The testnet words are valid by construction.
         chip.apply(w).expect("valid testnet word");
@@ -24,9 +29,29 @@ fn network(cfg: ChipConfig, until_us: u64) -> Chip {
     chip
 }
 
-fn run(cfg: ChipConfig, until_us: u64) -> (Vec<OutEvent>, f64, u64) {
-    let mut chip = network(cfg, until_us);
+/// CPU time this thread has run (s), from `/proc/thread-self/schedstat` (Linux; ns
+/// resolution). On a loaded box the wall time includes waiting for a core; the CPU time does
+/// not, so both are reported.
+fn cpu_s() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+/// Like [`run`], also returning the thread's CPU time (s) if the OS reports it.
+fn run_timed(cfg: ChipConfig, until_us: u64) -> (Vec<OutEvent>, f64, Option<f64>, u64) {
+    run_timed_on(3, cfg, until_us)
+}
+
+/// [`run_timed`] on chip `seed`.
+fn run_timed_on(
+    seed: u64,
+    cfg: ChipConfig,
+    until_us: u64,
+) -> (Vec<OutEvent>, f64, Option<f64>, u64) {
+    let mut chip = network_on(seed, cfg, until_us);
     let mut out = Vec::new();
+    let c0 = cpu_s();
     let t = Instant::now();
     // Closed-loop style: advance in 5 ms slices.
     let mut now = 0;
@@ -35,6 +60,7 @@ fn run(cfg: ChipConfig, until_us: u64) -> (Vec<OutEvent>, f64, u64) {
         chip.run_until(now, &mut out);
     }
     let el = t.elapsed().as_secs_f64();
+    let cpu = c0.zip(cpu_s()).map(|(a, b)| b - a);
     if std::env::var_os("EMU_REJECTS").is_some() {
         println!(
             "  rejected attempts: {} of {}",
@@ -42,7 +68,7 @@ fn run(cfg: ChipConfig, until_us: u64) -> (Vec<OutEvent>, f64, u64) {
             chip.soma_steps()
         );
     }
-    (out, el, chip.soma_steps())
+    (out, el, cpu, chip.soma_steps())
 }
 
 fn rates(out: &[OutEvent], dur_s: f64) -> Vec<f64> {
@@ -53,8 +79,8 @@ fn rates(out: &[OutEvent], dur_s: f64) -> Vec<f64> {
     r
 }
 
-fn summary() {
-    let dur = SIM_US as f64 * 1e-6;
+/// The fast configuration, with `EMU_WINDOW=ticks` and `EMU_TOL=rtol,atol` overrides (tuning).
+fn cfg_from_env() -> ChipConfig {
     let mut cfg = ChipConfig::default();
     if let Some(w) = std::env::var("EMU_WINDOW")
         .ok()
@@ -69,8 +95,27 @@ fn summary() {
     }) {
         cfg.integrator = Integrator::Fast(FastTol { rtol: r, atol: a });
     }
-    let (fo, fw, fs) = run(cfg, SIM_US);
-    let (ro, rw, rs) = run(ChipConfig::reference(), SIM_US);
+    cfg
+}
+
+fn summary() {
+    let dur = SIM_US as f64 * 1e-6;
+    let cfg = cfg_from_env();
+    // The fast run is repeated (best of EMU_REPEAT, default 3) so a busy box shows less.
+    let reps: usize = std::env::var("EMU_REPEAT")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3);
+    let mut best: Option<(Vec<OutEvent>, f64, Option<f64>, u64)> = None;
+    for _ in 0..reps.max(1) {
+        let r = run_timed(cfg, SIM_US);
+        if best.as_ref().is_none_or(|b| r.1 < b.1) {
+            best = Some(r);
+        }
+    }
+    // At least one repetition ran.
+    let (fo, fw, fc, fs) = best.expect("one run");
+    let (ro, rw, rc, rs) = run_timed(ChipConfig::reference(), SIM_US);
     let (fr, rr) = (rates(&fo, dur), rates(&ro, dur));
     let active: Vec<usize> = (0..256).filter(|&n| rr[n] >= 5.0).collect();
     let mean = |r: &[f64]| active.iter().map(|&n| r[n]).sum::<f64>() / active.len().max(1) as f64;
@@ -85,14 +130,17 @@ fn summary() {
         fo.len(),
         ro.len()
     );
+    let per_cpu = |c: Option<f64>| c.map_or("n/a".to_string(), |c| format!("{:.1}x", dur / c));
     println!(
-        "  fast:      {:8.1}x real time ({fw:.4} s wall, {:.0} soma steps per simulated s)",
+        "  fast:      {:8.1}x real time ({fw:.4} s wall; per CPU s {}; {:.0} soma steps per simulated s)",
         dur / fw,
+        per_cpu(fc),
         fs as f64 / dur
     );
     println!(
-        "  reference: {:8.1}x real time ({rw:.4} s wall, {:.0} soma steps per simulated s)",
+        "  reference: {:8.1}x real time ({rw:.4} s wall; per CPU s {}; {:.0} soma steps per simulated s)",
         dur / rw,
+        per_cpu(rc),
         rs as f64 / dur
     );
     println!(
@@ -100,17 +148,43 @@ fn summary() {
         100.0 * (mf / mr - 1.0),
         100.0 * worst
     );
+    // The network is competitive (a winner-take-all flip moves single neurons by 10-20 %),
+    // so its mean rate error on one chip has a spread of a few 0.1 %: also report chips 1-5.
+    if std::env::var_os("EMU_ONE_CHIP").is_none() {
+        let mut errs = Vec::new();
+        for seed in 1..=5 {
+            let (fo, ..) = run_timed_on(seed, cfg, SIM_US);
+            let (ro, ..) = run_timed_on(seed, ChipConfig::reference(), SIM_US);
+            let (fr, rr) = (rates(&fo, dur), rates(&ro, dur));
+            let act: Vec<usize> = (0..256).filter(|&n| rr[n] >= 5.0).collect();
+            let m = |r: &[f64]| act.iter().map(|&n| r[n]).sum::<f64>();
+            errs.push(100.0 * (m(&fr) / m(&rr) - 1.0));
+        }
+        let mean_abs = errs.iter().map(|e| e.abs()).sum::<f64>() / errs.len() as f64;
+        let list: Vec<String> = errs.iter().map(|e| format!("{e:+.2}")).collect();
+        println!(
+            "  chips 1-5 mean rate error (%): {} (mean |error| {mean_abs:.2} %)",
+            list.join(" ")
+        );
+    }
 }
 
 fn main() {
     if std::env::var_os("EMU_PROFILE_FAST").is_some() {
         // For `perf`: only the fast integrator, 10 simulated seconds.
-        let (o, w, _) = run(ChipConfig::default(), 10_000_000);
-        println!("{} spikes, {:.1}x real time", o.len(), 10.0 / w);
+        let (o, w, c, _) = run_timed(cfg_from_env(), 10_000_000);
+        println!(
+            "{} spikes, {:.1}x real time, {:.1}x per CPU s",
+            o.len(),
+            10.0 / w,
+            c.map_or(f64::NAN, |c| 10.0 / c)
+        );
         return;
     }
     summary();
-    divan::main();
+    if std::env::var_os("EMU_SUMMARY_ONLY").is_none() {
+        divan::main();
+    }
 }
 
 /// One simulated second of the network, fast integrator.

@@ -66,6 +66,13 @@ pub struct NeuronConsts {
     pub decay: [[f64; LEVELS]; 6],
     /// DT / τ per linear integrator.
     pub z1: [f64; 6],
+    /// τ / DT per linear integrator (the step mean of an exponential excess is
+    /// `(1 − e^{−m z1})/(m z1)`).
+    pub inv_z1: [f64; 6],
+    /// `e^{−m DT/τ}` per step length m = 0..=2^(LEVELS-1) ticks and linear integrator (the
+    /// fast integrator's steps are at most that long; built by repeated multiplication of the
+    /// one-tick decay, so it costs no `exp` when the biases change).
+    pub pow: Vec<[f64; 6]>,
     /// Virtual row weights (A), rows 512..520, row gain and mismatch included.
     pub virt_w: [f64; 8],
     /// Calcium jump per post spike (A).
@@ -108,6 +115,12 @@ impl NeuronConsts {
                 *d = (-((1u64 << k) as f64) * DT / tl).exp();
             }
         }
+        let mut pow = vec![[1.0; 6]; (1 << (LEVELS - 1)) + 1];
+        for m in 1..pow.len() {
+            for j in 0..6 {
+                pow[m][j] = pow[m - 1][j] * decay[j][0];
+            }
+        }
         let mut virt_w = [0.0; 8];
         for (r, w) in virt_w.iter_mut().enumerate() {
             let base = if r < 4 { p.virt.exc } else { p.virt.inh };
@@ -137,6 +150,8 @@ impl NeuronConsts {
             tau_lin,
             decay,
             z1: tau_lin.map(|t| DT / t),
+            inv_z1: tau_lin.map(|t| t / DT),
+            pow,
             virt_w,
             ca_jump: l.ca_jump * slf[0],
             tau_ca: l.tau_ca / slf[1],
@@ -150,6 +165,15 @@ impl NeuronConsts {
             a - b * I_0 <= 0.0
         });
         c
+    }
+
+    /// `e^{−m DT/τ_j}` of linear integrator `j` over `m` ticks (table up to 128 ticks).
+    #[inline]
+    pub fn decay_pow(&self, j: usize, m: u64) -> f64 {
+        match self.pow.get(m as usize) {
+            Some(row) => row[j],
+            None => self.decay[j][0].powi(m.min(i32::MAX as u64) as i32),
+        }
     }
 
     /// Positive-feedback current at membrane current `x` (0 / saturated far from I_ath).
@@ -238,6 +262,9 @@ pub struct NeuronState {
     dp_entry: u64,
     /// Whether the last soma step was a transition-solver step.
     in_dp: bool,
+    /// Bit j set if DPI j may be non-idle (above the floor or with active pulses); a clear
+    /// bit guarantees an idle DPI, so the loops over the DPIs visit only the live ones.
+    live: u8,
 }
 
 impl NeuronState {
@@ -261,6 +288,7 @@ impl NeuronState {
             next_end: u64::MAX,
             dp_entry: 1,
             in_dp: false,
+            live: 0,
         }
     }
 
@@ -271,7 +299,7 @@ impl NeuronState {
             && self.x <= I_0
             && self.ahp <= 0.0
             && self.t >= self.free
-            && self.dpi.iter().all(DpiState::idle)
+            && self.live == 0
     }
 
     /// Total soma input from the DPIs, gated and floored (§3.1).
@@ -300,8 +328,7 @@ impl NeuronState {
         let el = self.t.saturating_sub(t0);
         if el > 0 {
             let ts = c.tau_lin[k];
-            let d1 = c.decay[k][0];
-            let e = |m: u64| d1.powi(m.min(i32::MAX as u64) as i32);
+            let e = |m: u64| c.decay_pow(k, m);
             let inf = c.gain[k] * iw;
             let a = el.min(c.pulse[k]);
             let peak = inf * (1.0 - e(a));
@@ -312,6 +339,7 @@ impl NeuronState {
                 q += peak * ts * (1.0 - e(el - a));
             }
             self.soma_catch_up(c, k, q);
+            self.live |= 1 << k;
             let d = &mut self.dpi[k];
             if el < c.pulse[k] {
                 d.i += peak;
@@ -320,6 +348,7 @@ impl NeuronState {
                 return;
             }
         }
+        self.live |= 1 << k;
         let d = &mut self.dpi[k];
         d.drive += iw;
         // Pulses of one class have equal widths, so ends arrive in start order; a retroactive
@@ -386,6 +415,11 @@ impl NeuronState {
                 None => d.drive = 0.0,
             }
         }
+        for (j, d) in self.dpi.iter().enumerate() {
+            if d.idle() {
+                self.live &= !(1 << j);
+            }
+        }
         self.next_end = next;
     }
 
@@ -403,6 +437,11 @@ impl NeuronState {
         for (k, d) in self.dpi.iter_mut().enumerate() {
             d.i = (d.i + DT * (-d.i + c.gain[k] * d.drive) / c.tau_lin[k]).max(I_0);
             ex[k] = d.i;
+            if d.idle() {
+                self.live &= !(1 << k);
+            } else {
+                self.live |= 1 << k;
+            }
         }
         self.ahp -= DT * self.ahp / c.tau_lin[AHP];
         if t < self.free {
@@ -444,22 +483,25 @@ impl NeuronState {
 
     /// Exact linear integrators over `m` ticks (constant drive: no pulse ends inside).
     fn linear_to(&mut self, c: &NeuronConsts, m: u64) {
-        let mut rem = m;
-        while rem > 0 {
-            let k = (63 - rem.leading_zeros() as usize).min(LEVELS - 1);
-            let step = 1u64 << k;
-            for (j, d) in self.dpi.iter_mut().enumerate() {
-                if d.idle() {
-                    continue;
-                }
-                let inf = c.gain[j] * d.drive;
-                d.i = (inf + (d.i - inf) * c.decay[j][k]).max(I_0);
+        if m == 0 {
+            return;
+        }
+        let mut bits = self.live;
+        while bits != 0 {
+            let j = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let d = &mut self.dpi[j];
+            let inf = c.gain[j] * d.drive;
+            d.i = (inf + (d.i - inf) * c.decay_pow(j, m)).max(I_0);
+            if d.idle() {
+                self.live &= !(1 << j);
             }
-            self.ahp *= c.decay[AHP][k];
+        }
+        if self.ahp > 0.0 {
+            self.ahp *= c.decay_pow(AHP, m);
             if self.ahp < 1e-18 {
                 self.ahp = 0.0;
             }
-            rem -= step;
         }
     }
 }

@@ -55,6 +55,37 @@ const E: [f64; 7] = [
     -1.0 / 40.0,
 ];
 
+/// Sigmoid table: `1/(1 + e^{−s})` at `s = −SIG_HALF + k/SIG_RES`, k = 0..=2 SIG_HALF SIG_RES.
+const SIG_HALF: f64 = 16.0;
+/// Table points per unit of `s`.
+const SIG_RES: f64 = 128.0;
+
+/// The logistic function `1/(1 + e^{−s})` for the transition solver: linear interpolation in
+/// a table of spacing 1/128 on [−16, 16] (interpolation error ≤ d²/8 · max|σ''| = 7.4e-7,
+/// tested), the exact formula outside it.
+#[inline]
+pub(crate) fn sigmoid(s: f64) -> f64 {
+    let tab = sigmoid_table();
+    let pos = (s + SIG_HALF) * SIG_RES;
+    if pos >= 0.0 && pos < (tab.len() - 1) as f64 {
+        let k = pos as usize;
+        let fr = pos - k as f64;
+        tab[k] + fr * (tab[k + 1] - tab[k])
+    } else {
+        1.0 / (1.0 + (-s).exp())
+    }
+}
+
+fn sigmoid_table() -> &'static [f64] {
+    static TAB: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
+    TAB.get_or_init(|| {
+        let n = (2.0 * SIG_HALF * SIG_RES) as usize;
+        (0..=n)
+            .map(|k| 1.0 / (1.0 + (SIG_HALF - k as f64 / SIG_RES).exp()))
+            .collect()
+    })
+}
+
 impl NeuronState {
     /// Decay factors `e^{−m DT/τ}` of the five DPIs and the adaptation over `m` ticks, and
     /// the mean soma input and adaptation over that step (exact for the constant drive
@@ -63,19 +94,20 @@ impl NeuronState {
     fn step_means(&self, c: &NeuronConsts, m: u64) -> ([f64; 6], f64, f64) {
         let mut e = [1.0; 6];
         let mut ex = [I_0; 5];
-        let mf = m as f64;
-        for (j, d) in self.dpi.iter().enumerate() {
-            if d.idle() {
-                continue;
-            }
-            e[j] = c.decay[j][0].powi(m as i32);
+        let inv_m = 1.0 / m as f64;
+        let mut bits = self.live;
+        while bits != 0 {
+            let j = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let d = &self.dpi[j];
+            e[j] = c.decay_pow(j, m);
             let inf = c.gain[j] * d.drive;
-            ex[j] = (inf + (d.i - inf) * (1.0 - e[j]) / (mf * c.z1[j])).max(I_0);
+            ex[j] = (inf + (d.i - inf) * (1.0 - e[j]) * inv_m * c.inv_z1[j]).max(I_0);
         }
         let mut ahp = 0.0;
         if self.ahp > 0.0 {
-            e[AHP] = c.decay[AHP][0].powi(m as i32);
-            ahp = self.ahp * (1.0 - e[AHP]) / (mf * c.z1[AHP]);
+            e[AHP] = c.decay_pow(AHP, m);
+            ahp = self.ahp * (1.0 - e[AHP]) * inv_m * c.inv_z1[AHP];
         }
         (e, self.iin(c, &ex), ahp)
     }
@@ -83,12 +115,16 @@ impl NeuronState {
     /// Apply the decay factors of [`Self::step_means`] (constant drive over the step).
     #[inline]
     fn linear_by(&mut self, c: &NeuronConsts, e: &[f64; 6]) {
-        for (j, d) in self.dpi.iter_mut().enumerate() {
-            if d.idle() {
-                continue;
-            }
+        let mut bits = self.live;
+        while bits != 0 {
+            let j = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let d = &mut self.dpi[j];
             let inf = c.gain[j] * d.drive;
             d.i = (inf + (d.i - inf) * e[j]).max(I_0);
+            if d.idle() {
+                self.live &= !(1 << j);
+            }
         }
         self.ahp *= e[AHP];
         if self.ahp < 1e-18 {
@@ -191,7 +227,7 @@ impl NeuronState {
                     }
                     w_ok = w;
                     let f = q * w + p * (u / u0).ln() - s;
-                    let dw = f / (1.0 + c.i_th / u);
+                    let dw = f * u / (u + c.i_th);
                     w -= dw;
                     if dw.abs() <= 1e-6 * (1.0 + w.abs()) {
                         // Newton converges quadratically: after a correction this small the
@@ -258,10 +294,11 @@ impl NeuronState {
             return false;
         }
         let mut ex = [I_0; 5];
-        for (j, d) in self.dpi.iter().enumerate() {
-            if d.idle() {
-                continue;
-            }
+        let mut bits = self.live;
+        while bits != 0 {
+            let j = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let d = &self.dpi[j];
             let inf = c.gain[j] * d.drive;
             ex[j] = if j == 1 || j == 4 {
                 d.i.min(inf).max(I_0)
@@ -294,10 +331,18 @@ impl NeuronState {
             self.steps += 1;
             let (e, iin, ahp) = self.step_means(c, m);
             let h = m as f64 * DT;
+            // `(A − B x)/τ_eff` of `NeuronConsts::coeffs` with one division and the sigmoid
+            // from the table: `A = a0 + g I_a`, `B = b0 − I_a/I_τ`,
+            // `1/τ_eff = (x + I_0)/(τ (x + I_0 + I_th))`.
+            let (g, inv_it) = (c.gain_soma[sel], c.inv_i_tau[sel]);
+            let a0 = g * (iin + I_0 - ahp) - c.i_th;
+            let b0 = 1.0 + ahp * inv_it;
+            let inv_tau = 1.0 / c.tau[sel];
             let f = |x: f64| {
                 let x = x.max(I_0);
-                let (a, b, te) = c.coeffs(sel, x, iin, ahp);
-                (a - b * x) / te
+                let ia = c.i_again * sigmoid((x - c.i_ath) * (1.0 / I_ANORM));
+                let u = x + I_0;
+                (a0 - b0 * x + ia * (g + inv_it * x)) * u * inv_tau / (u + c.i_th)
             };
             let k1 = f(x0);
             let k2 = f(x0 + h * A2[0] * k1);
@@ -311,7 +356,8 @@ impl NeuronState {
                 (h * (E[0] * k1 + E[2] * k3 + E[3] * k4 + E[4] * k5 + E[5] * k6 + E[6] * k7)).abs();
             let scale = tol.rtol * x5.abs().max(x0) + tol.atol;
             let fac = if err > 0.0 {
-                (0.9 * (scale / err).powf(0.2)).clamp(0.2, 2.0)
+                // f32 is plenty for a step-size heuristic and twice as fast.
+                (0.9 * f64::from(((scale / err) as f32).powf(0.2))).clamp(0.2, 2.0)
             } else {
                 5.0
             };
