@@ -158,7 +158,7 @@ fn step_6_open_loop_holds_still_and_the_feedback_pushes_back() {
             "the tutorial shows every step reached on chip 3: {steps:?}"
         );
     }
-    // The tutorial: open loop the command does not move during the hold (31 -> 32); with the
+    // The tutorial: open loop the command does not move during the hold (30 -> 32); with the
     // delta array's correction it is driven up (28 -> 42).
     assert!(hold_rise(&open) <= 3, "open loop: {}", open["hold"]);
     assert!(hold_rise(&closed) >= 8, "feedback: {}", closed["hold"]);
