@@ -145,6 +145,33 @@ fn hold_rise(summary: &serde_json::Value) -> i64 {
 }
 
 #[test]
+fn step_6_an_experiment_that_does_not_fit_the_image_runs_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("drive");
+    let (code, _, err) = snn(&[
+        "run",
+        "examples/tutorial/01_drive.snn",
+        "--experiment",
+        "examples/tutorial/steps.toml",
+        "--out",
+        out.to_str().expect("utf-8 temp path"),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    for needle in [
+        "E4002",
+        "the image has no sensor route",
+        "steps.toml:8:8",
+        "examples/tutorial/steps.toml: 7 errors",
+    ] {
+        assert!(err.contains(needle), "missing `{needle}` in:\n{err}");
+    }
+    assert!(
+        !out.exists(),
+        "no output folder for a run that did not start"
+    );
+}
+
+#[test]
 fn step_6_open_loop_holds_still_and_the_feedback_pushes_back() {
     let dir = tempfile::tempdir().expect("tempdir");
     let exp = "examples/tutorial/steps.toml";
