@@ -56,6 +56,8 @@ def parse_args():
     p.add_argument("--warmup-ms", type=float, default=1.0,
                    help="runtime modes: the first run() of this length absorbs code generation and compilation")
     p.add_argument("--build-dir", default=None, help="cpp_standalone project dir (default: a fresh temp dir)")
+    p.add_argument("--repeat", type=int, default=1,
+                   help="cpp_standalone: run the compiled binary this many times; the RTF is from the fastest run")
     p.add_argument("--out", default=None, help="write the result as JSON here")
     return p.parse_args()
 
@@ -297,10 +299,15 @@ def main():
         t1 = time.perf_counter()
         b2.device.build(directory=d, compile=True, run=False, clean=True)
         timing["compile_s"] = time.perf_counter() - t1  # code generation + g++
-        t2 = time.perf_counter()
-        b2.device.run(directory=d, with_output=False, run_args=[])
-        timing["binary_wall_s"] = time.perf_counter() - t2  # process incl. array I/O
-        timing["sim_wall_s"] = b2.device._last_run_time  # the network's run loop alone
+        runs, walls = [], []
+        for _ in range(max(1, args.repeat)):
+            t2 = time.perf_counter()
+            b2.device.run(directory=d, with_output=False, run_args=[])
+            walls.append(time.perf_counter() - t2)  # the process, incl. array I/O
+            runs.append(b2.device._last_run_time)  # the network's run loop alone
+        timing["binary_wall_s"] = min(walls)
+        timing["sim_wall_all_s"] = runs
+        timing["sim_wall_s"] = min(runs)
         timed_sim = T
     else:
         warm = args.warmup_ms * 1e-3
@@ -337,6 +344,7 @@ def main():
         "mismatch": net["mismatch"],
         "pulse_steps": info["steps"],
         "timing": timing,
+        "loadavg_end": list(os.getloadavg()),
         "rtf": timed_sim / timing["sim_wall_s"],
         "active": int(active.sum()),
         "mean_rate_hz": mean(rate),

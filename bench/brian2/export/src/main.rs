@@ -8,7 +8,9 @@
 //! Nothing here re-implements the model: the constants come from `NeuronConsts::new`,
 //! `ChipMismatch::draw` and `SynParams::new`, i.e. the emulator's own code.
 //!
-//! Usage: `brian2-export [--no-mismatch] [--chip N] [--seconds S] --out FILE.json`
+//! Usage: `brian2-export [--no-mismatch] [--chip N] [--seconds S] [--repeat N] --out FILE.json`
+//! (`--repeat N` runs each integrator N times and keeps the fastest wall time; the runs are
+//! deterministic, so the spikes are the same every time).
 
 use std::time::Instant;
 
@@ -23,6 +25,7 @@ struct Args {
     chip: u64,
     mismatch: bool,
     seconds: f64,
+    repeat: usize,
     out: String,
 }
 
@@ -31,6 +34,7 @@ fn parse_args() -> Result<Args, String> {
         chip: 3,
         mismatch: true,
         seconds: 10.0,
+        repeat: 1,
         out: String::new(),
     };
     let mut it = std::env::args().skip(1);
@@ -43,6 +47,12 @@ fn parse_args() -> Result<Args, String> {
                     .next()
                     .and_then(|v| v.parse().ok())
                     .ok_or("--seconds S")?
+            }
+            "--repeat" => {
+                a.repeat = it
+                    .next()
+                    .and_then(|v| v.parse().ok())
+                    .ok_or("--repeat N")?
             }
             "--out" => a.out = it.next().ok_or("--out FILE")?,
             _ => return Err(format!("unknown argument {k}")),
@@ -180,8 +190,29 @@ fn main() {
             integrator,
             ..ChipConfig::default()
         };
-        match run_emulator(args.chip, cfg, until_us) {
-            Ok(v) => {
+        let mut best: Option<Value> = None;
+        let mut walls = Vec::new();
+        for _ in 0..args.repeat.max(1) {
+            match run_emulator(args.chip, cfg, until_us) {
+                Ok(v) => {
+                    let w = v["wall_s"].as_f64().unwrap_or(f64::INFINITY);
+                    walls.push(w);
+                    let better = best
+                        .as_ref()
+                        .is_none_or(|b| w < b["wall_s"].as_f64().unwrap_or(f64::INFINITY));
+                    if better {
+                        best = Some(v);
+                    }
+                }
+                Err(e) => {
+                    eprintln!("brian2-export: emulator run failed: {e}");
+                    std::process::exit(1);
+                }
+            }
+        }
+        match best {
+            Some(mut v) => {
+                v["wall_all_s"] = json!(walls);
                 eprintln!(
                     "{name}: {} spikes, {:.1}x real time",
                     v["spikes"],
@@ -189,8 +220,8 @@ fn main() {
                 );
                 emu.insert(name.into(), v);
             }
-            Err(e) => {
-                eprintln!("brian2-export: emulator run failed: {e}");
+            None => {
+                eprintln!("brian2-export: no run");
                 std::process::exit(1);
             }
         }
