@@ -99,9 +99,28 @@ fn tutorial_files_are_canonical_and_fmt_cleans_the_messy_one() {
     assert_eq!(out, clean, "`snn fmt 01_messy.snn` prints 01_drive.snn");
 }
 
+/// The files whose whole text the tutorial shows (the reader types them from the page).
+const SHOWN: [&str; 7] = [
+    "01_drive.snn",
+    "01_messy.snn",
+    "01_mistakes.snn",
+    "02_open_loop.snn",
+    "03_delta.snn",
+    "04_learn.snn",
+    "steps.toml",
+];
+
 #[test]
 fn the_tutorial_names_every_file_of_examples_tutorial() {
     let doc = std::fs::read_to_string(root().join("docs/tutorial.md")).expect("docs/tutorial.md");
+    for name in SHOWN {
+        let text =
+            std::fs::read_to_string(root().join("examples/tutorial").join(name)).expect("read");
+        assert!(
+            doc.contains(&text),
+            "docs/tutorial.md does not show examples/tutorial/{name} as it is"
+        );
+    }
     for file in tutorial_files(".snn")
         .into_iter()
         .chain(tutorial_files(".toml"))
