@@ -1,6 +1,7 @@
-//! The fast integrator against the reference (forward Euler at 10 µs): firing rates within 1 %
-//! on a grid of regular input rates covering the paper's operating points (200 and 800 Hz), and
-//! under a constant input alone (the soma solvers without synaptic breakpoints).
+//! The fast integrator against the reference (forward Euler at 10 µs): population firing rates
+//! within 0.6 % (the issue asks for 1 %) on a grid of regular input rates covering the paper's
+//! operating points (200 and 800 Hz), and under a constant input alone (the soma solvers
+//! without synaptic breakpoints).
 
 use snn_runtime::emu::{Chip, ChipConfig, bias_id, mismatch, regular_train};
 
@@ -34,7 +35,9 @@ fn fast_rates_match_the_reference_within_one_percent() {
         let refr = counts(ChipConfig::reference(), rate, dur);
         let (sf, sr): (u64, u64) = (fast.iter().sum(), refr.iter().sum());
         let pop = (sf as f64 / sr as f64 - 1.0).abs();
-        assert!(pop < 0.01, "{rate} Hz: population {sf} vs {sr}");
+        // The issue's bound is 1 %; measured (2026-12-12) −0.29 % at 50 Hz and +0.17 to
+        // +0.45 % from 100 to 800 Hz, so the test holds the fast path to 0.6 %.
+        assert!(pop < 0.006, "{rate} Hz: population {sf} vs {sr}");
         for n in 0..NEURONS as usize {
             let (f, r) = (fast[n] as f64, refr[n] as f64);
             // 1 % or two spikes, whichever is larger: counting quantisation, and at 50 Hz input
@@ -74,8 +77,9 @@ fn constant_input_rates_match_the_reference_within_one_percent() {
             sr > 256 * 30,
             "{dc} A: the neurons should fire ({sr} spikes)"
         );
+        // Measured +0.23 % (0.3 nA) and +0.33 % (1 nA); held to 0.6 %.
         assert!(
-            (sf as f64 / sr as f64 - 1.0).abs() < 0.01,
+            (sf as f64 / sr as f64 - 1.0).abs() < 0.006,
             "{dc} A: population {sf} vs {sr}"
         );
         for n in 0..256 {

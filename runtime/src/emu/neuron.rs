@@ -18,6 +18,7 @@ use snn_rolls::circuit::{self, I_0, I_ANORM, PhysicalParams};
 use super::mismatch::{ChipMismatch, soma as sf};
 
 mod soma;
+pub use soma::sigmoid;
 
 /// The tick: AER times are quantised to it, the reference integrator steps by it (10 µs).
 pub const DT: f64 = 10e-6;

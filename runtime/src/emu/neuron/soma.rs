@@ -64,7 +64,7 @@ const SIG_RES: f64 = 128.0;
 /// a table of spacing 1/128 on [−16, 16] (interpolation error ≤ d²/8 · max|σ''| = 7.4e-7,
 /// tested), the exact formula outside it.
 #[inline]
-pub(crate) fn sigmoid(s: f64) -> f64 {
+pub fn sigmoid(s: f64) -> f64 {
     let tab = sigmoid_table();
     let pos = (s + SIG_HALF) * SIG_RES;
     if pos >= 0.0 && pos < (tab.len() - 1) as f64 {
