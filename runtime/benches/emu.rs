@@ -171,13 +171,18 @@ fn summary() {
 
 fn main() {
     if std::env::var_os("EMU_PROFILE_FAST").is_some() {
-        // For `perf`: only the fast integrator, 10 simulated seconds.
-        let (o, w, c, _) = run_timed(cfg_from_env(), 10_000_000);
+        // For `perf` / `valgrind`: only the fast integrator, EMU_PROFILE_S (default 10)
+        // simulated seconds.
+        let secs: u64 = std::env::var("EMU_PROFILE_S")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(10);
+        let (o, w, c, _) = run_timed(cfg_from_env(), secs * 1_000_000);
         println!(
             "{} spikes, {:.1}x real time, {:.1}x per CPU s",
             o.len(),
-            10.0 / w,
-            c.map_or(f64::NAN, |c| 10.0 / c)
+            secs as f64 / w,
+            c.map_or(f64::NAN, |c| secs as f64 / c)
         );
         return;
     }

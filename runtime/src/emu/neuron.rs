@@ -483,7 +483,7 @@ impl NeuronState {
     }
 
     /// Exact linear integrators over `m` ticks (constant drive: no pulse ends inside).
-    fn linear_to(&mut self, c: &NeuronConsts, m: u64) {
+    pub(super) fn linear_to(&mut self, c: &NeuronConsts, m: u64) {
         if m == 0 {
             return;
         }

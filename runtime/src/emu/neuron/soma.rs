@@ -157,8 +157,7 @@ impl NeuronState {
         if self.floor_pinned(c) {
             // Held at the floor up to the next breakpoint, however far: one step.
             self.steps += 1;
-            let (e, _, _) = self.step_means(c, room);
-            self.linear_by(c, &e);
+            self.linear_to(c, room);
             self.t += room;
             self.retire(self.t);
             self.in_dp = false;
@@ -246,8 +245,7 @@ impl NeuronState {
                 let ts = time_to(c.i_spkthr + I_0).min(h);
                 self.steps += 1;
                 let spike = self.t + ((ts / DT - 1e-9).ceil().max(1.0) as u64).min(m);
-                let (e, _, _) = self.step_means(c, spike - self.t);
-                self.linear_by(c, &e);
+                self.linear_to(c, spike - self.t);
                 self.t = spike;
                 self.retire(spike);
                 self.on_spike(c, spike);
