@@ -46,3 +46,22 @@ fn decay_powers_match_the_exponential() {
         }
     }
 }
+
+#[test]
+fn a_rebuild_after_a_time_constant_change_recomputes_the_decay_powers() {
+    let p = PhysicalParams::default();
+    let mm = ChipMismatch::draw(4, MismatchSpec::default());
+    let mut old = NeuronConsts::new(&p, &mm, 9);
+    // Same time constants (e.g. a weight bias changed): the table is reused, values equal.
+    let same = NeuronConsts::rebuild(&p, &mm, 9, &mut old.clone());
+    assert_eq!(same.pow, old.pow);
+    // A faster NPDPIE leak: the table follows the new time constant.
+    let mut q = p;
+    q.dpi[0].i_tau *= 2.0;
+    let new = NeuronConsts::rebuild(&q, &mm, 9, &mut old);
+    assert!(new.tau_lin[0] < 0.6 * same.tau_lin[0]);
+    for m in [1u64, 50, 128] {
+        let exact = (-(m as f64) * DT / new.tau_lin[0]).exp();
+        assert!((new.decay_pow(0, m) / exact - 1.0).abs() < 1e-12, "m {m}");
+    }
+}

@@ -353,7 +353,7 @@ impl Chip {
         self.biases = *b;
         self.params = params;
         for n in 0..NEURONS {
-            self.consts[n] = NeuronConsts::new(&self.params, &self.mm, n);
+            self.consts[n] = NeuronConsts::rebuild(&self.params, &self.mm, n, &mut self.consts[n]);
         }
         // A bias change can move the rest point (I_dc): let every neuron re-check.
         for n in 0..NEURONS {

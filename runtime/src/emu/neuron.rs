@@ -93,6 +93,17 @@ pub struct NeuronConsts {
 impl NeuronConsts {
     /// Derive the constants of neuron `n`.
     pub fn new(p: &PhysicalParams, mm: &ChipMismatch, n: usize) -> Self {
+        Self::build(p, mm, n, None)
+    }
+
+    /// Re-derive the constants of neuron `n` after a bias change, reusing `old`'s decay-power
+    /// table when the linear time constants did not change (most bias words do not touch
+    /// them, and the table is the costly part).
+    pub fn rebuild(p: &PhysicalParams, mm: &ChipMismatch, n: usize, old: &mut Self) -> Self {
+        Self::build(p, mm, n, Some(old))
+    }
+
+    fn build(p: &PhysicalParams, mm: &ChipMismatch, n: usize, old: Option<&mut Self>) -> Self {
         let s = &p.soma;
         let f = &mm.soma[n].f;
         let c_mem = circuit::C_MEM * mm.soma[n].c_mem;
@@ -116,12 +127,18 @@ impl NeuronConsts {
                 *d = (-((1u64 << k) as f64) * DT / tl).exp();
             }
         }
-        let mut pow = vec![[1.0; 6]; (1 << (LEVELS - 1)) + 1];
-        for m in 1..pow.len() {
-            for j in 0..6 {
-                pow[m][j] = pow[m - 1][j] * decay[j][0];
+        let pow = match old {
+            Some(o) if o.tau_lin == tau_lin => std::mem::take(&mut o.pow),
+            _ => {
+                let mut pow = vec![[1.0; 6]; (1 << (LEVELS - 1)) + 1];
+                for m in 1..pow.len() {
+                    for j in 0..6 {
+                        pow[m][j] = pow[m - 1][j] * decay[j][0];
+                    }
+                }
+                pow
             }
-        }
+        };
         let mut virt_w = [0.0; 8];
         for (r, w) in virt_w.iter_mut().enumerate() {
             let base = if r < 4 { p.virt.exc } else { p.virt.inh };
