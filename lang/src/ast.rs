@@ -478,13 +478,16 @@ pub struct Param {
 /// Neuron settings shared by populations, relation arrays and WTA groups.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Setting {
-    /// `tonic 400 Hz;` or `tonic 40 Hz on [0];`: a constant external drive (virtual excitatory
-    /// synapse) of every neuron, or of the selected ones.
+    /// `tonic 400 Hz;`, `tonic 40 Hz on [0];` or `tonic 400 Hz row 3;`: a constant external
+    /// drive (virtual excitatory synapse) of every neuron, or of the selected ones, optionally
+    /// on a given virtual row.
     Tonic {
         /// The rate.
         rate: Quantity,
         /// The driven neurons; `None` means all.
         on: Option<Index>,
+        /// The virtual excitatory row to use (`row k`), if given.
+        row: Option<Expr>,
         /// The whole setting.
         span: Span,
     },

@@ -112,10 +112,16 @@ impl Dumper {
 
     fn setting(&mut self, depth: usize, s: &Setting) {
         let t = match s {
-            Setting::Tonic { rate, on, .. } => match on {
-                None => format!("tonic {}", quantity(rate)),
-                Some(i) => format!("tonic {} on [{}]", quantity(rate), TEXT.index(i)),
-            },
+            Setting::Tonic { rate, on, row, .. } => {
+                let mut t = format!("tonic {}", quantity(rate));
+                if let Some(i) = on {
+                    t += &format!(" on [{}]", TEXT.index(i));
+                }
+                if let Some(e) = row {
+                    t += &format!(" row {}", dump_expr(e));
+                }
+                t
+            }
             Setting::Leak { which, .. } => format!("leak {}", which.name),
             Setting::Pins { range: r, .. } => format!("at {}", TEXT.range(r)),
         };

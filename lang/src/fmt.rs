@@ -198,10 +198,15 @@ fn pattern(p: &Pattern) -> String {
 
 fn setting(s: &Setting) -> String {
     match s {
-        Setting::Tonic { rate, on: None, .. } => format!("tonic {};", quantity(rate)),
-        Setting::Tonic {
-            rate, on: Some(i), ..
-        } => format!("tonic {} on [{}];", quantity(rate), TEXT.index(i)),
+        Setting::Tonic { rate, on, row, .. } => {
+            let on = on
+                .as_ref()
+                .map_or(String::new(), |i| format!(" on [{}]", TEXT.index(i)));
+            let row = row
+                .as_ref()
+                .map_or(String::new(), |e| format!(" row {}", expr(e)));
+            format!("tonic {}{on}{row};", quantity(rate))
+        }
         Setting::Leak { which, .. } => format!("leak {};", which.name),
         Setting::Pins { range: r, .. } => format!("at {};", TEXT.range(r)),
     }

@@ -46,7 +46,31 @@ pub(crate) fn settings(cx: &mut Cx<'_>, name: &Ident, settings: &[Setting]) {
     let len = cx.net.populations[pop].len() as usize;
     for s in settings {
         match s {
-            Setting::Tonic { rate, on, span } => {
+            Setting::Tonic {
+                rate,
+                on,
+                row,
+                span,
+            } => {
+                let row = match row {
+                    None => None,
+                    Some(e) => match cx.res.eval(e, &[]) {
+                        Ok(k) if (0..=i64::from(u8::MAX)).contains(&k) => Some(k as u8),
+                        Ok(k) => {
+                            cx.errs.push(Diagnostic::error(
+                                "E1105",
+                                format!("virtual row {k} is not a row index"),
+                                e.span,
+                                "row",
+                            ));
+                            continue;
+                        }
+                        Err(d) => {
+                            cx.eval_err(d);
+                            continue;
+                        }
+                    },
+                };
                 let idx = match on {
                     None => 0..len,
                     Some(ix) => match selection(cx, ix, len, &name.name) {
@@ -56,8 +80,14 @@ pub(crate) fn settings(cx: &mut Cx<'_>, name: &Ident, settings: &[Setting]) {
                 };
                 for i in idx {
                     if let Some(n) = cx.net.neuron(pop, i as u32) {
-                        cx.net
-                            .add_input(InputSource::Tonic, n, Polarity::Exc, rate.si(), *span);
+                        let i = cx.net.add_input(
+                            InputSource::Tonic,
+                            n,
+                            Polarity::Exc,
+                            rate.si(),
+                            *span,
+                        );
+                        cx.net.inputs[i].row = row;
                     }
                 }
             }

@@ -57,8 +57,19 @@ impl Checker {
                 }
             }
             match s {
-                Setting::Tonic { rate, on, .. } => {
+                Setting::Tonic { rate, on, row, .. } => {
                     self.rate(rate);
+                    if let Some(e) = row
+                        && let Some(v) = self.eval(e, &[])
+                        && v < 0
+                    {
+                        self.push(Diagnostic::error(
+                            "E0706",
+                            "negative virtual row",
+                            e.span,
+                            format!("evaluates to {v}"),
+                        ));
+                    }
                     if let (Some(ix), Some(n)) = (on, size) {
                         self.index_in(ix, n, pop);
                     }

@@ -331,8 +331,19 @@ fn setting(p: P<'_>) -> R<Setting> {
     Ok(match rule {
         Rule::tonic_set => {
             let rate = quantity(next(&mut it, span)?)?;
-            let on = it.next().map(|c| index(c, &[])).transpose()?;
-            Setting::Tonic { rate, on, span }
+            let (mut on, mut row) = (None, None);
+            for c in it {
+                match c.as_rule() {
+                    Rule::index => on = Some(index(c, &[])?),
+                    _ => row = Some(expr(c, &[])?),
+                }
+            }
+            Setting::Tonic {
+                rate,
+                on,
+                row,
+                span,
+            }
         }
         Rule::leak_set => Setting::Leak {
             which: ident(next(&mut it, span)?),
