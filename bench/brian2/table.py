@@ -26,11 +26,11 @@ for path, n in nets:
               f"| {100 * (m / mref - 1):+.2f} % |")
 
 print()
-print("| network | Brian2 mode | dt | soma / DPI | RTF (one core) | compile | mean rate | vs emulator reference "
+print("| network | Brian2 mode | dt | soma / DPI | RTF (one core) | setup + compile | mean rate | vs emulator reference "
       "| per-neuron r | plastic high (emulator) |")
 print("|---|---|---|---|---|---|---|---|---|---|")
 for path, r in sorted(results, key=lambda x: (not x[1]["mismatch"], x[1]["dt_us"], x[1]["mode"], x[1]["method"])):
     name = f"chip {r['chip']}, " + ("mismatch" if r["mismatch"] else "no mismatch")
     print(f"| {name} | {r['mode']} | {r['dt_us']:g} us | {r['method']} / {r['dpi']} | {r['rtf']:.2f}x "
-          f"| {r['timing']['compile_s']:.0f} s | {r['mean_rate_hz']:.2f} Hz | {r['diff_vs_reference_pct']:+.2f} % "
+          f"| {r['timing']['build_objects_s'] + r['timing']['compile_s']:.0f} s | {r['mean_rate_hz']:.2f} Hz | {r['diff_vs_reference_pct']:+.2f} % "
           f"| {r['neuron_corr_vs_reference']:.4f} | {r['plastic_high']} ({r['plastic_high_emulator_reference']}) |")

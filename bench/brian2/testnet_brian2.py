@@ -291,6 +291,7 @@ def main():
 
     t0 = time.perf_counter()
     network, G, M, P, info = build(net, args)
+    # Object creation; in cython mode this already compiles the synapse-creation code.
     timing["build_objects_s"] = time.perf_counter() - t0
 
     if args.mode == "cpp_standalone":
