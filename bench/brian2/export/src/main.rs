@@ -48,12 +48,7 @@ fn parse_args() -> Result<Args, String> {
                     .and_then(|v| v.parse().ok())
                     .ok_or("--seconds S")?
             }
-            "--repeat" => {
-                a.repeat = it
-                    .next()
-                    .and_then(|v| v.parse().ok())
-                    .ok_or("--repeat N")?
-            }
+            "--repeat" => a.repeat = it.next().and_then(|v| v.parse().ok()).ok_or("--repeat N")?,
             "--out" => a.out = it.next().ok_or("--out FILE")?,
             _ => return Err(format!("unknown argument {k}")),
         }
