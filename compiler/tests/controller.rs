@@ -5,7 +5,7 @@
 mod common;
 
 use common::test_target;
-use snn_compiler::ir::{ArrayKind, PlaceStrategy, PopRole};
+use snn_compiler::ir::{ArrayKind, PlaceStrategy};
 use snn_compiler::place::PlaceConfig;
 use snn_compiler::profile::MismatchProfile;
 use snn_compiler::{compile, dump};
@@ -80,29 +80,14 @@ fn controller_lowering_facts() {
         5,
         "dplus[0] reads the main diagonal"
     );
-    // The WTA `ms` has its pool, named `ms_pool` in the source (so a regular population, as the
-    // hand-written one was): every member drives both pool neurons, the pool inhibits no member
-    // (`lateral` without `inhibit`), and each member is inhibited by the 4 others directly.
+    // The command WTA `ms` is a plain population: each member is inhibited by the 4 others
+    // directly (no pool), ms_inv[m] only by ms[m], and each transformation neuron gets its two
+    // row excitations (dplus[d], dminus[d - 1]) and one column release (ms_inv[m]).
     let ms = pop("ms");
-    let ms_pool = pop("ms_pool");
-    assert_eq!(net.populations[ms_pool].len(), 2);
-    assert_eq!(net.populations[ms_pool].role, PopRole::Regular);
+    let ms_inv = pop("ms_inv");
+    let transform = pop("transform");
+    assert_eq!(net.populations[transform].len(), 20);
     let in_pop = |n, p| net.populations[p].neurons().any(|m| m == n);
-    for k in 0..2 {
-        let pn = net.neuron(ms_pool, k).unwrap();
-        let from_ms = net
-            .synapses
-            .iter()
-            .filter(|(_, s)| s.post == pn && in_pop(s.pre, ms))
-            .count();
-        assert_eq!(from_ms, 5, "ms -> ms_pool[{k}]");
-    }
-    assert!(
-        !net.synapses
-            .iter()
-            .any(|(_, s)| in_pop(s.pre, ms_pool) && in_pop(s.post, ms)),
-        "the pool must not inhibit the members"
-    );
     for k in 0..5 {
         let m = net.neuron(ms, k).unwrap();
         let lateral = net
@@ -117,6 +102,28 @@ fn controller_lowering_facts() {
             })
             .count();
         assert_eq!(lateral, 4, "lateral inhibition onto ms[{k}]");
+        let inv = net.neuron(ms_inv, k).unwrap();
+        let into_inv: Vec<_> = net
+            .synapses
+            .iter()
+            .filter(|(_, s)| s.post == inv)
+            .map(|(_, s)| s.pre)
+            .collect();
+        assert_eq!(
+            into_inv,
+            vec![m],
+            "ms_inv[{k}] is inhibited by ms[{k}] alone"
+        );
+    }
+    for i in 0..20 {
+        let t = net.neuron(transform, i).unwrap();
+        let (exc, inh): (Vec<_>, Vec<_>) = net
+            .synapses
+            .iter()
+            .filter(|(_, s)| s.post == t)
+            .partition(|(_, s)| !s.weight.is_inhibitory());
+        assert_eq!((exc.len(), inh.len()), (2, 1), "fan-in of transform[{i}]");
+        assert!(in_pop(inh[0].1.pre, ms_inv));
     }
     // Mismatch placement is much tighter than the chip.
     let worst = c
@@ -146,7 +153,11 @@ fn controller_on_the_ideal_chip_has_zero_spread() {
         strategy: PlaceStrategy::Mismatch,
     };
     let c = compile(&file, &t, &ideal, &cfg).unwrap();
-    assert_eq!(c.placement.objective, 0.0);
+    assert!(
+        c.placement.objective.abs() < 1e-12,
+        "{}",
+        c.placement.objective
+    );
     assert!(c.placement.pops.iter().all(|p| p.stats.range == 0.0));
     // On the other measured chip every population is still far tighter than the chip.
     let c = compile(&file, &t, &b, &cfg).unwrap();

@@ -67,27 +67,26 @@ fn controller_transformation_and_rate_code() {
     let file = snn_lang::parse(&src).unwrap();
     let res = snn_lang::resolve(&file).unwrap();
     let t = relation(&file, "transform");
-    // General read-outs equal the `sum` preset: rplus[min(d + m, 4)], rminus[max(m - d, 0)].
-    let plus = res.readout_synapses(&t.readouts[0], 5, 5).unwrap();
-    let minus = res.readout_synapses(&t.readouts[1], 5, 5).unwrap();
-    assert_eq!(plus.len(), 25);
-    assert!(plus.contains(&syn("rplus", 3 * 5 + 4, 4)));
-    assert!(plus.contains(&syn("rplus", 5 + 2, 3)));
-    assert!(minus.contains(&syn("rminus", 2 * 5 + 1, 0)));
-    assert!(minus.contains(&syn("rminus", 5 + 4, 3)));
-    // dminus[k] drives row k + 1.
+    // Row i is the error d = i + 1 (no row for d = 0): rplus[min(m + d, 4)],
+    // rminus[max(m - d, 0)], one output each for all 4 x 5 neurons.
+    let plus = res.readout_synapses(&t.readouts[0], 4, 5).unwrap();
+    let minus = res.readout_synapses(&t.readouts[1], 4, 5).unwrap();
+    assert_eq!(plus.len(), 20);
+    assert_eq!(minus.len(), 20);
+    // T(d = 1, m = 2) = neuron 2 -> rplus[3], rminus[1]; T(d = 3, m = 4) = 2 * 5 + 4 -> the clamp.
+    assert!(plus.contains(&syn("rplus", 2, 3)) && minus.contains(&syn("rminus", 2, 1)));
+    assert!(plus.contains(&syn("rplus", 2 * 5 + 4, 4)));
+    assert!(minus.contains(&syn("rminus", 2 * 5 + 4, 1)));
+    assert!(minus.contains(&syn("rminus", 3 * 5 + 1, 0)));
+    // dplus[1..] and dminus both drive rows 0..4 one to one (no map).
     let rows_dminus: &RelInput = &t.inputs[1];
-    let map = rows_dminus.map.as_ref().unwrap();
-    assert_eq!(
-        res.map_pairs(map, 4, 5, "transform").unwrap(),
-        vec![(0, 1), (1, 2), (2, 3), (3, 4)]
-    );
+    assert!(rows_dminus.map.is_none());
     // ms[m] -> mr[0..=m]: 1 + 2 + 3 + 4 + 5 synapses.
     let connect = file
         .items
         .iter()
         .find_map(|i| match i {
-            Item::Connect(c) if c.source.name.name == "ms" => Some(c),
+            Item::Connect(c) if c.source.name.name == "ms" && c.target.name.name == "mr" => Some(c),
             _ => None,
         })
         .unwrap();

@@ -41,17 +41,18 @@ fn controller_has_the_papers_populations_and_fewer_than_100_neurons() {
             .map(|(_, p)| p.size)
             .unwrap_or_else(|| panic!("no population {n}"))
     };
-    // 5 + 5 + 25 + 5 + 4 + 25 + 5 + 5 + 5 + pool + 5 + 5
+    // 5 + 5 + 25 + 5 + 4 + 20 + 5 + 5 + 5 + 5 + 5 + 5
     let expected = [
         ("goal", 5),
         ("feedback", 5),
         ("delta", 25),
         ("dplus", 5),
         ("dminus", 4),
-        ("transform", 25),
+        ("transform", 20),
         ("rplus", 5),
         ("rminus", 5),
         ("ms", 5),
+        ("ms_inv", 5),
         ("mr", 5),
         ("learn", 5),
     ];
@@ -61,13 +62,14 @@ fn controller_has_the_papers_populations_and_fewer_than_100_neurons() {
     let Some((_, ms)) = res.pop("ms") else {
         unreachable!()
     };
-    assert_eq!(ms.kind, PopKind::Wta { pool: 2 });
-    assert_eq!(res.neuron_count(), 96);
+    // The command WTA is a plain population with direct lateral inhibition (no pool neuron).
+    assert_eq!(ms.kind, PopKind::Plain);
+    assert_eq!(res.neuron_count(), 94);
     assert!(res.neuron_count() < 100);
 }
 
 #[test]
-fn controller_uses_every_first_class_construct() {
+fn controller_constructs_and_ast() {
     let src = common::read("examples/controller.snn");
     let file = snn_lang::parse(&src).unwrap();
     let mut kinds = std::collections::BTreeMap::<&str, usize>::new();
@@ -114,13 +116,13 @@ fn controller_uses_every_first_class_construct() {
 fn controller_scales_with_the_resolution_constant() {
     let src = common::read("examples/controller.snn");
     assert!(src.contains("const N = 5;"));
-    for (n, neurons) in [(7usize, 162usize), (9, 244)] {
+    for (n, neurons) in [(7usize, 160usize), (9, 242)] {
         let scaled = src.replace("const N = 5;", &format!("const N = {n};"));
         let res = resolve(&format!("controller at N = {n}"), &scaled);
         assert_eq!(res.pop("dminus").map(|(_, p)| p.size), Some(n - 1));
-        assert_eq!(res.pop("transform").map(|(_, p)| p.size), Some(n * n));
-        // 2 N^2 arrays + 9 N - 1 one-dimensional neurons + the WTA pool of 2.
-        assert_eq!(res.neuron_count(), 2 * n * n + 9 * n - 1 + 2);
+        assert_eq!(res.pop("transform").map(|(_, p)| p.size), Some(n * (n - 1)));
+        // N^2 + N (N - 1) in the arrays + 10 N - 1 one-dimensional neurons.
+        assert_eq!(res.neuron_count(), 2 * n * n + 9 * n - 1);
         assert_eq!(res.neuron_count(), neurons);
     }
 }
