@@ -1,0 +1,195 @@
+//! The paper's controller in closed loop with the Pushbot plant: `examples/controller.snn`,
+//! compiled with the profile of a chip and run on that same emulated chip, must meet the
+//! issue's bounds on fixed chip seeds.
+//!
+//! - Sweep (shortened: goals 0 -> 1 -> 2 -> 3 -> 4 -> 2 -> 0, steps of 1 and 2, 8 s each): every
+//!   goal reached, median settling at most 5 s rising and 3 s falling, and the steady gyro
+//!   fluctuation near the paper's operating point (mean 800-1200) at most 10 % above the
+//!   plant's own noise.
+//! - Stop-and-go (`examples/experiments/stop_and_go.toml`): the motor is driven up during the
+//!   8 s hold and the gyro is back in the goal bin within 5 s of the release.
+//! - Learning (shortened `learning.toml`: each goal 8 s with learning on, then each learned
+//!   command alone): the learned commands reach their goal's bin within 1 s.
+//!
+//! The whole suite on 20 chips, mismatch-aware against naive placement, is a documented command
+//! (docs/results.md), not a test. The chips here are fixed: 2, 5 and 7 pass the whole suite in
+//! that run. Bounds, not traces: a legitimate change of the emulator moves spikes, and the
+//! assertions only fail if the behaviour leaves the paper's envelope.
+
+use std::sync::OnceLock;
+
+use snn_compiler::ir::PlaceStrategy;
+use snn_compiler::place::PlaceConfig;
+use snn_rolls::emit::{EmitMeta, emit};
+use snn_rolls::image::ChipImage;
+use snn_rolls::spec::Rolls;
+use snn_runtime::emu::ChipConfig;
+use snn_runtime::experiment::{Experiment, RunOutput};
+use snn_runtime::metrics::{Summary, summarize};
+use snn_runtime::profile::{ProfileProtocol, profile_chip};
+use snn_runtime::session;
+
+/// The chip seeds of these tests.
+const SEEDS: [u64; 3] = [2, 5, 7];
+
+fn read(rel: &str) -> String {
+    let path = format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// Compiles the controller for chip `seed` with mismatch-aware placement from that chip's
+/// profile (the paper's protocol), as `snn run --chip` does.
+fn compile_for(seed: u64) -> ChipImage {
+    let src = read("examples/controller.snn");
+    let file = snn_lang::parse(&src).unwrap_or_else(|e| panic!("parse: {e:?}"));
+    let prof = profile_chip(seed, ChipConfig::default(), &ProfileProtocol::default())
+        .expect("default protocol is valid")
+        .to_mismatch_profile();
+    let cfg = PlaceConfig {
+        seed: 0,
+        strategy: PlaceStrategy::Mismatch,
+    };
+    let c = snn_compiler::compile(&file, &Rolls::new(), &prof, &cfg)
+        .unwrap_or_else(|e| panic!("compile: {e:?}"));
+    let meta = EmitMeta {
+        source: src.clone(),
+        profile_chip_id: prof.chip.clone(),
+    };
+    emit(&c.network, &c.info, &c.placement, &c.quantized, &meta)
+        .unwrap_or_else(|e| panic!("emit: {e:?}"))
+}
+
+/// The image of chip `seed`, compiled once per test binary.
+fn image(seed: u64) -> &'static ChipImage {
+    static IMAGES: [OnceLock<ChipImage>; 3] = [const { OnceLock::new() }; 3];
+    let k = SEEDS.iter().position(|&s| s == seed).expect("a known seed");
+    IMAGES[k].get_or_init(|| compile_for(seed))
+}
+
+fn run(seed: u64, exp: &Experiment) -> (RunOutput, Summary) {
+    let img = image(seed);
+    let out = session::run_experiment_quiet(img, seed, exp).expect("runs");
+    assert!(!out.interrupted);
+    let neurons = img.meta.populations.iter().map(|p| p.phys.len()).sum();
+    let s = summarize(&out.trace, &exp.metrics, neurons, out.wall_s, false)
+        .with_plant_noise(&exp.plant);
+    (out, s)
+}
+
+fn median(mut xs: Vec<f64>) -> f64 {
+    assert!(!xs.is_empty());
+    xs.sort_by(f64::total_cmp);
+    xs[xs.len() / 2]
+}
+
+/// An experiment made of goal steps of `hold_s` seconds each (learning off unless `learn`).
+fn steps(goals: &[usize], hold_s: u32, learn: bool) -> String {
+    let mut t = format!(
+        "duration = \"{} s\"\nplant_seed = 1\ngoal = \"goal_cmd\"\n\n\
+         [[event]]\nat = \"0 s\"\nlearning = false\n",
+        goals.len() as u32 * hold_s
+    );
+    for (k, g) in goals.iter().enumerate() {
+        t += &format!(
+            "\n[[event]]\nat = \"{} s\"\nset = \"goal_cmd\"\nvalue = {g}\n",
+            k as u32 * hold_s
+        );
+        if learn && k == 0 {
+            t += "\n[[event]]\nat = \"2 s\"\nlearning = true\n";
+        }
+    }
+    t
+}
+
+#[test]
+fn sweep_reaches_every_goal_settles_in_time_and_is_as_quiet_as_the_plant() {
+    let exp = Experiment::parse(&steps(&[0, 1, 2, 3, 4, 2, 0], 8, false)).expect("valid");
+    for seed in SEEDS {
+        let (_, s) = run(seed, &exp);
+        assert_eq!(s.steps.len(), 7, "chip {seed}");
+        let (mut rise, mut fall) = (Vec::new(), Vec::new());
+        for st in &s.steps {
+            assert!(
+                st.reached,
+                "chip {seed}: goal {} not reached: {st:?}",
+                st.goal
+            );
+            // The first step starts from rest at goal 0: no settling to speak of.
+            if st.from.is_some() {
+                let t = st.settling_s.expect("a reached step has settled");
+                if st.rising { &mut rise } else { &mut fall }.push(t);
+            }
+            if (800.0..1200.0).contains(&st.mean) {
+                let plant = st.plant_std.expect("plant noise known");
+                assert!(
+                    st.std <= 1.1 * plant,
+                    "chip {seed}: gyro std {:.0} vs plant {plant:.0} at {:.0}",
+                    st.std,
+                    st.mean
+                );
+            }
+        }
+        assert!(median(rise.clone()) <= 5.0, "chip {seed}: rising {rise:?}");
+        assert!(median(fall.clone()) <= 3.0, "chip {seed}: falling {fall:?}");
+        // Each goal sits in its own bin: the speed grows with the goal.
+        for w in s.steps[..5].windows(2) {
+            assert!(w[1].mean > w[0].mean + 250.0, "chip {seed}: {:?}", s.steps);
+        }
+    }
+}
+
+#[test]
+fn stop_and_go_drives_the_motor_up_during_the_hold_and_recovers() {
+    let exp = Experiment::parse(&read("examples/experiments/stop_and_go.toml")).expect("valid");
+    for seed in SEEDS {
+        let (_, s) = run(seed, &exp);
+        let h = s.hold.as_ref().expect("the experiment holds the robot");
+        assert!(
+            h.command_peak >= h.command_before + 15,
+            "chip {seed}: the motor is not driven up during the hold: {h:?}"
+        );
+        let r = h.recovery_s.expect("back in the goal bin");
+        assert!(h.reached && r <= 5.0, "chip {seed}: {h:?}");
+    }
+}
+
+#[test]
+fn learned_commands_alone_reach_their_goals() {
+    // Learning: each goal 8 s with learning on (from 2 s, once the first goal has settled).
+    let mut src =
+        steps(&[0, 1, 2, 3, 4], 8, true).replace("duration = \"40 s\"", "duration = \"60 s\"");
+    // Then each learned command alone: learning frozen, the feedback controller inhibited, the
+    // robot stopped (goal off for 1.5 s), then goal g set for 2.5 s.
+    src += "\n[[event]]\nat = \"40 s\"\nlearning = false\n\
+            \n[[event]]\nat = \"40 s\"\nswitch = \"freeze_feedback\"\non = true\n";
+    for g in 0..5 {
+        let t0 = 40 + 4 * g;
+        src += &format!(
+            "\n[[event]]\nat = \"{t0} s\"\noff = \"goal_cmd\"\n\
+             \n[[event]]\nat = \"{t0} s\"\nprobe = \"learned_{g}\"\nlength = \"4 s\"\n\
+             \n[[event]]\nat = \"{} s\"\nset = \"goal_cmd\"\nvalue = {g}\n",
+            f64::from(t0) + 1.5
+        );
+    }
+    let exp = Experiment::parse(&src).unwrap_or_else(|e| panic!("{e:?}\n{src}"));
+    for seed in SEEDS {
+        let (_, s) = run(seed, &exp);
+        assert_eq!(s.probes.len(), 5, "chip {seed}");
+        for p in &s.probes {
+            let t = p.time_s.filter(|_| p.reached);
+            assert!(
+                t.is_some_and(|t| t <= 1.0),
+                "chip {seed}: probe {} not at its goal within 1 s: {p:?}",
+                p.name
+            );
+        }
+    }
+}
+
+#[test]
+fn the_same_chip_and_seeds_give_the_same_closed_loop_trace() {
+    let exp = Experiment::parse(&steps(&[0, 2], 3, false)).expect("valid");
+    let (a, _) = run(SEEDS[0], &exp);
+    let (b, _) = run(SEEDS[0], &exp);
+    assert_eq!(a.trace, b.trace);
+}
