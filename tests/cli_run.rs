@@ -296,7 +296,7 @@ fn demo_runs_three_experiments_and_prints_the_paper_next_to_ours() {
     assert!(row("neurons used").ends_with(" 6"));
     assert!(row("sweep: goals reached").ends_with("2 of 2"), "{table}");
     assert!(
-        row("learning: learned commands alone reach").ends_with("1 of 1 goals"),
+        row("learning: learned commands alone reach").contains("1 of 1 goals ("),
         "{table}"
     );
     let mut top = names(&out);

@@ -225,10 +225,15 @@ pub fn demo_table(ctx: &DemoContext<'_>, runs: &[(&str, Option<Summary>)]) -> St
                 .filter(|p| p.reached)
                 .filter_map(|p| p.time_s)
                 .collect();
+            let in_time = reached.iter().filter(|&&t| t <= 1.0).count();
             rows.push((
                 "learning: learned commands alone reach".into(),
                 "every goal".into(),
-                format!("{} of {} goals", reached.len(), s.probes.len()),
+                format!(
+                    "{} of {} goals ({in_time} within 1 s)",
+                    reached.len(),
+                    s.probes.len()
+                ),
             ));
             rows.push((
                 "learning: median time to the goal bin".into(),
