@@ -14,8 +14,10 @@
 //!    params that would overwrite the quantised level currents are errors at the param's span;
 //! 5. the image is validated as a whole.
 //!
-//! Errors are [`Diagnostic`]s with codes `E2001`..`E2010` (the back-end range; snn-lang uses
+//! Errors are [`Diagnostic`]s with codes `E2001`..`E2011` (the back-end range; snn-lang uses
 //! E0xxx, snn-compiler E1xxx; listed in docs/image-format.md).
+
+use std::collections::BTreeMap;
 
 use snn_compiler::arena::Handle;
 use snn_compiler::ir::{
@@ -473,6 +475,41 @@ fn interface(
             row,
             rate_hz: r.rate_hz,
         });
+    }
+    // The host stimulates every route of one command at one rate (a command is one stream per
+    // value); different rates would be refused when the image is run, so refuse them here,
+    // where the route can be pointed at.
+    let mut command_rate: BTreeMap<String, (f64, Span)> = BTreeMap::new();
+    for (_, r) in net.inputs.iter() {
+        let InputSource::Command { command, .. } = r.source else {
+            continue;
+        };
+        let name = net
+            .commands
+            .get(command)
+            .map_or_else(|| command.to_string(), |c| c.name.clone());
+        match command_rate.get(&name) {
+            None => {
+                command_rate.insert(name, (r.rate_hz, r.span));
+            }
+            Some(&(rate, first)) if (rate - r.rate_hz).abs() > 1e-9 => {
+                errs.push(
+                    diag(
+                        "E2011",
+                        format!(
+                            "command `{name}` stimulates at {} Hz and at {} Hz; a command has one rate for all its routes",
+                            rate, r.rate_hz
+                        ),
+                        r.span,
+                        "this rate differs",
+                    )
+                    .with_secondary(first, "first rate given here"),
+                );
+                // One error per command.
+                command_rate.insert(name, (r.rate_hz, r.span));
+            }
+            Some(_) => {}
+        }
     }
     for (_, o) in net.outputs.iter() {
         img.taps.push(Tap {

@@ -348,3 +348,50 @@ fn plastic_projections_must_share_the_one_potentiated_weight() {
     same.quantized.levels.push(1);
     assert!(run(&same).is_ok());
 }
+
+#[test]
+fn a_command_with_two_rates_is_rejected_at_the_second_route() {
+    let mut c = compiled();
+    let cmd = c
+        .net
+        .commands
+        .iter()
+        .map(|(h, _)| h)
+        .next()
+        .expect("one command");
+    let g0 = c
+        .net
+        .neuron(c.net.populations.iter().map(|(h, _)| h).next().unwrap(), 0);
+    let g0 = g0.expect("goal[0]");
+    // Value 0 of the same command, at another rate: the host could not play it.
+    c.net.add_input(
+        InputSource::Command {
+            command: cmd,
+            value: Some(0),
+        },
+        g0,
+        Polarity::Inh,
+        1600.0,
+        sp(130, 140),
+    );
+    c.info = validate(&c.net, &Rolls::new()).expect("still valid");
+    let e = errors(&c);
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert_eq!(e[0].0, "E2011");
+    assert!(e[0].1.contains("800 Hz and at 1600 Hz"), "{}", e[0].1);
+    assert_eq!(e[0].2, sp(130, 140));
+    // The same rate again is fine.
+    let mut same = compiled();
+    same.net.add_input(
+        InputSource::Command {
+            command: cmd,
+            value: Some(0),
+        },
+        g0,
+        Polarity::Inh,
+        800.0,
+        sp(130, 140),
+    );
+    same.info = validate(&same.net, &Rolls::new()).expect("valid");
+    assert!(run(&same).is_ok());
+}
