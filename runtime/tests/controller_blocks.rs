@@ -44,13 +44,16 @@ fn source() -> String {
 }
 
 /// Compiles the controller for chip `seed` with the placement from that chip's profile.
-fn compile_for(seed: u64, strategy: PlaceStrategy) -> ChipImage {
+fn compile_for(seed: u64) -> ChipImage {
     let src = source();
     let file = snn_lang::parse(&src).unwrap_or_else(|e| panic!("parse: {e:?}"));
     let prof = profile_chip(seed, ChipConfig::default(), &ProfileProtocol::default())
         .expect("default protocol is valid")
         .to_mismatch_profile();
-    let cfg = PlaceConfig { seed: 0, strategy };
+    let cfg = PlaceConfig {
+        seed: 0,
+        strategy: PlaceStrategy::Mismatch,
+    };
     let c = snn_compiler::compile(&file, &Rolls::new(), &prof, &cfg)
         .unwrap_or_else(|e| panic!("compile: {e:?}"));
     let meta = EmitMeta {
@@ -65,7 +68,7 @@ fn compile_for(seed: u64, strategy: PlaceStrategy) -> ChipImage {
 fn image(seed: u64) -> &'static ChipImage {
     static IMAGES: [OnceLock<ChipImage>; 3] = [const { OnceLock::new() }; 3];
     let k = SEEDS.iter().position(|&s| s == seed).expect("a known seed");
-    IMAGES[k].get_or_init(|| compile_for(seed, PlaceStrategy::Mismatch))
+    IMAGES[k].get_or_init(|| compile_for(seed))
 }
 
 /// What the host is doing during one segment.
@@ -379,8 +382,9 @@ const SETTLE_MS: u64 = 200;
 /// The move protocol of test (c): command `m` is imposed and held while the loop is converged
 /// (feedback and goal in bin `f`), then the goal steps to `g` and the error is held in open
 /// loop for `windows` x 50 ms. Returns the command changes (ms after the goal step, new
-/// command) and the trace as text; the command must still be `m` when the goal steps.
-fn moves(seed: u64, f: u32, g: u32, m: usize, windows: usize) -> (Vec<(u64, usize)>, String) {
+/// command), the commands as text and the trace; the command must still be `m` when the goal
+/// steps.
+fn moves(seed: u64, f: u32, g: u32, m: usize, windows: usize) -> Moves {
     let conv = Drive::at(f, f);
     let mut rig = kicked(seed, &conv, m);
     let r = rig.run(SETTLE_MS, 100, &conv);
@@ -392,8 +396,11 @@ fn moves(seed: u64, f: u32, g: u32, m: usize, windows: usize) -> (Vec<(u64, usiz
         Some(m),
         "chip {seed} f={f} g={g}: the imposed command {m} before the step: {text}"
     );
-    (ch, text)
+    (ch, text, t)
 }
+
+/// What [`moves`] returns.
+type Moves = (Vec<(u64, usize)>, String, Vec<Rates>);
 
 /// The commands a persistent error visits from `m`, in order: steps of `d = |g - f|` up
 /// (g > f) or down, clamped to 0..=N-1, until the clamp.
@@ -412,6 +419,19 @@ fn expected_moves(f: u32, g: u32, m: usize, n: usize) -> Vec<usize> {
     want
 }
 
+/// The move cases of test (c), (f, g, m): d = 1, 2, 4 up, d = 1, 2, 4 down, and an error
+/// towards the clamp that the command already holds.
+const MOVES: [(u32, u32, usize); 8] = [
+    (1, 2, 0),
+    (1, 3, 1),
+    (0, 4, 2),
+    (3, 2, 4),
+    (3, 1, 3),
+    (4, 0, 2),
+    (1, 3, 4),
+    (3, 1, 0),
+];
+
 /// (c) A persistent error of size d moves the command from m to min(m + d, N - 1) (goal above
 /// the feedback) or max(m - d, 0) (below), step by step until the clamp, where it stays; and
 /// the steps are slow: 0.15-1.5 s from the goal step to the first change and between changes
@@ -420,19 +440,8 @@ fn expected_moves(f: u32, g: u32, m: usize, n: usize) -> Vec<usize> {
 #[test]
 fn a_persistent_error_moves_the_command_slowly() {
     for &seed in &SEEDS {
-        // (f, g, m): d = 1, 2, 4 up, d = 1, 2, 4 down, and an error towards the clamp that
-        // the command already holds.
-        for (f, g, m) in [
-            (1, 2, 0),
-            (1, 3, 1),
-            (0, 4, 2),
-            (3, 2, 4),
-            (3, 1, 3),
-            (4, 0, 2),
-            (1, 3, 4),
-            (3, 1, 0),
-        ] {
-            let (ch, text) = moves(seed, f, g, m, 60);
+        for (f, g, m) in MOVES {
+            let (ch, text, _) = moves(seed, f, g, m, 60);
             let ctx = format!("chip {seed} f={f} g={g} m={m}: {text} changes {ch:?}");
             let got: Vec<usize> = ch.iter().map(|&(_, k)| k).collect();
             assert_eq!(got, expected_moves(f, g, m, 5), "{ctx}");
@@ -672,52 +681,9 @@ fn survey() {
     }
 }
 
-/// Prints the inner loop in 50 ms windows after the kick on ms[m] at (f, g): the command per
-/// window, then the ms / R / T / mr rates of a few windows.
-#[test]
-#[ignore = "survey for docs/tuning.md"]
-#[allow(clippy::print_stdout)]
-fn survey_inner_loop() {
-    for &seed in &SEEDS {
-        for (f, g, m) in [
-            (2, 2, 0),
-            (2, 2, 4),
-            (1, 2, 0),
-            (1, 3, 1),
-            (3, 2, 4),
-            (3, 1, 3),
-            (0, 4, 0),
-            (4, 0, 4),
-        ] {
-            let base = Drive::at(f, g);
-            let mut rig = Rig::new(seed);
-            let k = rig.run(KICK_MS, KICK_MS, &base.kick(m));
-            println!(
-                "chip {seed} f={f} g={g} m={m}: kick ms {} ms_inv {}",
-                fmt(k.of("ms")),
-                fmt(k.of("ms_inv"))
-            );
-            let t = rig.trace(60, 50, &base);
-            let ch = changes(&t, 50, None);
-            println!("  commands {} changes {ch:?}", commands_text(&t));
-            for (k, r) in t.iter().enumerate().take(16) {
-                println!(
-                    "  {:4} ms: ms {} | inv {} | r+ {} | r- {} | mr {} | T {}",
-                    50 * k + 50,
-                    fmt(r.of("ms")),
-                    fmt(r.of("ms_inv")),
-                    fmt(r.of("rplus")),
-                    fmt(r.of("rminus")),
-                    fmt(r.of("mr")),
-                    fmt(r.of("transform"))
-                );
-            }
-        }
-    }
-}
-
-/// Prints the move timings of test (c) for every start command and error: the changes
-/// (ms after the kick, new command) over 3 s.
+/// Prints the move protocol of test (c) for every start command and error: the commands per
+/// 50 ms window, the changes (ms after the goal step, new command) and the steps between them;
+/// for the start command 1, also the ms / ms_inv / R / mr / T rates of the first 1.2 s.
 #[test]
 #[ignore = "survey for docs/tuning.md"]
 #[allow(clippy::print_stdout)]
@@ -725,14 +691,22 @@ fn survey_moves() {
     for &seed in &SEEDS {
         for (f, g) in [(1, 2), (1, 3), (0, 4), (3, 2), (3, 1), (4, 0)] {
             for m in 0..5 {
-                let (ch, text) = moves(seed, f, g, m, 60);
-                let steps: Vec<u64> = std::iter::once(0)
-                    .chain(ch.iter().map(|&(t, _)| t))
-                    .collect::<Vec<_>>()
-                    .windows(2)
-                    .map(|w| w[1] - w[0])
-                    .collect();
-                println!("chip {seed} f={f} g={g} m={m}: changes {ch:?} steps {steps:?} | {text}");
+                let (ch, text, t) = moves(seed, f, g, m, 60);
+                let mut last = 0;
+                let steps: Vec<u64> = ch.iter().map(|&(t, _)| (t - last, last = t).0).collect();
+                println!("chip {seed} f={f} g={g} m={m}: {text} changes {ch:?} steps {steps:?}");
+                for (k, r) in t.iter().enumerate().take(if m == 1 { 24 } else { 0 }) {
+                    println!(
+                        "  {:4} ms: ms {} | inv {} | r+ {} | r- {} | mr {} | T {}",
+                        50 * k + 50,
+                        fmt(r.of("ms")),
+                        fmt(r.of("ms_inv")),
+                        fmt(r.of("rplus")),
+                        fmt(r.of("rminus")),
+                        fmt(r.of("mr")),
+                        fmt(r.of("transform"))
+                    );
+                }
             }
         }
     }
@@ -763,10 +737,11 @@ fn survey_rates() {
             100.0 / mean
         );
         let mut rig = Rig::new(seed);
-        let t = rig.trace(6, 100, &Drive::default());
+        let t = rig.trace(10, 100, &Drive::default());
         println!(
-            "chip {seed} no kick, no input: commands {}",
-            commands_text(&t)
+            "chip {seed} no kick, no input: commands {} (100 ms windows), ms at 1 s {}",
+            commands_text(&t),
+            fmt(t[9].of("ms"))
         );
     }
 }
@@ -786,14 +761,8 @@ fn survey_learning() {
                 } else {
                     converged_with_learning(seed, g)
                 };
-                println!(
-                    "chip {seed} g={g} learning {}",
-                    if from_rest {
-                        "from rest"
-                    } else {
-                        "once converged"
-                    }
-                );
+                let when = ["once converged", "from rest"][usize::from(from_rest)];
+                println!("chip {seed} g={g} learning {when}");
                 for k in 0..6 {
                     let r = rig.run(500, 500, &base);
                     println!(
@@ -845,45 +814,9 @@ fn survey_placement() {
     }
 }
 
-/// Prints every non-plastic synapse and route onto a few transform, ms and ms_inv neurons of
-/// chip 1.
-#[test]
-#[ignore = "survey for docs/tuning.md"]
-#[allow(clippy::print_stdout)]
-fn survey_wiring() {
-    let rig = Rig::new(1);
-    let img = rig.img;
-    let rev = img.reverse_map();
-    for (pop, i) in [
-        ("transform", 0),
-        ("transform", 6),
-        ("ms", 1),
-        ("ms_inv", 1),
-        ("rplus", 4),
-    ] {
-        let post = rig.phys(pop, i);
-        let mut ins: Vec<String> = (0..=255u8)
-            .filter(|&pre| img.stp_level(post, pre) != 0)
-            .map(|pre| {
-                let name = img
-                    .logical_name(&rev, pre)
-                    .unwrap_or_else(|| format!("#{pre}"));
-                format!("{name} {}", img.stp_level(post, pre))
-            })
-            .collect();
-        for r in img.routes.iter().filter(|r| r.neuron == post) {
-            ins.push(format!(
-                "route {:?} row {} {} Hz",
-                r.source, r.row, r.rate_hz
-            ));
-        }
-        println!("{pop}[{i}] (phys {post}): {}", ins.join(", "));
-    }
-}
-
-/// Prints the commands after different kicks (rate on row 515 of ms[m], with or without
-/// inhibition of the other members on row 516), from rest and over the command the
-/// winner-take-all has picked after 300 ms, with D+[0] on.
+/// Prints the commands (50 ms windows, 0.8 s) after different kicks of ms[m], for m = 0..5:
+/// (rate on row 515, inhibition of the other members on row 516, duration), from rest and
+/// over the command the winner-take-all has picked after 300 ms, with D+[0] on.
 #[test]
 #[ignore = "survey for docs/tuning.md"]
 #[allow(clippy::print_stdout)]
@@ -891,31 +824,29 @@ fn survey_kick() {
     for &seed in &SEEDS {
         let base = Drive::at(2, 2);
         for settle in [0, 300] {
-            for (rate, inh) in [
-                (400.0, 0.0),
-                (1000.0, 0.0),
-                (1000.0, 400.0),
-                (1000.0, 1000.0),
+            for (rate, inh, ms) in [
+                (400.0, 0.0, 100),
+                (1e3, 0.0, 100),
+                (1e3, 1e3, 100),
+                (1e3, 0.0, 300),
             ] {
                 let line: Vec<String> = (0..5)
                     .map(|m| {
                         let mut kick = base.clone();
                         kick.extra.push(("ms", m, KICK_ROW, rate));
-                        if inh > 0.0 {
-                            for k in (0..5).filter(|&k| k != m) {
-                                kick.extra.push(("ms", k, 516, inh));
-                            }
+                        for k in (0..5).filter(|&k| k != m && inh > 0.0) {
+                            kick.extra.push(("ms", k, 516, inh));
                         }
                         let mut rig = Rig::new(seed);
                         if settle > 0 {
                             rig.run(settle, settle, &base);
                         }
-                        rig.run(KICK_MS, KICK_MS, &kick);
+                        rig.run(ms, ms, &kick);
                         commands_text(&rig.trace(16, 50, &base))
                     })
                     .collect();
                 println!(
-                    "chip {seed} settle {settle} kick {rate} inh {inh}: {}",
+                    "chip {seed} settle {settle} kick {rate} Hz inh {inh} Hz {ms} ms: {}",
                     line.join(" ")
                 );
             }
