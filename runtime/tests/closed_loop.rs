@@ -16,54 +16,25 @@
 //! that run. Bounds, not traces: a legitimate change of the emulator moves spikes, and the
 //! assertions only fail if the behaviour leaves the paper's envelope.
 
+mod common;
+
 use std::sync::OnceLock;
 
+use common::{compile_for, read};
 use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
-use snn_rolls::emit::{EmitMeta, emit};
 use snn_rolls::image::ChipImage;
-use snn_rolls::spec::Rolls;
-use snn_runtime::emu::ChipConfig;
 use snn_runtime::experiment::{Experiment, RunOutput};
 use snn_runtime::metrics::{Summary, summarize};
-use snn_runtime::profile::{ProfileProtocol, profile_chip};
 use snn_runtime::session;
 
 /// The chip seeds of these tests.
 const SEEDS: [u64; 3] = [2, 5, 7];
 
-fn read(rel: &str) -> String {
-    let path = format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"));
-    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-/// Compiles the controller for chip `seed` with mismatch-aware placement from that chip's
-/// profile (the paper's protocol), as `snn run --chip` does.
-fn compile_for(seed: u64) -> ChipImage {
-    let src = read("examples/controller.snn");
-    let file = snn_lang::parse(&src).unwrap_or_else(|e| panic!("parse: {e:?}"));
-    let prof = profile_chip(seed, ChipConfig::default(), &ProfileProtocol::default())
-        .expect("default protocol is valid")
-        .to_mismatch_profile();
-    let cfg = PlaceConfig {
-        seed: 0,
-        strategy: PlaceStrategy::Mismatch,
-    };
-    let c = snn_compiler::compile(&file, &Rolls::new(), &prof, &cfg)
-        .unwrap_or_else(|e| panic!("compile: {e:?}"));
-    let meta = EmitMeta {
-        source: src.clone(),
-        profile_chip_id: prof.chip.clone(),
-    };
-    emit(&c.network, &c.info, &c.placement, &c.quantized, &meta)
-        .unwrap_or_else(|e| panic!("emit: {e:?}"))
-}
-
 /// The image of chip `seed`, compiled once per test binary.
 fn image(seed: u64) -> &'static ChipImage {
     static IMAGES: [OnceLock<ChipImage>; 3] = [const { OnceLock::new() }; 3];
     let k = SEEDS.iter().position(|&s| s == seed).expect("a known seed");
-    IMAGES[k].get_or_init(|| compile_for(seed))
+    IMAGES[k].get_or_init(|| compile_for(seed, PlaceStrategy::Mismatch))
 }
 
 fn run(seed: u64, exp: &Experiment) -> (RunOutput, Summary) {

@@ -14,15 +14,15 @@
 //! tonic-driven winner-take-all that holds a converged command by itself, and the command m
 //! drives exactly mr[0..=m].
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
 
+use common::compile_for;
 use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
-use snn_rolls::emit::{EmitMeta, emit};
 use snn_rolls::image::{ChipImage, RouteSource};
 use snn_rolls::program;
-use snn_rolls::spec::Rolls;
 use snn_runtime::emu::{Chip, ChipConfig, OutEvent, Stimulus, regular_train};
 use snn_runtime::profile::{ProfileProtocol, profile_chip};
 
@@ -38,37 +38,11 @@ const KICK_ROW: u16 = 515;
 const KICK_HZ: f64 = 1000.0;
 const KICK_MS: u64 = 300;
 
-fn source() -> String {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/controller.snn");
-    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-/// Compiles the controller for chip `seed` with the placement from that chip's profile.
-fn compile_for(seed: u64) -> ChipImage {
-    let src = source();
-    let file = snn_lang::parse(&src).unwrap_or_else(|e| panic!("parse: {e:?}"));
-    let prof = profile_chip(seed, ChipConfig::default(), &ProfileProtocol::default())
-        .expect("default protocol is valid")
-        .to_mismatch_profile();
-    let cfg = PlaceConfig {
-        seed: 0,
-        strategy: PlaceStrategy::Mismatch,
-    };
-    let c = snn_compiler::compile(&file, &Rolls::new(), &prof, &cfg)
-        .unwrap_or_else(|e| panic!("compile: {e:?}"));
-    let meta = EmitMeta {
-        source: src.clone(),
-        profile_chip_id: prof.chip.clone(),
-    };
-    emit(&c.network, &c.info, &c.placement, &c.quantized, &meta)
-        .unwrap_or_else(|e| panic!("emit: {e:?}"))
-}
-
 /// The image of chip `seed` (profiling costs a second or so, so each chip is compiled once).
 fn image(seed: u64) -> &'static ChipImage {
     static IMAGES: [OnceLock<ChipImage>; 3] = [const { OnceLock::new() }; 3];
     let k = SEEDS.iter().position(|&s| s == seed).expect("a known seed");
-    IMAGES[k].get_or_init(|| compile_for(seed))
+    IMAGES[k].get_or_init(|| compile_for(seed, PlaceStrategy::Mismatch))
 }
 
 /// What the host is doing during one segment.

@@ -75,21 +75,8 @@ pub(crate) fn sensor(cx: &mut Cx<'_>, s: &ast::Sensor) {
         ));
         return;
     }
-    let row = match &s.row {
-        None => None,
-        Some(e) => match cx.res.eval(e, &[]) {
-            Ok(k) if (0..=i64::from(u8::MAX)).contains(&k) => Some(k as u8),
-            Ok(k) => {
-                cx.errs.push(Diagnostic::error(
-                    "E1105",
-                    format!("virtual row {k} is not a row index"),
-                    e.span,
-                    "row",
-                ));
-                return;
-            }
-            Err(d) => return cx.eval_err(d),
-        },
+    let Ok(row) = cx.virtual_row(s.row.as_ref()) else {
+        return;
     };
     for (b, n) in ns.into_iter().enumerate() {
         let src = InputSource::SensorBin {

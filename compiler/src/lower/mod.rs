@@ -67,6 +67,28 @@ impl Cx<'_> {
         self.errs.push(*d);
     }
 
+    /// The virtual row a `row K` asks for (`Ok(None)` without one); `Err(())` after recording
+    /// the error when K does not evaluate or is not a row index (E1105).
+    pub fn virtual_row(&mut self, row: Option<&ast::Expr>) -> Result<Option<u8>, ()> {
+        let Some(e) = row else { return Ok(None) };
+        match self.res.eval(e, &[]) {
+            Ok(k) if (0..=i64::from(u8::MAX)).contains(&k) => Ok(Some(k as u8)),
+            Ok(k) => {
+                self.errs.push(Diagnostic::error(
+                    "E1105",
+                    format!("virtual row {k} is not a row index"),
+                    e.span,
+                    "row",
+                ));
+                Err(())
+            }
+            Err(d) => {
+                self.eval_err(d);
+                Err(())
+            }
+        }
+    }
+
     /// Reserves room for at most `count` synapses of the construct at `span`; false (and
     /// error E1107, reported once) when that would exceed [`MAX_SYNAPSES`].
     pub fn budget(&mut self, count: usize, span: Span) -> bool {

@@ -52,24 +52,8 @@ pub(crate) fn settings(cx: &mut Cx<'_>, name: &Ident, settings: &[Setting]) {
                 row,
                 span,
             } => {
-                let row = match row {
-                    None => None,
-                    Some(e) => match cx.res.eval(e, &[]) {
-                        Ok(k) if (0..=i64::from(u8::MAX)).contains(&k) => Some(k as u8),
-                        Ok(k) => {
-                            cx.errs.push(Diagnostic::error(
-                                "E1105",
-                                format!("virtual row {k} is not a row index"),
-                                e.span,
-                                "row",
-                            ));
-                            continue;
-                        }
-                        Err(d) => {
-                            cx.eval_err(d);
-                            continue;
-                        }
-                    },
+                let Ok(row) = cx.virtual_row(row.as_ref()) else {
+                    continue;
                 };
                 let idx = match on {
                     None => 0..len,

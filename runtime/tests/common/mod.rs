@@ -1,0 +1,34 @@
+//! Shared by the controller tests: `examples/controller.snn` compiled for one emulated chip.
+
+use snn_compiler::ir::PlaceStrategy;
+use snn_compiler::place::PlaceConfig;
+use snn_rolls::emit::{EmitMeta, emit};
+use snn_rolls::image::ChipImage;
+use snn_rolls::spec::Rolls;
+use snn_runtime::emu::ChipConfig;
+use snn_runtime::profile::{ProfileProtocol, profile_chip};
+
+/// A file of the repository, by its path from the workspace root.
+pub fn read(rel: &str) -> String {
+    let path = format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// Compiles the controller for chip `seed` with the placement from that chip's profile (the
+/// paper's protocol), as `snn run --chip` does.
+pub fn compile_for(seed: u64, strategy: PlaceStrategy) -> ChipImage {
+    let src = read("examples/controller.snn");
+    let file = snn_lang::parse(&src).unwrap_or_else(|e| panic!("parse: {e:?}"));
+    let prof = profile_chip(seed, ChipConfig::default(), &ProfileProtocol::default())
+        .expect("default protocol is valid")
+        .to_mismatch_profile();
+    let cfg = PlaceConfig { seed: 0, strategy };
+    let c = snn_compiler::compile(&file, &Rolls::new(), &prof, &cfg)
+        .unwrap_or_else(|e| panic!("compile: {e:?}"));
+    let meta = EmitMeta {
+        source: src.clone(),
+        profile_chip_id: prof.chip.clone(),
+    };
+    emit(&c.network, &c.info, &c.placement, &c.quantized, &meta)
+        .unwrap_or_else(|e| panic!("emit: {e:?}"))
+}
