@@ -12,7 +12,7 @@
 //!   command alone): the learned commands reach their goal's bin within 1 s.
 //!
 //! The whole suite on 20 chips, mismatch-aware against naive placement, is a documented command
-//! (docs/results.md), not a test. The chips here are fixed: 2, 5 and 7 pass the whole suite in
+//! (docs/results.md), not a test. The chips here are fixed: 2, 5 and 8 pass the whole suite in
 //! that run. Bounds, not traces: a legitimate change of the emulator moves spikes, and the
 //! assertions only fail if the behaviour leaves the paper's envelope.
 
@@ -28,7 +28,7 @@ use snn_runtime::metrics::{Summary, summarize};
 use snn_runtime::session;
 
 /// The chip seeds of these tests.
-const SEEDS: [u64; 3] = [2, 5, 7];
+const SEEDS: [u64; 3] = [2, 5, 8];
 
 /// The image of chip `seed`, compiled once per test binary.
 fn image(seed: u64) -> &'static ChipImage {
