@@ -20,7 +20,7 @@ fn snn(args: &[&str]) -> (i32, String, String) {
 fn check_exit_codes() {
     let (code, out, _) = snn(&["check", "examples/controller.snn"]);
     assert_eq!(code, 0);
-    assert!(out.contains("ok (94 neurons)"), "{out}");
+    assert!(out.contains("ok (95 neurons)"), "{out}");
     let (code, _, err) = snn(&["check", "tests/corpus/check/three_mistakes.snn"]);
     assert_eq!(code, 1);
     for place in [

@@ -41,7 +41,7 @@ fn controller_has_the_papers_populations_and_fewer_than_100_neurons() {
             .map(|(_, p)| p.size)
             .unwrap_or_else(|| panic!("no population {n}"))
     };
-    // 5 + 5 + 25 + 5 + 4 + 20 + 5 + 5 + 5 + 5 + 5 + 5
+    // 5 + 5 + 25 + 5 + 4 + 20 + 5 + 5 + 5 + 5 + 6 + 5
     let expected = [
         ("goal", 5),
         ("feedback", 5),
@@ -53,7 +53,7 @@ fn controller_has_the_papers_populations_and_fewer_than_100_neurons() {
         ("rminus", 5),
         ("ms", 5),
         ("ms_inv", 5),
-        ("mr", 5),
+        ("mr", 6),
         ("learn", 5),
     ];
     for (n, s) in expected {
@@ -64,7 +64,7 @@ fn controller_has_the_papers_populations_and_fewer_than_100_neurons() {
     };
     // The command WTA is a plain population with direct lateral inhibition (no pool neuron).
     assert_eq!(ms.kind, PopKind::Plain);
-    assert_eq!(res.neuron_count(), 94);
+    assert_eq!(res.neuron_count(), 95);
     assert!(res.neuron_count() < 100);
 }
 
@@ -116,13 +116,13 @@ fn controller_constructs_and_ast() {
 fn controller_scales_with_the_resolution_constant() {
     let src = common::read("examples/controller.snn");
     assert!(src.contains("const N = 5;"));
-    for (n, neurons) in [(7usize, 160usize), (9, 242)] {
+    for (n, neurons) in [(7usize, 161usize), (9, 243)] {
         let scaled = src.replace("const N = 5;", &format!("const N = {n};"));
         let res = resolve(&format!("controller at N = {n}"), &scaled);
         assert_eq!(res.pop("dminus").map(|(_, p)| p.size), Some(n - 1));
         assert_eq!(res.pop("transform").map(|(_, p)| p.size), Some(n * (n - 1)));
-        // N^2 + N (N - 1) in the arrays + 10 N - 1 one-dimensional neurons.
-        assert_eq!(res.neuron_count(), 2 * n * n + 9 * n - 1);
+        // N^2 + N (N - 1) in the arrays + 10 N one-dimensional neurons (Mr has N + 1).
+        assert_eq!(res.neuron_count(), 2 * n * n + 9 * n);
         assert_eq!(res.neuron_count(), neurons);
     }
 }

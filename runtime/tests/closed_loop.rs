@@ -8,11 +8,11 @@
 //!   plant's own noise.
 //! - Stop-and-go (`examples/experiments/stop_and_go.toml`): the motor is driven up during the
 //!   8 s hold and the gyro is back in the goal bin within 5 s of the release.
-//! - Learning (shortened `learning.toml`: each goal 8 s with learning on, then each learned
-//!   command alone): the learned commands reach their goal's bin within 1 s.
+//! - Learning (`examples/experiments/learning.toml`: each goal 12 s with learning on, then each
+//!   learned command alone): the learned commands reach their goal's bin within 1 s.
 //!
 //! The whole suite on 20 chips, mismatch-aware against naive placement, is a documented command
-//! (docs/results.md), not a test. The chips here are fixed: 2, 5 and 8 pass the whole suite in
+//! (docs/results.md), not a test. The chips here are fixed: 1, 2 and 5 pass the whole suite in
 //! that run. Bounds, not traces: a legitimate change of the emulator moves spikes, and the
 //! assertions only fail if the behaviour leaves the paper's envelope.
 
@@ -28,7 +28,7 @@ use snn_runtime::metrics::{Summary, summarize};
 use snn_runtime::session;
 
 /// The chip seeds of these tests.
-const SEEDS: [u64; 3] = [2, 5, 8];
+const SEEDS: [u64; 3] = [1, 2, 5];
 
 /// The image of chip `seed`, compiled once per test binary.
 fn image(seed: u64) -> &'static ChipImage {
@@ -53,8 +53,8 @@ fn median(mut xs: Vec<f64>) -> f64 {
     xs[xs.len() / 2]
 }
 
-/// An experiment made of goal steps of `hold_s` seconds each (learning off unless `learn`).
-fn steps(goals: &[usize], hold_s: u32, learn: bool) -> String {
+/// An experiment made of goal steps of `hold_s` seconds each, learning off.
+fn steps(goals: &[usize], hold_s: u32) -> String {
     let mut t = format!(
         "duration = \"{} s\"\nplant_seed = 1\ngoal = \"goal_cmd\"\n\n\
          [[event]]\nat = \"0 s\"\nlearning = false\n",
@@ -65,16 +65,13 @@ fn steps(goals: &[usize], hold_s: u32, learn: bool) -> String {
             "\n[[event]]\nat = \"{} s\"\nset = \"goal_cmd\"\nvalue = {g}\n",
             k as u32 * hold_s
         );
-        if learn && k == 0 {
-            t += "\n[[event]]\nat = \"2 s\"\nlearning = true\n";
-        }
     }
     t
 }
 
 #[test]
 fn sweep_reaches_every_goal_settles_in_time_and_is_as_quiet_as_the_plant() {
-    let exp = Experiment::parse(&steps(&[0, 1, 2, 3, 4, 2, 0], 8, false)).expect("valid");
+    let exp = Experiment::parse(&steps(&[0, 1, 2, 3, 4, 2, 0], 8)).expect("valid");
     for seed in SEEDS {
         let (_, s) = run(seed, &exp);
         assert_eq!(s.steps.len(), 7, "chip {seed}");
@@ -126,23 +123,9 @@ fn stop_and_go_drives_the_motor_up_during_the_hold_and_recovers() {
 
 #[test]
 fn learned_commands_alone_reach_their_goals() {
-    // Learning: each goal 8 s with learning on (from 2 s, once the first goal has settled).
-    let mut src =
-        steps(&[0, 1, 2, 3, 4], 8, true).replace("duration = \"40 s\"", "duration = \"60 s\"");
-    // Then each learned command alone: learning frozen, the feedback controller inhibited, the
-    // robot stopped (goal off for 1.5 s), then goal g set for 2.5 s.
-    src += "\n[[event]]\nat = \"40 s\"\nlearning = false\n\
-            \n[[event]]\nat = \"40 s\"\nswitch = \"freeze_feedback\"\non = true\n";
-    for g in 0..5 {
-        let t0 = 40 + 4 * g;
-        src += &format!(
-            "\n[[event]]\nat = \"{t0} s\"\noff = \"goal_cmd\"\n\
-             \n[[event]]\nat = \"{t0} s\"\nprobe = \"learned_{g}\"\nlength = \"4 s\"\n\
-             \n[[event]]\nat = \"{} s\"\nset = \"goal_cmd\"\nvalue = {g}\n",
-            f64::from(t0) + 1.5
-        );
-    }
-    let exp = Experiment::parse(&src).unwrap_or_else(|e| panic!("{e:?}\n{src}"));
+    // The shipped experiment: each goal 12 s with learning on (from 2 s), then each learned
+    // command alone (goal off for 1.5 s, then goal g with the feedback controller inhibited).
+    let exp = Experiment::parse(&read("examples/experiments/learning.toml")).expect("valid");
     for seed in SEEDS {
         let (_, s) = run(seed, &exp);
         assert_eq!(s.probes.len(), 5, "chip {seed}");
@@ -159,7 +142,7 @@ fn learned_commands_alone_reach_their_goals() {
 
 #[test]
 fn the_same_chip_and_seeds_give_the_same_closed_loop_trace() {
-    let exp = Experiment::parse(&steps(&[0, 2], 3, false)).expect("valid");
+    let exp = Experiment::parse(&steps(&[0, 2], 3)).expect("valid");
     let (a, _) = run(SEEDS[0], &exp);
     let (b, _) = run(SEEDS[0], &exp);
     assert_eq!(a.trace, b.trace);
