@@ -24,7 +24,6 @@ use snn_compiler::ir::PlaceStrategy;
 use snn_rolls::image::{ChipImage, RouteSource};
 use snn_rolls::program;
 use snn_runtime::emu::{Chip, ChipConfig, OutEvent, Stimulus, regular_train};
-use snn_runtime::profile::{ProfileProtocol, profile_chip};
 
 /// The chip seeds every block is checked on.
 const SEEDS: [u64; 3] = [1, 2, 3];
@@ -33,7 +32,7 @@ const SEEDS: [u64; 3] = [1, 2, 3];
 /// drive), its rate and duration. 300 ms at 1 kHz imposes any command on every chip, also over
 /// an established one; a 100 ms kick does not always displace one (the old winner's inhibition
 /// decays with 150 ms: chip 1 falls back from 4 to 3), and a 400 Hz kick loses against chip 1's
-/// ms[3] even from rest (`survey_kick`).
+/// ms[3] even from rest (measured with a survey of kick rates and lengths, since removed).
 const KICK_ROW: u16 = 515;
 const KICK_HZ: f64 = 1000.0;
 const KICK_MS: u64 = 300;
@@ -772,74 +771,6 @@ fn survey_learning() {
                     fmt(p.of("ms")),
                     fmt(p.of("learn")),
                     fmt(p.of("mr"))
-                );
-            }
-        }
-    }
-}
-
-/// Prints each population's mean profiled rate (Hz) on each chip: which rate class the
-/// mismatch-aware placement gave it.
-#[test]
-#[ignore = "survey for docs/tuning.md"]
-#[allow(clippy::print_stdout)]
-fn survey_placement() {
-    for &seed in &SEEDS {
-        let prof = profile_chip(seed, ChipConfig::default(), &ProfileProtocol::default())
-            .expect("default protocol is valid");
-        let img = image(seed);
-        let line: Vec<String> = img
-            .meta
-            .populations
-            .iter()
-            .map(|p| {
-                let m = p
-                    .phys
-                    .iter()
-                    .map(|&n| prof.rates_hz[usize::from(n)])
-                    .sum::<f64>()
-                    / p.phys.len() as f64;
-                format!("{} {m:.1}", p.name)
-            })
-            .collect();
-        println!("chip {seed}: {}", line.join(", "));
-    }
-}
-
-/// Prints the commands (50 ms windows, 0.8 s) after different kicks of ms[m], for m = 0..5:
-/// (rate on row 515, inhibition of the other members on row 516, duration), from rest and
-/// over the command the winner-take-all has picked after 300 ms, with D+[0] on.
-#[test]
-#[ignore = "survey for docs/tuning.md"]
-#[allow(clippy::print_stdout)]
-fn survey_kick() {
-    for &seed in &SEEDS {
-        let base = Drive::at(2, 2);
-        for settle in [0, 300] {
-            for (rate, inh, ms) in [
-                (400.0, 0.0, 100),
-                (1e3, 0.0, 100),
-                (1e3, 1e3, 100),
-                (1e3, 0.0, 300),
-            ] {
-                let line: Vec<String> = (0..5)
-                    .map(|m| {
-                        let mut kick = base.clone();
-                        kick.extra.push(("ms", m, KICK_ROW, rate));
-                        for k in (0..5).filter(|&k| k != m && inh > 0.0) {
-                            kick.extra.push(("ms", k, 516, inh));
-                        }
-                        let mut rig = Rig::new(seed);
-                        if settle > 0 {
-                            rig.run(settle, settle, &base);
-                        }
-                        rig.run(ms, ms, &kick);
-                        commands_text(&rig.trace(16, 50, &base))
-                    })
-                    .collect();
-                println!(
-                    "chip {seed} settle {settle} kick {rate} Hz inh {inh} Hz {ms} ms: {}",
-                    line.join(" ")
                 );
             }
         }
