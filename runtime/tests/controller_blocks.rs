@@ -558,24 +558,11 @@ fn check_learning(seed: u64, g: usize) {
 /// and mr[0..=g] fire together and exactly the synapses learn[g] -> mr[0..=g] potentiate;
 /// then with learning frozen, the feedback controller frozen and goal g set, ms is silent and
 /// learn[g] alone drives exactly mr[0..=g] (measured 70-90 Hz), plus mr[5] for the top goal.
-/// Every goal on chip 2, goals 0, 2, 3, 4 on chip 1. In this open-loop setting chip 1's
-/// learn[1] -> mr[1] stays low within 4 s, and on chip 3 one synapse of every goal's set does
-/// (the ignored test below): the learning command fires ~50-60 Hz and only a few of its
-/// spikes find a post neuron "up", so a post that fires a little slower than the others may
-/// not get there (docs/results.md counts how often that happens in closed loop).
+/// Every goal on every chip. (With the rule's default calcium thresholds, chip 3's slowest Mr
+/// neuron, ~65 Hz, sat at the lower edge of the potentiation window and inside the depression
+/// window and never potentiated; the controller's `SL_THMIN_N` / `SL_THDN_P` fix that.)
 #[test]
 fn converged_learning_stores_the_command_and_recalls_it_frozen() {
-    for (seed, goals) in [(1, vec![0, 2, 3, 4]), (2, vec![0, 1, 2, 3, 4])] {
-        for g in goals {
-            check_learning(seed, g);
-        }
-    }
-}
-
-/// (e) for every goal on every chip. Fails on chip 1 (g = 1) and chip 3 (every g).
-#[test]
-#[ignore = "known failures on chip 1 (g = 1) and chip 3, see the doc comment above"]
-fn converged_learning_stores_the_command_and_recalls_it_frozen_every_goal() {
     for &seed in &SEEDS {
         for g in 0..5 {
             check_learning(seed, g);
