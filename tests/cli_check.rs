@@ -1,20 +1,8 @@
 //! End-to-end tests of `snn check` and `snn fmt`: exit codes and located diagnostics.
 
-use std::process::Command;
+mod common;
 
-fn snn(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_snn"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run snn");
-    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
-    (
-        out.status.code().unwrap_or(-1),
-        text(&out.stdout),
-        text(&out.stderr),
-    )
-}
+use common::snn;
 
 #[test]
 fn check_exit_codes() {

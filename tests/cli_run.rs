@@ -1,22 +1,11 @@
 //! End-to-end tests of `snn profile`, `snn run` and `snn demo`: files written, determinism,
 //! and bad input rejected with a located error, exit 1 and no output files.
 
-use std::path::Path;
-use std::process::Command;
+mod common;
 
-fn snn(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_snn"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run snn");
-    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
-    (
-        out.status.code().unwrap_or(-1),
-        text(&out.stdout),
-        text(&out.stderr),
-    )
-}
+use common::snn;
+
+use std::path::Path;
 
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 temp path")

@@ -4,23 +4,11 @@
 //! one, and the experiments run with the outcomes the tutorial prints. If one of these tests
 //! fails, the tutorial's pasted output is stale: re-run its commands and update both.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-/// Run the built `snn` binary from the repository root: (exit code, stdout, stderr).
-fn snn(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_snn"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run snn");
-    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
-    (
-        out.status.code().unwrap_or(-1),
-        text(&out.stdout),
-        text(&out.stderr),
-    )
-}
+use common::snn;
+
+use std::path::{Path, PathBuf};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
