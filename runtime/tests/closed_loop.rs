@@ -24,7 +24,7 @@ use common::{compile_for, read};
 use snn_compiler::ir::PlaceStrategy;
 use snn_rolls::image::ChipImage;
 use snn_runtime::experiment::{Experiment, RunOutput};
-use snn_runtime::metrics::{Summary, summarize};
+use snn_runtime::metrics::Summary;
 use snn_runtime::session;
 
 /// The chip seeds of these tests.
@@ -42,8 +42,7 @@ fn run(seed: u64, exp: &Experiment) -> (RunOutput, Summary) {
     let out = session::run_experiment_quiet(img, seed, exp).expect("runs");
     assert!(!out.interrupted);
     let neurons = img.meta.populations.iter().map(|p| p.phys.len()).sum();
-    let s = summarize(&out.trace, &exp.metrics, neurons, out.wall_s, false)
-        .with_plant_noise(&exp.plant);
+    let s = out.summary(exp, neurons);
     (out, s)
 }
 

@@ -426,6 +426,11 @@ fn interface(
             },
         });
     }
+    // The host stimulates every route of one command at one rate (a command is one stream per
+    // value); different rates would be refused when the image is run, so refuse them here,
+    // where the route can be pointed at. Per command: its first rate and span, and whether the
+    // error was reported (once per command).
+    let mut command_rate: BTreeMap<String, (f64, Span, bool)> = BTreeMap::new();
     for (i, r) in net.inputs.iter() {
         let base = match r.polarity {
             Polarity::Exc => spec::VIRTUAL_EXC_ROWS,
@@ -469,47 +474,32 @@ fn interface(
                 value,
             },
         };
+        if let RouteSource::Command { command, .. } = &source {
+            let (rate, first, reported) = command_rate
+                .entry(command.clone())
+                .or_insert((r.rate_hz, r.span, false));
+            if !*reported && (*rate - r.rate_hz).abs() > 1e-9 {
+                *reported = true;
+                errs.push(
+                    diag(
+                        "E2011",
+                        format!(
+                            "command `{command}` stimulates at {rate} Hz and at {} Hz; a command has one rate for all its routes",
+                            r.rate_hz
+                        ),
+                        r.span,
+                        "this rate differs",
+                    )
+                    .with_secondary(*first, "first rate given here"),
+                );
+            }
+        }
         img.routes.push(Route {
             source,
             neuron,
             row,
             rate_hz: r.rate_hz,
         });
-    }
-    // The host stimulates every route of one command at one rate (a command is one stream per
-    // value); different rates would be refused when the image is run, so refuse them here,
-    // where the route can be pointed at.
-    let mut command_rate: BTreeMap<String, (f64, Span)> = BTreeMap::new();
-    for (_, r) in net.inputs.iter() {
-        let InputSource::Command { command, .. } = r.source else {
-            continue;
-        };
-        let name = net
-            .commands
-            .get(command)
-            .map_or_else(|| command.to_string(), |c| c.name.clone());
-        match command_rate.get(&name) {
-            None => {
-                command_rate.insert(name, (r.rate_hz, r.span));
-            }
-            Some(&(rate, first)) if (rate - r.rate_hz).abs() > 1e-9 => {
-                errs.push(
-                    diag(
-                        "E2011",
-                        format!(
-                            "command `{name}` stimulates at {} Hz and at {} Hz; a command has one rate for all its routes",
-                            rate, r.rate_hz
-                        ),
-                        r.span,
-                        "this rate differs",
-                    )
-                    .with_secondary(first, "first rate given here"),
-                );
-                // One error per command.
-                command_rate.insert(name, (r.rate_hz, r.span));
-            }
-            Some(_) => {}
-        }
     }
     for (_, o) in net.outputs.iter() {
         img.taps.push(Tap {

@@ -351,47 +351,39 @@ fn plastic_projections_must_share_the_one_potentiated_weight() {
 
 #[test]
 fn a_command_with_two_rates_is_rejected_at_the_second_route() {
-    let mut c = compiled();
-    let cmd = c
-        .net
-        .commands
-        .iter()
-        .map(|(h, _)| h)
-        .next()
-        .expect("one command");
-    let g0 = c
-        .net
-        .neuron(c.net.populations.iter().map(|(h, _)| h).next().unwrap(), 0);
-    let g0 = g0.expect("goal[0]");
-    // Value 0 of the same command, at another rate: the host could not play it.
-    c.net.add_input(
-        InputSource::Command {
+    // The sample with a route of value 0 of its command (value 1 runs at 800 Hz) at `rate`.
+    let with_value_0_at = |rate: f64| {
+        let mut c = compiled();
+        let cmd = c
+            .net
+            .commands
+            .iter()
+            .map(|(h, _)| h)
+            .next()
+            .expect("one command");
+        let goal = c
+            .net
+            .populations
+            .iter()
+            .map(|(h, _)| h)
+            .next()
+            .expect("goal");
+        let g0 = c.net.neuron(goal, 0).expect("goal[0]");
+        let source = InputSource::Command {
             command: cmd,
             value: Some(0),
-        },
-        g0,
-        Polarity::Inh,
-        1600.0,
-        sp(130, 140),
-    );
-    c.info = validate(&c.net, &Rolls::new()).expect("still valid");
-    let e = errors(&c);
+        };
+        c.net
+            .add_input(source, g0, Polarity::Inh, rate, sp(130, 140));
+        c.info = validate(&c.net, &Rolls::new()).expect("still valid");
+        c
+    };
+    // Another rate: the host could not play it.
+    let e = errors(&with_value_0_at(1600.0));
     assert_eq!(e.len(), 1, "{e:?}");
     assert_eq!(e[0].0, "E2011");
     assert!(e[0].1.contains("800 Hz and at 1600 Hz"), "{}", e[0].1);
     assert_eq!(e[0].2, sp(130, 140));
     // The same rate again is fine.
-    let mut same = compiled();
-    same.net.add_input(
-        InputSource::Command {
-            command: cmd,
-            value: Some(0),
-        },
-        g0,
-        Polarity::Inh,
-        800.0,
-        sp(130, 140),
-    );
-    same.info = validate(&same.net, &Rolls::new()).expect("valid");
-    assert!(run(&same).is_ok());
+    assert!(run(&with_value_0_at(800.0)).is_ok());
 }

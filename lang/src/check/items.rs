@@ -59,16 +59,8 @@ impl Checker {
             match s {
                 Setting::Tonic { rate, on, row, .. } => {
                     self.rate(rate);
-                    if let Some(e) = row
-                        && let Some(v) = self.eval(e, &[])
-                        && v < 0
-                    {
-                        self.push(Diagnostic::error(
-                            "E0706",
-                            "negative virtual row",
-                            e.span,
-                            format!("evaluates to {v}"),
-                        ));
+                    if let Some(e) = row {
+                        self.virtual_row(e);
                     }
                     if let (Some(ix), Some(n)) = (on, size) {
                         self.index_in(ix, n, pop);
@@ -507,16 +499,8 @@ impl Checker {
             ));
         }
         self.rate(&s.rate);
-        if let Some(row) = &s.row
-            && let Some(v) = self.eval(row, &[])
-            && v < 0
-        {
-            self.push(Diagnostic::error(
-                "E0706",
-                "negative virtual row",
-                row.span,
-                format!("evaluates to {v}"),
-            ));
+        if let Some(row) = &s.row {
+            self.virtual_row(row);
         }
         match &s.target {
             None => self.push(

@@ -501,6 +501,21 @@ impl Checker {
         }
     }
 
+    /// A requested virtual row (a sensor's or a tonic drive's `row K`) must not be negative
+    /// (E0706); whether the target has that row is the back end's check.
+    fn virtual_row(&mut self, row: &Expr) {
+        if let Some(v) = self.eval(row, &[])
+            && v < 0
+        {
+            self.push(Diagnostic::error(
+                "E0706",
+                "negative virtual row",
+                row.span,
+                format!("evaluates to {v}"),
+            ));
+        }
+    }
+
     fn rate(&mut self, q: &Quantity) {
         if let Some(hz) = self.unit(q, Dim::Rate, "800 Hz")
             && !(hz > 0.0 && hz <= MAX_RATE_HZ)

@@ -61,6 +61,21 @@ pub struct RunOutput {
     pub wall_s: f64,
 }
 
+impl RunOutput {
+    /// The run's metrics under the experiment's metric settings, with the plant's own noise at
+    /// each step's mean (what `summary.json` holds).
+    pub fn summary(&self, exp: &Experiment, neurons_used: usize) -> crate::metrics::Summary {
+        crate::metrics::summarize(
+            &self.trace,
+            &exp.metrics,
+            neurons_used,
+            self.wall_s,
+            self.interrupted,
+        )
+        .with_plant_noise(&exp.plant)
+    }
+}
+
 /// Why a run could not start or continue.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
@@ -246,14 +261,7 @@ pub fn write_outputs(
     image: &ImageDescription,
     figure: &crate::plot::FigureSpec,
 ) -> Result<crate::metrics::Summary, OutputError> {
-    let summary = crate::metrics::summarize(
-        &out.trace,
-        &exp.metrics,
-        image.neurons_used(),
-        out.wall_s,
-        out.interrupted,
-    )
-    .with_plant_noise(&exp.plant);
+    let summary = out.summary(exp, image.neurons_used());
     let pops = crate::trace::PopulationMap::new(
         image
             .populations
