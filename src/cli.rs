@@ -7,9 +7,8 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
-use crate::pipeline;
-use crate::render::render_diagnostics;
-use crate::{image_cmds, run_cmds};
+use crate::source_cmds::FmtMode;
+use crate::{image_cmds, run_cmds, source_cmds};
 
 /// snn: compile spiking controllers to ROLLS chip images and run them on an emulated chip.
 #[derive(Parser, Debug)]
@@ -23,7 +22,8 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Print the version of every stage of the toolchain.
+    /// Print the version, the file formats it reads and writes and the target it knows
+    /// (`--version` prints only the version).
     Version,
     /// Check `.snn` files: parse, resolve names, check sizes, weights and units.
     Check {
@@ -31,13 +31,17 @@ pub enum Command {
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
-    /// Print a `.snn` file in canonical formatting.
+    /// Print a `.snn` file in canonical formatting, or check or rewrite files in place.
     Fmt {
-        /// The file to format.
-        file: PathBuf,
-        /// Print nothing; exit 1 if the file is not in canonical formatting.
-        #[arg(long)]
+        /// The files to format (one without `--check`/`--write`).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Write nothing; list the files not in canonical formatting and exit 1 if any.
+        #[arg(long, conflicts_with = "write")]
         check: bool,
+        /// Rewrite the files not in canonical formatting in place (atomically) and list them.
+        #[arg(long)]
+        write: bool,
     },
     /// Compile a `.snn` file into a ROLLS chip image (or print a stage with `--emit`).
     Compile {
@@ -139,11 +143,22 @@ pub fn main() -> i32 {
     };
     match cli.command {
         Command::Version => {
-            println!("snn {}", env!("CARGO_PKG_VERSION"));
+            print!("{}", version_text());
             0
         }
-        Command::Check { files } => run_check(&files),
-        Command::Fmt { file, check } => run_fmt(&file, check),
+        Command::Check { files } => source_cmds::check(&files),
+        Command::Fmt {
+            files,
+            check,
+            write,
+        } => {
+            let mode = match (check, write) {
+                (true, _) => FmtMode::Check,
+                (_, true) => FmtMode::Write,
+                _ => FmtMode::Print,
+            };
+            source_cmds::fmt(&files, mode)
+        }
         Command::Compile {
             file,
             profile,
@@ -195,75 +210,49 @@ pub fn main() -> i32 {
     }
 }
 
-/// Reads a source file through [`pipeline::read_source`]: `Ok(text)`, or the exit code after
-/// printing why not (2: cannot read, 1: not UTF-8).
-fn read_source(path: &std::path::Path) -> Result<String, i32> {
-    pipeline::read_source(path).map_err(|f| {
-        eprint!("{}", f.report);
-        f.code
-    })
-}
-
-/// `snn check FILE...`: 0 if every file is clean, 1 if any has diagnostics, 2 if unreadable.
-fn run_check(files: &[PathBuf]) -> i32 {
-    let mut worst = 0;
-    for path in files {
-        let name = path.display().to_string();
-        let src = match read_source(path) {
-            Ok(s) => s,
-            Err(code) => {
-                worst = worst.max(code);
-                continue;
-            }
-        };
-        let diags = match snn_lang::parse(&src) {
-            Ok(file) => {
-                let (res, diags) = snn_lang::analyse(&file);
-                if diags.is_empty() {
-                    println!("{name}: ok ({} neurons)", res.neuron_count());
-                }
-                diags
-            }
-            Err(diags) => diags,
-        };
-        if !diags.is_empty() {
-            eprint!("{}", render_diagnostics(&name, &src, &diags));
-            let n = diags.len();
-            eprintln!("{name}: {n} error{}", if n == 1 { "" } else { "s" });
-            worst = worst.max(1);
-        }
-    }
-    worst
-}
-
-/// `snn fmt FILE [--check]`: prints the canonical form (or checks that the file is in it).
-fn run_fmt(path: &std::path::Path, check: bool) -> i32 {
-    let src = match read_source(path) {
-        Ok(s) => s,
-        Err(code) => return code,
+/// The text of `snn version`: the crate version, the versions of the file formats this build
+/// reads and writes, and the target it compiles for. Each line is `key: value`, so scripts can
+/// pick one. The rustc that built the binary is not included: Cargo does not pass it to the
+/// crate without a build script.
+pub fn version_text() -> String {
+    use snn_compiler::target::Target;
+    let rolls = snn_rolls::spec::Rolls::new();
+    let t = rolls.spec();
+    let plastic = if t.plastic_array.is_some() {
+        ", plastic array"
+    } else {
+        ""
     };
-    match snn_lang::format_source(&src) {
-        Ok(text) if check => {
-            if text == src {
-                0
-            } else {
-                eprintln!(
-                    "{}: not in canonical formatting (run `snn fmt`)",
-                    path.display()
-                );
-                1
-            }
-        }
-        Ok(text) => {
-            print!("{text}");
-            0
-        }
-        Err(diags) => {
-            eprint!(
-                "{}",
-                render_diagnostics(&path.display().to_string(), &src, &diags)
-            );
-            1
-        }
-    }
+    [
+        format!("snn {}", env!("CARGO_PKG_VERSION")),
+        format!(
+            "image format: {} (`.rolls` binary and `snn compile --emit text`; reads and writes \
+             only this version)",
+            snn_rolls::image::FORMAT_VERSION
+        ),
+        format!(
+            "profile format: {} (`snn profile` TOML, `format = {0}`)",
+            snn_compiler::profile::FORMAT_VERSION
+        ),
+        format!(
+            "target: {} ({} neurons, {} core{}, {} excitatory + {} inhibitory weight levels{plastic})",
+            t.name,
+            t.neurons,
+            t.cores.len(),
+            if t.cores.len() == 1 { "" } else { "s" },
+            t.exc_levels,
+            t.inh_levels,
+        ),
+        format!(
+            "language: .snn as of snn {} (no separate language version)",
+            env!("CARGO_PKG_VERSION")
+        ),
+        format!(
+            "rust-version: {} (the minimum supported rustc)",
+            env!("CARGO_PKG_RUST_VERSION")
+        ),
+    ]
+    .iter()
+    .map(|l| format!("{l}\n"))
+    .collect()
 }

@@ -8,3 +8,4 @@ pub mod image_cmds;
 pub mod pipeline;
 pub mod render;
 pub mod run_cmds;
+pub mod source_cmds;

@@ -475,8 +475,7 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
         source_path.display(),
         measured.to_mismatch_profile().chip
     );
-    std::fs::create_dir_all(a.out)
-        .map_err(|e| Failure::msg(format!("{}: cannot create: {e}", a.out.display())))?;
+    crate::fsio::create_dir_all(a.out).map_err(|e| Failure::msg(e.to_string()))?;
     write_file(
         &a.out.join("profile.toml"),
         measured.to_mismatch_profile().to_toml().as_bytes(),

@@ -1,4 +1,4 @@
-//! End-to-end tests of `snn check` and `snn fmt`: exit codes and located diagnostics.
+//! End-to-end tests of `snn check`: exit codes and located diagnostics (`snn fmt`: cli_fmt.rs).
 
 mod common;
 
@@ -33,22 +33,5 @@ fn invalid_utf8_is_a_located_diagnostic() {
     assert!(
         err.contains("E0001") && err.contains("bad.snn:2:10"),
         "{err}"
-    );
-}
-
-#[test]
-fn fmt_prints_the_canonical_form() {
-    let (code, out, _) = snn(&["fmt", "examples/controller.snn"]);
-    assert_eq!(code, 0);
-    let src = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/examples/controller.snn"
-    ))
-    .expect("read");
-    assert_eq!(out, src);
-    assert_eq!(snn(&["fmt", "--check", "examples/controller.snn"]).0, 0);
-    assert_eq!(
-        snn(&["fmt", "tests/corpus/syntax/err/missing_weight.snn"]).0,
-        1
     );
 }

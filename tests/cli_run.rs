@@ -3,13 +3,7 @@
 
 mod common;
 
-use common::snn;
-
-use std::path::Path;
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 temp path")
-}
+use common::{names, s, snn};
 
 /// Two goals; goal 0 silences one of the two tonic drive neurons, so goal 0 runs the motor on
 /// one drive neuron and goal 1 on two (gyro bins 0 and 1, see runtime/tests/session_loop.rs).
@@ -51,15 +45,6 @@ const OUTPUTS: [&str; 7] = [
     "summary.json",
     "trace.csv",
 ];
-
-fn names(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .expect("output folder")
-        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
-}
 
 #[test]
 fn profile_writes_a_profile_the_compiler_reads() {

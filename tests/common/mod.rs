@@ -1,5 +1,9 @@
-//! Shared by the command-line tests: run the built `snn` binary.
+//! Shared by the command-line tests: run the built `snn` binary, name temporary paths, list
+//! output folders.
+// Each test file compiles this module on its own and uses only part of it.
+#![allow(dead_code)]
 
+use std::path::Path;
 use std::process::Command;
 
 /// Runs the built `snn` binary from the repository root: (exit code, stdout, stderr).
@@ -15,4 +19,19 @@ pub fn snn(args: &[&str]) -> (i32, String, String) {
         text(&out.stdout),
         text(&out.stderr),
     )
+}
+
+/// A temporary path as a command-line argument.
+pub fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 temp path")
+}
+
+/// The names in folder `dir`, sorted.
+pub fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("output folder")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
 }

@@ -1,0 +1,106 @@
+//! Every output path of the command line may name folders that do not exist yet: they are
+//! created (as `mkdir -p` would) and the file is still written atomically. A command that fails
+//! before writing creates no folder, and a parent that is a file is an error naming it.
+
+mod common;
+
+use common::{names, s, snn};
+
+const REFLEX: &str = "examples/reflex.snn";
+
+#[test]
+fn compile_creates_missing_folders_for_every_emit() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let image = dir.path().join("build/x/reflex.rolls");
+    let (code, _, err) = snn(&["compile", REFLEX, "-o", s(&image)]);
+    assert_eq!(code, 0, "{err}");
+    let bytes = std::fs::read(&image).expect("image written");
+    snn_rolls::binary::decode(&bytes).expect("a valid image");
+    assert_eq!(
+        names(&dir.path().join("build/x")),
+        ["reflex.rolls"],
+        "no temporary"
+    );
+    // A text stage and the AER words, each into its own new folder.
+    let text = dir.path().join("text/a/b/reflex.txt");
+    assert_eq!(
+        snn(&["compile", REFLEX, "--emit", "text", "-o", s(&text)]).0,
+        0
+    );
+    assert!(
+        std::fs::read_to_string(&text)
+            .expect("text written")
+            .starts_with("rolls-image 1\n")
+    );
+    let aer = dir.path().join("aer/reflex.aer");
+    assert_eq!(
+        snn(&["compile", REFLEX, "--emit", "aer", "-o", s(&aer)]).0,
+        0
+    );
+    assert!(std::fs::metadata(&aer).expect("aer written").len() > 0);
+}
+
+#[test]
+fn a_failed_compile_creates_no_folder_and_a_file_parent_is_named() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("never/out.rolls");
+    let (code, _, err) = snn(&[
+        "compile",
+        "tests/corpus/check/three_mistakes.snn",
+        "-o",
+        s(&out),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(!dir.path().join("never").exists(), "nothing created");
+    let plain = dir.path().join("plain");
+    std::fs::write(&plain, "keep").expect("write");
+    let (code, _, err) = snn(&["compile", REFLEX, "-o", s(&plain.join("out.rolls"))]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("plain: cannot create folder"),
+        "names the path: {err}"
+    );
+    assert_eq!(std::fs::read_to_string(&plain).expect("read"), "keep");
+}
+
+#[test]
+fn profile_creates_missing_folders() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("profiles/chips/chip4.toml");
+    let (code, out, err) = snn(&["profile", "--chip", "4", "-o", s(&path)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.ends_with(&format!("wrote {}\n", path.display())),
+        "{out}"
+    );
+    let text = std::fs::read_to_string(&path).expect("profile written");
+    assert!(text.contains("chip = \"rolls-0004\""), "{text}");
+}
+
+#[test]
+fn run_creates_nested_output_folders() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let exp = dir.path().join("hold.toml");
+    std::fs::write(
+        &exp,
+        "duration = \"1 s\"\nchip_seed = 3\nplant_seed = 1\n[[event]]\nat = \"0 s\"\nset = \"goal\"\nvalue = 1\n",
+    )
+    .expect("write");
+    // `reflex.snn` has no goal command: use a network that has one.
+    let src = dir.path().join("net.snn");
+    std::fs::write(
+        &src,
+        "const N = 2;\npop sense[N];\npop drive[N] {\n    tonic 800 Hz;\n}\n\
+         sensor imu: gyro bins(N, 0 .. 2000) -> sense at 800 Hz;\n\
+         command goal[N]: excite drive at 800 Hz;\n\
+         motor wheel = count(drive, 100 ms) * 4.5 clamp 0 .. 100;\n",
+    )
+    .expect("write");
+    let out = dir.path().join("runs/2026/first");
+    let (code, _, err) = snn(&["run", s(&src), "--experiment", s(&exp), "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    let files = names(&out);
+    for f in ["image.rolls", "profile.toml", "spikes.csv", "summary.json"] {
+        assert!(files.iter().any(|n| n == f), "{f} in {files:?}");
+    }
+}
