@@ -77,6 +77,7 @@ fn compile_inner(a: &CompileArgs<'_>) -> Result<(), Failure> {
     let src = pipeline::read_source(a.file)?;
     let profile = pipeline::load_profile(a.profile)?;
     let built = pipeline::build(a.file, &src, profile, a.placement.into(), a.seed)?;
+    eprint!("{}", built.warnings);
     let c = &built.compiled;
     let text = match a.emit {
         Emit::Ir => Some(dump::network(&c.network)),

@@ -1,6 +1,8 @@
 //! The source-to-image pipeline shared by `snn compile`, `snn run FILE.snn` and `snn demo`:
 //! read and parse the `.snn` file, load the mismatch profile, compile for ROLLS and emit the
-//! chip image. Every failure is returned as rendered text naming the file, line and column.
+//! chip image. Every failure is returned as rendered text naming the file, line and column;
+//! warnings (a weight the quantiser had to round far, `W1032`) come back rendered the same way
+//! beside the result.
 
 use std::path::Path;
 
@@ -73,6 +75,9 @@ pub struct Built {
     pub image: ChipImage,
     /// The profile used for placement.
     pub profile: MismatchProfile,
+    /// The compiler's warnings (weights rounded more than the quantiser's threshold),
+    /// rendered like diagnostics; empty if none. Callers print them on standard error.
+    pub warnings: String,
 }
 
 /// Compiles the source text `src` (read from `path`) for ROLLS with `profile`.
@@ -95,6 +100,16 @@ pub fn build(
     }
     let cfg = PlaceConfig { seed, strategy };
     let compiled = snn_compiler::compile(&file, &Rolls::new(), &profile, &cfg).map_err(located)?;
+    let rounded = snn_compiler::quant::rounding_warnings(
+        &compiled.network,
+        &compiled.quantized,
+        snn_compiler::quant::ROUNDING_WARN_REL,
+    );
+    let warnings = if rounded.is_empty() {
+        String::new()
+    } else {
+        render_diagnostics(&name, src, &rounded)
+    };
     let meta = EmitMeta {
         source: src.to_string(),
         profile_chip_id: profile.chip.clone(),
@@ -111,6 +126,7 @@ pub fn build(
         compiled,
         image,
         profile,
+        warnings,
     })
 }
 

@@ -339,6 +339,7 @@ pub fn compile_for_chip(
     let measured = measure_chip(chip)?;
     let strategy: PlaceStrategy = placement.into();
     let built = pipeline::build(path, src, measured.to_mismatch_profile(), strategy, seed)?;
+    eprint!("{}", built.warnings);
     Ok((built.image, measured))
 }
 

@@ -25,10 +25,15 @@
 //!
 //! A real weight whose magnitude exceeds `max_level_current` is an error at its projection,
 //! never clipped. Each projection gets a [`QuantReport`].
+//!
+//! Rounding is never silent: [`rounding_warnings`] gives a warning [`W_ROUNDING`] at every
+//! projection one of whose real weights is realised more than [`ROUNDING_WARN_REL`] (25 %)
+//! off, naming the level chosen and the levels there are. Weights written as levels never warn:
+//! the level is the program's own choice.
 
 use std::collections::BTreeMap;
 
-use snn_lang::Diagnostic;
+use snn_lang::{Diagnostic, Label, Severity};
 
 use crate::arena::Handle;
 use crate::ir::{LevelCurrents, Network, ProjectionId, QuantReport, Quantized, Weight};
@@ -37,6 +42,15 @@ use crate::validate::NetworkInfo;
 
 /// Largest number of distinct real weights of one sign solved by exhaustive partitioning.
 pub const EXACT_MAX: usize = 48;
+
+/// Code of the warning that a projection's real weight is realised far from what was asked.
+pub const W_ROUNDING: &str = "W1032";
+
+/// Relative rounding error `|realised − requested| / |requested|` above which a projection
+/// gets [`W_ROUNDING`]. A quarter: with 4 levels per sign a weight halfway between two
+/// default levels (e.g. 2.5 between 2 and 3) is at most 20 % off, so only weights the levels
+/// cannot approach (more distinct magnitudes than levels, far apart) cross it.
+pub const ROUNDING_WARN_REL: f64 = 0.25;
 
 /// A value to be realised: magnitude, multiplicity, and a forced level index (0-based).
 #[derive(Clone, Copy, Debug)]
@@ -373,6 +387,116 @@ pub fn quantise(
         inh: to_currents(pi),
         reports,
     })
+}
+
+/// The worst-rounded synapse of one projection: requested weight, signed level, realised
+/// magnitude, relative error; and how many of its synapses are over the threshold.
+struct Worst {
+    weight: f64,
+    level: i8,
+    realised: f64,
+    rel: f64,
+    over: u32,
+    synapses: u32,
+}
+
+/// One [`W_ROUNDING`] warning per projection of `net` that has a real weight realised more
+/// than `threshold` (relative) off by `q` (normally [`ROUNDING_WARN_REL`]), at the
+/// projection's span, in projection order. Each names the worst weight, the level chosen for
+/// it and its current, how many synapses of the projection are over the threshold, and the
+/// currents of every level of that sign.
+pub fn rounding_warnings(net: &Network, q: &Quantized, threshold: f64) -> Vec<Diagnostic> {
+    let (exc, inh) = (q.exc.levels(), q.inh.levels());
+    let mut per: BTreeMap<ProjectionId, Worst> = BTreeMap::new();
+    for (h, s) in net.synapses.iter() {
+        let Some(&level) = q.levels.get(h.index()) else {
+            continue;
+        };
+        let w = per.entry(s.projection).or_insert(Worst {
+            weight: 0.0,
+            level,
+            realised: 0.0,
+            rel: 0.0,
+            over: 0,
+            synapses: 0,
+        });
+        w.synapses += 1;
+        let Weight::Real(requested) = s.weight else {
+            continue;
+        };
+        let currents = if level < 0 { &inh } else { &exc };
+        let Some(&realised) = currents.get(usize::from(level.unsigned_abs()).wrapping_sub(1))
+        else {
+            continue;
+        };
+        let rel = (realised - requested.abs()).abs() / requested.abs();
+        if rel > threshold {
+            w.over += 1;
+        }
+        if rel > w.rel {
+            (w.weight, w.level, w.realised, w.rel) = (requested, level, realised, rel);
+        }
+    }
+    per.into_iter()
+        .filter(|(_, w)| w.over > 0)
+        .map(|(proj, w)| {
+            let j = &net.projections[proj];
+            let (sign, currents) = if w.level < 0 {
+                ("inhibitory", &inh)
+            } else {
+                ("excitatory", &exc)
+            };
+            // Inhibitory currents are magnitudes; show them with the sign the program writes.
+            let signed = if w.level < 0 { -1.0 } else { 1.0 };
+            let list = currents
+                .iter()
+                .zip(1i8..)
+                .map(|(c, k)| format!("{:+} = {:.2}", k * signed as i8, c * signed))
+                .collect::<Vec<_>>()
+                .join(", ");
+            let pct = |x: f64| format!("{:.0} %", x * 100.0);
+            let mut notes = Vec::new();
+            if w.over > 1 {
+                let of = if w.over == w.synapses {
+                    format!("all {}", w.synapses)
+                } else {
+                    format!("{} of the {}", w.over, w.synapses)
+                };
+                notes.push(format!(
+                    "{of} synapses of this projection are more than {} off",
+                    pct(threshold)
+                ));
+            }
+            notes.push(format!(
+                "the {} {sign} levels, shared by every {sign} synapse and fitted to all requested \
+                 weights, carry {list} unit weights",
+                currents.len()
+            ));
+            notes.push(format!(
+                "use weights near those levels (at most {} distinct magnitudes per sign), or \
+                 write a level (`{:+}`) to choose one; {W_ROUNDING} is given above {} relative \
+                 error",
+                currents.len(),
+                w.level,
+                pct(threshold)
+            ));
+            Diagnostic {
+                code: W_ROUNDING,
+                severity: Severity::Warning,
+                message: format!(
+                    "weight {} of `{}` is realised as level {:+} ({:.2} units), {} off",
+                    w.weight,
+                    j.name,
+                    w.level,
+                    w.realised * signed,
+                    pct(w.rel)
+                ),
+                primary: Label::new(j.span, format!("rounded to level {:+}", w.level)),
+                secondary: Vec::new(),
+                notes,
+            }
+        })
+        .collect()
 }
 
 #[derive(Default)]

@@ -7,7 +7,7 @@ mod common;
 use common::{Src, render, test_target};
 use proptest::prelude::*;
 use snn_compiler::ir::{Network, PopRole, ProjectionKind, Quantized, Shape, Weight};
-use snn_compiler::quant::quantise;
+use snn_compiler::quant::{ROUNDING_WARN_REL, W_ROUNDING, quantise, rounding_warnings};
 use snn_compiler::validate::validate;
 
 /// One projection per weight list, each weight on its own (pre, post) pair.
@@ -108,6 +108,30 @@ fn out_of_range_weights_are_errors_never_clipped() {
     insta::assert_snapshot!(render(&q(&net).unwrap_err(), &src.text));
 }
 
+#[test]
+fn weights_rounded_more_than_a_quarter_warn_at_their_projection() {
+    let mut src = Src::default();
+    // Many level weights hold the currents near the defaults 1, 2, 3, 4 (±; the fit moves
+    // them by about 0.1 towards the reals), so the reals below round by known amounts.
+    let levels: Vec<Weight> = (0..40)
+        .map(|i| Weight::Level([1, 2, 3, 4, -1, -2, -3, -4][i % 8]))
+        .collect();
+    let small = vec![Weight::Real(0.3)]; // -> +1 (0.90): 200 % off
+    let between = vec![Weight::Real(2.5)]; // -> +2 or +3: about 20 %, no warning
+    let close = vec![Weight::Real(3.2)]; // -> +3: about 8 %, no warning
+    let inh = [-0.2, -0.25, -1.1].map(Weight::Real).to_vec(); // -> -1 (-0.85): 325 %, 240 %, 23 %
+    let net = network(&[&levels, &small, &between, &close, &inh], &mut src);
+    let r = q(&net).unwrap();
+    let w = rounding_warnings(&net, &r, ROUNDING_WARN_REL);
+    assert_eq!(w.len(), 2, "{w:?}");
+    assert!(w.iter().all(|d| !d.is_error() && d.code == W_ROUNDING));
+    insta::assert_snapshot!(render(&w, &src.text));
+    // Levels never warn, even at threshold 0: a level is the program's own choice.
+    let only_levels = network(&[&levels], &mut Src::default());
+    let rl = q(&only_levels).unwrap();
+    assert!(rounding_warnings(&only_levels, &rl, 0.0).is_empty());
+}
+
 fn sq_err(ws: &[f64], currents: &[f64]) -> f64 {
     ws.iter()
         .map(|w| {
@@ -135,5 +159,31 @@ proptest! {
             let mine = (cur[(l - 1) as usize] - w).abs();
             prop_assert!(cur.iter().all(|c| (c - w).abs() >= mine - 1e-12));
         }
+    }
+
+    #[test]
+    fn a_projection_warns_exactly_when_its_report_is_over_the_threshold(
+        groups in prop::collection::vec(prop::collection::vec(-4.0f64..4.0, 1..4), 1..6),
+        threshold in 0.0f64..0.6,
+    ) {
+        let groups: Vec<Vec<Weight>> = groups
+            .iter()
+            .map(|g| g.iter().map(|&w| Weight::Real(if w.abs() < 0.05 { 0.05 } else { w })).collect())
+            .collect();
+        let refs: Vec<&[Weight]> = groups.iter().map(Vec::as_slice).collect();
+        let mut src = Src::default();
+        let net = network(&refs, &mut src);
+        let r = q(&net).unwrap();
+        let warned: Vec<snn_lang::Span> = rounding_warnings(&net, &r, threshold)
+            .iter()
+            .map(|d| d.primary.span)
+            .collect();
+        let expected: Vec<snn_lang::Span> = r
+            .reports
+            .iter()
+            .filter(|p| p.max_rel_error > threshold)
+            .map(|p| net.projections[p.projection].span)
+            .collect();
+        prop_assert_eq!(warned, expected);
     }
 }

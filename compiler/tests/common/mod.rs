@@ -43,11 +43,13 @@ fn render_label(out: &mut String, src: &str, span: Span, msg: &str, mark: char) 
     out.push_str(&format!(" {msg}\n"));
 }
 
-/// Renders diagnostics as plain text (`error[CODE]: msg`, location, source line, carets).
+/// Renders diagnostics as plain text (`error[CODE]: msg` or `warning[CODE]: msg`, location,
+/// source line, carets).
 pub fn render(diags: &[Diagnostic], src: &str) -> String {
     let mut out = String::new();
     for d in diags {
-        out.push_str(&format!("error[{}]: {}\n", d.code, d.message));
+        let kind = if d.is_error() { "error" } else { "warning" };
+        out.push_str(&format!("{kind}[{}]: {}\n", d.code, d.message));
         render_label(&mut out, src, d.primary.span, &d.primary.message, '^');
         for l in &d.secondary {
             render_label(&mut out, src, l.span, &l.message, '-');

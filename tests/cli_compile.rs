@@ -1,0 +1,92 @@
+//! `snn compile` warns (W1032, located at the projection, exit 0, output still written) when the
+//! quantiser realises a real weight more than 25 % off, and the shipped examples do not warn.
+
+mod common;
+
+use common::{s, snn};
+
+/// Every example and tutorial file that compiles (the broken tutorial file is for `snn check`).
+fn examples() -> Vec<String> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut v = Vec::new();
+    for dir in ["examples", "examples/tutorial"] {
+        for e in std::fs::read_dir(root.join(dir)).expect("examples") {
+            let name = e.expect("entry").file_name().to_string_lossy().into_owned();
+            if name.ends_with(".snn") && name != "01_mistakes.snn" {
+                v.push(format!("{dir}/{name}"));
+            }
+        }
+    }
+    v.sort();
+    v
+}
+
+#[test]
+fn the_examples_compile_without_rounding_warnings() {
+    let files = examples();
+    assert!(files.len() >= 9, "{files:?}");
+    assert!(files.iter().any(|f| f == "examples/controller.snn"));
+    for f in &files {
+        // The quantisation report shows every projection's error; the warning goes to stderr.
+        let (code, out, err) = snn(&["compile", f, "--emit", "quant"]);
+        assert_eq!(code, 0, "{f}: {err}");
+        assert!(out.starts_with("exc: "), "{f}: {out}");
+        assert!(err.is_empty(), "{f} warns:\n{err}");
+    }
+}
+
+#[test]
+fn a_weight_far_from_every_level_warns_at_its_projection() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let src = dir.path().join("far.snn");
+    // The four levels hold the currents near 1, 2, 3, 4; 0.3 can only go to level +1.
+    std::fs::write(
+        &src,
+        "pop a[4];\npop b[4];\n\
+         connect a -> b one_to_one +1;\n\
+         connect a -> b pairs(0 -> 1) +2;\n\
+         connect a -> b pairs(0 -> 2) +3;\n\
+         connect a -> b pairs(0 -> 3) +4;\n\
+         connect b -> a one_to_one +0.3;\n\
+         connect b -> a pairs(0 -> 1) +2.9;\n",
+    )
+    .expect("write");
+    let out = dir.path().join("far.rolls");
+    let (code, _, err) = snn(&["compile", s(&src), "-o", s(&out)]);
+    assert_eq!(code, 0, "a warning is not an error: {err}");
+    assert!(out.is_file(), "the image is still written");
+    assert_eq!(
+        err.matches("W1032").count(),
+        2,
+        "one warning (code + note):\n{err}"
+    );
+    for needle in [
+        "far.snn:7:1",
+        "weight 0.3 of `b -> a (one_to_one)` is realised as level +1",
+        "rounded to level +1",
+        "all 4 synapses of this projection are more than 25 % off",
+    ] {
+        assert!(err.contains(needle), "missing `{needle}` in:\n{err}");
+    }
+    // 2.9 is close to level +3: no warning at line 8.
+    assert!(!err.contains("far.snn:8:"), "{err}");
+    // `snn run` of the source shows the same warning before running.
+    let exp = dir.path().join("e.toml");
+    std::fs::write(
+        &exp,
+        "duration = \"0.1 s\"\nchip_seed = 1\nplant_seed = 1\n",
+    )
+    .expect("write");
+    let (_, _, err) = snn(&[
+        "run",
+        s(&src),
+        "--experiment",
+        s(&exp),
+        "--out",
+        s(&dir.path().join("r")),
+    ]);
+    assert!(
+        err.contains("far.snn:7:1") && err.contains("W1032"),
+        "{err}"
+    );
+}
