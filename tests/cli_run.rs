@@ -110,6 +110,23 @@ fn run_a_source_then_its_image_gives_the_same_trace() {
     assert_eq!(steps.len(), 2);
     assert!(steps.iter().all(|st| st["reached"] == true), "{summary}");
     assert_eq!(summary["neurons_used"], 6);
+    // Goals are numbered by their value everywhere: the experiment file (0 then 1),
+    // summary.json, the table below and the settling plot's legend (with the paper's number).
+    let goals: Vec<u64> = steps
+        .iter()
+        .map(|st| st["goal"].as_u64().expect("goal"))
+        .collect();
+    assert_eq!(goals, [0, 1]);
+    let svg = std::fs::read_to_string(out1.join("settling.svg")).expect("settling.svg");
+    let mut legend: Vec<&str> = svg.lines().filter(|l| l.starts_with("goal ")).collect();
+    legend.sort();
+    assert_eq!(
+        legend,
+        [
+            "goal 0 (goal 1 in the paper)",
+            "goal 1 (goal 2 in the paper)"
+        ]
+    );
     // The table: a title line, a header, one line per step with `yes`.
     let lines: Vec<&str> = table.lines().collect();
     assert!(

@@ -571,7 +571,10 @@ pub fn draw_settling<DB: DrawingBackend>(
             let s = chart.draw_series(LineSeries::new(shown, c.stroke_width(2)))?;
             if !labelled[goal % 64] {
                 labelled[goal % 64] = true;
-                s.label(format!("goal {}", goal + 1)).legend(move |(x, y)| {
+                // Keyed by the goal's value, as in the experiment file, trace.csv,
+                // summary.json and the run table; the paper numbers its goals from 1.
+                let label = format!("goal {goal} (goal {} in the paper)", goal + 1);
+                s.label(label).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 14, y)], c.stroke_width(2))
                 });
             }
