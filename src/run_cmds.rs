@@ -16,7 +16,7 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use snn_compiler::ir::PlaceStrategy;
 use snn_lang::{Diagnostic, Span};
-use snn_rolls::image::ChipImage;
+use snn_rolls::image::{ChipImage, PopShape};
 use snn_runtime::emu::ChipConfig;
 use snn_runtime::experiment::{
     Experiment, ExperimentErrors, ImageDescription, RunOutput, write_outputs,
@@ -25,6 +25,7 @@ use snn_runtime::metrics::Summary;
 use snn_runtime::plot::{FigureSpec, PanelGroup};
 use snn_runtime::profile::{ChipProfile, ProfileProtocol, profile_chip};
 use snn_runtime::session::{self, SessionError};
+use snn_runtime::trace::{PopulationMap, Trace};
 
 use crate::image_cmds::Placement;
 use crate::pipeline::{self, Failure};
@@ -324,8 +325,30 @@ pub fn run_into(
 ) -> Result<Summary, Failure> {
     let desc = check_against(file, image)?;
     let out = simulate(image, chip, &file.exp, bar)?;
-    write_outputs(dir, &out, &file.exp, &desc, &figure_spec(image, title))
-        .map_err(|e| Failure::msg(format!("{}: {e}", dir.display())))
+    let summary = write_outputs(dir, &out, &file.exp, &desc, &figure_spec(image, title))
+        .map_err(|e| Failure::msg(format!("{}: {e}", dir.display())))?;
+    write_spikes_with_coordinates(image, &out.trace, dir)?;
+    Ok(summary)
+}
+
+/// Rewrites `spikes.csv` so that neurons of 2-D populations (relation arrays) are indexed by
+/// `"row,col"` instead of the flat index. `write_outputs` only knows the populations' neurons
+/// (`ImageDescription` carries no shapes), the image knows their shapes; nothing to do for
+/// an image without a 2-D population.
+fn write_spikes_with_coordinates(
+    image: &ChipImage,
+    trace: &Trace,
+    dir: &Path,
+) -> Result<(), Failure> {
+    let pops = &image.meta.populations;
+    if !pops.iter().any(|p| matches!(p.shape, PopShape::D2(..))) {
+        return Ok(());
+    }
+    let map = PopulationMap::with_shapes(
+        pops.iter()
+            .map(|p| (p.name.as_str(), p.phys.as_slice(), Some(p.shape))),
+    );
+    write_file(&dir.join("spikes.csv"), trace.spikes_csv(&map).as_bytes())
 }
 
 /// Profiles chip `chip` and compiles `src` with its profile (as a user would before a run).

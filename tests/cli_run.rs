@@ -328,3 +328,77 @@ fn demo_runs_three_experiments_and_prints_the_paper_next_to_ours() {
         );
     }
 }
+
+/// Splits one `spikes.csv` line into its four fields, honouring the quotes of a 2-D index.
+fn csv_fields(line: &str) -> Vec<String> {
+    let mut fields = vec![String::new()];
+    let mut quoted = false;
+    for ch in line.chars() {
+        match ch {
+            '"' => quoted = !quoted,
+            ',' if !quoted => fields.push(String::new()),
+            c => fields.last_mut().expect("a field").push(c),
+        }
+    }
+    fields
+}
+
+#[test]
+fn spikes_name_relation_neurons_by_row_and_column() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let exp = dir.path().join("two.toml");
+    std::fs::write(
+        &exp,
+        "duration = \"3 s\"\nchip_seed = 3\nplant_seed = 1\ngoal = \"goal_cmd\"\n\
+         [[event]]\nat = \"0 s\"\nlearning = false\n\
+         [[event]]\nat = \"0 s\"\nset = \"goal_cmd\"\nvalue = 2\n",
+    )
+    .expect("write");
+    let out = dir.path().join("out");
+    let (code, _, err) = snn(&[
+        "run",
+        "examples/tutorial/03_delta.snn",
+        "--experiment",
+        s(&exp),
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let image = snn_rolls::binary::decode(&std::fs::read(out.join("image.rolls")).expect("image"))
+        .expect("decodes");
+    let delta = image
+        .meta
+        .populations
+        .iter()
+        .find(|p| p.name == "delta")
+        .expect("delta");
+    assert_eq!(delta.shape, snn_rolls::image::PopShape::D2(5, 5));
+    let csv = std::fs::read_to_string(out.join("spikes.csv")).expect("spikes.csv");
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("time_s,neuron,population,index"));
+    let (mut in_delta, mut in_1d) = (0, 0);
+    for line in lines {
+        let f = csv_fields(line);
+        assert_eq!(f.len(), 4, "{line}");
+        let neuron: u8 = f[1].parse().expect("neuron");
+        if f[2] == "delta" {
+            // `delta[r,c]` is the neuron at row-major index 5 r + c of the image's map.
+            let (r, c) = f[3].split_once(',').expect("row,col");
+            let (r, c): (usize, usize) = (r.parse().expect("row"), c.parse().expect("col"));
+            assert!(r < 5 && c < 5, "{line}");
+            assert_eq!(delta.phys[5 * r + c], neuron, "{line}");
+            assert!(
+                line.ends_with(&format!(",delta,\"{r},{c}\"")),
+                "quoted: {line}"
+            );
+            in_delta += 1;
+        } else if !f[2].is_empty() {
+            assert!(f[3].parse::<usize>().is_ok(), "1-D index: {line}");
+            in_1d += 1;
+        }
+    }
+    assert!(
+        in_delta > 0 && in_1d > 0,
+        "{in_delta} delta spikes, {in_1d} others"
+    );
+}

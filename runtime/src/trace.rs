@@ -8,13 +8,17 @@
 //! `time_s,gyro,bin,goal,command,perturbation` (goal empty when no goal is set; command is the
 //! last speed command sent; perturbation is the hold-back strength 0..1).
 //! `spikes.csv` has one row per output spike: `time_s,neuron,population,index` (population and
-//! index empty for neurons outside every population).
+//! index empty for neurons outside every population). The index is the logical one: `3` in a
+//! 1-D population, `"2,3"` (row, column; quoted, as CSV requires) in a 2-D relation array when
+//! the map knows the shapes ([`PopulationMap::with_shapes`]), the way the compiler and
+//! `snn inspect` name neurons (`transform[2,3]`).
 
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use snn_rolls::image::PopShape;
 
 use crate::interface::MotorUpdate;
 
@@ -92,8 +96,10 @@ impl Trace {
     pub fn spikes_csv(&self, pops: &PopulationMap) -> String {
         let mut s = String::from("time_s,neuron,population,index\n");
         for &(t, n) in &self.spikes {
-            let (name, idx) = match pops.lookup(n) {
-                Some((name, i)) => (name, i.to_string()),
+            let (name, idx) = match pops.label(n) {
+                // A 2-D index `r,c` holds the separator: quote it (RFC 4180).
+                Some((name, i)) if i.contains(',') => (name, format!("\"{i}\"")),
+                Some((name, i)) => (name, i),
                 None => ("", String::new()),
             };
             let _ = writeln!(s, "{:.6},{},{},{}", t as f64 * 1e-6, n, name, idx);
@@ -114,24 +120,50 @@ impl Trace {
 pub struct PopulationMap {
     names: Vec<String>,
     by_neuron: Vec<Option<(usize, usize)>>,
+    /// Per population, its shape if known ([`PopulationMap::with_shapes`]).
+    shapes: Vec<Option<PopShape>>,
 }
 
 impl PopulationMap {
     /// Builds the map from `(name, physical neurons in index order)`; a neuron listed twice keeps
-    /// its first population.
+    /// its first population. Indices are flat (see [`PopulationMap::with_shapes`]).
     pub fn new<'a>(pops: impl IntoIterator<Item = (&'a str, &'a [u8])>) -> PopulationMap {
+        Self::with_shapes(
+            pops.into_iter()
+                .map(|(name, neurons)| (name, neurons, None)),
+        )
+    }
+
+    /// Like [`PopulationMap::new`], with each population's shape, so that [`Self::label`] (and
+    /// `spikes.csv`) give a neuron of a 2-D population as `row,col`.
+    pub fn with_shapes<'a>(
+        pops: impl IntoIterator<Item = (&'a str, &'a [u8], Option<PopShape>)>,
+    ) -> PopulationMap {
         let mut m = PopulationMap {
             names: Vec::new(),
             by_neuron: vec![None; 256],
+            shapes: Vec::new(),
         };
-        for (name, neurons) in pops {
+        for (name, neurons, shape) in pops {
             let p = m.names.len();
             m.names.push(name.to_string());
+            m.shapes.push(shape);
             for (i, &n) in neurons.iter().enumerate() {
                 m.by_neuron[usize::from(n)].get_or_insert((p, i));
             }
         }
         m
+    }
+
+    /// The population and logical index of a physical neuron, written as the compiler writes
+    /// it: `3`, or `2,3` (row, column) in a 2-D population whose shape the map knows.
+    pub fn label(&self, neuron: u8) -> Option<(&str, String)> {
+        let (p, i) = self.by_neuron[usize::from(neuron)]?;
+        let index = match (self.shapes[p], u32::try_from(i)) {
+            (Some(shape), Ok(i)) => shape.index_label(i),
+            _ => i.to_string(),
+        };
+        Some((self.names[p].as_str(), index))
     }
 
     /// The population and index of a physical neuron.
@@ -186,5 +218,32 @@ pub fn write_atomic_with<E: From<std::io::Error>>(
             let _ = std::fs::remove_file(&tmp);
             Err(e)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spikes_of_a_2d_population_carry_row_and_column() {
+        let (g, d) = ([7u8, 8], [10u8, 11, 12, 13, 14, 15]);
+        let shaped = PopulationMap::with_shapes([
+            ("goal", &g[..], Some(PopShape::D1(2))),
+            ("delta", &d[..], Some(PopShape::D2(2, 3))),
+        ]);
+        let trace = Trace {
+            spikes: vec![(1_000, 8), (2_000, 14), (3_000, 12), (4_000, 99)],
+            ..Trace::default()
+        };
+        assert_eq!(
+            trace.spikes_csv(&shaped),
+            "time_s,neuron,population,index\n0.001000,8,goal,1\n0.002000,14,delta,\"1,1\"\n\
+             0.003000,12,delta,\"0,2\"\n0.004000,99,,\n"
+        );
+        // Without shapes the index stays flat, as before.
+        let flat = PopulationMap::new([("goal", &g[..]), ("delta", &d[..])]);
+        assert_eq!(flat.label(14), Some(("delta", "4".to_string())));
+        assert_eq!(shaped.lookup(14), Some(("delta", 4)));
     }
 }
