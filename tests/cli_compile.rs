@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{s, snn};
+use common::{assert_contains_all, run, s, snn, write_file};
 
 /// Every example and tutorial file that compiles (the broken tutorial file is for `snn check`).
 fn examples() -> Vec<String> {
@@ -38,10 +38,9 @@ fn the_examples_compile_without_rounding_warnings() {
 #[test]
 fn a_weight_far_from_every_level_warns_at_its_projection() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let src = dir.path().join("far.snn");
     // The four levels hold the currents near 1, 2, 3, 4; 0.3 can only go to level +1.
-    std::fs::write(
-        &src,
+    let src = write_file(
+        dir.path().join("far.snn"),
         "pop a[4];\npop b[4];\n\
          connect a -> b one_to_one +1;\n\
          connect a -> b pairs(0 -> 1) +2;\n\
@@ -49,8 +48,7 @@ fn a_weight_far_from_every_level_warns_at_its_projection() {
          connect a -> b pairs(0 -> 3) +4;\n\
          connect b -> a one_to_one +0.3;\n\
          connect b -> a pairs(0 -> 1) +2.9;\n",
-    )
-    .expect("write");
+    );
     let out = dir.path().join("far.rolls");
     let (code, _, err) = snn(&["compile", s(&src), "-o", s(&out)]);
     assert_eq!(code, 0, "a warning is not an error: {err}");
@@ -60,33 +58,22 @@ fn a_weight_far_from_every_level_warns_at_its_projection() {
         2,
         "one warning (code + note):\n{err}"
     );
-    for needle in [
-        "far.snn:7:1",
-        "weight 0.3 of `b -> a (one_to_one)` is realised as level +1",
-        "rounded to level +1",
-        "all 4 synapses of this projection are more than 25 % off",
-    ] {
-        assert!(err.contains(needle), "missing `{needle}` in:\n{err}");
-    }
+    assert_contains_all(
+        &err,
+        &[
+            "far.snn:7:1",
+            "weight 0.3 of `b -> a (one_to_one)` is realised as level +1",
+            "rounded to level +1",
+            "all 4 synapses of this projection are more than 25 % off",
+        ],
+    );
     // 2.9 is close to level +3: no warning at line 8.
     assert!(!err.contains("far.snn:8:"), "{err}");
     // `snn run` of the source shows the same warning before running.
-    let exp = dir.path().join("e.toml");
-    std::fs::write(
-        &exp,
+    let exp = write_file(
+        dir.path().join("e.toml"),
         "duration = \"0.1 s\"\nchip_seed = 1\nplant_seed = 1\n",
-    )
-    .expect("write");
-    let (_, _, err) = snn(&[
-        "run",
-        s(&src),
-        "--experiment",
-        s(&exp),
-        "--out",
-        s(&dir.path().join("r")),
-    ]);
-    assert!(
-        err.contains("far.snn:7:1") && err.contains("W1032"),
-        "{err}"
     );
+    let (_, _, err) = run(&src, &exp, &dir.path().join("r"), &[]);
+    assert_contains_all(&err, &["far.snn:7:1", "W1032"]);
 }

@@ -1,10 +1,11 @@
 //! Every output path of the command line may name folders that do not exist yet: they are
 //! created (as `mkdir -p` would) and the file is still written atomically. A command that fails
 //! before writing creates no folder, and a parent that is a file is an error naming it.
+//! (`snn profile -o` into new folders: `cli_run.rs`, `profile_writes_a_profile_the_compiler_reads`.)
 
 mod common;
 
-use common::{names, s, snn};
+use common::{names, run, s, snn, write_file};
 
 const REFLEX: &str = "examples/reflex.snn";
 
@@ -52,8 +53,7 @@ fn a_failed_compile_creates_no_folder_and_a_file_parent_is_named() {
     ]);
     assert_eq!(code, 1, "{err}");
     assert!(!dir.path().join("never").exists(), "nothing created");
-    let plain = dir.path().join("plain");
-    std::fs::write(&plain, "keep").expect("write");
+    let plain = write_file(dir.path().join("plain"), "keep");
     let (code, _, err) = snn(&["compile", REFLEX, "-o", s(&plain.join("out.rolls"))]);
     assert_eq!(code, 1);
     assert!(
@@ -64,40 +64,23 @@ fn a_failed_compile_creates_no_folder_and_a_file_parent_is_named() {
 }
 
 #[test]
-fn profile_creates_missing_folders() {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let path = dir.path().join("profiles/chips/chip4.toml");
-    let (code, out, err) = snn(&["profile", "--chip", "4", "-o", s(&path)]);
-    assert_eq!(code, 0, "{err}");
-    assert!(
-        out.ends_with(&format!("wrote {}\n", path.display())),
-        "{out}"
-    );
-    let text = std::fs::read_to_string(&path).expect("profile written");
-    assert!(text.contains("chip = \"rolls-0004\""), "{text}");
-}
-
-#[test]
 fn run_creates_nested_output_folders() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let exp = dir.path().join("hold.toml");
-    std::fs::write(
-        &exp,
-        "duration = \"1 s\"\nchip_seed = 3\nplant_seed = 1\n[[event]]\nat = \"0 s\"\nset = \"goal\"\nvalue = 1\n",
-    )
-    .expect("write");
+    let exp = write_file(
+        dir.path().join("hold.toml"),
+        "duration = \"1 s\"\nchip_seed = 3\nplant_seed = 1\n\
+         [[event]]\nat = \"0 s\"\nset = \"goal\"\nvalue = 1\n",
+    );
     // `reflex.snn` has no goal command: use a network that has one.
-    let src = dir.path().join("net.snn");
-    std::fs::write(
-        &src,
+    let src = write_file(
+        dir.path().join("net.snn"),
         "const N = 2;\npop sense[N];\npop drive[N] {\n    tonic 800 Hz;\n}\n\
          sensor imu: gyro bins(N, 0 .. 2000) -> sense at 800 Hz;\n\
          command goal[N]: excite drive at 800 Hz;\n\
          motor wheel = count(drive, 100 ms) * 4.5 clamp 0 .. 100;\n",
-    )
-    .expect("write");
+    );
     let out = dir.path().join("runs/2026/first");
-    let (code, _, err) = snn(&["run", s(&src), "--experiment", s(&exp), "--out", s(&out)]);
+    let (code, _, err) = run(&src, &exp, &out, &[]);
     assert_eq!(code, 0, "{err}");
     let files = names(&out);
     for f in ["image.rolls", "profile.toml", "spikes.csv", "summary.json"] {

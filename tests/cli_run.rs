@@ -3,7 +3,9 @@
 
 mod common;
 
-use common::{names, s, snn};
+use common::{names, run, s, snn, write_file};
+
+use std::path::Path;
 
 /// Two goals; goal 0 silences one of the two tonic drive neurons, so goal 0 runs the motor on
 /// one drive neuron and goal 1 on two (gyro bins 0 and 1, see runtime/tests/session_loop.rs).
@@ -49,11 +51,16 @@ const OUTPUTS: [&str; 7] = [
 #[test]
 fn profile_writes_a_profile_the_compiler_reads() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let path = dir.path().join("chip2.toml");
+    // Into folders that do not exist yet: they are created.
+    let path = dir.path().join("profiles/chips/chip2.toml");
     let (code, out, err) = snn(&["profile", "--chip", "2", "-o", s(&path)]);
     assert_eq!(code, 0, "{err}");
     assert!(
         out.starts_with("chip 2 (rolls-0002): 256 neurons at 200 Hz for 2 s: mean "),
+        "{out}"
+    );
+    assert!(
+        out.ends_with(&format!("\nwrote {}\n", path.display())),
         "{out}"
     );
     let text = std::fs::read_to_string(&path).expect("profile written");
@@ -88,12 +95,10 @@ fn profile_writes_a_profile_the_compiler_reads() {
 #[test]
 fn run_a_source_then_its_image_gives_the_same_trace() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let src = dir.path().join("two.snn");
-    let exp = dir.path().join("steps.toml");
-    std::fs::write(&src, NET).expect("write");
-    std::fs::write(&exp, EXP).expect("write");
+    let src = write_file(dir.path().join("two.snn"), NET);
+    let exp = write_file(dir.path().join("steps.toml"), EXP);
     let out1 = dir.path().join("a");
-    let (code, table, err) = snn(&["run", s(&src), "--experiment", s(&exp), "--out", s(&out1)]);
+    let (code, table, err) = run(&src, &exp, &out1, &[]);
     assert_eq!(code, 0, "{err}");
     assert!(
         err.contains("profiled chip 2 (rolls-0002)"),
@@ -144,16 +149,7 @@ fn run_a_source_then_its_image_gives_the_same_trace() {
     // The written image on the same chip reproduces the run exactly.
     let out2 = dir.path().join("b");
     let image = out1.join("image.rolls");
-    let (code, _, err) = snn(&[
-        "run",
-        s(&image),
-        "--chip",
-        "2",
-        "--experiment",
-        s(&exp),
-        "--out",
-        s(&out2),
-    ]);
+    let (code, _, err) = run(&image, &exp, &out2, &["--chip", "2"]);
     assert_eq!(code, 0, "{err}");
     assert!(!err.contains("note:"), "placed for this chip: {err}");
     assert_eq!(names(&out2), OUTPUTS);
@@ -166,16 +162,7 @@ fn run_a_source_then_its_image_gives_the_same_trace() {
     }
     // On another chip the image runs with a note that it was placed for chip 2.
     let out3 = dir.path().join("c");
-    let (code, _, err) = snn(&[
-        "run",
-        s(&image),
-        "--chip",
-        "3",
-        "--experiment",
-        s(&exp),
-        "--out",
-        s(&out3),
-    ]);
+    let (code, _, err) = run(&image, &exp, &out3, &["--chip", "3"]);
     assert_eq!(code, 0, "{err}");
     assert!(
         err.contains("placed for `rolls-0002` and runs on rolls-0003"),
@@ -186,8 +173,7 @@ fn run_a_source_then_its_image_gives_the_same_trace() {
 #[test]
 fn bad_experiments_are_located_and_write_nothing() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let src = dir.path().join("two.snn");
-    std::fs::write(&src, NET).expect("write");
+    let src = write_file(dir.path().join("two.snn"), NET);
     let out = dir.path().join("out");
     let cases = [
         // An unknown key, on its own (E4001).
@@ -212,9 +198,8 @@ fn bad_experiments_are_located_and_write_nothing() {
         ),
     ];
     for (text, place, code_name) in cases {
-        let exp = dir.path().join("bad.toml");
-        std::fs::write(&exp, &text).expect("write");
-        let (code, stdout, err) = snn(&["run", s(&src), "--experiment", s(&exp), "--out", s(&out)]);
+        let exp = write_file(dir.path().join("bad.toml"), &text);
+        let (code, stdout, err) = run(&src, &exp, &out, &[]);
         assert_eq!(code, 1, "{err}");
         assert!(
             err.contains(place) && err.contains(code_name),
@@ -224,24 +209,11 @@ fn bad_experiments_are_located_and_write_nothing() {
         assert!(!out.exists(), "no output for {place}");
     }
     // Unreadable files are exit 2; an input that is neither an image nor UTF-8 text is 1.
-    let exp = dir.path().join("ok.toml");
-    std::fs::write(&exp, EXP).expect("write");
+    let exp = write_file(dir.path().join("ok.toml"), EXP);
     let missing = dir.path().join("missing.toml");
-    assert_eq!(
-        snn(&[
-            "run",
-            s(&src),
-            "--experiment",
-            s(&missing),
-            "--out",
-            s(&out)
-        ])
-        .0,
-        2
-    );
-    let junk = dir.path().join("junk.rolls");
-    std::fs::write(&junk, b"ROLLSIMG\x00\x01").expect("write");
-    let (code, _, err) = snn(&["run", s(&junk), "--experiment", s(&exp), "--out", s(&out)]);
+    assert_eq!(run(&src, &missing, &out, &[]).0, 2);
+    let junk = write_file(dir.path().join("junk.rolls"), b"ROLLSIMG\x00\x01");
+    let (code, _, err) = run(&junk, &exp, &out, &[]);
     assert_eq!(code, 1);
     assert!(err.contains("not a valid ROLLS image"), "{err}");
     assert!(!out.exists());
@@ -252,7 +224,7 @@ fn demo_runs_three_experiments_and_prints_the_paper_next_to_ours() {
     let dir = tempfile::tempdir().expect("tempdir");
     let ex = dir.path().join("examples");
     std::fs::create_dir_all(ex.join("experiments")).expect("mkdir");
-    std::fs::write(ex.join("controller.snn"), NET).expect("write");
+    write_file(ex.join("controller.snn"), NET);
     let hold = format!("{EXP}[[event]]\nat = \"5 s\"\nhold = \"1 s\"\n");
     let probe = EXP.replace(
         "at = \"4 s\"\nset",
@@ -263,18 +235,11 @@ fn demo_runs_three_experiments_and_prints_the_paper_next_to_ours() {
         ("stop_and_go", hold),
         ("learning", probe),
     ] {
-        std::fs::write(ex.join("experiments").join(format!("{name}.toml")), text).expect("write");
+        write_file(ex.join("experiments").join(format!("{name}.toml")), text);
     }
+    let demo = |out: &Path| snn(&["demo", "--chip", "2", "--examples", s(&ex), "--out", s(out)]);
     let out = dir.path().join("out");
-    let (code, table, err) = snn(&[
-        "demo",
-        "--chip",
-        "2",
-        "--examples",
-        s(&ex),
-        "--out",
-        s(&out),
-    ]);
+    let (code, table, err) = demo(&out);
     assert_eq!(code, 0, "{err}");
     assert!(table.contains("on chip 2, 3 experiments;"), "{table}");
     let row = |what: &str| {
@@ -307,19 +272,7 @@ fn demo_runs_three_experiments_and_prints_the_paper_next_to_ours() {
     }
     // Deterministic: a second demo gives the same traces.
     let out2 = dir.path().join("out2");
-    assert_eq!(
-        snn(&[
-            "demo",
-            "--chip",
-            "2",
-            "--examples",
-            s(&ex),
-            "--out",
-            s(&out2)
-        ])
-        .0,
-        0
-    );
+    assert_eq!(demo(&out2).0, 0);
     for n in ["sweep", "stop_and_go", "learning"] {
         let a = std::fs::read(out.join(n).join("trace.csv")).expect("read");
         assert!(
@@ -346,23 +299,14 @@ fn csv_fields(line: &str) -> Vec<String> {
 #[test]
 fn spikes_name_relation_neurons_by_row_and_column() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let exp = dir.path().join("two.toml");
-    std::fs::write(
-        &exp,
+    let exp = write_file(
+        dir.path().join("two.toml"),
         "duration = \"3 s\"\nchip_seed = 3\nplant_seed = 1\ngoal = \"goal_cmd\"\n\
          [[event]]\nat = \"0 s\"\nlearning = false\n\
          [[event]]\nat = \"0 s\"\nset = \"goal_cmd\"\nvalue = 2\n",
-    )
-    .expect("write");
+    );
     let out = dir.path().join("out");
-    let (code, _, err) = snn(&[
-        "run",
-        "examples/tutorial/03_delta.snn",
-        "--experiment",
-        s(&exp),
-        "--out",
-        s(&out),
-    ]);
+    let (code, _, err) = run(Path::new("examples/tutorial/03_delta.snn"), &exp, &out, &[]);
     assert_eq!(code, 0, "{err}");
     let image = snn_rolls::binary::decode(&std::fs::read(out.join("image.rolls")).expect("image"))
         .expect("decodes");

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::snn;
+use common::{assert_contains_all, snn};
 
 use std::path::{Path, PathBuf};
 
@@ -64,9 +64,7 @@ fn every_tutorial_file_checks_and_the_broken_one_fails_located() {
     let (code, out, err) = snn(&["check", BROKEN]);
     assert_eq!(code, 1, "{BROKEN} must fail");
     assert!(out.is_empty(), "{out}");
-    for needle in BROKEN_DIAGNOSTICS {
-        assert!(err.contains(needle), "missing `{needle}` in:\n{err}");
-    }
+    assert_contains_all(&err, &BROKEN_DIAGNOSTICS);
     assert!(
         err.ends_with(&format!("{BROKEN}: 2 errors\n")),
         "exactly the two mistakes:\n{err}"
@@ -155,23 +153,22 @@ fn hold_rise(summary: &serde_json::Value) -> i64 {
 fn step_6_an_experiment_that_does_not_fit_the_image_runs_nothing() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("drive");
-    let (code, _, err) = snn(&[
-        "run",
-        "examples/tutorial/01_drive.snn",
-        "--experiment",
-        "examples/tutorial/steps.toml",
-        "--out",
-        out.to_str().expect("utf-8 temp path"),
-    ]);
+    let (code, _, err) = common::run(
+        Path::new("examples/tutorial/01_drive.snn"),
+        Path::new("examples/tutorial/steps.toml"),
+        &out,
+        &[],
+    );
     assert_eq!(code, 1, "{err}");
-    for needle in [
-        "E4002",
-        "the image has no sensor route",
-        "steps.toml:8:8",
-        "examples/tutorial/steps.toml: 7 errors",
-    ] {
-        assert!(err.contains(needle), "missing `{needle}` in:\n{err}");
-    }
+    assert_contains_all(
+        &err,
+        &[
+            "E4002",
+            "the image has no sensor route",
+            "steps.toml:8:8",
+            "examples/tutorial/steps.toml: 7 errors",
+        ],
+    );
     assert!(
         !out.exists(),
         "no output folder for a run that did not start"

@@ -1,9 +1,9 @@
-//! Shared by the command-line tests: run the built `snn` binary, name temporary paths, list
-//! output folders.
+//! Shared by the command-line tests: run the built `snn` binary (and `snn run`), name temporary
+//! paths, write input files, list output folders, look for several needles in an output.
 // Each test file compiles this module on its own and uses only part of it.
 #![allow(dead_code)]
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// Runs the built `snn` binary from the repository root: (exit code, stdout, stderr).
@@ -34,4 +34,31 @@ pub fn names(dir: &Path) -> Vec<String> {
         .collect();
     v.sort();
     v
+}
+
+/// `snn run INPUT --experiment EXP --out OUT` followed by `extra` (e.g. `["--chip", "3"]`).
+pub fn run(input: &Path, experiment: &Path, out: &Path, extra: &[&str]) -> (i32, String, String) {
+    let mut args = vec![
+        "run",
+        s(input),
+        "--experiment",
+        s(experiment),
+        "--out",
+        s(out),
+    ];
+    args.extend(extra);
+    snn(&args)
+}
+
+/// Writes `contents` to `path` (a test input) and returns the path.
+pub fn write_file(path: PathBuf, contents: impl AsRef<[u8]>) -> PathBuf {
+    std::fs::write(&path, contents).expect("write a test input");
+    path
+}
+
+/// Asserts that `text` (a command's output) contains every one of `needles`.
+pub fn assert_contains_all(text: &str, needles: &[&str]) {
+    for needle in needles {
+        assert!(text.contains(needle), "missing `{needle}` in:\n{text}");
+    }
 }
