@@ -105,6 +105,25 @@ proptest! {
         prop_assert!(3.0 * mean_std(&m) <= mean_std(&n), "{} vs {}", mean_std(&m), mean_std(&n));
         prop_assert!(3.0 * mean_std(&m) <= mean_std(&nu), "{} vs {}", mean_std(&m), mean_std(&nu));
     }
+
+    #[test]
+    fn mismatch_places_every_population_on_typical_neurons(pseed in any::<u64>()) {
+        // The band of the neurons nearest the median holds 1.25 x the 97 controller neurons
+        // (47 % of 256), i.e. about +-0.63 sigma of a normal profile: every population's mean
+        // lies inside it, so a population runs on typical neurons on every chip.
+        let profile = MismatchProfile::synthetic("p", 256, 94.7, 0.12, 3, 3, pseed);
+        let mut rates: Vec<f64> =
+            profile.neurons.iter().filter(|n| n.usable()).map(|n| n.rate_hz).collect();
+        rates.sort_by(f64::total_cmp);
+        let median = rates[rates.len() / 2];
+        let mean = rates.iter().sum::<f64>() / rates.len() as f64;
+        let sigma = (rates.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / rates.len() as f64).sqrt();
+        let m = run(&pops_network(&CONTROLLER_SIZES), &profile, PlaceStrategy::Mismatch, 0);
+        for c in &m.pops {
+            prop_assert!((c.stats.mean - median).abs() <= 0.8 * sigma,
+                "population mean {:.2} Hz vs median {median:.2} Hz (sigma {sigma:.2})", c.stats.mean);
+        }
+    }
 }
 
 #[test]

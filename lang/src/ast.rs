@@ -933,7 +933,7 @@ pub enum ActionKind {
     Inhibit,
 }
 
-/// `inhibit goal, ms at 800 Hz`
+/// `inhibit goal, ms at 800 Hz [row k]`
 #[derive(Clone, Debug, PartialEq)]
 pub struct Action {
     /// Excite or inhibit.
@@ -942,6 +942,8 @@ pub struct Action {
     pub targets: Vec<PopRef>,
     /// The stimulation rate.
     pub rate: Quantity,
+    /// Virtual synapse row (of the action's polarity) to use, if given.
+    pub row: Option<Expr>,
     /// The whole action.
     pub span: Span,
 }

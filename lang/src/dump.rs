@@ -203,9 +203,18 @@ impl Dumper {
                         ActionKind::Excite => "excite",
                         ActionKind::Inhibit => "inhibit",
                     };
+                    let row = a
+                        .row
+                        .as_ref()
+                        .map(|r| format!(" row {}", dump_expr(r)))
+                        .unwrap_or_default();
                     self.line(
                         1,
-                        &format!("{k} {} at {}", TEXT.pops(&a.targets), quantity(&a.rate)),
+                        &format!(
+                            "{k} {} at {}{row}",
+                            TEXT.pops(&a.targets),
+                            quantity(&a.rate)
+                        ),
                     );
                 }
             }

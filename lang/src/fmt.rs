@@ -473,7 +473,16 @@ impl Printer<'_> {
                         } else {
                             "inhibit"
                         };
-                        format!("{k} {} at {}", TEXT.pops(&a.targets), quantity(&a.rate))
+                        let row = a
+                            .row
+                            .as_ref()
+                            .map(|r| format!(" row {}", expr(r)))
+                            .unwrap_or_default();
+                        format!(
+                            "{k} {} at {}{row}",
+                            TEXT.pops(&a.targets),
+                            quantity(&a.rate)
+                        )
                     })
                     .collect();
                 self.line(

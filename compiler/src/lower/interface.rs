@@ -116,6 +116,9 @@ pub(crate) fn command(cx: &mut Cx<'_>, c: &ast::Command) {
             ActionKind::Excite => Polarity::Exc,
             ActionKind::Inhibit => Polarity::Inh,
         };
+        let Ok(row) = cx.virtual_row(a.row.as_ref()) else {
+            continue;
+        };
         for t in &a.targets {
             let ns = cx.neurons(t);
             match size {
@@ -125,7 +128,8 @@ pub(crate) fn command(cx: &mut Cx<'_>, c: &ast::Command) {
                             command: id,
                             value: None,
                         };
-                        cx.net.add_input(src, n, pol, a.rate.si(), a.span);
+                        let i = cx.net.add_input(src, n, pol, a.rate.si(), a.span);
+                        cx.net.inputs[i].row = row;
                     }
                 }
                 Some(k) if ns.len() == k as usize => {
@@ -134,7 +138,8 @@ pub(crate) fn command(cx: &mut Cx<'_>, c: &ast::Command) {
                             command: id,
                             value: Some(g as u32),
                         };
-                        cx.net.add_input(src, n, pol, a.rate.si(), a.span);
+                        let i = cx.net.add_input(src, n, pol, a.rate.si(), a.span);
+                        cx.net.inputs[i].row = row;
                     }
                 }
                 Some(k) if !ns.is_empty() => cx.errs.push(Diagnostic::error(

@@ -5,7 +5,12 @@
 //! from their population mean (Σ_p Σ_{i∈p} (r_i − r̄_p)²), i.e. size-weighted within-population
 //! variance. This is the 1-D *capacitated* (fixed-size) k-means problem.
 //!
-//! Algorithm (two steps, both deterministic):
+//! Algorithm (deterministic):
+//! 0. **Typical band.** Only the `n + n/4` usable neurons nearest the chip's median rate are
+//!    candidates (`n` neurons to place). The objective alone does not care where a population
+//!    sits in the rate distribution, and the populations placed last would get the tails, so
+//!    the same population would run on typical neurons on one chip and on neurons 15 % slower
+//!    on the next; the band keeps every population near the median on every chip.
 //! 1. **Sort-and-window seeding.** Sort the usable neurons by rate. For each population, largest
 //!    first, take the window of `k` consecutive free neurons (in sorted order) with the smallest
 //!    sum of squared deviations; ties go to the window whose mean is closest to the median rate
@@ -89,6 +94,7 @@ pub(crate) fn assign(
         .iter()
         .map(|&p| net.populations[p].len() as usize)
         .collect();
+    let cands = typical_band(cands, sizes.iter().sum());
     // Solutions are index lists into `cands`, one per population (same order as `unpinned`).
     let mut best = seed_windows(&cands, &sizes);
     let mut best_cost = objective(&cands, &best);
@@ -113,6 +119,20 @@ pub(crate) fn assign(
             (p, ps)
         })
         .collect()
+}
+
+/// Step 0: keep the `needed + needed / 4` usable neurons nearest the chip's median rate (a
+/// window of the sorted candidates centred on the median; all of them if there are fewer).
+/// Without it, the populations placed last get the tightest windows left, which lie in the
+/// tails of the rate distribution, so the same population runs on typical neurons on one chip
+/// and on neurons 15 % slower on the next. The quarter of slack leaves room for tight groups.
+fn typical_band(cands: Vec<Cand>, needed: usize) -> Vec<Cand> {
+    let m = needed.saturating_add(needed / 4);
+    if m >= cands.len() {
+        return cands;
+    }
+    let start = (cands.len() / 2).saturating_sub(m / 2).min(cands.len() - m);
+    cands[start..start + m].to_vec()
 }
 
 /// k · SSD of a set of rates: k·Σr² − (Σr)², exact in i128.

@@ -538,6 +538,9 @@ impl Checker {
             .and_then(|e| self.size(e, &format!("command `{}`", c.name.name)));
         for a in &c.actions {
             self.rate(&a.rate);
+            if let Some(row) = &a.row {
+                self.virtual_row(row);
+            }
             for t in &a.targets {
                 if let (Some(n), Some(k)) = (self.pop_ref(t), size)
                     && n != k

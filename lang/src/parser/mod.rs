@@ -680,6 +680,10 @@ fn command_decl(p: P<'_>) -> R<Command> {
     for a in it {
         let aspan = sp(&a);
         let mut cs = kids(a);
+        let row = match cs.last() {
+            Some(c) if c.as_rule() == Rule::expr => cs.pop().map(|c| expr(c, &[])).transpose()?,
+            _ => None,
+        };
         let rate = quantity(next(&mut cs.pop().into_iter(), aspan)?)?;
         let mut ci = cs.into_iter();
         let kind = if next(&mut ci, aspan)?.as_str() == "excite" {
@@ -692,6 +696,7 @@ fn command_decl(p: P<'_>) -> R<Command> {
             kind,
             targets,
             rate,
+            row,
             span: aspan,
         });
     }
