@@ -1,10 +1,17 @@
-//! Emulator speed: the real-time factor (simulated s per wall s, one core) on a ~96-neuron
-//! network resembling the paper's controller (`snn_runtime::emu::testnet`), for the fast and
-//! the reference integrator, and the rate error of the fast one against the reference.
+//! Emulator speed: the real-time factor (simulated s per wall s, one core) for the fast and
+//! the reference integrator, and the rate error of the fast one against the reference, on
+//! * the paper's controller (`examples/controller.snn` compiled for chip N with that chip's
+//!   profile, as `snn run --chip N` does) under its closed-loop input: one closed-loop run of
+//!   an experiment records the stimulus the interface sends to the chip (and the learning
+//!   switches), which is then replayed open loop into both integrators (`controller` module);
+//! * a ~96-neuron network resembling the controller (`snn_runtime::emu::testnet`).
 //!
-//! `cargo bench -p snn-runtime --bench emu` prints a summary first (RTF and rate error from
-//! one timed run of each integrator), then the divan measurements (time per simulated second).
+//! `cargo bench -p snn-runtime --bench emu` prints both summaries first (RTF and rate errors
+//! from timed runs), then the divan measurements (time per simulated second).
 #![allow(clippy::print_stdout, missing_docs)]
+
+#[path = "emu/controller.rs"]
+mod controller;
 
 use std::time::Instant;
 
@@ -32,7 +39,7 @@ fn network_on(seed: u64, cfg: ChipConfig, until_us: u64) -> Chip {
 /// CPU time this thread has run (s), from `/proc/thread-self/schedstat` (Linux; ns
 /// resolution). On a loaded box the wall time includes waiting for a core; the CPU time does
 /// not, so both are reported.
-fn cpu_s() -> Option<f64> {
+pub(crate) fn cpu_s() -> Option<f64> {
     let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
     let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
     Some(ns * 1e-9)
@@ -80,7 +87,7 @@ fn rates(out: &[OutEvent], dur_s: f64) -> Vec<f64> {
 }
 
 /// The fast configuration, with `EMU_WINDOW=ticks` and `EMU_TOL=rtol,atol` overrides (tuning).
-fn cfg_from_env() -> ChipConfig {
+pub(crate) fn cfg_from_env() -> ChipConfig {
     let mut cfg = ChipConfig::default();
     if let Some(w) = std::env::var("EMU_WINDOW")
         .ok()
@@ -186,7 +193,16 @@ fn main() {
         );
         return;
     }
-    summary();
+    if std::env::var_os("EMU_PROFILE_CTRL").is_some() {
+        controller::profile_fast(cfg_from_env());
+        return;
+    }
+    if std::env::var_os("EMU_NO_CTRL").is_none() {
+        controller::summary(cfg_from_env());
+    }
+    if std::env::var_os("EMU_NO_TESTNET").is_none() {
+        summary();
+    }
     if std::env::var_os("EMU_SUMMARY_ONLY").is_none() {
         divan::main();
     }

@@ -1,0 +1,373 @@
+//! The paper's controller image under its closed-loop input (issue #5's benchmark).
+//!
+//! `examples/controller.snn` is compiled for chip N with that chip's profile (the paper's
+//! protocol, mismatch-aware placement: what `snn run --chip N` does) and loaded through its AER
+//! words. One closed-loop run of an experiment (`examples/experiments/{learning,sweep}.toml`,
+//! plant + interface + chip, fast integrator) is timed as the user sees it and **records**
+//! every `advance` call of the loop (its slice end and the stimuli the interface sent) and the
+//! learning switches. The recording is then **replayed open loop** into a fresh chip: timed
+//! with the fast integrator, and once with the reference integrator, and the per-neuron spike
+//! counts are compared. Open loop is what makes the comparison meaningful: in closed loop the
+//! plant amplifies any moved spike into a different trajectory.
+//!
+//! Knobs: `EMU_CTRL_S=s` replays only the first `s` simulated seconds (default: the whole
+//! experiment), `EMU_CTRL_EXP=learning,sweep` the experiments, `EMU_CTRL_CHIPS=1-5` (or a
+//! comma list) the chips of the error table, `EMU_REPEAT` the timed repetitions (best of).
+
+use std::sync::OnceLock;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use snn_compiler::ir::PlaceStrategy;
+use snn_compiler::place::PlaceConfig;
+use snn_rolls::emit::{EmitMeta, emit};
+use snn_rolls::image::ChipImage;
+use snn_rolls::spec::Rolls;
+use snn_runtime::emu::ChipConfig;
+use snn_runtime::experiment::{Experiment, ImageDescription, Runner};
+use snn_runtime::interface::{ChipError, SpikingChip};
+use snn_runtime::profile::{ProfileProtocol, profile_chip};
+use snn_runtime::robot::SimPushbot;
+use snn_runtime::session::{self, EmuChip};
+
+use super::cpu_s;
+
+/// One call of the closed loop into the chip.
+#[derive(Clone, Debug)]
+enum Op {
+    /// `advance(until_us, stimuli)`.
+    Advance(u64, Vec<(u64, u32)>),
+    /// `set_learning(on)`.
+    Learning(bool),
+}
+
+/// A chip that records what the loop sends it.
+struct Recorder {
+    chip: EmuChip,
+    ops: Vec<Op>,
+}
+
+impl SpikingChip for Recorder {
+    fn advance(
+        &mut self,
+        until_us: u64,
+        stimuli: &[(u64, u32)],
+        out: &mut Vec<(u64, u8)>,
+    ) -> Result<(), ChipError> {
+        self.ops.push(Op::Advance(until_us, stimuli.to_vec()));
+        self.chip.advance(until_us, stimuli, out)
+    }
+
+    fn set_learning(&mut self, enabled: bool) {
+        self.ops.push(Op::Learning(enabled));
+        self.chip.set_learning(enabled);
+    }
+}
+
+/// A recorded closed-loop run of one experiment on one chip.
+pub struct Workload {
+    pub seed: u64,
+    pub image: ChipImage,
+    ops: Vec<Op>,
+    /// Simulated length of the experiment (µs).
+    pub duration_us: u64,
+    /// Closed-loop wall and CPU time (s) of the recording run, and its spike count.
+    pub closed_wall_s: f64,
+    pub closed_cpu_s: Option<f64>,
+    pub closed_spikes: usize,
+    /// Stimulus events sent to the chip.
+    pub stimuli: usize,
+}
+
+fn read(rel: &str) -> String {
+    let path = format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// The controller compiled for chip `seed` with its measured profile (as `snn run --chip`).
+pub fn compile_for(seed: u64) -> ChipImage {
+    let src = read("examples/controller.snn");
+    let file = snn_lang::parse(&src).unwrap_or_else(|e| panic!("parse: {e:?}"));
+    let prof = profile_chip(seed, ChipConfig::default(), &ProfileProtocol::default())
+        .expect("default protocol is valid")
+        .to_mismatch_profile();
+    let cfg = PlaceConfig {
+        seed: 0,
+        strategy: PlaceStrategy::Mismatch,
+    };
+    let c = snn_compiler::compile(&file, &Rolls::new(), &prof, &cfg)
+        .unwrap_or_else(|e| panic!("compile: {e:?}"));
+    let meta = EmitMeta {
+        source: src.clone(),
+        profile_chip_id: prof.chip.clone(),
+    };
+    emit(&c.network, &c.info, &c.placement, &c.quantized, &meta)
+        .unwrap_or_else(|e| panic!("emit: {e:?}"))
+}
+
+/// Runs `examples/experiments/{experiment}.toml` in closed loop on chip `seed` (fast
+/// integrator, default configuration) and records the chip's input.
+pub fn record(experiment: &str, seed: u64, image: ChipImage) -> Workload {
+    let exp = Experiment::parse(&read(&format!("examples/experiments/{experiment}.toml")))
+        .unwrap_or_else(|e| panic!("{experiment}: {e:?}"));
+    let desc = ImageDescription::from_chip_image(&image).expect("the controller's interface");
+    exp.check(&desc)
+        .expect("the experiment fits the controller");
+    let chip = session::load(&image, seed, ChipConfig::default()).expect("loads");
+    let mut rec = Recorder {
+        chip,
+        ops: Vec::new(),
+    };
+    let mut robot = SimPushbot::new(&exp.plant, exp.plant_seed).expect("plant");
+    let c0 = cpu_s();
+    let out = Runner::new(&exp, &desc)
+        .run(&mut rec, &mut robot)
+        .expect("runs");
+    let cpu = c0.zip(cpu_s()).map(|(a, b)| b - a);
+    let stimuli = rec
+        .ops
+        .iter()
+        .map(|o| match o {
+            Op::Advance(_, s) => s.len(),
+            Op::Learning(_) => 0,
+        })
+        .sum();
+    Workload {
+        seed,
+        image,
+        ops: rec.ops,
+        duration_us: exp.duration.us(),
+        closed_wall_s: out.wall_s,
+        closed_cpu_s: cpu,
+        closed_spikes: out.trace.spikes.len(),
+        stimuli,
+    }
+}
+
+/// The result of one open-loop replay.
+pub struct Replay {
+    /// Spikes per neuron.
+    pub counts: Vec<u64>,
+    pub wall_s: f64,
+    pub cpu_s: Option<f64>,
+    pub soma_steps: u64,
+    /// Simulated length (s).
+    pub sim_s: f64,
+}
+
+/// Replays the first `limit_us` of `w` open loop into a fresh chip with `cfg` (loading is not
+/// timed; pushing the stimuli and running are).
+pub fn replay(w: &Workload, cfg: ChipConfig, limit_us: u64) -> Replay {
+    let mut chip = session::load(&w.image, w.seed, cfg).expect("loads");
+    let mut out = Vec::new();
+    let mut counts = vec![0u64; 256];
+    let mut end = 0;
+    let c0 = cpu_s();
+    let t0 = Instant::now();
+    for op in &w.ops {
+        match op {
+            Op::Advance(until, stim) => {
+                if *until > limit_us {
+                    break;
+                }
+                out.clear();
+                chip.advance(*until, stim, &mut out).expect("replays");
+                for &(_, n) in &out {
+                    counts[usize::from(n)] += 1;
+                }
+                end = *until;
+            }
+            Op::Learning(on) => chip.set_learning(*on),
+        }
+    }
+    let wall_s = t0.elapsed().as_secs_f64();
+    let cpu = c0.zip(cpu_s()).map(|(a, b)| b - a);
+    Replay {
+        counts,
+        wall_s,
+        cpu_s: cpu,
+        soma_steps: chip.chip().soma_steps(),
+        sim_s: end as f64 * 1e-6,
+    }
+}
+
+/// Rate errors of `fast` against `reference`: (mean rate of the neurons active in the
+/// reference (>= 5 Hz), total spike count, mean |per-neuron error| over those neurons), in %,
+/// and the number of active neurons.
+pub fn errors(fast: &Replay, reference: &Replay) -> (f64, f64, f64, usize) {
+    let dur = reference.sim_s.max(1e-9);
+    let active: Vec<usize> = (0..256)
+        .filter(|&n| reference.counts[n] as f64 / dur >= 5.0)
+        .collect();
+    let sum = |c: &[u64], set: &[usize]| set.iter().map(|&n| c[n]).sum::<u64>() as f64;
+    let mean_err = 100.0 * (sum(&fast.counts, &active) / sum(&reference.counts, &active) - 1.0);
+    let tf: u64 = fast.counts.iter().sum();
+    let tr: u64 = reference.counts.iter().sum();
+    let total_err = 100.0 * (tf as f64 / tr as f64 - 1.0);
+    let per = active
+        .iter()
+        .map(|&n| (fast.counts[n] as f64 / reference.counts[n] as f64 - 1.0).abs())
+        .sum::<f64>()
+        / active.len().max(1) as f64;
+    (mean_err, total_err, 100.0 * per, active.len())
+}
+
+fn env_list(key: &str, default: &str) -> Vec<String> {
+    std::env::var(key)
+        .unwrap_or_else(|_| default.to_string())
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .collect()
+}
+
+fn chips_from_env() -> Vec<u64> {
+    let spec = std::env::var("EMU_CTRL_CHIPS").unwrap_or_else(|_| "1-5".into());
+    if let Some((a, b)) = spec.split_once('-') {
+        let (a, b): (u64, u64) = (a.parse().expect("chip"), b.parse().expect("chip"));
+        (a..=b).collect()
+    } else {
+        spec.split(',').map(|s| s.parse().expect("chip")).collect()
+    }
+}
+
+fn limit_us() -> u64 {
+    std::env::var("EMU_CTRL_S")
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+        .map_or(u64::MAX, |s| (s * 1e6) as u64)
+}
+
+/// The controller image of chip `seed`, compiled once per process.
+fn image(seed: u64) -> ChipImage {
+    static IMAGES: OnceLock<std::sync::Mutex<Vec<(u64, ChipImage)>>> = OnceLock::new();
+    let m = IMAGES.get_or_init(Default::default);
+    if let Some((_, i)) = m.lock().expect("lock").iter().find(|(s, _)| *s == seed) {
+        return i.clone();
+    }
+    let img = compile_for(seed);
+    m.lock().expect("lock").push((seed, img.clone()));
+    img
+}
+
+fn rtf(sim: f64, t: Option<f64>) -> String {
+    t.map_or("n/a".into(), |t| format!("{:.1}x", sim / t))
+}
+
+/// Prints the controller summary: closed-loop and replay RTF on chip 1, errors on chips 1-5.
+pub fn summary(cfg: ChipConfig) {
+    let reps: usize = std::env::var("EMU_REPEAT")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3);
+    let limit = limit_us();
+    for exp in env_list("EMU_CTRL_EXP", "learning,sweep") {
+        let w = record(&exp, 1, image(1));
+        let dur = w.duration_us as f64 * 1e-6;
+        println!(
+            "controller {exp}, chip 1: {} stimulus events ({:.0}/s), {} spikes in {dur} s closed loop",
+            w.stimuli,
+            w.stimuli as f64 / dur,
+            w.closed_spikes
+        );
+        println!(
+            "  closed loop (plant + interface + chip): {:.1}x real time ({:.3} s wall; per CPU s {})",
+            dur / w.closed_wall_s,
+            w.closed_wall_s,
+            rtf(dur, w.closed_cpu_s)
+        );
+        let mut best: Option<Replay> = None;
+        for _ in 0..reps.max(1) {
+            let r = replay(&w, cfg, limit);
+            if best.as_ref().is_none_or(|b| r.wall_s < b.wall_s) {
+                best = Some(r);
+            }
+        }
+        // At least one repetition ran.
+        let f = best.expect("one run");
+        let spikes: u64 = f.counts.iter().sum();
+        println!(
+            "  fast replay:  {:8.1}x real time ({:.3} s wall; per CPU s {}; {:.0} soma steps per simulated s; {spikes} spikes{})",
+            f.sim_s / f.wall_s,
+            f.wall_s,
+            rtf(f.sim_s, f.cpu_s),
+            f.soma_steps as f64 / f.sim_s,
+            if limit == u64::MAX && spikes as usize != w.closed_spikes {
+                " -- differs from the closed loop!"
+            } else {
+                ""
+            }
+        );
+        // The reference replay of chip 1 gives the reference integrator's speed.
+        let r = replay(&w, ChipConfig::reference(), limit);
+        println!(
+            "  reference replay: {:.1}x real time ({:.3} s wall; per CPU s {}; {:.0} soma steps per simulated s)",
+            r.sim_s / r.wall_s,
+            r.wall_s,
+            rtf(r.sim_s, r.cpu_s),
+            r.soma_steps as f64 / r.sim_s
+        );
+        let (m, t, p, n) = errors(&f, &r);
+        println!(
+            "  chip 1 rate error vs reference: mean rate of {n} active neurons {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %"
+        );
+        drop(w);
+        // The other chips: each its own image and recording; fast and reference replays are
+        // not timed, so they run on both cores.
+        let chips: Vec<u64> = chips_from_env().into_iter().filter(|&s| s != 1).collect();
+        for &s in &chips {
+            image(s);
+        }
+        let mut rows: Vec<(u64, (f64, f64, f64, usize))> = chips
+            .par_iter()
+            .map(|&seed| {
+                let w = record(&exp, seed, image(seed));
+                let (f, r) = rayon::join(
+                    || replay(&w, cfg, limit),
+                    || replay(&w, ChipConfig::reference(), limit),
+                );
+                (seed, errors(&f, &r))
+            })
+            .collect();
+        if chips_from_env().contains(&1) {
+            rows.insert(0, (1, (m, t, p, n)));
+        }
+        for (seed, (m, t, p, n)) in &rows {
+            println!(
+                "  chip {seed}: mean rate ({n} active) {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %"
+            );
+        }
+        let k = rows.len().max(1) as f64;
+        let ma = rows.iter().map(|r| r.1.0.abs()).sum::<f64>() / k;
+        let ta = rows.iter().map(|r| r.1.1.abs()).sum::<f64>() / k;
+        println!("  chips mean |error|: mean rate {ma:.2} %, total spikes {ta:.2} %");
+    }
+}
+
+/// Records the first experiment on chip 1 and replays `EMU_PROFILE_S` simulated seconds of it
+/// (default 10) `EMU_PROFILE_REP` times (default 1) with the fast integrator (for `perf` /
+/// `valgrind`: the instructions of one replay are those of 2 repetitions minus those of 1).
+pub fn profile_fast(cfg: ChipConfig) {
+    let secs: f64 = std::env::var("EMU_PROFILE_S")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(10.0);
+    let exp = env_list("EMU_CTRL_EXP", "learning").remove(0);
+    let reps: usize = std::env::var("EMU_PROFILE_REP")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let w = record(&exp, 1, image(1));
+    let mut r = replay(&w, cfg, (secs * 1e6) as u64);
+    for _ in 1..reps {
+        r = replay(&w, cfg, (secs * 1e6) as u64);
+    }
+    println!(
+        "controller {exp} chip 1, {} s replayed: {} spikes, {:.1}x real time, {} per CPU s, {} soma steps",
+        r.sim_s,
+        r.counts.iter().sum::<u64>(),
+        r.sim_s / r.wall_s,
+        rtf(r.sim_s, r.cpu_s),
+        r.soma_steps
+    );
+}
