@@ -160,6 +160,8 @@ pub struct Chip {
     fan_stp: Vec<Vec<u8>>,
     fan_ltp: Vec<Vec<u8>>,
     has_fan_in: Vec<bool>,
+    /// Neurons with recurrent plastic inputs (the fast integrator records their membrane).
+    has_ltp_in: Vec<bool>,
     fan_dirty: bool,
     pending: Vec<VecDeque<(u64, u16)>>,
     awake: Vec<bool>,
@@ -193,6 +195,7 @@ impl Chip {
             fan_stp: vec![Vec::new(); NEURONS],
             fan_ltp: vec![Vec::new(); NEURONS],
             has_fan_in: vec![false; NEURONS],
+            has_ltp_in: vec![false; NEURONS],
             fan_dirty: false,
             pending: vec![VecDeque::new(); NEURONS],
             awake: vec![false; NEURONS],
@@ -523,6 +526,7 @@ impl Chip {
             f.clear();
         }
         self.has_fan_in.iter_mut().for_each(|x| *x = false);
+        self.has_ltp_in.iter_mut().for_each(|x| *x = false);
         for post in 0..NEURONS {
             for pre in 0..NEURONS {
                 let idx = post * 256 + pre;
@@ -533,6 +537,7 @@ impl Chip {
                 if self.ltp[idx] & 1 != 0 {
                     self.fan_ltp[pre].push(post as u8);
                     self.has_fan_in[post] = true;
+                    self.has_ltp_in[post] = true;
                 }
             }
         }
@@ -601,6 +606,10 @@ impl Chip {
         if st.t < self.now {
             st.t = self.now;
         }
+        let record = self.has_ltp_in[n] && matches!(self.cfg.integrator, Integrator::Fast(_));
+        if record {
+            st.hist_start(self.now);
+        }
         loop {
             while let Some(&(tick, row)) = self.pending[n].front() {
                 if tick > st.t {
@@ -638,6 +647,9 @@ impl Chip {
                     st.step_fast(c, next_ev.min(cap).min(end.max(st.t + 1)), &tol)
                 }
             };
+            if record {
+                st.hist_push(c, spike);
+            }
             if let Some(t) = spike {
                 self.spikes.push((t, n as u8));
             }
@@ -714,8 +726,9 @@ fn deliver(
         0..=255 => {
             let idx = n * 256 + usize::from(row);
             let p = SynParams::new(&params.learn, &mm.ltp[idx]);
-            let ca = st.ca_at(c, t0.max(st.t_ca));
-            let (_, iw) = plastic.on_pre(idx, t0, st.x, ca, (c.theta_mem, c.theta_ca), &p);
+            // A late recurrent spike: the rule reads membrane and calcium at its own time.
+            let ca = st.ca_before(c, t0);
+            let (_, iw) = plastic.on_pre(idx, t0, st.x_at(t0), ca, (c.theta_mem, c.theta_ca), &p);
             st.pulse(c, 2, iw, t0);
         }
         256..=511 => {

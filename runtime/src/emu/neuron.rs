@@ -283,6 +283,14 @@ pub struct NeuronState {
     /// Bit j set if DPI j may be non-idle (above the floor or with active pulses); a clear
     /// bit guarantees an idle DPI, so the loops over the DPIs visit only the live ones.
     live: u8,
+    /// Fast integrator, neurons with recurrent plastic inputs only: the membrane `(tick,
+    /// I_mem)` at the step ends since the start of the current window (a spike adds the
+    /// threshold just before its reset), so the learning rule reads I_mem at a late pre
+    /// spike's own time ([`Self::x_at`]) rather than at the post's time.
+    hist: Vec<(u64, f64)>,
+    /// Calcium and its time before the last post spike (for a pre spike that arrives after a
+    /// post spike that happened later than it).
+    ca_prev: (f64, u64),
 }
 
 impl NeuronState {
@@ -307,6 +315,8 @@ impl NeuronState {
             dp_entry: 1,
             in_dp: false,
             live: 0,
+            hist: Vec::new(),
+            ca_prev: (0.0, t),
         }
     }
 
@@ -401,6 +411,7 @@ impl NeuronState {
 
     /// The post neuron fired at tick `t`: calcium jump and adaptation jump.
     fn on_spike(&mut self, c: &NeuronConsts, t: u64) {
+        self.ca_prev = (self.ca, self.t_ca);
         self.ca = self.ca_at(c, t) + c.ca_jump;
         self.t_ca = t;
         self.ahp += c.ahp_jump;
@@ -412,6 +423,54 @@ impl NeuronState {
     pub fn ca_at(&self, c: &NeuronConsts, t: u64) -> f64 {
         let dt = t.saturating_sub(self.t_ca) as f64 * DT;
         self.ca * (-dt / c.tau_ca).exp()
+    }
+
+    /// Start the membrane record of a window that starts at tick `now`: keep the last sample
+    /// at or before `now` and everything after it.
+    pub(crate) fn hist_start(&mut self, now: u64) {
+        if let Some(k) = self.hist.iter().rposition(|&(t, _)| t <= now) {
+            self.hist.drain(..k);
+        }
+        if self.hist.is_empty() {
+            self.hist.push((self.t, self.x));
+        }
+    }
+
+    /// Record the membrane after a step (`spike`: the step ended in a spike at that tick).
+    pub(crate) fn hist_push(&mut self, c: &NeuronConsts, spike: Option<u64>) {
+        if let Some(ts) = spike {
+            self.hist.push((ts, c.i_spkthr));
+        }
+        self.hist.push((self.t, self.x));
+    }
+
+    /// The membrane at tick `t0` (at most the neuron's time): interpolated linearly between
+    /// the recorded step ends if `t0` lies in the past of a recorded neuron, else `x`.
+    pub(crate) fn x_at(&self, t0: u64) -> f64 {
+        if t0 >= self.t || self.hist.is_empty() {
+            return self.x;
+        }
+        if t0 < self.hist[0].0 {
+            return self.hist[0].1;
+        }
+        for w in self.hist.windows(2) {
+            let ((ta, xa), (tb, xb)) = (w[0], w[1]);
+            if ta <= t0 && t0 < tb {
+                return xa + (xb - xa) * (t0 - ta) as f64 / (tb - ta) as f64;
+            }
+        }
+        self.x
+    }
+
+    /// Calcium at a pre spike's tick `t0` (≤ the neuron's time): like [`Self::ca_at`], but if
+    /// a recorded neuron's last spike came after `t0`, without that spike's jump.
+    pub(crate) fn ca_before(&self, c: &NeuronConsts, t0: u64) -> f64 {
+        if t0 < self.t_ca && !self.hist.is_empty() {
+            let (ca, t) = self.ca_prev;
+            let dt = t0.saturating_sub(t) as f64 * DT;
+            return ca * (-dt / c.tau_ca).exp();
+        }
+        self.ca_at(c, t0.max(self.t_ca))
     }
 
     /// End pulses whose end tick is `<= t`.
