@@ -25,7 +25,7 @@ use std::collections::{BinaryHeap, VecDeque};
 
 use snn_rolls::aer::{AerWord, AerWordError, LtpLatch, StpLatch};
 use snn_rolls::bias::{self, BIAS_COUNT};
-use snn_rolls::circuit::{CircuitError, PhysicalParams};
+use snn_rolls::circuit::{CircuitError, I_0, PhysicalParams};
 
 use mismatch::ChipMismatch;
 pub use mismatch::MismatchSpec;
@@ -496,10 +496,20 @@ impl Chip {
         let n = (s.addr % 256) as usize;
         let row = (s.addr / 256) as u16;
         let q = &mut self.pending[n];
-        let pos = q.iter().rposition(|&(t, _)| t <= tick).map_or(0, |p| p + 1);
-        q.insert(pos, (tick, row));
-        if !self.awake[n] {
-            self.wake.push(Reverse((tick, n as u8)));
+        // Stimuli mostly come in time order: append (and a sleeping neuron already has a
+        // wake-up entry at or before its queue's front).
+        if q.back().is_none_or(|&(t, _)| t <= tick) {
+            let first = q.is_empty();
+            q.push_back((tick, row));
+            if first && !self.awake[n] {
+                self.wake.push(Reverse((tick, n as u8)));
+            }
+        } else {
+            let pos = q.iter().rposition(|&(t, _)| t <= tick).map_or(0, |p| p + 1);
+            q.insert(pos, (tick, row));
+            if pos == 0 && !self.awake[n] {
+                self.wake.push(Reverse((tick, n as u8)));
+            }
         }
         Ok(())
     }
@@ -644,7 +654,20 @@ impl Chip {
                     } else {
                         u64::MAX
                     };
-                    st.step_fast(c, next_ev.min(cap).min(end.max(st.t + 1)), &tol)
+                    let limit = next_ev.min(cap).min(end.max(st.t + 1));
+                    // A soma at the floor may pass inhibitory inputs in one step.
+                    let pinned = if st.x <= I_0 && st.t >= st.free {
+                        let stop = cap.min(end.max(st.t + 1)).min(w_end.max(st.t + 1));
+                        let next = self.pending[n]
+                            .iter()
+                            .take_while(|&&(t, _)| t < stop)
+                            .find(|&&(_, row)| !inhibitory(&self.stp, n, row))
+                            .map_or(stop, |p| p.0);
+                        next.max(limit)
+                    } else {
+                        limit
+                    };
+                    st.step_fast_pinned(c, limit, pinned, &tol)
                 }
             };
             if record {
@@ -690,8 +713,12 @@ impl Chip {
             // The spike lies ahead of the post (the pre's last step ended past the window):
             // queue it like a stimulus of the same synapse row, delivered on time.
             let q = &mut self.pending[n];
-            let pos = q.iter().rposition(|&(e, _)| e <= t).map_or(0, |p| p + 1);
-            q.insert(pos, (t, row));
+            if q.back().is_none_or(|&(e, _)| e <= t) {
+                q.push_back((t, row));
+            } else {
+                let pos = q.iter().rposition(|&(e, _)| e <= t).map_or(0, |p| p + 1);
+                q.insert(pos, (t, row));
+            }
             return;
         }
         let st = &mut self.state[n];
@@ -706,6 +733,17 @@ impl Chip {
             &self.params,
             &mut self.plastic,
         );
+    }
+}
+
+/// Whether a spike on synapse `row` of neuron `n` can only inhibit (a virtual inhibitory row,
+/// or a non-plastic synapse with its exc latch clear).
+#[inline]
+fn inhibitory(stp: &[u8], n: usize, row: u16) -> bool {
+    match row {
+        0..=255 => false,
+        256..=511 => stp[n * 256 + usize::from(row - 256)] & stp_bit::EXC == 0,
+        _ => row >= 516,
     }
 }
 

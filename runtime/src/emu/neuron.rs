@@ -381,12 +381,16 @@ impl NeuronState {
         d.drive += iw;
         // Pulses of one class have equal widths, so ends arrive in start order; a retroactive
         // pulse may end before queued ones, so insert in order.
-        let pos = d
-            .pulses
-            .iter()
-            .rposition(|&(e, _)| e <= end)
-            .map_or(0, |p| p + 1);
-        d.pulses.insert(pos, (end, iw));
+        if d.pulses.back().is_none_or(|&(e, _)| e <= end) {
+            d.pulses.push_back((end, iw));
+        } else {
+            let pos = d
+                .pulses
+                .iter()
+                .rposition(|&(e, _)| e <= end)
+                .map_or(0, |p| p + 1);
+            d.pulses.insert(pos, (end, iw));
+        }
         self.next_end = self.next_end.min(end);
     }
 
@@ -540,7 +544,32 @@ impl NeuronState {
     /// Fast: advance by one adaptive step, not beyond tick `limit` (> `self.t`). Returns the
     /// spike tick if the soma crossed threshold.
     pub fn step_fast(&mut self, c: &NeuronConsts, limit: u64, tol: &FastTol) -> Option<u64> {
+        self.step_fast_pinned(c, limit, limit, tol)
+    }
+
+    /// [`Self::step_fast`], where `pinned_limit` (≥ `limit`) is the next input that is not
+    /// inhibitory (or the window cap): a soma at the floor that provably stays there up to
+    /// `pinned_limit` (see [`Self::pinned_over`]) goes there in one step, through its pulse
+    /// ends; the inhibitory inputs it passes are then delivered late, exactly (the DPIs are
+    /// linear, and the soma is clamped at the floor, so it misses nothing).
+    pub fn step_fast_pinned(
+        &mut self,
+        c: &NeuronConsts,
+        limit: u64,
+        pinned_limit: u64,
+        tol: &FastTol,
+    ) -> Option<u64> {
         let t = self.t;
+        if pinned_limit > limit.min(self.next_end).max(t + 1)
+            && self.x <= I_0
+            && t >= self.free
+            && self.pinned_over(c, pinned_limit - t)
+        {
+            self.steps += 1;
+            self.linear_through(c, pinned_limit);
+            self.in_dp = false;
+            return None;
+        }
         let lim = limit.min(self.next_pulse_end()).max(t + 1);
         if t < self.free {
             // Refractory: the soma is held, only the linear integrators move.
@@ -556,6 +585,43 @@ impl NeuronState {
             return r;
         }
         self.step_dp(c, room, tol)
+    }
+
+    /// True if the soma at the floor stays there for the next `h` ticks whatever the active
+    /// pulses do, given no new input other than inhibitory: every excitatory DPI at the larger
+    /// end of its exponential (it moves monotonically towards its drive level, and pulse ends
+    /// only lower that), every inhibitory one at its value decayed for `h` ticks with no drive
+    /// (a lower bound: drive only adds), no adaptation, and the drive at the floor is ≤ 0.
+    fn pinned_over(&self, c: &NeuronConsts, h: u64) -> bool {
+        let mut ex = [I_0; 5];
+        let mut bits = self.live;
+        while bits != 0 {
+            let j = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let d = &self.dpi[j];
+            ex[j] = if j == 1 || j == 4 {
+                (d.i * c.decay_pow(j, h)).max(I_0)
+            } else {
+                d.i.max(c.gain[j] * d.drive).max(I_0)
+            };
+        }
+        let (a, b, _) = c.coeffs(self.sel, I_0, self.iin(c, &ex), 0.0);
+        a - b * I_0 <= 0.0
+    }
+
+    /// Exact linear integrators from `self.t` to tick `to`, through the pulse ends on the way;
+    /// the soma stays at the floor. Sets `self.t = to`.
+    fn linear_through(&mut self, c: &NeuronConsts, to: u64) {
+        while self.next_end <= to {
+            let e = self.next_end;
+            self.linear_to(c, e - self.t);
+            self.t = e;
+            self.retire(e);
+        }
+        self.linear_to(c, to - self.t);
+        self.t = to;
+        self.retire(to);
+        self.x = I_0;
     }
 
     /// Exact linear integrators over `m` ticks (constant drive: no pulse ends inside).
