@@ -25,7 +25,7 @@ use std::collections::{BinaryHeap, VecDeque};
 
 use snn_rolls::aer::{AerWord, AerWordError, LtpLatch, StpLatch};
 use snn_rolls::bias::{self, BIAS_COUNT};
-use snn_rolls::circuit::{CircuitError, PhysicalParams};
+use snn_rolls::circuit::{CircuitError, I_0, PhysicalParams};
 
 use mismatch::ChipMismatch;
 pub use mismatch::MismatchSpec;
@@ -160,6 +160,8 @@ pub struct Chip {
     fan_stp: Vec<Vec<u8>>,
     fan_ltp: Vec<Vec<u8>>,
     has_fan_in: Vec<bool>,
+    /// Neurons with recurrent plastic inputs (the fast integrator records their membrane).
+    has_ltp_in: Vec<bool>,
     fan_dirty: bool,
     pending: Vec<VecDeque<(u64, u16)>>,
     awake: Vec<bool>,
@@ -193,6 +195,7 @@ impl Chip {
             fan_stp: vec![Vec::new(); NEURONS],
             fan_ltp: vec![Vec::new(); NEURONS],
             has_fan_in: vec![false; NEURONS],
+            has_ltp_in: vec![false; NEURONS],
             fan_dirty: false,
             pending: vec![VecDeque::new(); NEURONS],
             awake: vec![false; NEURONS],
@@ -493,10 +496,20 @@ impl Chip {
         let n = (s.addr % 256) as usize;
         let row = (s.addr / 256) as u16;
         let q = &mut self.pending[n];
-        let pos = q.iter().rposition(|&(t, _)| t <= tick).map_or(0, |p| p + 1);
-        q.insert(pos, (tick, row));
-        if !self.awake[n] {
-            self.wake.push(Reverse((tick, n as u8)));
+        // Stimuli mostly come in time order: append (and a sleeping neuron already has a
+        // wake-up entry at or before its queue's front).
+        if q.back().is_none_or(|&(t, _)| t <= tick) {
+            let first = q.is_empty();
+            q.push_back((tick, row));
+            if first && !self.awake[n] {
+                self.wake.push(Reverse((tick, n as u8)));
+            }
+        } else {
+            let pos = q.iter().rposition(|&(t, _)| t <= tick).map_or(0, |p| p + 1);
+            q.insert(pos, (tick, row));
+            if pos == 0 && !self.awake[n] {
+                self.wake.push(Reverse((tick, n as u8)));
+            }
         }
         Ok(())
     }
@@ -523,6 +536,7 @@ impl Chip {
             f.clear();
         }
         self.has_fan_in.iter_mut().for_each(|x| *x = false);
+        self.has_ltp_in.iter_mut().for_each(|x| *x = false);
         for post in 0..NEURONS {
             for pre in 0..NEURONS {
                 let idx = post * 256 + pre;
@@ -533,6 +547,7 @@ impl Chip {
                 if self.ltp[idx] & 1 != 0 {
                     self.fan_ltp[pre].push(post as u8);
                     self.has_fan_in[post] = true;
+                    self.has_ltp_in[post] = true;
                 }
             }
         }
@@ -601,6 +616,10 @@ impl Chip {
         if st.t < self.now {
             st.t = self.now;
         }
+        let record = self.has_ltp_in[n] && matches!(self.cfg.integrator, Integrator::Fast(_));
+        if record {
+            st.hist_start(self.now);
+        }
         loop {
             while let Some(&(tick, row)) = self.pending[n].front() {
                 if tick > st.t {
@@ -635,9 +654,25 @@ impl Chip {
                     } else {
                         u64::MAX
                     };
-                    st.step_fast(c, next_ev.min(cap).min(end.max(st.t + 1)), &tol)
+                    let limit = next_ev.min(cap).min(end.max(st.t + 1));
+                    // A soma at the floor may pass inhibitory inputs in one step.
+                    let pinned = if st.x <= I_0 && st.t >= st.free {
+                        let stop = cap.min(end.max(st.t + 1)).min(w_end.max(st.t + 1));
+                        let next = self.pending[n]
+                            .iter()
+                            .take_while(|&&(t, _)| t < stop)
+                            .find(|&&(_, row)| !inhibitory(&self.stp, n, row))
+                            .map_or(stop, |p| p.0);
+                        next.max(limit)
+                    } else {
+                        limit
+                    };
+                    st.step_fast_pinned(c, limit, pinned, &tol)
                 }
             };
+            if record {
+                st.hist_push(c, spike);
+            }
             if let Some(t) = spike {
                 self.spikes.push((t, n as u8));
             }
@@ -678,8 +713,12 @@ impl Chip {
             // The spike lies ahead of the post (the pre's last step ended past the window):
             // queue it like a stimulus of the same synapse row, delivered on time.
             let q = &mut self.pending[n];
-            let pos = q.iter().rposition(|&(e, _)| e <= t).map_or(0, |p| p + 1);
-            q.insert(pos, (t, row));
+            if q.back().is_none_or(|&(e, _)| e <= t) {
+                q.push_back((t, row));
+            } else {
+                let pos = q.iter().rposition(|&(e, _)| e <= t).map_or(0, |p| p + 1);
+                q.insert(pos, (t, row));
+            }
             return;
         }
         let st = &mut self.state[n];
@@ -694,6 +733,17 @@ impl Chip {
             &self.params,
             &mut self.plastic,
         );
+    }
+}
+
+/// Whether a spike on synapse `row` of neuron `n` can only inhibit (a virtual inhibitory row,
+/// or a non-plastic synapse with its exc latch clear).
+#[inline]
+fn inhibitory(stp: &[u8], n: usize, row: u16) -> bool {
+    match row {
+        0..=255 => false,
+        256..=511 => stp[n * 256 + usize::from(row - 256)] & stp_bit::EXC == 0,
+        _ => row >= 516,
     }
 }
 
@@ -714,8 +764,9 @@ fn deliver(
         0..=255 => {
             let idx = n * 256 + usize::from(row);
             let p = SynParams::new(&params.learn, &mm.ltp[idx]);
-            let ca = st.ca_at(c, t0.max(st.t_ca));
-            let (_, iw) = plastic.on_pre(idx, t0, st.x, ca, (c.theta_mem, c.theta_ca), &p);
+            // A late recurrent spike: the rule reads membrane and calcium at its own time.
+            let ca = st.ca_before(c, t0);
+            let (_, iw) = plastic.on_pre(idx, t0, st.x_at(t0), ca, (c.theta_mem, c.theta_ca), &p);
             st.pulse(c, 2, iw, t0);
         }
         256..=511 => {

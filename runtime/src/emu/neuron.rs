@@ -283,6 +283,14 @@ pub struct NeuronState {
     /// Bit j set if DPI j may be non-idle (above the floor or with active pulses); a clear
     /// bit guarantees an idle DPI, so the loops over the DPIs visit only the live ones.
     live: u8,
+    /// Fast integrator, neurons with recurrent plastic inputs only: the membrane `(tick,
+    /// I_mem)` at the step ends since the start of the current window (a spike adds the
+    /// threshold just before its reset), so the learning rule reads I_mem at a late pre
+    /// spike's own time ([`Self::x_at`]) rather than at the post's time.
+    hist: Vec<(u64, f64)>,
+    /// Calcium and its time before the last post spike (for a pre spike that arrives after a
+    /// post spike that happened later than it).
+    ca_prev: (f64, u64),
 }
 
 impl NeuronState {
@@ -307,6 +315,8 @@ impl NeuronState {
             dp_entry: 1,
             in_dp: false,
             live: 0,
+            hist: Vec::new(),
+            ca_prev: (0.0, t),
         }
     }
 
@@ -371,12 +381,16 @@ impl NeuronState {
         d.drive += iw;
         // Pulses of one class have equal widths, so ends arrive in start order; a retroactive
         // pulse may end before queued ones, so insert in order.
-        let pos = d
-            .pulses
-            .iter()
-            .rposition(|&(e, _)| e <= end)
-            .map_or(0, |p| p + 1);
-        d.pulses.insert(pos, (end, iw));
+        if d.pulses.back().is_none_or(|&(e, _)| e <= end) {
+            d.pulses.push_back((end, iw));
+        } else {
+            let pos = d
+                .pulses
+                .iter()
+                .rposition(|&(e, _)| e <= end)
+                .map_or(0, |p| p + 1);
+            d.pulses.insert(pos, (end, iw));
+        }
         self.next_end = self.next_end.min(end);
     }
 
@@ -401,6 +415,7 @@ impl NeuronState {
 
     /// The post neuron fired at tick `t`: calcium jump and adaptation jump.
     fn on_spike(&mut self, c: &NeuronConsts, t: u64) {
+        self.ca_prev = (self.ca, self.t_ca);
         self.ca = self.ca_at(c, t) + c.ca_jump;
         self.t_ca = t;
         self.ahp += c.ahp_jump;
@@ -412,6 +427,54 @@ impl NeuronState {
     pub fn ca_at(&self, c: &NeuronConsts, t: u64) -> f64 {
         let dt = t.saturating_sub(self.t_ca) as f64 * DT;
         self.ca * (-dt / c.tau_ca).exp()
+    }
+
+    /// Start the membrane record of a window that starts at tick `now`: keep the last sample
+    /// at or before `now` and everything after it.
+    pub(crate) fn hist_start(&mut self, now: u64) {
+        if let Some(k) = self.hist.iter().rposition(|&(t, _)| t <= now) {
+            self.hist.drain(..k);
+        }
+        if self.hist.is_empty() {
+            self.hist.push((self.t, self.x));
+        }
+    }
+
+    /// Record the membrane after a step (`spike`: the step ended in a spike at that tick).
+    pub(crate) fn hist_push(&mut self, c: &NeuronConsts, spike: Option<u64>) {
+        if let Some(ts) = spike {
+            self.hist.push((ts, c.i_spkthr));
+        }
+        self.hist.push((self.t, self.x));
+    }
+
+    /// The membrane at tick `t0` (at most the neuron's time): interpolated linearly between
+    /// the recorded step ends if `t0` lies in the past of a recorded neuron, else `x`.
+    pub(crate) fn x_at(&self, t0: u64) -> f64 {
+        if t0 >= self.t || self.hist.is_empty() {
+            return self.x;
+        }
+        if t0 < self.hist[0].0 {
+            return self.hist[0].1;
+        }
+        for w in self.hist.windows(2) {
+            let ((ta, xa), (tb, xb)) = (w[0], w[1]);
+            if ta <= t0 && t0 < tb {
+                return xa + (xb - xa) * (t0 - ta) as f64 / (tb - ta) as f64;
+            }
+        }
+        self.x
+    }
+
+    /// Calcium at a pre spike's tick `t0` (≤ the neuron's time): like [`Self::ca_at`], but if
+    /// a recorded neuron's last spike came after `t0`, without that spike's jump.
+    pub(crate) fn ca_before(&self, c: &NeuronConsts, t0: u64) -> f64 {
+        if t0 < self.t_ca && !self.hist.is_empty() {
+            let (ca, t) = self.ca_prev;
+            let dt = t0.saturating_sub(t) as f64 * DT;
+            return ca * (-dt / c.tau_ca).exp();
+        }
+        self.ca_at(c, t0.max(self.t_ca))
     }
 
     /// End pulses whose end tick is `<= t`.
@@ -481,7 +544,32 @@ impl NeuronState {
     /// Fast: advance by one adaptive step, not beyond tick `limit` (> `self.t`). Returns the
     /// spike tick if the soma crossed threshold.
     pub fn step_fast(&mut self, c: &NeuronConsts, limit: u64, tol: &FastTol) -> Option<u64> {
+        self.step_fast_pinned(c, limit, limit, tol)
+    }
+
+    /// [`Self::step_fast`], where `pinned_limit` (≥ `limit`) is the next input that is not
+    /// inhibitory (or the window cap): a soma at the floor that provably stays there up to
+    /// `pinned_limit` (see [`Self::pinned_over`]) goes there in one step, through its pulse
+    /// ends; the inhibitory inputs it passes are then delivered late, exactly (the DPIs are
+    /// linear, and the soma is clamped at the floor, so it misses nothing).
+    pub fn step_fast_pinned(
+        &mut self,
+        c: &NeuronConsts,
+        limit: u64,
+        pinned_limit: u64,
+        tol: &FastTol,
+    ) -> Option<u64> {
         let t = self.t;
+        if pinned_limit > limit.min(self.next_end).max(t + 1)
+            && self.x <= I_0
+            && t >= self.free
+            && self.pinned_over(c, pinned_limit - t)
+        {
+            self.steps += 1;
+            self.linear_through(c, pinned_limit);
+            self.in_dp = false;
+            return None;
+        }
         let lim = limit.min(self.next_pulse_end()).max(t + 1);
         if t < self.free {
             // Refractory: the soma is held, only the linear integrators move.
@@ -497,6 +585,43 @@ impl NeuronState {
             return r;
         }
         self.step_dp(c, room, tol)
+    }
+
+    /// True if the soma at the floor stays there for the next `h` ticks whatever the active
+    /// pulses do, given no new input other than inhibitory: every excitatory DPI at the larger
+    /// end of its exponential (it moves monotonically towards its drive level, and pulse ends
+    /// only lower that), every inhibitory one at its value decayed for `h` ticks with no drive
+    /// (a lower bound: drive only adds), no adaptation, and the drive at the floor is ≤ 0.
+    fn pinned_over(&self, c: &NeuronConsts, h: u64) -> bool {
+        let mut ex = [I_0; 5];
+        let mut bits = self.live;
+        while bits != 0 {
+            let j = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let d = &self.dpi[j];
+            ex[j] = if j == 1 || j == 4 {
+                (d.i * c.decay_pow(j, h)).max(I_0)
+            } else {
+                d.i.max(c.gain[j] * d.drive).max(I_0)
+            };
+        }
+        let (a, b, _) = c.coeffs(self.sel, I_0, self.iin(c, &ex), 0.0);
+        a - b * I_0 <= 0.0
+    }
+
+    /// Exact linear integrators from `self.t` to tick `to`, through the pulse ends on the way;
+    /// the soma stays at the floor. Sets `self.t = to`.
+    fn linear_through(&mut self, c: &NeuronConsts, to: u64) {
+        while self.next_end <= to {
+            let e = self.next_end;
+            self.linear_to(c, e - self.t);
+            self.t = e;
+            self.retire(e);
+        }
+        self.linear_to(c, to - self.t);
+        self.t = to;
+        self.retire(to);
+        self.x = I_0;
     }
 
     /// Exact linear integrators over `m` ticks (constant drive: no pulse ends inside).
