@@ -67,17 +67,21 @@ fn controller_transformation_and_rate_code() {
     let file = snn_lang::parse(&src).unwrap();
     let res = snn_lang::resolve(&file).unwrap();
     let t = relation(&file, "transform");
-    // Row i is the error d = i + 1 (no row for d = 0): rplus[min(m + d, 4)],
-    // rminus[max(m - d, 0)], one output each for all 4 x 5 neurons.
+    // Row i is the error d = i + 1 (no row for d = 0): rplus[min(m + d, 4)] from every column
+    // but the top one, rminus[max(m - d, 0)] from every column but the bottom one (a command at
+    // the clamp has nowhere to go): 4 x 4 outputs each.
     let plus = res.readout_synapses(&t.readouts[0], 4, 5).unwrap();
     let minus = res.readout_synapses(&t.readouts[1], 4, 5).unwrap();
-    assert_eq!(plus.len(), 20);
-    assert_eq!(minus.len(), 20);
-    // T(d = 1, m = 2) = neuron 2 -> rplus[3], rminus[1]; T(d = 3, m = 4) = 2 * 5 + 4 -> the clamp.
+    assert_eq!(plus.len(), 16);
+    assert_eq!(minus.len(), 16);
+    // T(d = 1, m = 2) = neuron 2 -> rplus[3], rminus[1]; T(d = 3, m = 3) = 2 * 5 + 3 -> the
+    // clamp rplus[4]; T(d = 3, m = 4) lowers to rminus[1] and does not raise.
     assert!(plus.contains(&syn("rplus", 2, 3)) && minus.contains(&syn("rminus", 2, 1)));
-    assert!(plus.contains(&syn("rplus", 2 * 5 + 4, 4)));
+    assert!(plus.contains(&syn("rplus", 2 * 5 + 3, 4)));
+    assert!(!plus.iter().any(|s| *s == syn("rplus", 2 * 5 + 4, 4)));
     assert!(minus.contains(&syn("rminus", 2 * 5 + 4, 1)));
     assert!(minus.contains(&syn("rminus", 3 * 5 + 1, 0)));
+    assert!(!minus.iter().any(|s| *s == syn("rminus", 3 * 5, 0)));
     // dplus[1..] and dminus both drive rows 0..4 one to one (no map).
     let rows_dminus: &RelInput = &t.inputs[1];
     assert!(rows_dminus.map.is_none());
