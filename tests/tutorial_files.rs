@@ -77,6 +77,13 @@ fn tutorial_files_are_canonical_and_fmt_cleans_the_messy_one() {
         let (code, _, err) = snn(&["fmt", "--check", file]);
         let canonical = !file.ends_with("01_messy.snn");
         assert_eq!(code == 0, canonical, "{file}: {err}");
+        if !canonical {
+            // The line the tutorial prints, with the hint it gives.
+            assert_eq!(
+                err,
+                format!("{file}: not in canonical formatting (run `snn fmt --write`)\n")
+            );
+        }
     }
     let (code, out, _) = snn(&["fmt", "examples/tutorial/01_messy.snn"]);
     assert_eq!(code, 0);
@@ -118,35 +125,85 @@ fn the_tutorial_names_every_file_of_examples_tutorial() {
     }
 }
 
-/// `snn run FILE --experiment EXP --out DIR` (chip from the experiment unless `chip` is given),
-/// checked for success; returns the parsed `summary.json`.
-fn run(file: &str, exp: &str, chip: Option<&str>, dir: &Path) -> serde_json::Value {
-    let stem = Path::new(file).file_stem().expect("file name");
+/// What `snn run` left behind: the parsed `summary.json` and the output folder.
+struct Run {
+    summary: serde_json::Value,
+    out: PathBuf,
+}
+
+/// `snn run INPUT --experiment EXP --out DIR` (chip from the experiment unless `chip` is given),
+/// checked for success and for the chip the table names.
+fn run(input: &str, exp: &str, chip: Option<&str>, expect_chip: u32, dir: &Path) -> Run {
+    let stem = Path::new(input).file_stem().expect("file name");
     let out: PathBuf = dir.join(format!(
         "{}-{}",
         stem.to_string_lossy(),
         chip.unwrap_or("exp")
     ));
     let out_s = out.to_str().expect("utf-8 temp path");
-    let mut args = vec!["run", file, "--experiment", exp, "--out", out_s];
+    let mut args = vec!["run", input, "--experiment", exp, "--out", out_s];
     if let Some(c) = chip {
         args.extend(["--chip", c]);
     }
     let (code, table, err) = snn(&args);
-    assert_eq!(code, 0, "{file} on {exp}:\n{err}");
+    assert_eq!(code, 0, "{input} on {exp}:\n{err}");
     assert!(table.contains("hold") || table.contains("probe"), "{table}");
+    assert!(
+        table.contains(&format!(" on chip {expect_chip}: ")),
+        "{input} on {exp} should run on chip {expect_chip}:\n{table}"
+    );
     for name in ["trace.csv", "spikes.csv", "summary.json", "figure.png"] {
-        assert!(out.join(name).is_file(), "{file}: {name} not written");
+        assert!(out.join(name).is_file(), "{input}: {name} not written");
     }
     let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json");
-    serde_json::from_str(&text).expect("summary.json is JSON")
+    let summary = serde_json::from_str(&text).expect("summary.json is JSON");
+    Run { summary, out }
 }
 
+/// How far the motor command rose during the hold (peak minus the command before it).
 fn hold_rise(summary: &serde_json::Value) -> i64 {
     let hold = &summary["hold"];
     let before = hold["command_before"].as_i64().expect("command_before");
     let peak = hold["command_peak"].as_i64().expect("command_peak");
     peak - before
+}
+
+/// `reached` of every goal step of a run, in order.
+fn reached(summary: &serde_json::Value) -> Vec<bool> {
+    summary["steps"]
+        .as_array()
+        .expect("steps")
+        .iter()
+        .map(|st| st["reached"] == true)
+        .collect()
+}
+
+/// The most active neuron of `population` in `spikes.csv` over `[from, to)` seconds, by its
+/// index as the file writes it (`"f,g"` quoted for a relation array), unquoted.
+fn busiest(spikes: &Path, population: &str, from: f64, to: f64) -> String {
+    let text = std::fs::read_to_string(spikes).expect("spikes.csv");
+    let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
+    for line in text.lines().skip(1) {
+        // time_s,neuron,population,index: the index is the rest of the line (it may hold a
+        // quoted comma).
+        let mut fields = line.splitn(4, ',');
+        let t: f64 = fields
+            .next()
+            .expect("time")
+            .parse()
+            .expect("time is a number");
+        let _neuron = fields.next().expect("neuron");
+        if fields.next() != Some(population) || t < from || t >= to {
+            continue;
+        }
+        let index = fields.next().expect("index").trim_matches('"').to_string();
+        *counts.entry(index).or_default() += 1;
+    }
+    counts
+        .into_iter()
+        .max_by_key(|(_, n)| *n)
+        .map(|(i, _)| i)
+        .unwrap_or_else(|| panic!("no spike of {population} in {from}..{to} s"))
 }
 
 #[test]
@@ -179,20 +236,63 @@ fn step_6_an_experiment_that_does_not_fit_the_image_runs_nothing() {
 fn step_6_open_loop_holds_still_and_the_feedback_pushes_back() {
     let dir = tempfile::tempdir().expect("tempdir");
     let exp = "examples/tutorial/steps.toml";
-    let open = run("examples/tutorial/02_open_loop.snn", exp, None, dir.path());
-    let closed = run("examples/tutorial/03_delta.snn", exp, None, dir.path());
-    for s in [&open, &closed] {
-        let steps = s["steps"].as_array().expect("steps");
-        assert_eq!(steps.len(), 4, "four goal steps");
-        assert!(
-            steps.iter().all(|st| st["reached"] == true),
-            "the tutorial shows every step reached on chip 3: {steps:?}"
+    let (open_file, delta_file) = (
+        "examples/tutorial/02_open_loop.snn",
+        "examples/tutorial/03_delta.snn",
+    );
+    // On the experiment's chip 6 both files reach all four goals; open loop the command does
+    // not move during the hold (28 -> 29), with the delta array's correction it is driven up
+    // (28 -> 39).
+    let open = run(open_file, exp, None, 6, dir.path()).summary;
+    let closed = run(delta_file, exp, None, 6, dir.path());
+    for s in [&open, &closed.summary] {
+        assert_eq!(
+            reached(s),
+            [true; 4],
+            "the tutorial shows every step reached on chip 6: {}",
+            s["steps"]
         );
     }
-    // The tutorial: open loop the command does not move during the hold (30 -> 32); with the
-    // delta array's correction it is driven up (28 -> 42).
     assert!(hold_rise(&open) <= 3, "open loop: {}", open["hold"]);
-    assert!(hold_rise(&closed) >= 8, "feedback: {}", closed["hold"]);
+    assert!(
+        hold_rise(&closed.summary) >= 8,
+        "feedback: {}",
+        closed.summary["hold"]
+    );
+    // The `rates` reading of the delta run: converged at goal 2 (gyro bin 2) delta[2,2] fires,
+    // held back (bin 0) delta[0,2], and dplus reports no error, then two bins.
+    let spikes = closed.out.join("spikes.csv");
+    assert_eq!(busiest(&spikes, "delta", 13.0, 16.0), "2,2");
+    assert_eq!(busiest(&spikes, "delta", 17.0, 20.0), "0,2");
+    assert_eq!(busiest(&spikes, "dplus", 13.0, 16.0), "0");
+    assert_eq!(busiest(&spikes, "dplus", 17.0, 20.0), "2");
+
+    // On chip 3 each file misses one goal (open loop 3 -> 2, the delta file 1 -> 3: both too
+    // fast), and the hold still shows the difference (35 -> 36 against 33 -> 40).
+    let open3 = run(open_file, exp, Some("3"), 3, dir.path()).summary;
+    let closed3 = run(delta_file, exp, Some("3"), 3, dir.path()).summary;
+    assert_eq!(
+        reached(&open3),
+        [true, true, false, true],
+        "chip 3, open loop: update docs/tutorial.md step 6 if this changed: {}",
+        open3["steps"]
+    );
+    assert_eq!(
+        reached(&closed3),
+        [true, false, true, true],
+        "chip 3, delta: update docs/tutorial.md step 6 if this changed: {}",
+        closed3["steps"]
+    );
+    assert!(
+        hold_rise(&open3) <= 3,
+        "chip 3, open loop: {}",
+        open3["hold"]
+    );
+    assert!(
+        hold_rise(&closed3) >= 5,
+        "chip 3, feedback: {}",
+        closed3["hold"]
+    );
 }
 
 /// (probe name, reached) of a run's `summary.json`.
@@ -218,16 +318,38 @@ fn step_4_learned_commands_alone_drive_the_robot() {
         "examples/tutorial/learn.toml",
     );
     let probe = |name: &str, reached: bool| (name.to_string(), reached);
-    // The outcomes the tutorial prints: on chip 3 (the experiment's) learned_3 ends just under
-    // its bin, on chip 2 both learned commands reach their goal.
+    // The outcomes the tutorial prints: on chip 3 (the experiment's) both learned commands
+    // reach their goal, on chip 2 learned_3 runs a little fast and is not reached.
+    let both = vec![probe("learned_1", true), probe("learned_3", true)];
     assert_eq!(
-        probes(&run(file, exp, None, dir.path())),
-        vec![probe("learned_1", true), probe("learned_3", false)],
-        "chip 3: update docs/tutorial.md step 4 if this changed"
+        probes(&run(file, exp, None, 3, dir.path()).summary),
+        both,
+        "chip 3: update docs/tutorial.md step 6 if this changed"
     );
     assert_eq!(
-        probes(&run(file, exp, Some("2"), dir.path())),
-        vec![probe("learned_1", true), probe("learned_3", true)],
-        "chip 2: update docs/tutorial.md step 4 if this changed"
+        probes(&run(file, exp, Some("2"), 2, dir.path()).summary),
+        vec![probe("learned_1", true), probe("learned_3", false)],
+        "chip 2: update docs/tutorial.md step 6 if this changed"
+    );
+    // Step 5's naive image for chip 3, run on chip 3: it reaches both probes too.
+    let profile = dir.path().join("chip3.toml");
+    let naive = dir.path().join("learn-naive.rolls");
+    let (code, _, err) = snn(&["profile", "--chip", "3", "-o", common::s(&profile)]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = snn(&[
+        "compile",
+        file,
+        "--profile",
+        common::s(&profile),
+        "--placement",
+        "naive",
+        "-o",
+        common::s(&naive),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        probes(&run(common::s(&naive), exp, None, 3, dir.path()).summary),
+        both,
+        "the naive image on chip 3: update docs/tutorial.md step 6 if this changed"
     );
 }
