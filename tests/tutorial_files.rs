@@ -114,6 +114,17 @@ fn the_tutorial_names_every_file_of_examples_tutorial() {
             "docs/tutorial.md does not show examples/tutorial/{name} as it is"
         );
     }
+    // Step 7 quotes the controller's goal command.
+    let controller =
+        std::fs::read_to_string(root().join("examples/controller.snn")).expect("controller.snn");
+    let goal_cmd = controller
+        .lines()
+        .find(|l| l.starts_with("command goal_cmd"))
+        .expect("examples/controller.snn has a goal command");
+    assert!(
+        doc.contains(&format!("```\n{goal_cmd}\n```")),
+        "docs/tutorial.md step 7 does not quote `{goal_cmd}` as it is"
+    );
     for file in tutorial_files(".snn")
         .into_iter()
         .chain(tutorial_files(".toml"))
