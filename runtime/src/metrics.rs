@@ -112,8 +112,21 @@ pub struct ProbeMetrics {
     pub time_s: Option<f64>,
 }
 
+/// The steady fluctuation pooled over several steps ([`Summary::pooled_fluctuation`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fluctuation {
+    /// Number of steps pooled.
+    pub steps: usize,
+    /// Mean of the steady means (weighted by steady length).
+    pub mean: f64,
+    /// Pooled within-step standard deviation of the raw gyro.
+    pub std: f64,
+    /// The plant's own noise std pooled the same way at the steps' means.
+    pub plant_std: f64,
+}
+
 /// `summary.json`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Simulated time, s.
     pub duration_s: f64,
@@ -424,6 +437,36 @@ impl Summary {
             s.plant_std = Some(plant.noise_std(s.mean));
         }
         self
+    }
+
+    /// The steady fluctuation pooled over every settled step whose steady mean lies in
+    /// `lo..hi` (e.g. the goal bin of the paper's operating point, 800..1200): the within-step
+    /// variances and the plant's own variances at the steps' means, each weighted by the step's
+    /// steady length (its samples are evenly spaced). `None` if no step qualifies or the plant
+    /// noise is unknown. This is the "steady gyro fluctuation over the sweeps" of the paper's
+    /// comparison; the per-step stds stay in `steps`.
+    pub fn pooled_fluctuation(&self, lo: f64, hi: f64) -> Option<Fluctuation> {
+        let (mut w, mut m, mut v, mut pv, mut n) = (0.0, 0.0, 0.0, 0.0, 0);
+        for s in &self.steps {
+            let (Some(settle), Some(ps)) = (s.settling_s, s.plant_std) else {
+                continue;
+            };
+            let len = s.length_s - settle;
+            if !s.reached || !(lo..hi).contains(&s.mean) || len <= 0.0 {
+                continue;
+            }
+            w += len;
+            m += len * s.mean;
+            v += len * s.std * s.std;
+            pv += len * ps * ps;
+            n += 1;
+        }
+        (n > 0).then(|| Fluctuation {
+            steps: n,
+            mean: m / w,
+            std: (v / w).sqrt(),
+            plant_std: (pv / w).sqrt(),
+        })
     }
 
     /// The `summary.json` text (pretty-printed, stable field order).

@@ -175,3 +175,42 @@ fn probes_time_from_the_goal_onset_and_hide_their_steps() {
     let p2 = &summarize(&t2, &CFG, 0, 1.0, true).probes[0];
     assert_eq!((p2.reached, p2.time_s), (false, None));
 }
+
+#[test]
+fn the_fluctuation_is_pooled_over_the_steps_near_the_operating_point() {
+    use snn_runtime::metrics::{StepMetrics, Summary};
+    let step = |goal: usize, settling: Option<f64>, std: f64, plant: f64| StepMetrics {
+        t_s: 0.0,
+        from: None,
+        goal,
+        rising: true,
+        reached: settling.is_some(),
+        settling_s: settling,
+        overshoot: 0.0,
+        overshoot_bins: 0,
+        mean: 200.0 + 400.0 * goal as f64,
+        std,
+        length_s: 10.0,
+        plant_std: Some(plant),
+    };
+    let s = Summary {
+        // Goal 2 twice: steady 9 s at std 60 and 3 s at std 100 (plant 50 and 70); goal 1 and an
+        // unreached goal 2 are left out.
+        steps: vec![
+            step(2, Some(1.0), 60.0, 50.0),
+            step(1, Some(1.0), 10.0, 10.0),
+            step(2, Some(7.0), 100.0, 70.0),
+            step(2, None, 500.0, 50.0),
+        ],
+        ..Summary::default()
+    };
+    let f = s
+        .pooled_fluctuation(800.0, 1200.0)
+        .expect("two steps qualify");
+    assert_eq!(f.steps, 2);
+    assert!(close(f.mean, 1000.0));
+    // sqrt((9 * 60² + 3 * 100²) / 12) = sqrt(5200), sqrt((9 * 50² + 3 * 70²) / 12) = sqrt(3100).
+    assert!(close(f.std, 5200f64.sqrt()), "{}", f.std);
+    assert!(close(f.plant_std, 3100f64.sqrt()), "{}", f.plant_std);
+    assert!(s.pooled_fluctuation(1200.0, 1600.0).is_none());
+}

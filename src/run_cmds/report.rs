@@ -173,21 +173,23 @@ pub fn demo_table(ctx: &DemoContext<'_>, runs: &[(&str, Option<Summary>)]) -> St
                 "≈ 3 s".into(),
                 settling(&steps, false),
             ));
-            // The settled step closest to the paper's operating point.
-            let near = steps
-                .iter()
-                .filter(|s| s.reached)
-                .min_by(|a, b| (a.mean - 1012.0).abs().total_cmp(&(b.mean - 1012.0).abs()));
+            // The paper's operating point (1012 units) lies in goal 2's bin, 800..1200: the
+            // steady fluctuation pooled over every settled step there.
             rows.push((
                 "sweep: steady gyro std near 1012 units".into(),
                 "84 units".into(),
-                near.map_or_else(
-                    || "no settled step".to_string(),
-                    |st| {
-                        let plant = st.plant_std.map_or_else(String::new, |ps| {
-                            format!(", plant alone {ps:.0}, ×{:.2}", st.std / ps)
-                        });
-                        format!("{:.0} units at {:.0}{plant}", st.std, st.mean)
+                s.pooled_fluctuation(800.0, 1200.0).map_or_else(
+                    || "no settled step in 800..1200".to_string(),
+                    |f| {
+                        format!(
+                            "{:.0} units at {:.0}, plant alone {:.0}, ×{:.2} ({} step{} pooled)",
+                            f.std,
+                            f.mean,
+                            f.plant_std,
+                            f.std / f.plant_std,
+                            f.steps,
+                            if f.steps == 1 { "" } else { "s" }
+                        )
                     },
                 ),
             ));
@@ -408,8 +410,12 @@ mod tests {
         assert!(row("sweep: goals reached").ends_with("2 of 3"), "{t}");
         assert!(row("sweep: median settling, rising").ends_with("2.00 s (2 of 2 steps settled)"));
         assert!(row("sweep: median settling, falling").ends_with("none of 1 steps settled"));
-        // Goal 2's mean (1000) is nearest 1012.
-        assert!(row("sweep: steady gyro std").ends_with("60 units at 1000, plant alone 50, ×1.20"));
+        // Goal 2's step (mean 1000) is the one settled step in 800..1200.
+        assert!(
+            row("sweep: steady gyro std")
+                .ends_with("60 units at 1000, plant alone 50, ×1.20 (1 step pooled)"),
+            "{t}"
+        );
         assert!(row("stop-and-go").ends_with("did not run (see the error above)"));
         assert!(row("real-time factor").ends_with("sweep 30×"));
     }
