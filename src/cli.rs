@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use crate::source_cmds::FmtMode;
-use crate::{image_cmds, run_cmds, source_cmds};
+use crate::{image_cmds, run_cmds, source_cmds, suite_cmd};
 
 /// snn: compile spiking controllers to ROLLS chip images and run them on an emulated chip.
 #[derive(Parser, Debug)]
@@ -129,6 +129,29 @@ pub enum Command {
         #[arg(long, value_enum, default_value = "mismatch")]
         placement: image_cmds::Placement,
     },
+    /// The comparison across chips (docs/results.md) in one command: for every chip and
+    /// placement, profile, compile and run the repeated sweep, stop-and-go and learning, then
+    /// print which chips meet the paper's criteria and a table per placement.
+    Suite {
+        /// The chips: `1..=20`, `1,2,5`, or a mix such as `1..=3,9`.
+        #[arg(long, default_value = "1..=20")]
+        chips: String,
+        /// Which placements to compare.
+        #[arg(long, value_enum, default_value = "both")]
+        placement: suite_cmd::SuitePlacement,
+        /// How many times the sweep is repeated back to back in one run.
+        #[arg(long, default_value_t = 10)]
+        sweeps: u32,
+        /// Folder with `controller.snn` and `experiments/`; default as `snn demo`.
+        #[arg(long)]
+        examples: Option<PathBuf>,
+        /// Output folder (`suite.json` and one subfolder per placement and chip).
+        #[arg(long, default_value = "out/suite")]
+        out: PathBuf,
+        /// Worker threads; default: the available parallelism.
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
 }
 
 /// Parses the process arguments, runs the subcommand and returns the exit code.
@@ -206,6 +229,21 @@ pub fn main() -> i32 {
             out: &out,
             examples: examples.as_deref(),
             placement,
+        }),
+        Command::Suite {
+            chips,
+            placement,
+            sweeps,
+            examples,
+            out,
+            jobs,
+        } => suite_cmd::suite(&suite_cmd::SuiteArgs {
+            chips: &chips,
+            placement,
+            sweeps,
+            examples: examples.as_deref(),
+            out: &out,
+            jobs,
         }),
     }
 }

@@ -9,3 +9,4 @@ pub mod pipeline;
 pub mod render;
 pub mod run_cmds;
 pub mod source_cmds;
+pub mod suite_cmd;

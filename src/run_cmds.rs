@@ -461,7 +461,7 @@ pub struct DemoArgs<'a> {
 pub const DEMO_EXPERIMENTS: [&str; 3] = ["sweep", "stop_and_go", "learning"];
 
 /// `examples/` in the working folder if it has the controller, else the source tree's.
-fn examples_dir(given: Option<&Path>) -> PathBuf {
+pub fn examples_dir(given: Option<&Path>) -> PathBuf {
     if let Some(g) = given {
         return g.to_path_buf();
     }
