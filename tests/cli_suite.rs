@@ -363,3 +363,56 @@ fn results_do_not_depend_on_the_number_of_jobs() {
         assert!(l.contains(" of 2 | "), "{one}");
     }
 }
+
+#[test]
+fn criteria_bounds_and_the_failure_details() {
+    use snn::suite_cmd::criteria::{Tally, Verdict};
+    let pass = Verdict {
+        reached: (121, 121),
+        rising: (Some(5.0), 60),
+        falling: (Some(3.0), 60),
+        pooled: Some((110.0, 100.0, 40)),
+        worst_step_ratio: Some(1.3),
+        hold: Some((true, Some(5.0), 21, 22)),
+        probes: (5, 5),
+    };
+    // Every bound is inclusive; the worst single step is information only.
+    assert!(pass.pass(), "{}", pass.details());
+    assert_eq!(pass.details(), "");
+    let fail = Verdict {
+        reached: (115, 121),
+        rising: (Some(5.05), 60),
+        falling: (None, 0),
+        pooled: Some((111.0, 100.0, 40)),
+        hold: Some((true, Some(1.9), 21, 21)),
+        probes: (4, 5),
+        ..pass.clone()
+    };
+    assert_eq!(fail.failed(), ["S", "M", "D", "H", "L"]);
+    assert_eq!(
+        fail.details(),
+        "sweep 115/121 reached; median settling rising 5.05 s / falling none; \
+         pooled std/plant 1.11; stop-and-go: recovered in 1.90 s, command 21 -> 21; probes 4/5"
+    );
+    let no_hold = Verdict {
+        hold: None,
+        pooled: None,
+        ..pass.clone()
+    };
+    assert_eq!(no_hold.failed(), ["D", "H"]);
+    assert_eq!(
+        no_hold.details(),
+        "no settled step in 800..1200; stop-and-go: no hold"
+    );
+    let slow = Verdict {
+        hold: Some((true, Some(5.1), 21, 60)),
+        ..pass.clone()
+    };
+    assert_eq!(slow.failed(), ["H"]);
+    let t = Tally::of(&[&pass, &fail, &no_hold], 5);
+    assert_eq!(t.counts, [2, 2, 1, 1, 2]);
+    assert_eq!(
+        t.row("naive"),
+        "| naive | 2 | 2 | 1 | 1 | 2 | 1 | 14 of 15 | 1.10-1.11 |"
+    );
+}
