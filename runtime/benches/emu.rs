@@ -229,3 +229,19 @@ fn reference_100ms(b: divan::Bencher) {
             out.len()
         });
 }
+
+/// The controller's learning experiment (85 s, recorded closed-loop input of chip 1) replayed
+/// open loop, fast integrator.
+#[divan::bench(sample_count = 3)]
+fn controller_learning_85s(b: divan::Bencher) {
+    let w = controller::chip1_workload("learning");
+    b.bench_local(|| controller::replay(w, ChipConfig::default(), u64::MAX).soma_steps);
+}
+
+/// The controller's sweep experiment (130 s, recorded closed-loop input of chip 1) replayed
+/// open loop, fast integrator.
+#[divan::bench(sample_count = 3)]
+fn controller_sweep_130s(b: divan::Bencher) {
+    let w = controller::chip1_workload("sweep");
+    b.bench_local(|| controller::replay(w, ChipConfig::default(), u64::MAX).soma_steps);
+}

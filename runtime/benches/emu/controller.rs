@@ -344,6 +344,19 @@ pub fn summary(cfg: ChipConfig) {
     }
 }
 
+/// The recorded closed-loop input of `experiment` ("learning" or "sweep") on chip 1, once per
+/// process (for the divan benchmarks).
+pub fn chip1_workload(experiment: &'static str) -> &'static Workload {
+    static LEARNING: OnceLock<Workload> = OnceLock::new();
+    static SWEEP: OnceLock<Workload> = OnceLock::new();
+    let cell = if experiment == "learning" {
+        &LEARNING
+    } else {
+        &SWEEP
+    };
+    cell.get_or_init(|| record(experiment, 1, image(1)))
+}
+
 /// Records the first experiment on chip 1 and replays `EMU_PROFILE_S` simulated seconds of it
 /// (default 10) `EMU_PROFILE_REP` times (default 1) with the fast integrator (for `perf` /
 /// `valgrind`: the instructions of one replay are those of 2 repetitions minus those of 1).

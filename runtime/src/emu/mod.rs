@@ -656,8 +656,11 @@ impl Chip {
                     };
                     let limit = next_ev.min(cap).min(end.max(st.t + 1));
                     // A soma at the floor may pass inhibitory inputs in one step.
-                    let pinned = if st.x <= I_0 && st.t >= st.free {
-                        let stop = cap.min(end.max(st.t + 1)).min(w_end.max(st.t + 1));
+                    let stop = cap.min(end.max(st.t + 1)).min(w_end.max(st.t + 1));
+                    let pinned = if st.t < st.free {
+                        // Refractory: every input only moves the DPIs.
+                        stop.max(limit)
+                    } else if st.x <= I_0 {
                         let next = self.pending[n]
                             .iter()
                             .take_while(|&&(t, _)| t < stop)

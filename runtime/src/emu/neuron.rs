@@ -366,7 +366,7 @@ impl NeuronState {
             if el > a {
                 q += peak * ts * (1.0 - e(el - a));
             }
-            self.soma_catch_up(c, k, q);
+            self.soma_catch_up(c, k, q, t0);
             self.live |= 1 << k;
             let d = &mut self.dpi[k];
             if el < c.pulse[k] {
@@ -399,8 +399,11 @@ impl NeuronState {
     /// the current state, `δx ≈ (I_th/I_τ) q / τ_eff` (the soma's response to a short input is
     /// its gain times the input charge over its effective time constant). Nothing happens
     /// while refractory (input is ignored then).
-    fn soma_catch_up(&mut self, c: &NeuronConsts, k: usize, q: f64) {
-        if self.t < self.free || q <= 0.0 {
+    fn soma_catch_up(&mut self, c: &NeuronConsts, k: usize, q: f64, t0: u64) {
+        // The whole lag [t0, t] lies in the refractory period (an input a refractory step
+        // passed): the soma ignored it.
+        let lag_refractory = self.t <= self.free && t0 >= self.free.saturating_sub(c.n_ref);
+        if self.t < self.free || lag_refractory || q <= 0.0 {
             return;
         }
         let sign = match k {
@@ -408,6 +411,10 @@ impl NeuronState {
             2 if self.x <= c.i_nmda => 0.0,
             _ => 1.0,
         };
+        if sign <= 0.0 && self.x <= I_0 {
+            // Inhibition (or a closed gate) at the floor: the clamp holds the soma there.
+            return;
+        }
         let sel = self.sel;
         let te = c.tau[sel] * (1.0 + c.i_th / (self.x + I_0));
         self.x = (self.x + sign * c.i_th / c.i_tau[sel] * q / te).max(I_0);
@@ -566,18 +573,17 @@ impl NeuronState {
             && self.pinned_over(c, pinned_limit - t)
         {
             self.steps += 1;
-            self.linear_through(c, pinned_limit);
+            self.linear_through(c, pinned_limit, I_0);
             self.in_dp = false;
             return None;
         }
         let lim = limit.min(self.next_pulse_end()).max(t + 1);
         if t < self.free {
-            // Refractory: the soma is held, only the linear integrators move.
-            let to = lim.min(self.free);
-            self.linear_to(c, to - t);
-            self.x = c.i_reset;
-            self.t = to;
-            self.retire(to);
+            // Refractory: the soma is held, only the linear integrators move, through the
+            // inputs up to `pinned_limit` (their lag lies in the refractory period, so the
+            // late delivery needs no soma catch-up).
+            let to = lim.max(pinned_limit).min(self.free);
+            self.linear_through(c, to, c.i_reset);
             return None;
         }
         let room = lim - t;
@@ -610,8 +616,9 @@ impl NeuronState {
     }
 
     /// Exact linear integrators from `self.t` to tick `to`, through the pulse ends on the way;
-    /// the soma stays at the floor. Sets `self.t = to`.
-    fn linear_through(&mut self, c: &NeuronConsts, to: u64) {
+    /// the soma is held at `x` (the floor, or the reset level while refractory). Sets
+    /// `self.t = to`.
+    fn linear_through(&mut self, c: &NeuronConsts, to: u64, x: f64) {
         while self.next_end <= to {
             let e = self.next_end;
             self.linear_to(c, e - self.t);
@@ -621,7 +628,7 @@ impl NeuronState {
         self.linear_to(c, to - self.t);
         self.t = to;
         self.retire(to);
-        self.x = I_0;
+        self.x = x;
     }
 
     /// Exact linear integrators over `m` ticks (constant drive: no pulse ends inside).
