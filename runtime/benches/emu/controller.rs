@@ -182,6 +182,29 @@ pub fn replay(w: &Workload, cfg: ChipConfig, limit_us: u64) -> Replay {
     }
     let wall_s = t0.elapsed().as_secs_f64();
     let cpu = c0.zip(cpu_s()).map(|(a, b)| b - a);
+    if std::env::var_os("EMU_CTRL_STEPS").is_some() {
+        // Per-neuron soma steps and spikes (where the integrator spends its steps).
+        let c = chip.chip();
+        let mut v: Vec<(u64, u64, usize)> = (0..256)
+            .map(|n| (c.neuron_state(n as u8).steps, counts[n], n))
+            .filter(|x| x.0 > 0)
+            .collect();
+        v.sort_unstable_by(|a, b| b.cmp(a));
+        for (st, sp, n) in v {
+            let s = c.neuron_state(n as u8);
+            println!(
+                "    neuron {n:3}: {:8.0} steps/s {:7.1} Hz  {:6.1} steps/spike; now I_mem {:.3e}, DPIs {:?}",
+                st as f64 / (end as f64 * 1e-6),
+                sp as f64 / (end as f64 * 1e-6),
+                st as f64 / sp.max(1) as f64,
+                s.x,
+                s.dpi
+                    .iter()
+                    .map(|d| format!("{:.2e}", d.i))
+                    .collect::<Vec<_>>()
+            );
+        }
+    }
     Replay {
         counts,
         wall_s,

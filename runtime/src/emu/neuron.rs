@@ -88,6 +88,8 @@ pub struct NeuronConsts {
     /// floor I_0 (so the neuron may sleep). On τ1 the soma gain is ≈20 and the rest sits a
     /// few pA above the floor, so a τ1 neuron never sleeps.
     pub rest_stable: [bool; 2],
+    /// The positive-feedback current at the floor, `ia(I_0)` (the floor tests need it often).
+    pub ia_floor: f64,
 }
 
 impl NeuronConsts {
@@ -176,7 +178,9 @@ impl NeuronConsts {
             theta_ca: [l.theta1 * slf[2], l.theta2 * slf[3], l.theta3 * slf[4]],
             theta_mem: l.theta_mem * slf[5],
             rest_stable: [true; 2],
+            ia_floor: 0.0,
         };
+        c.ia_floor = c.ia(I_0);
         let iin = (I_0 + i_dc).max(I_0);
         c.rest_stable = [0usize, 1].map(|sel| {
             let (a, b, _) = c.coeffs(sel, I_0, iin, 0.0);
@@ -556,7 +560,7 @@ impl NeuronState {
 
     /// [`Self::step_fast`], where `pinned_limit` (≥ `limit`) is the next input that is not
     /// inhibitory (or the window cap): a soma at the floor that provably stays there up to
-    /// `pinned_limit` (see [`Self::pinned_over`]) goes there in one step, through its pulse
+    /// `pinned_limit` (see `pinned_bound`) goes there in one step, through its pulse
     /// ends; the inhibitory inputs it passes are then delivered late, exactly (the DPIs are
     /// linear, and the soma is clamped at the floor, so it misses nothing).
     pub fn step_fast_pinned(
@@ -570,7 +574,7 @@ impl NeuronState {
         if pinned_limit > limit.min(self.next_end).max(t + 1)
             && self.x <= I_0
             && t >= self.free
-            && self.pinned_over(c, pinned_limit - t)
+            && self.pinned_bound(c, pinned_limit - t, true, &[0.0; 5])
         {
             self.steps += 1;
             self.linear_through(c, pinned_limit, I_0);
@@ -591,28 +595,6 @@ impl NeuronState {
             return r;
         }
         self.step_dp(c, room, tol)
-    }
-
-    /// True if the soma at the floor stays there for the next `h` ticks whatever the active
-    /// pulses do, given no new input other than inhibitory: every excitatory DPI at the larger
-    /// end of its exponential (it moves monotonically towards its drive level, and pulse ends
-    /// only lower that), every inhibitory one at its value decayed for `h` ticks with no drive
-    /// (a lower bound: drive only adds), no adaptation, and the drive at the floor is ≤ 0.
-    fn pinned_over(&self, c: &NeuronConsts, h: u64) -> bool {
-        let mut ex = [I_0; 5];
-        let mut bits = self.live;
-        while bits != 0 {
-            let j = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            let d = &self.dpi[j];
-            ex[j] = if j == 1 || j == 4 {
-                (d.i * c.decay_pow(j, h)).max(I_0)
-            } else {
-                d.i.max(c.gain[j] * d.drive).max(I_0)
-            };
-        }
-        let (a, b, _) = c.coeffs(self.sel, I_0, self.iin(c, &ex), 0.0);
-        a - b * I_0 <= 0.0
     }
 
     /// Exact linear integrators from `self.t` to tick `to`, through the pulse ends on the way;

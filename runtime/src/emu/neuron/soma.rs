@@ -154,7 +154,7 @@ impl NeuronState {
         } else {
             return None;
         };
-        if self.floor_pinned(c) {
+        if self.floor_pinned(c, room) {
             // Held at the floor up to the next breakpoint, however far: one step.
             self.steps += 1;
             self.linear_to(c, room);
@@ -283,29 +283,57 @@ impl NeuronState {
         }
     }
 
-    /// True if the soma is at the floor and provably stays there until the next breakpoint:
-    /// not refractory, and even with every excitatory DPI at the larger and every inhibitory
-    /// one at the smaller end of its exponential (each moves monotonically towards its
-    /// drive level between breakpoints) and no adaptation, the drive at the floor is ≤ 0.
-    pub(crate) fn floor_pinned(&self, c: &NeuronConsts) -> bool {
+    /// True if the soma is at the floor and provably stays there for the next `h` ticks,
+    /// up to which there is no breakpoint: not refractory, and even with every excitatory DPI
+    /// at the larger and every inhibitory one at the smaller end of its exponential over the
+    /// `h` ticks (each moves monotonically towards its drive level between breakpoints) and
+    /// no adaptation, the drive at the floor is ≤ 0.
+    pub(crate) fn floor_pinned(&self, c: &NeuronConsts, h: u64) -> bool {
         if self.x > I_0 || self.t < self.free {
             return false;
         }
+        self.pinned_bound(c, h, false, &[0.0; 5])
+    }
+
+    /// The drive at the floor is ≤ 0 for the next `h` ticks with the DPIs bounded from the
+    /// state now: an excitatory DPI by the larger end of its exponential under its present
+    /// drive (pulse ends only lower it), plus `extra[j]`, a bound of the pulses still to
+    /// come; an inhibitory one by the smaller end of its exponential, or, if pulses may end
+    /// inside (`ends_inside`), by its value decayed for `h` ticks with no drive (drive only
+    /// adds); no adaptation (it only inhibits).
+    pub(crate) fn pinned_bound(
+        &self,
+        c: &NeuronConsts,
+        h: u64,
+        ends_inside: bool,
+        extra: &[f64; 5],
+    ) -> bool {
         let mut ex = [I_0; 5];
+        for (j, e) in extra.iter().enumerate() {
+            ex[j] += e;
+        }
         let mut bits = self.live;
         while bits != 0 {
             let j = bits.trailing_zeros() as usize;
             bits &= bits - 1;
             let d = &self.dpi[j];
             let inf = c.gain[j] * d.drive;
+            let p = c.decay_pow(j, h);
             ex[j] = if j == 1 || j == 4 {
-                d.i.min(inf).max(I_0)
+                if ends_inside {
+                    d.i * p
+                } else {
+                    d.i.min(inf + (d.i - inf) * p)
+                }
+                .max(I_0)
             } else {
-                d.i.max(inf).max(I_0)
+                d.i.max(inf + (d.i - inf) * p).max(I_0) + extra[j]
             };
         }
-        let (a, b, _) = c.coeffs(self.sel, I_0, self.iin(c, &ex), 0.0);
-        a - b * I_0 <= 0.0
+        // `A − B I_0` of `NeuronConsts::coeffs` at the floor with no adaptation.
+        let (g, inv_it) = (c.gain_soma[self.sel], c.inv_i_tau[self.sel]);
+        let a = g * (self.iin(c, &ex) + I_0 + c.ia_floor) - c.i_th;
+        a - (1.0 - c.ia_floor * inv_it) * I_0 <= 0.0
     }
 
     /// One adaptive Dormand–Prince 5(4) step of at most `room` ticks (and at most 128), the
