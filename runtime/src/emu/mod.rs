@@ -658,8 +658,10 @@ impl Chip {
                     // A soma at the floor may pass inhibitory inputs in one step.
                     let stop = cap.min(end.max(st.t + 1)).min(w_end.max(st.t + 1));
                     let pinned = if st.t < st.free {
-                        // Refractory: every input only moves the DPIs.
-                        stop.max(limit)
+                        // Refractory: every input only moves the DPIs, and a late recurrent
+                        // spike needs no catch-up of the soma, so the period needs no window
+                        // cap either: one step to its end (not past this run).
+                        st.free.min(end.max(st.t + 1)).max(limit)
                     } else if st.x <= I_0 {
                         let next = self.pending[n]
                             .iter()
