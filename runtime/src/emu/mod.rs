@@ -30,7 +30,7 @@ use snn_rolls::circuit::{CircuitError, I_0, PhysicalParams};
 use mismatch::ChipMismatch;
 pub use mismatch::MismatchSpec;
 pub use neuron::{DT, FastTol};
-use neuron::{LEVELS, NeuronConsts, NeuronState};
+use neuron::{LEVELS, NeuronConsts, NeuronState, deliver, inhibitory};
 use plastic::{PlasticArray, SynParams};
 
 /// Number of neurons.
@@ -738,67 +738,6 @@ impl Chip {
             &self.params,
             &mut self.plastic,
         );
-    }
-}
-
-/// Whether a spike on synapse `row` of neuron `n` can only inhibit (a virtual inhibitory row,
-/// or a non-plastic synapse with its exc latch clear).
-#[inline]
-fn inhibitory(stp: &[u8], n: usize, row: u16) -> bool {
-    match row {
-        0..=255 => false,
-        256..=511 => stp[n * 256 + usize::from(row - 256)] & stp_bit::EXC == 0,
-        _ => row >= 516,
-    }
-}
-
-/// One spike into synapse `row` of neuron `n` that started at tick `t0` (≤ the neuron's time).
-#[allow(clippy::too_many_arguments)]
-fn deliver(
-    st: &mut NeuronState,
-    c: &NeuronConsts,
-    n: usize,
-    row: u16,
-    t0: u64,
-    stp: &[u8],
-    mm: &ChipMismatch,
-    params: &PhysicalParams,
-    plastic: &mut PlasticArray,
-) {
-    match row {
-        0..=255 => {
-            let idx = n * 256 + usize::from(row);
-            let p = SynParams::new(&params.learn, &mm.ltp[idx]);
-            // A late recurrent spike: the rule reads membrane and calcium at its own time.
-            let ca = st.ca_before(c, t0);
-            let (_, iw) = plastic.on_pre(idx, t0, st.x_at(t0), ca, (c.theta_mem, c.theta_ca), &p);
-            st.pulse(c, 2, iw, t0);
-        }
-        256..=511 => {
-            let pre = usize::from(row - 256);
-            let idx = n * 256 + pre;
-            let bits = stp[idx];
-            let f = &mm.stp[idx];
-            let exc = bits & stp_bit::EXC != 0;
-            let l = &params.stp;
-            let (b, a0, a1) = if exc {
-                (l.exc_base, l.exc_w0, l.exc_w1)
-            } else {
-                (l.inh_base, l.inh_w0, l.inh_w1)
-            };
-            let mut iw = b * f64::from(f[0]);
-            if bits & stp_bit::W0 != 0 {
-                iw += a0 * f64::from(f[1]);
-            }
-            if bits & stp_bit::W1 != 0 {
-                iw += a1 * f64::from(f[2]);
-            }
-            st.pulse(c, if exc { 0 } else { 1 }, iw, t0);
-        }
-        _ => {
-            let r = usize::from(row - 512).min(7);
-            st.pulse(c, if r < 4 { 3 } else { 4 }, c.virt_w[r], t0);
-        }
     }
 }
 

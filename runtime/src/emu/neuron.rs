@@ -17,7 +17,9 @@ use snn_rolls::circuit::{self, I_0, I_ANORM, PhysicalParams};
 
 use super::mismatch::{ChipMismatch, soma as sf};
 
+mod input;
 mod soma;
+pub(crate) use input::{deliver, inhibitory};
 pub use soma::sigmoid;
 
 /// The tick: AER times are quantised to it, the reference integrator steps by it (10 µs).
@@ -343,87 +345,6 @@ impl NeuronState {
         (I_0 + s + c.i_dc).max(I_0)
     }
 
-    /// Start a pulse of weight current `iw` on DPI `k` at tick `t0 <= self.t`. A pulse that
-    /// started in the past (a recurrent spike delivered after the post already stepped past it)
-    /// is added with its exact contribution to the synaptic current up to `self.t`.
-    pub fn pulse(&mut self, c: &NeuronConsts, k: usize, iw: f64, t0: u64) {
-        if iw <= 0.0 {
-            return;
-        }
-
-        if self.quiescent(c) {
-            // Waking from rest: start the step-size ladder afresh, so the trajectory does not
-            // depend on whether the neuron slept or idled awake before this input.
-            self.level = 0;
-        }
-        let end = t0 + c.pulse[k];
-        let el = self.t.saturating_sub(t0);
-        if el > 0 {
-            let ts = c.tau_lin[k];
-            let e = |m: u64| c.decay_pow(k, m);
-            let inf = c.gain[k] * iw;
-            let a = el.min(c.pulse[k]);
-            let peak = inf * (1.0 - e(a));
-            // Charge ∫ δI dt the synapse delivered during the lag [t0, t] (pulse phase, then
-            // decay phase), for the first-order soma correction below.
-            let mut q = inf * (a as f64 * DT - ts * (1.0 - e(a)));
-            if el > a {
-                q += peak * ts * (1.0 - e(el - a));
-            }
-            self.soma_catch_up(c, k, q, t0);
-            self.live |= 1 << k;
-            let d = &mut self.dpi[k];
-            if el < c.pulse[k] {
-                d.i += peak;
-            } else {
-                d.i += peak * e(el - c.pulse[k]);
-                return;
-            }
-        }
-        self.live |= 1 << k;
-        let d = &mut self.dpi[k];
-        d.drive += iw;
-        // Pulses of one class have equal widths, so ends arrive in start order; a retroactive
-        // pulse may end before queued ones, so insert in order.
-        if d.pulses.back().is_none_or(|&(e, _)| e <= end) {
-            d.pulses.push_back((end, iw));
-        } else {
-            let pos = d
-                .pulses
-                .iter()
-                .rposition(|&(e, _)| e <= end)
-                .map_or(0, |p| p + 1);
-            d.pulses.insert(pos, (end, iw));
-        }
-        self.next_end = self.next_end.min(end);
-    }
-
-    /// First-order correction of the soma for synaptic charge `q` (A·s) of DPI `k` that it
-    /// missed because the spike reached this neuron after its current step had started: near
-    /// the current state, `δx ≈ (I_th/I_τ) q / τ_eff` (the soma's response to a short input is
-    /// its gain times the input charge over its effective time constant). Nothing happens
-    /// while refractory (input is ignored then).
-    fn soma_catch_up(&mut self, c: &NeuronConsts, k: usize, q: f64, t0: u64) {
-        // The whole lag [t0, t] lies in the refractory period (an input a refractory step
-        // passed): the soma ignored it.
-        let lag_refractory = self.t <= self.free && t0 >= self.free.saturating_sub(c.n_ref);
-        if self.t < self.free || lag_refractory || q <= 0.0 {
-            return;
-        }
-        let sign = match k {
-            1 | 4 => -1.0,
-            2 if self.x <= c.i_nmda => 0.0,
-            _ => 1.0,
-        };
-        if sign <= 0.0 && self.x <= I_0 {
-            // Inhibition (or a closed gate) at the floor: the clamp holds the soma there.
-            return;
-        }
-        let sel = self.sel;
-        let te = c.tau[sel] * (1.0 + c.i_th / (self.x + I_0));
-        self.x = (self.x + sign * c.i_th / c.i_tau[sel] * q / te).max(I_0);
-    }
-
     /// The post neuron fired at tick `t`: calcium jump and adaptation jump.
     fn on_spike(&mut self, c: &NeuronConsts, t: u64) {
         self.ca_prev = (self.ca, self.t_ca);
@@ -438,54 +359,6 @@ impl NeuronState {
     pub fn ca_at(&self, c: &NeuronConsts, t: u64) -> f64 {
         let dt = t.saturating_sub(self.t_ca) as f64 * DT;
         self.ca * (-dt / c.tau_ca).exp()
-    }
-
-    /// Start the membrane record of a window that starts at tick `now`: keep the last sample
-    /// at or before `now` and everything after it.
-    pub(crate) fn hist_start(&mut self, now: u64) {
-        if let Some(k) = self.hist.iter().rposition(|&(t, _)| t <= now) {
-            self.hist.drain(..k);
-        }
-        if self.hist.is_empty() {
-            self.hist.push((self.t, self.x));
-        }
-    }
-
-    /// Record the membrane after a step (`spike`: the step ended in a spike at that tick).
-    pub(crate) fn hist_push(&mut self, c: &NeuronConsts, spike: Option<u64>) {
-        if let Some(ts) = spike {
-            self.hist.push((ts, c.i_spkthr));
-        }
-        self.hist.push((self.t, self.x));
-    }
-
-    /// The membrane at tick `t0` (at most the neuron's time): interpolated linearly between
-    /// the recorded step ends if `t0` lies in the past of a recorded neuron, else `x`.
-    pub(crate) fn x_at(&self, t0: u64) -> f64 {
-        if t0 >= self.t || self.hist.is_empty() {
-            return self.x;
-        }
-        if t0 < self.hist[0].0 {
-            return self.hist[0].1;
-        }
-        for w in self.hist.windows(2) {
-            let ((ta, xa), (tb, xb)) = (w[0], w[1]);
-            if ta <= t0 && t0 < tb {
-                return xa + (xb - xa) * (t0 - ta) as f64 / (tb - ta) as f64;
-            }
-        }
-        self.x
-    }
-
-    /// Calcium at a pre spike's tick `t0` (≤ the neuron's time): like [`Self::ca_at`], but if
-    /// a recorded neuron's last spike came after `t0`, without that spike's jump.
-    pub(crate) fn ca_before(&self, c: &NeuronConsts, t0: u64) -> f64 {
-        if t0 < self.t_ca && !self.hist.is_empty() {
-            let (ca, t) = self.ca_prev;
-            let dt = t0.saturating_sub(t) as f64 * DT;
-            return ca * (-dt / c.tau_ca).exp();
-        }
-        self.ca_at(c, t0.max(self.t_ca))
     }
 
     /// End pulses whose end tick is `<= t`.

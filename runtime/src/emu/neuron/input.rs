@@ -1,0 +1,262 @@
+//! Input spikes into one neuron (`shared/docs/rolls-chip.md` §3.2-3.3): the synapse row
+//! selects the DPI and the weight current (plastic row: the bistable synapse's state after
+//! the learning rule ran at the spike's time; non-plastic row: base + W0 + W1 by its latches;
+//! virtual row: its row strength), then a pulse starts on that DPI. A spike that reaches a
+//! neuron after its last step went past it (a recurrent spike, or an input a passive step
+//! passed) is added with its exact contribution to the synapse and a first-order catch-up of
+//! the soma; for a late spike into a plastic synapse the learning rule reads the membrane
+//! and calcium at the spike's own time from a record of the step ends (method and errors in
+//! `docs/emulator.md`, Numerics).
+
+use snn_rolls::circuit::{I_0, PhysicalParams};
+
+use super::super::mismatch::ChipMismatch;
+use super::super::plastic::{PlasticArray, SynParams};
+use super::super::stp_bit;
+use super::{DT, NeuronConsts, NeuronState};
+
+/// Whether a spike on synapse `row` of neuron `n` can only inhibit (a virtual inhibitory row,
+/// or a non-plastic synapse with its exc latch clear).
+#[inline]
+pub(crate) fn inhibitory(stp: &[u8], n: usize, row: u16) -> bool {
+    match row {
+        0..=255 => false,
+        256..=511 => stp[n * 256 + usize::from(row - 256)] & stp_bit::EXC == 0,
+        _ => row >= 516,
+    }
+}
+
+/// One spike into synapse `row` of neuron `n` that started at tick `t0` (≤ the neuron's time).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn deliver(
+    st: &mut NeuronState,
+    c: &NeuronConsts,
+    n: usize,
+    row: u16,
+    t0: u64,
+    stp: &[u8],
+    mm: &ChipMismatch,
+    params: &PhysicalParams,
+    plastic: &mut PlasticArray,
+) {
+    match row {
+        0..=255 => {
+            let idx = n * 256 + usize::from(row);
+            let p = SynParams::new(&params.learn, &mm.ltp[idx]);
+            // A late recurrent spike: the rule reads membrane and calcium at its own time.
+            let ca = st.ca_before(c, t0);
+            let (_, iw) = plastic.on_pre(idx, t0, st.x_at(t0), ca, (c.theta_mem, c.theta_ca), &p);
+            st.pulse(c, 2, iw, t0);
+        }
+        256..=511 => {
+            let pre = usize::from(row - 256);
+            let idx = n * 256 + pre;
+            let bits = stp[idx];
+            let f = &mm.stp[idx];
+            let exc = bits & stp_bit::EXC != 0;
+            let l = &params.stp;
+            let (b, a0, a1) = if exc {
+                (l.exc_base, l.exc_w0, l.exc_w1)
+            } else {
+                (l.inh_base, l.inh_w0, l.inh_w1)
+            };
+            let mut iw = b * f64::from(f[0]);
+            if bits & stp_bit::W0 != 0 {
+                iw += a0 * f64::from(f[1]);
+            }
+            if bits & stp_bit::W1 != 0 {
+                iw += a1 * f64::from(f[2]);
+            }
+            st.pulse(c, if exc { 0 } else { 1 }, iw, t0);
+        }
+        _ => {
+            let r = usize::from(row - 512).min(7);
+            st.pulse(c, if r < 4 { 3 } else { 4 }, c.virt_w[r], t0);
+        }
+    }
+}
+
+impl NeuronState {
+    /// Start a pulse of weight current `iw` on DPI `k` at tick `t0 <= self.t`. A pulse that
+    /// started in the past (a recurrent spike delivered after the post already stepped past it)
+    /// is added with its exact contribution to the synaptic current up to `self.t`.
+    pub fn pulse(&mut self, c: &NeuronConsts, k: usize, iw: f64, t0: u64) {
+        if iw <= 0.0 {
+            return;
+        }
+
+        if self.quiescent(c) {
+            // Waking from rest: start the step-size ladder afresh, so the trajectory does not
+            // depend on whether the neuron slept or idled awake before this input.
+            self.level = 0;
+        }
+        let end = t0 + c.pulse[k];
+        let el = self.t.saturating_sub(t0);
+        if el > 0 {
+            let ts = c.tau_lin[k];
+            let e = |m: u64| c.decay_pow(k, m);
+            let inf = c.gain[k] * iw;
+            let a = el.min(c.pulse[k]);
+            let peak = inf * (1.0 - e(a));
+            // Charge ∫ δI dt the synapse delivered during the lag [t0, t] (pulse phase, then
+            // decay phase), for the first-order soma correction below.
+            let mut q = inf * (a as f64 * DT - ts * (1.0 - e(a)));
+            if el > a {
+                q += peak * ts * (1.0 - e(el - a));
+            }
+            self.soma_catch_up(c, k, q, t0);
+            self.live |= 1 << k;
+            let d = &mut self.dpi[k];
+            if el < c.pulse[k] {
+                d.i += peak;
+            } else {
+                d.i += peak * e(el - c.pulse[k]);
+                return;
+            }
+        }
+        self.live |= 1 << k;
+        let d = &mut self.dpi[k];
+        d.drive += iw;
+        // Pulses of one class have equal widths, so ends arrive in start order; a retroactive
+        // pulse may end before queued ones, so insert in order.
+        if d.pulses.back().is_none_or(|&(e, _)| e <= end) {
+            d.pulses.push_back((end, iw));
+        } else {
+            let pos = d
+                .pulses
+                .iter()
+                .rposition(|&(e, _)| e <= end)
+                .map_or(0, |p| p + 1);
+            d.pulses.insert(pos, (end, iw));
+        }
+        self.next_end = self.next_end.min(end);
+    }
+
+    /// First-order correction of the soma for synaptic charge `q` (A·s) of DPI `k` that it
+    /// missed because the spike reached this neuron after its current step had started: near
+    /// the current state, `δx ≈ (I_th/I_τ) q / τ_eff` (the soma's response to a short input is
+    /// its gain times the input charge over its effective time constant). Nothing happens
+    /// while refractory (input is ignored then).
+    fn soma_catch_up(&mut self, c: &NeuronConsts, k: usize, q: f64, t0: u64) {
+        // The whole lag [t0, t] lies in the refractory period (an input a refractory step
+        // passed): the soma ignored it.
+        let lag_refractory = self.t <= self.free && t0 >= self.free.saturating_sub(c.n_ref);
+        if self.t < self.free || lag_refractory || q <= 0.0 {
+            return;
+        }
+        let sign = match k {
+            1 | 4 => -1.0,
+            2 if self.x <= c.i_nmda => 0.0,
+            _ => 1.0,
+        };
+        if sign <= 0.0 && self.x <= I_0 {
+            // Inhibition (or a closed gate) at the floor: the clamp holds the soma there.
+            return;
+        }
+        let sel = self.sel;
+        let te = c.tau[sel] * (1.0 + c.i_th / (self.x + I_0));
+        self.x = (self.x + sign * c.i_th / c.i_tau[sel] * q / te).max(I_0);
+    }
+
+    /// Start the membrane record of a window that starts at tick `now`: keep the last sample
+    /// at or before `now` and everything after it.
+    pub(crate) fn hist_start(&mut self, now: u64) {
+        if let Some(k) = self.hist.iter().rposition(|&(t, _)| t <= now) {
+            self.hist.drain(..k);
+        }
+        if self.hist.is_empty() {
+            self.hist.push((self.t, self.x));
+        }
+    }
+
+    /// Record the membrane after a step (`spike`: the step ended in a spike at that tick).
+    pub(crate) fn hist_push(&mut self, c: &NeuronConsts, spike: Option<u64>) {
+        if let Some(ts) = spike {
+            self.hist.push((ts, c.i_spkthr));
+        }
+        self.hist.push((self.t, self.x));
+    }
+
+    /// The membrane at tick `t0` (at most the neuron's time): interpolated linearly between
+    /// the recorded step ends if `t0` lies in the past of a recorded neuron, else `x`.
+    pub(crate) fn x_at(&self, t0: u64) -> f64 {
+        if t0 >= self.t || self.hist.is_empty() {
+            return self.x;
+        }
+        if t0 < self.hist[0].0 {
+            return self.hist[0].1;
+        }
+        for w in self.hist.windows(2) {
+            let ((ta, xa), (tb, xb)) = (w[0], w[1]);
+            if ta <= t0 && t0 < tb {
+                return xa + (xb - xa) * (t0 - ta) as f64 / (tb - ta) as f64;
+            }
+        }
+        self.x
+    }
+
+    /// Calcium at a pre spike's tick `t0` (≤ the neuron's time): like [`Self::ca_at`], but if
+    /// a recorded neuron's last spike came after `t0`, without that spike's jump.
+    pub(crate) fn ca_before(&self, c: &NeuronConsts, t0: u64) -> f64 {
+        if t0 < self.t_ca && !self.hist.is_empty() {
+            let (ca, t) = self.ca_prev;
+            let dt = t0.saturating_sub(t) as f64 * DT;
+            return ca * (-dt / c.tau_ca).exp();
+        }
+        self.ca_at(c, t0.max(self.t_ca))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::super::mismatch::MismatchSpec;
+    use super::*;
+
+    fn consts() -> NeuronConsts {
+        let mm = ChipMismatch::draw(1, MismatchSpec::none());
+        NeuronConsts::new(&PhysicalParams::default(), &mm, 0)
+    }
+
+    #[test]
+    fn a_late_spike_reads_the_recorded_membrane_at_its_own_time() {
+        let mut s = NeuronState::rest(0);
+        // Step ends at ticks 10 and 30, then a spike at tick 40 (threshold, then reset).
+        s.hist = vec![
+            (0, 1e-12),
+            (10, 1e-10),
+            (30, 3e-10),
+            (40, 5e-10),
+            (40, 2e-12),
+        ];
+        s.t = 40;
+        s.x = 2e-12;
+        assert_eq!(s.x_at(40), 2e-12);
+        assert!((s.x_at(20) - 2e-10).abs() < 1e-22);
+        assert!((s.x_at(35) - 4e-10).abs() < 1e-22);
+        assert_eq!(s.x_at(0), 1e-12);
+        // A new window from tick 30 keeps the last sample at or before it.
+        s.hist_start(30);
+        assert_eq!(s.hist[0], (30, 3e-10));
+        assert_eq!(s.hist.len(), 3);
+        // Not recorded: the present membrane.
+        let r = NeuronState::rest(0);
+        assert_eq!(r.x_at(0), r.x);
+    }
+
+    #[test]
+    fn a_pre_spike_before_a_later_post_spike_sees_no_calcium_jump() {
+        let c = consts();
+        let mut s = NeuronState::rest(0);
+        s.hist_push(&c, None);
+        s.on_spike(&c, 100);
+        s.t = 100;
+        // Before the post spike there was no calcium; after it, the jump.
+        assert_eq!(s.ca_before(&c, 50), 0.0);
+        assert!((s.ca_before(&c, 100) - c.ca_jump).abs() < 1e-18);
+        // A second spike: the calcium before it is the first jump, decayed exactly.
+        s.on_spike(&c, 200);
+        s.t = 200;
+        let want = c.ca_jump * (-(50.0 * DT) / c.tau_ca).exp();
+        assert!((s.ca_before(&c, 150) - want).abs() < 1e-15 * want);
+    }
+}
