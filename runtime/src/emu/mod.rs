@@ -162,6 +162,10 @@ pub struct Chip {
     has_fan_in: Vec<bool>,
     /// Neurons with recurrent plastic inputs (the fast integrator records their membrane).
     has_ltp_in: Vec<bool>,
+    /// Neurons with an excitatory (or plastic) recurrent input: only these need the window
+    /// cap while their soma is pinned at the floor (a late inhibitory spike changes nothing
+    /// there but the DPI, which gets it exactly).
+    has_exc_in: Vec<bool>,
     fan_dirty: bool,
     pending: Vec<VecDeque<(u64, u16)>>,
     awake: Vec<bool>,
@@ -196,6 +200,7 @@ impl Chip {
             fan_ltp: vec![Vec::new(); NEURONS],
             has_fan_in: vec![false; NEURONS],
             has_ltp_in: vec![false; NEURONS],
+            has_exc_in: vec![false; NEURONS],
             fan_dirty: false,
             pending: vec![VecDeque::new(); NEURONS],
             awake: vec![false; NEURONS],
@@ -537,17 +542,22 @@ impl Chip {
         }
         self.has_fan_in.iter_mut().for_each(|x| *x = false);
         self.has_ltp_in.iter_mut().for_each(|x| *x = false);
+        self.has_exc_in.iter_mut().for_each(|x| *x = false);
         for post in 0..NEURONS {
             for pre in 0..NEURONS {
                 let idx = post * 256 + pre;
                 if self.stp[idx] & stp_bit::CONNECT != 0 {
                     self.fan_stp[pre].push(post as u8);
                     self.has_fan_in[post] = true;
+                    if self.stp[idx] & stp_bit::EXC != 0 {
+                        self.has_exc_in[post] = true;
+                    }
                 }
                 if self.ltp[idx] & 1 != 0 {
                     self.fan_ltp[pre].push(post as u8);
                     self.has_fan_in[post] = true;
                     self.has_ltp_in[post] = true;
+                    self.has_exc_in[post] = true;
                 }
             }
         }
@@ -663,6 +673,12 @@ impl Chip {
                         // cap either: one step to its end (not past this run).
                         st.free.min(end.max(st.t + 1)).max(limit)
                     } else if st.x <= I_0 {
+                        // Only inhibitory recurrent inputs: no window cap at the floor.
+                        let stop = if self.has_exc_in[n] {
+                            stop
+                        } else {
+                            end.max(st.t + 1)
+                        };
                         let next = self.pending[n]
                             .iter()
                             .take_while(|&&(t, _)| t < stop)
