@@ -71,9 +71,8 @@ pub struct Workload {
     ops: Vec<Op>,
     /// Simulated length of the experiment (µs).
     pub duration_us: u64,
-    /// Closed-loop wall and CPU time (s) of the recording run, and its spike count.
+    /// Closed-loop wall time (s) of the recording run, and its spike count.
     pub closed_wall_s: f64,
-    pub closed_cpu_s: Option<f64>,
     pub closed_spikes: usize,
     /// Stimulus events sent to the chip.
     pub stimuli: usize,
@@ -119,11 +118,9 @@ pub fn record(experiment: &str, seed: u64, image: ChipImage) -> Workload {
         ops: Vec::new(),
     };
     let mut robot = SimPushbot::new(&exp.plant, exp.plant_seed).expect("plant");
-    let c0 = cpu_s();
     let out = Runner::new(&exp, &desc)
         .run(&mut rec, &mut robot)
         .expect("runs");
-    let cpu = c0.zip(cpu_s()).map(|(a, b)| b - a);
     let stimuli = rec
         .ops
         .iter()
@@ -138,10 +135,19 @@ pub fn record(experiment: &str, seed: u64, image: ChipImage) -> Workload {
         ops: rec.ops,
         duration_us: exp.duration.us(),
         closed_wall_s: out.wall_s,
-        closed_cpu_s: cpu,
         closed_spikes: out.trace.spikes.len(),
         stimuli,
     }
+}
+
+/// Wall and CPU time (s) of one closed-loop run of `experiment` on chip `seed`, without the
+/// recorder (as `snn run` runs it).
+pub fn closed_loop(experiment: &str, seed: u64, image: &ChipImage) -> (f64, Option<f64>) {
+    let exp = Experiment::parse(&read(&format!("examples/experiments/{experiment}.toml")))
+        .unwrap_or_else(|e| panic!("{experiment}: {e:?}"));
+    let c0 = cpu_s();
+    let out = session::run_experiment_quiet(image, seed, &exp).expect("runs");
+    (out.wall_s, c0.zip(cpu_s()).map(|(a, b)| b - a))
 }
 
 /// The result of one open-loop replay.
@@ -293,11 +299,12 @@ pub fn summary(cfg: ChipConfig) {
             w.stimuli as f64 / dur,
             w.closed_spikes
         );
+        let (cw, cc) = closed_loop(&exp, 1, &w.image);
         println!(
-            "  closed loop (plant + interface + chip): {:.1}x real time ({:.3} s wall; per CPU s {})",
+            "  closed loop (plant + interface + chip): {:.1}x real time ({cw:.3} s wall; per CPU s {}; with the recorder {:.1}x)",
+            dur / cw,
+            rtf(dur, cc),
             dur / w.closed_wall_s,
-            w.closed_wall_s,
-            rtf(dur, w.closed_cpu_s)
         );
         let mut best: Option<Replay> = None;
         for _ in 0..reps.max(1) {
