@@ -30,7 +30,7 @@ use snn_rolls::circuit::{CircuitError, I_0, PhysicalParams};
 use mismatch::ChipMismatch;
 pub use mismatch::MismatchSpec;
 pub use neuron::{DT, FastTol};
-use neuron::{LEVELS, NeuronConsts, NeuronState};
+use neuron::{LEVELS, NeuronConsts, NeuronState, deliver, inhibitory};
 use plastic::{PlasticArray, SynParams};
 
 /// Number of neurons.
@@ -162,6 +162,10 @@ pub struct Chip {
     has_fan_in: Vec<bool>,
     /// Neurons with recurrent plastic inputs (the fast integrator records their membrane).
     has_ltp_in: Vec<bool>,
+    /// Neurons with an excitatory (or plastic) recurrent input: only these need the window
+    /// cap while their soma is pinned at the floor (a late inhibitory spike changes nothing
+    /// there but the DPI, which gets it exactly).
+    has_exc_in: Vec<bool>,
     fan_dirty: bool,
     pending: Vec<VecDeque<(u64, u16)>>,
     awake: Vec<bool>,
@@ -196,6 +200,7 @@ impl Chip {
             fan_ltp: vec![Vec::new(); NEURONS],
             has_fan_in: vec![false; NEURONS],
             has_ltp_in: vec![false; NEURONS],
+            has_exc_in: vec![false; NEURONS],
             fan_dirty: false,
             pending: vec![VecDeque::new(); NEURONS],
             awake: vec![false; NEURONS],
@@ -537,17 +542,22 @@ impl Chip {
         }
         self.has_fan_in.iter_mut().for_each(|x| *x = false);
         self.has_ltp_in.iter_mut().for_each(|x| *x = false);
+        self.has_exc_in.iter_mut().for_each(|x| *x = false);
         for post in 0..NEURONS {
             for pre in 0..NEURONS {
                 let idx = post * 256 + pre;
                 if self.stp[idx] & stp_bit::CONNECT != 0 {
                     self.fan_stp[pre].push(post as u8);
                     self.has_fan_in[post] = true;
+                    if self.stp[idx] & stp_bit::EXC != 0 {
+                        self.has_exc_in[post] = true;
+                    }
                 }
                 if self.ltp[idx] & 1 != 0 {
                     self.fan_ltp[pre].push(post as u8);
                     self.has_fan_in[post] = true;
                     self.has_ltp_in[post] = true;
+                    self.has_exc_in[post] = true;
                 }
             }
         }
@@ -656,8 +666,19 @@ impl Chip {
                     };
                     let limit = next_ev.min(cap).min(end.max(st.t + 1));
                     // A soma at the floor may pass inhibitory inputs in one step.
-                    let pinned = if st.x <= I_0 && st.t >= st.free {
-                        let stop = cap.min(end.max(st.t + 1)).min(w_end.max(st.t + 1));
+                    let stop = cap.min(end.max(st.t + 1)).min(w_end.max(st.t + 1));
+                    let pinned = if st.t < st.free {
+                        // Refractory: every input only moves the DPIs, and a late recurrent
+                        // spike needs no catch-up of the soma, so the period needs no window
+                        // cap either: one step to its end (not past this run).
+                        st.free.min(end.max(st.t + 1)).max(limit)
+                    } else if st.x <= I_0 {
+                        // Only inhibitory recurrent inputs: no window cap at the floor.
+                        let stop = if self.has_exc_in[n] {
+                            stop
+                        } else {
+                            end.max(st.t + 1)
+                        };
                         let next = self.pending[n]
                             .iter()
                             .take_while(|&&(t, _)| t < stop)
@@ -733,67 +754,6 @@ impl Chip {
             &self.params,
             &mut self.plastic,
         );
-    }
-}
-
-/// Whether a spike on synapse `row` of neuron `n` can only inhibit (a virtual inhibitory row,
-/// or a non-plastic synapse with its exc latch clear).
-#[inline]
-fn inhibitory(stp: &[u8], n: usize, row: u16) -> bool {
-    match row {
-        0..=255 => false,
-        256..=511 => stp[n * 256 + usize::from(row - 256)] & stp_bit::EXC == 0,
-        _ => row >= 516,
-    }
-}
-
-/// One spike into synapse `row` of neuron `n` that started at tick `t0` (≤ the neuron's time).
-#[allow(clippy::too_many_arguments)]
-fn deliver(
-    st: &mut NeuronState,
-    c: &NeuronConsts,
-    n: usize,
-    row: u16,
-    t0: u64,
-    stp: &[u8],
-    mm: &ChipMismatch,
-    params: &PhysicalParams,
-    plastic: &mut PlasticArray,
-) {
-    match row {
-        0..=255 => {
-            let idx = n * 256 + usize::from(row);
-            let p = SynParams::new(&params.learn, &mm.ltp[idx]);
-            // A late recurrent spike: the rule reads membrane and calcium at its own time.
-            let ca = st.ca_before(c, t0);
-            let (_, iw) = plastic.on_pre(idx, t0, st.x_at(t0), ca, (c.theta_mem, c.theta_ca), &p);
-            st.pulse(c, 2, iw, t0);
-        }
-        256..=511 => {
-            let pre = usize::from(row - 256);
-            let idx = n * 256 + pre;
-            let bits = stp[idx];
-            let f = &mm.stp[idx];
-            let exc = bits & stp_bit::EXC != 0;
-            let l = &params.stp;
-            let (b, a0, a1) = if exc {
-                (l.exc_base, l.exc_w0, l.exc_w1)
-            } else {
-                (l.inh_base, l.inh_w0, l.inh_w1)
-            };
-            let mut iw = b * f64::from(f[0]);
-            if bits & stp_bit::W0 != 0 {
-                iw += a0 * f64::from(f[1]);
-            }
-            if bits & stp_bit::W1 != 0 {
-                iw += a1 * f64::from(f[2]);
-            }
-            st.pulse(c, if exc { 0 } else { 1 }, iw, t0);
-        }
-        _ => {
-            let r = usize::from(row - 512).min(7);
-            st.pulse(c, if r < 4 { 3 } else { 4 }, c.virt_w[r], t0);
-        }
     }
 }
 

@@ -17,7 +17,9 @@ use snn_rolls::circuit::{self, I_0, I_ANORM, PhysicalParams};
 
 use super::mismatch::{ChipMismatch, soma as sf};
 
+mod input;
 mod soma;
+pub(crate) use input::{deliver, inhibitory};
 pub use soma::sigmoid;
 
 /// The tick: AER times are quantised to it, the reference integrator steps by it (10 µs).
@@ -88,6 +90,8 @@ pub struct NeuronConsts {
     /// floor I_0 (so the neuron may sleep). On τ1 the soma gain is ≈20 and the rest sits a
     /// few pA above the floor, so a τ1 neuron never sleeps.
     pub rest_stable: [bool; 2],
+    /// The positive-feedback current at the floor, `ia(I_0)` (the floor tests need it often).
+    pub ia_floor: f64,
 }
 
 impl NeuronConsts {
@@ -176,7 +180,9 @@ impl NeuronConsts {
             theta_ca: [l.theta1 * slf[2], l.theta2 * slf[3], l.theta3 * slf[4]],
             theta_mem: l.theta_mem * slf[5],
             rest_stable: [true; 2],
+            ia_floor: 0.0,
         };
+        c.ia_floor = c.ia(I_0);
         let iin = (I_0 + i_dc).max(I_0);
         c.rest_stable = [0usize, 1].map(|sel| {
             let (a, b, _) = c.coeffs(sel, I_0, iin, 0.0);
@@ -339,80 +345,6 @@ impl NeuronState {
         (I_0 + s + c.i_dc).max(I_0)
     }
 
-    /// Start a pulse of weight current `iw` on DPI `k` at tick `t0 <= self.t`. A pulse that
-    /// started in the past (a recurrent spike delivered after the post already stepped past it)
-    /// is added with its exact contribution to the synaptic current up to `self.t`.
-    pub fn pulse(&mut self, c: &NeuronConsts, k: usize, iw: f64, t0: u64) {
-        if iw <= 0.0 {
-            return;
-        }
-
-        if self.quiescent(c) {
-            // Waking from rest: start the step-size ladder afresh, so the trajectory does not
-            // depend on whether the neuron slept or idled awake before this input.
-            self.level = 0;
-        }
-        let end = t0 + c.pulse[k];
-        let el = self.t.saturating_sub(t0);
-        if el > 0 {
-            let ts = c.tau_lin[k];
-            let e = |m: u64| c.decay_pow(k, m);
-            let inf = c.gain[k] * iw;
-            let a = el.min(c.pulse[k]);
-            let peak = inf * (1.0 - e(a));
-            // Charge ∫ δI dt the synapse delivered during the lag [t0, t] (pulse phase, then
-            // decay phase), for the first-order soma correction below.
-            let mut q = inf * (a as f64 * DT - ts * (1.0 - e(a)));
-            if el > a {
-                q += peak * ts * (1.0 - e(el - a));
-            }
-            self.soma_catch_up(c, k, q);
-            self.live |= 1 << k;
-            let d = &mut self.dpi[k];
-            if el < c.pulse[k] {
-                d.i += peak;
-            } else {
-                d.i += peak * e(el - c.pulse[k]);
-                return;
-            }
-        }
-        self.live |= 1 << k;
-        let d = &mut self.dpi[k];
-        d.drive += iw;
-        // Pulses of one class have equal widths, so ends arrive in start order; a retroactive
-        // pulse may end before queued ones, so insert in order.
-        if d.pulses.back().is_none_or(|&(e, _)| e <= end) {
-            d.pulses.push_back((end, iw));
-        } else {
-            let pos = d
-                .pulses
-                .iter()
-                .rposition(|&(e, _)| e <= end)
-                .map_or(0, |p| p + 1);
-            d.pulses.insert(pos, (end, iw));
-        }
-        self.next_end = self.next_end.min(end);
-    }
-
-    /// First-order correction of the soma for synaptic charge `q` (A·s) of DPI `k` that it
-    /// missed because the spike reached this neuron after its current step had started: near
-    /// the current state, `δx ≈ (I_th/I_τ) q / τ_eff` (the soma's response to a short input is
-    /// its gain times the input charge over its effective time constant). Nothing happens
-    /// while refractory (input is ignored then).
-    fn soma_catch_up(&mut self, c: &NeuronConsts, k: usize, q: f64) {
-        if self.t < self.free || q <= 0.0 {
-            return;
-        }
-        let sign = match k {
-            1 | 4 => -1.0,
-            2 if self.x <= c.i_nmda => 0.0,
-            _ => 1.0,
-        };
-        let sel = self.sel;
-        let te = c.tau[sel] * (1.0 + c.i_th / (self.x + I_0));
-        self.x = (self.x + sign * c.i_th / c.i_tau[sel] * q / te).max(I_0);
-    }
-
     /// The post neuron fired at tick `t`: calcium jump and adaptation jump.
     fn on_spike(&mut self, c: &NeuronConsts, t: u64) {
         self.ca_prev = (self.ca, self.t_ca);
@@ -427,54 +359,6 @@ impl NeuronState {
     pub fn ca_at(&self, c: &NeuronConsts, t: u64) -> f64 {
         let dt = t.saturating_sub(self.t_ca) as f64 * DT;
         self.ca * (-dt / c.tau_ca).exp()
-    }
-
-    /// Start the membrane record of a window that starts at tick `now`: keep the last sample
-    /// at or before `now` and everything after it.
-    pub(crate) fn hist_start(&mut self, now: u64) {
-        if let Some(k) = self.hist.iter().rposition(|&(t, _)| t <= now) {
-            self.hist.drain(..k);
-        }
-        if self.hist.is_empty() {
-            self.hist.push((self.t, self.x));
-        }
-    }
-
-    /// Record the membrane after a step (`spike`: the step ended in a spike at that tick).
-    pub(crate) fn hist_push(&mut self, c: &NeuronConsts, spike: Option<u64>) {
-        if let Some(ts) = spike {
-            self.hist.push((ts, c.i_spkthr));
-        }
-        self.hist.push((self.t, self.x));
-    }
-
-    /// The membrane at tick `t0` (at most the neuron's time): interpolated linearly between
-    /// the recorded step ends if `t0` lies in the past of a recorded neuron, else `x`.
-    pub(crate) fn x_at(&self, t0: u64) -> f64 {
-        if t0 >= self.t || self.hist.is_empty() {
-            return self.x;
-        }
-        if t0 < self.hist[0].0 {
-            return self.hist[0].1;
-        }
-        for w in self.hist.windows(2) {
-            let ((ta, xa), (tb, xb)) = (w[0], w[1]);
-            if ta <= t0 && t0 < tb {
-                return xa + (xb - xa) * (t0 - ta) as f64 / (tb - ta) as f64;
-            }
-        }
-        self.x
-    }
-
-    /// Calcium at a pre spike's tick `t0` (≤ the neuron's time): like [`Self::ca_at`], but if
-    /// a recorded neuron's last spike came after `t0`, without that spike's jump.
-    pub(crate) fn ca_before(&self, c: &NeuronConsts, t0: u64) -> f64 {
-        if t0 < self.t_ca && !self.hist.is_empty() {
-            let (ca, t) = self.ca_prev;
-            let dt = t0.saturating_sub(t) as f64 * DT;
-            return ca * (-dt / c.tau_ca).exp();
-        }
-        self.ca_at(c, t0.max(self.t_ca))
     }
 
     /// End pulses whose end tick is `<= t`.
@@ -549,7 +433,7 @@ impl NeuronState {
 
     /// [`Self::step_fast`], where `pinned_limit` (≥ `limit`) is the next input that is not
     /// inhibitory (or the window cap): a soma at the floor that provably stays there up to
-    /// `pinned_limit` (see [`Self::pinned_over`]) goes there in one step, through its pulse
+    /// `pinned_limit` (see `pinned_bound`) goes there in one step, through its pulse
     /// ends; the inhibitory inputs it passes are then delivered late, exactly (the DPIs are
     /// linear, and the soma is clamped at the floor, so it misses nothing).
     pub fn step_fast_pinned(
@@ -563,21 +447,20 @@ impl NeuronState {
         if pinned_limit > limit.min(self.next_end).max(t + 1)
             && self.x <= I_0
             && t >= self.free
-            && self.pinned_over(c, pinned_limit - t)
+            && self.pinned_bound(c, pinned_limit - t, true, &[0.0; 5])
         {
             self.steps += 1;
-            self.linear_through(c, pinned_limit);
+            self.linear_through(c, pinned_limit, I_0);
             self.in_dp = false;
             return None;
         }
         let lim = limit.min(self.next_pulse_end()).max(t + 1);
         if t < self.free {
-            // Refractory: the soma is held, only the linear integrators move.
-            let to = lim.min(self.free);
-            self.linear_to(c, to - t);
-            self.x = c.i_reset;
-            self.t = to;
-            self.retire(to);
+            // Refractory: the soma is held, only the linear integrators move, through the
+            // inputs up to `pinned_limit` (their lag lies in the refractory period, so the
+            // late delivery needs no soma catch-up).
+            let to = lim.max(pinned_limit).min(self.free);
+            self.linear_through(c, to, c.i_reset);
             return None;
         }
         let room = lim - t;
@@ -587,31 +470,10 @@ impl NeuronState {
         self.step_dp(c, room, tol)
     }
 
-    /// True if the soma at the floor stays there for the next `h` ticks whatever the active
-    /// pulses do, given no new input other than inhibitory: every excitatory DPI at the larger
-    /// end of its exponential (it moves monotonically towards its drive level, and pulse ends
-    /// only lower that), every inhibitory one at its value decayed for `h` ticks with no drive
-    /// (a lower bound: drive only adds), no adaptation, and the drive at the floor is ≤ 0.
-    fn pinned_over(&self, c: &NeuronConsts, h: u64) -> bool {
-        let mut ex = [I_0; 5];
-        let mut bits = self.live;
-        while bits != 0 {
-            let j = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            let d = &self.dpi[j];
-            ex[j] = if j == 1 || j == 4 {
-                (d.i * c.decay_pow(j, h)).max(I_0)
-            } else {
-                d.i.max(c.gain[j] * d.drive).max(I_0)
-            };
-        }
-        let (a, b, _) = c.coeffs(self.sel, I_0, self.iin(c, &ex), 0.0);
-        a - b * I_0 <= 0.0
-    }
-
     /// Exact linear integrators from `self.t` to tick `to`, through the pulse ends on the way;
-    /// the soma stays at the floor. Sets `self.t = to`.
-    fn linear_through(&mut self, c: &NeuronConsts, to: u64) {
+    /// the soma is held at `x` (the floor, or the reset level while refractory). Sets
+    /// `self.t = to`.
+    fn linear_through(&mut self, c: &NeuronConsts, to: u64, x: f64) {
         while self.next_end <= to {
             let e = self.next_end;
             self.linear_to(c, e - self.t);
@@ -621,7 +483,7 @@ impl NeuronState {
         self.linear_to(c, to - self.t);
         self.t = to;
         self.retire(to);
-        self.x = I_0;
+        self.x = x;
     }
 
     /// Exact linear integrators over `m` ticks (constant drive: no pulse ends inside).
