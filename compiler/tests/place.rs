@@ -108,20 +108,26 @@ proptest! {
 
     #[test]
     fn mismatch_places_every_population_on_typical_neurons(pseed in any::<u64>()) {
-        // The band of the neurons nearest the median holds 1.25 x the 97 controller neurons
-        // (47 % of 256), i.e. about +-0.63 sigma of a normal profile: every population's mean
-        // lies inside it, so a population runs on typical neurons on every chip.
+        // Candidates are the n + n/4 usable neurons nearest the median (n = 97 controller
+        // neurons): a window of the sorted rates centred on the median. Every chosen neuron lies
+        // in it, and on a realistic profile it spans well under +-1 sigma, so a population runs
+        // on typical neurons on every chip.
         let profile = MismatchProfile::synthetic("p", 256, 94.7, 0.12, 3, 3, pseed);
         let mut rates: Vec<f64> =
             profile.neurons.iter().filter(|n| n.usable()).map(|n| n.rate_hz).collect();
         rates.sort_by(f64::total_cmp);
+        let n: u32 = CONTROLLER_SIZES.iter().sum();
+        let m = (n + n / 4) as usize;
+        let start = (rates.len() / 2).saturating_sub(m / 2).min(rates.len() - m);
+        let (lo, hi) = (rates[start], rates[start + m - 1]);
         let median = rates[rates.len() / 2];
         let mean = rates.iter().sum::<f64>() / rates.len() as f64;
         let sigma = (rates.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / rates.len() as f64).sqrt();
-        let m = run(&pops_network(&CONTROLLER_SIZES), &profile, PlaceStrategy::Mismatch, 0);
-        for c in &m.pops {
-            prop_assert!((c.stats.mean - median).abs() <= 0.8 * sigma,
-                "population mean {:.2} Hz vs median {median:.2} Hz (sigma {sigma:.2})", c.stats.mean);
+        prop_assert!(hi - median <= sigma && median - lo <= sigma, "band {lo:.2}..{hi:.2}, median {median:.2}, sigma {sigma:.2}");
+        let p = run(&pops_network(&CONTROLLER_SIZES), &profile, PlaceStrategy::Mismatch, 0);
+        for &ph in &p.phys {
+            let r = profile.neurons[ph as usize].rate_hz;
+            prop_assert!((lo..=hi).contains(&r), "neuron {ph} at {r:.2} Hz outside the band {lo:.2}..{hi:.2}");
         }
     }
 }
