@@ -31,7 +31,7 @@ fn compile_creates_missing_folders_for_every_emit() {
     assert!(
         std::fs::read_to_string(&text)
             .expect("text written")
-            .starts_with("rolls-image 1\n")
+            .starts_with("rolls-image 2\n")
     );
     let aer = dir.path().join("aer/reflex.aer");
     assert_eq!(

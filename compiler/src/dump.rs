@@ -121,6 +121,10 @@ pub fn network(net: &Network) -> String {
             r(out.window_s, 3),
             r(out.gain, 3)
         );
+        if out.offset != 0.0 {
+            let sign = if out.offset < 0.0 { '-' } else { '+' };
+            let _ = write!(o, " {sign} {}", r(out.offset.abs(), 3));
+        }
         if let Some((lo, hi)) = out.clamp {
             let _ = write!(o, " clamp {}..{}", r(lo, 3), r(hi, 3));
         }

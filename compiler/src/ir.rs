@@ -457,7 +457,8 @@ pub struct Command {
     pub span: Span,
 }
 
-/// A motor output: spike count of `neurons` per `window_s`, times `gain`, optionally clamped.
+/// A motor output: spike count of `neurons` per `window_s`, times `gain`, plus `offset`,
+/// optionally clamped.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MotorOutput {
     /// Name as written.
@@ -468,6 +469,8 @@ pub struct MotorOutput {
     pub window_s: f64,
     /// Output per counted spike.
     pub gain: f64,
+    /// Constant added to the output (0 unless written).
+    pub offset: f64,
     /// Optional clamp `(lo, hi)` of the output value.
     pub clamp: Option<(f64, f64)>,
     /// Span of the declaration.

@@ -120,6 +120,7 @@ fn small() -> Network {
         neurons: ns,
         window_s: 0.1,
         gain: 4.0,
+        offset: 0.0,
         clamp: Some((0.0, 100.0)),
         span: sp,
     });

@@ -962,7 +962,7 @@ pub struct Command {
     pub span: Span,
 }
 
-/// `motor NAME = count(POP, window) [* gain] [clamp lo .. hi];`
+/// `motor NAME = count(POP, window) [* gain] [+ offset | - offset] [clamp lo .. hi];`
 #[derive(Clone, Debug, PartialEq)]
 pub struct Motor {
     /// The interface name.
@@ -973,6 +973,8 @@ pub struct Motor {
     pub window: Quantity,
     /// Gain applied to the count (default 1).
     pub gain: Option<Number>,
+    /// Constant added after the gain (default 0), signed; its span covers the sign.
+    pub offset: Option<Number>,
     /// Output clamp, if any.
     pub clamp: Option<(Number, Number)>,
     /// The whole item.

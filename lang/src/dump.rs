@@ -227,6 +227,9 @@ impl Dumper {
                 if let Some(g) = &m.gain {
                     self.line(1, &format!("gain {}", g.value));
                 }
+                if let Some(c) = &m.offset {
+                    self.line(1, &format!("offset {}", c.value));
+                }
                 if let Some((lo, hi)) = &m.clamp {
                     self.line(1, &format!("clamp {} .. {}", lo.value, hi.value));
                 }

@@ -502,6 +502,10 @@ impl Printer<'_> {
                 if let Some(g) = &m.gain {
                     t.push_str(&format!(" * {}", number(g.value)));
                 }
+                if let Some(c) = &m.offset {
+                    let sign = if c.value < 0.0 { '-' } else { '+' };
+                    t.push_str(&format!(" {sign} {}", number(c.value.abs())));
+                }
                 if let Some((lo, hi)) = &m.clamp {
                     t.push_str(&format!(
                         " clamp {} .. {}",

@@ -326,7 +326,8 @@ impl CommandEncoder {
     }
 }
 
-/// A motor tap: count the spikes of `neurons` per window, command = clamp(round(gain × count)).
+/// A motor tap: count the spikes of `neurons` per window,
+/// command = clamp(round(gain × count + offset)).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MotorSpec {
@@ -338,6 +339,9 @@ pub struct MotorSpec {
     pub window: Time,
     /// Command steps per spike.
     pub gain: f64,
+    /// Constant added before rounding (0 unless the source writes one).
+    #[serde(default)]
+    pub offset: f64,
     /// Lowest command sent.
     pub min: i32,
     /// Highest command sent.
@@ -375,8 +379,8 @@ impl MotorDecoder {
         if spec.window.us() == 0 {
             return Err(err("window must be > 0"));
         }
-        if !spec.gain.is_finite() || spec.min > spec.max {
-            return Err(err("need a finite gain and min <= max"));
+        if !spec.gain.is_finite() || !spec.offset.is_finite() || spec.min > spec.max {
+            return Err(err("need a finite gain and offset and min <= max"));
         }
         let mut counted = vec![false; 256];
         for &n in &spec.neurons {
@@ -397,7 +401,7 @@ impl MotorDecoder {
 
     /// The command for a count.
     pub fn command_for(&self, count: u32) -> i32 {
-        let u = (self.spec.gain * f64::from(count)).round();
+        let u = (self.spec.gain * f64::from(count) + self.spec.offset).round();
         u.clamp(f64::from(self.spec.min), f64::from(self.spec.max)) as i32
     }
 

@@ -39,6 +39,7 @@ fn image() -> ImageDescription {
             neurons: (10..15).collect(),
             window: Time::from_ms(100),
             gain: 1.0,
+            offset: 0.0,
             min: 0,
             max: 100,
         }],

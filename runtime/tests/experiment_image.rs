@@ -90,6 +90,7 @@ fn controller_like() -> ChipImage {
         neurons: vec![200, 201],
         window_s: 0.1,
         gain: 0.5,
+        offset: 0.0,
         clamp: Some((0.0, 100.0)),
     }];
     img

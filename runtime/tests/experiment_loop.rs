@@ -130,6 +130,7 @@ fn image() -> ImageDescription {
             neurons: range(MR0),
             window: Time::from_ms(100),
             gain: 1.0,
+            offset: 0.0,
             min: 0,
             max: 100,
         }],

@@ -117,6 +117,7 @@ fn motor_decoder_counts_per_window() {
         neurons: vec![200, 201],
         window: Time::from_ms(100),
         gain: 1.5,
+        offset: 0.0,
         min: 0,
         max: 100,
     };
@@ -156,6 +157,27 @@ fn motor_decoder_counts_per_window() {
         }
     );
     assert_eq!(dec.command_for(1000), 100, "clamped");
+}
+
+#[test]
+fn motor_offset_is_added_before_rounding_and_clamping() {
+    let spec = |offset: f64| MotorSpec {
+        name: "Mr".into(),
+        neurons: vec![200],
+        window: Time::from_ms(100),
+        gain: 0.893,
+        offset,
+        min: 0,
+        max: 100,
+    };
+    let dec = MotorDecoder::new(spec(1.43)).unwrap();
+    // 0.893 * 16 + 1.43 = 15.718 -> 16 (without the offset: 14.288 -> 14).
+    assert_eq!(dec.command_for(16), 16);
+    assert_eq!(MotorDecoder::new(spec(0.0)).unwrap().command_for(16), 14);
+    // No spikes: the offset alone, 1.43 -> 1; a negative offset is clamped at the minimum.
+    assert_eq!(dec.command_for(0), 1);
+    assert_eq!(MotorDecoder::new(spec(-3.0)).unwrap().command_for(2), 0);
+    assert!(MotorDecoder::new(spec(f64::NAN)).is_err());
 }
 
 #[test]
@@ -203,7 +225,7 @@ mod properties {
             let mut times = times;
             times.sort_unstable();
             let spikes: Vec<(u64, u8)> = times.iter().map(|&t| (t, (t % 3) as u8)).collect();
-            let spec = MotorSpec { name: "m".into(), neurons: vec![0, 1], window: Time::from_ms(w_ms), gain: 1.0, min: 0, max: i32::MAX };
+            let spec = MotorSpec { name: "m".into(), neurons: vec![0, 1], window: Time::from_ms(w_ms), gain: 1.0, offset: 0.0, min: 0, max: i32::MAX };
             let mut dec = MotorDecoder::new(spec).unwrap();
             let mut out = Vec::new();
             // Feed in two chunks to exercise the window state across calls.

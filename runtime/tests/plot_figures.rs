@@ -116,6 +116,7 @@ fn image() -> ImageDescription {
             neurons: (MR..MR + 5).collect(),
             window: Time::from_ms(100),
             gain: 1.0,
+            offset: 0.0,
             min: 0,
             max: 100,
         }],

@@ -511,6 +511,7 @@ fn interface(
                 .collect(),
             window_s: o.window_s,
             gain: o.gain,
+            offset: o.offset,
             clamp: o.clamp,
         });
     }

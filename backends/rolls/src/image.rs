@@ -19,7 +19,7 @@ use crate::bias::{self, BIAS_COUNT};
 use crate::spec::{self, ARRAY_CELLS, NEURONS, StpLevel, TauSelect};
 
 /// Version of the image schema (binary header, text header and [`Meta::format_version`]).
-pub const FORMAT_VERSION: u16 = 1;
+pub const FORMAT_VERSION: u16 = 2;
 
 /// LTP cell bit: connect latch.
 pub const LTP_CONNECT: u8 = 1;
@@ -431,7 +431,8 @@ pub struct Route {
     pub rate_hz: f64,
 }
 
-/// A motor output: spikes of `neurons` counted per `window_s`, times `gain`, clamped.
+/// A motor output: spikes of `neurons` counted per `window_s`, times `gain`, plus `offset`,
+/// clamped.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Tap {
     /// Motor output name.
@@ -442,6 +443,8 @@ pub struct Tap {
     pub window_s: f64,
     /// Output per counted spike.
     pub gain: f64,
+    /// Constant added to the output (format 2; 0 = none).
+    pub offset: f64,
     /// Optional clamp `(lo, hi)`.
     pub clamp: Option<(f64, f64)>,
 }
@@ -674,8 +677,15 @@ impl ChipImage {
         }
         for (i, t) in self.taps.iter().enumerate() {
             let path = format!("taps[{i}] ({})", t.motor);
-            if !(t.window_s.is_finite() && t.window_s > 0.0 && t.gain.is_finite()) {
-                return Err(err(path, "needs a finite window > 0 s and a finite gain"));
+            if !(t.window_s.is_finite()
+                && t.window_s > 0.0
+                && t.gain.is_finite()
+                && t.offset.is_finite())
+            {
+                return Err(err(
+                    path,
+                    "needs a finite window > 0 s, a finite gain and a finite offset",
+                ));
             }
             if let Some((lo, hi)) = t.clamp
                 && !(lo.is_finite() && hi.is_finite() && lo <= hi)

@@ -88,6 +88,7 @@ fn compiled() -> Compiled {
         neurons: vec![m0, m1],
         window_s: 0.1,
         gain: 4.0,
+        offset: 0.0,
         clamp: Some((0.0, 100.0)),
         span: sp(100, 110),
     });

@@ -12,7 +12,7 @@ use snn_rolls::text;
 
 /// blake3 of the sample image's `.rolls` bytes. If this changes, the binary output changed:
 /// check that the change is intended and update the hash in the same commit.
-const SAMPLE_DIGEST: &str = "95de8d13098e970c73bba87b30914b574bc93fe0f51521daa91b51f66aca58da";
+const SAMPLE_DIGEST: &str = "973165d5adefc75d7ba3342801f7c96cfccb1493933b6ced5db830cbd8a7746d";
 
 fn bytes_of(img: &ChipImage) -> Vec<u8> {
     match binary::encode(img) {
@@ -66,7 +66,7 @@ fn bad_files_give_one_located_error() {
     version[8] = 9;
     assert_eq!(
         err_of(&version).to_string(),
-        "byte 8: unknown format version 9 (this build reads version 1)"
+        "byte 8: unknown format version 9 (this build reads version 2)"
     );
     // Section 4 (`stp`) entry: length field at 16 + 3*16 + 8.
     let mut length = good.clone();
@@ -230,34 +230,34 @@ fn text_err(src: &str) -> String {
 
 #[test]
 fn text_errors_point_at_line_and_column() {
-    assert_eq!(text_err(""), "1:1: empty input: expected `rolls-image 1`");
+    assert_eq!(text_err(""), "1:1: empty input: expected `rolls-image 2`");
     assert_eq!(
-        text_err("rolls-image 2\n"),
-        "1:13: unknown format version 2 (this build reads 1)"
+        text_err("rolls-image 1\n"),
+        "1:13: unknown format version 1 (this build reads 2)"
     );
     assert_eq!(
-        text_err("rolls-image 1\n[meta]\nseed x\n"),
+        text_err("rolls-image 2\n[meta]\nseed x\n"),
         "3:6: expected a seed, found `x`"
     );
     assert_eq!(
-        text_err("rolls-image 1\n[routes]\n[meta]\n"),
+        text_err("rolls-image 2\n[routes]\n[meta]\n"),
         "3:1: section `[meta]` is out of order or repeated (order: meta, populations, biases, \
          neurons, non-plastic, plastic, sensors, commands, routes, taps)"
     );
     assert_eq!(
-        text_err("rolls-image 1\n[non-plastic]\nsyn pre 3 post 256 connect\n"),
+        text_err("rolls-image 2\n[non-plastic]\nsyn pre 3 post 256 connect\n"),
         "3:16: expected a post neuron 0..=255, found `256`"
     );
     assert_eq!(
-        text_err("rolls-image 1\n[biases]\n  bias 9 IF_TAU2_N coarse 7\n"),
+        text_err("rolls-image 2\n[biases]\n  bias 9 IF_TAU2_N coarse 7\n"),
         "3:10: bias 9 is `IF_TAU1_N`, not `IF_TAU2_N`"
     );
     assert_eq!(
-        text_err("rolls-image 1\n[routes]\nroute tonic neuron 4 row 300 rate 10\n"),
+        text_err("rolls-image 2\n[routes]\nroute tonic neuron 4 row 300 rate 10\n"),
         "3:1: routes[0]: row 300 is not a virtual row (512..520)"
     );
     assert_eq!(
-        text_err("rolls-image 1\n[meta]\nprofile \"abc\n"),
+        text_err("rolls-image 2\n[meta]\nprofile \"abc\n"),
         "3:9: unterminated string"
     );
 }

@@ -166,6 +166,7 @@ pub(crate) fn motor(cx: &mut Cx<'_>, m: &Motor) {
         neurons,
         window_s: m.window.si(),
         gain: m.gain.map_or(1.0, |g| g.value),
+        offset: m.offset.map_or(0.0, |c| c.value),
         clamp: m.clamp.map(|(a, b)| (a.value, b.value)),
         span: m.span,
     });

@@ -714,10 +714,18 @@ fn motor_decl(p: P<'_>) -> R<Motor> {
     let name = ident(next(&mut it, span)?);
     let source = pop_ref(next(&mut it, span)?)?;
     let window = quantity(next(&mut it, span)?)?;
-    let (mut gain, mut clamp) = (None, None);
+    let (mut gain, mut offset, mut clamp) = (None, None, None);
     for c in it {
         if c.as_rule() == Rule::gain {
             gain = c.into_inner().next().map(number);
+        } else if c.as_rule() == Rule::offset {
+            let ospan = sp(&c);
+            let mut parts = c.into_inner();
+            let neg = parts.next().is_some_and(|s| s.as_str() == "-");
+            offset = parts.next().map(number).map(|n| Number {
+                value: if neg { -n.value } else { n.value },
+                span: ospan,
+            });
         } else {
             let mut ns = c.into_inner().filter(|x| x.as_rule() == Rule::number);
             if let (Some(a), Some(b)) = (ns.next(), ns.next()) {
@@ -730,6 +738,7 @@ fn motor_decl(p: P<'_>) -> R<Motor> {
         source,
         window,
         gain,
+        offset,
         clamp,
         span,
     })

@@ -166,6 +166,7 @@ impl ImageDescription {
                     neurons: t.neurons.clone(),
                     window: Time::from_secs(t.window_s),
                     gain: t.gain,
+                    offset: t.offset,
                     min: min.round() as i32,
                     max: max.round() as i32,
                 }

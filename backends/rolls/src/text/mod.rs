@@ -9,7 +9,7 @@
 //! invalid images are reported as `line:col: message`.
 //!
 //! ```text
-//! rolls-image 1
+//! rolls-image 2
 //! [meta]          compiler, source (blake3 hex), profile, seed, placement
 //! [populations]   pop "NAME" 1d N | 2d R C [aux] phys P0 P1 ...
 //! [biases]        bias ID NAME coarse C fine F high|low normal|cascode n|p on|off current I default|param|weights
@@ -218,9 +218,15 @@ pub fn to_text(img: &ChipImage) -> String {
             .clamp
             .map_or(String::new(), |(lo, hi)| format!(" clamp {lo} {hi}"));
         let ns: Vec<String> = t.neurons.iter().map(u8::to_string).collect();
+        // Written only when set, so images without an offset read as before.
+        let offset = if t.offset == 0.0 {
+            String::new()
+        } else {
+            format!(" offset {}", t.offset)
+        };
         let _ = writeln!(
             o,
-            "tap {} window {} gain {}{clamp} neurons {}",
+            "tap {} window {} gain {}{offset}{clamp} neurons {}",
             quote(&t.motor),
             t.window_s,
             t.gain,

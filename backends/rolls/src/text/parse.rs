@@ -326,7 +326,7 @@ pub fn from_text(src: &str) -> Result<ChipImage, TextError> {
         return Err(TextError {
             line: 1,
             col: 1,
-            message: "empty input: expected `rolls-image 1`".into(),
+            message: format!("empty input: expected `rolls-image {FORMAT_VERSION}`"),
         });
     }
     img.validate().map_err(|e| TextError {
@@ -579,6 +579,12 @@ fn tap_line(l: &mut Line) -> Result<Tap, TextError> {
     let window_s = l.num("a window in s")?;
     l.keyword("gain")?;
     let gain = l.num("a gain")?;
+    let offset = if l.peek_word() == Some("offset") {
+        l.pos += 1;
+        l.num("an offset")?
+    } else {
+        0.0
+    };
     let clamp = if l.peek_word() == Some("clamp") {
         l.pos += 1;
         Some((l.num("a lower clamp")?, l.num("an upper clamp")?))
@@ -595,6 +601,7 @@ fn tap_line(l: &mut Line) -> Result<Tap, TextError> {
         neurons,
         window_s,
         gain,
+        offset,
         clamp,
     })
 }

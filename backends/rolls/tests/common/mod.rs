@@ -119,6 +119,7 @@ pub fn sample() -> ChipImage {
         neurons: vec![30, 31, 33, 32],
         window_s: 0.1,
         gain: 2.5,
+        offset: 0.0,
         clamp: Some((0.0, 100.0)),
     });
     img
