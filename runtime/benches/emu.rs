@@ -10,6 +10,8 @@
 //! from timed runs), then the divan measurements (time per simulated second).
 #![allow(clippy::print_stdout, missing_docs)]
 
+#[path = "../tests/common/mod.rs"]
+mod common;
 #[path = "emu/controller.rs"]
 mod controller;
 

@@ -19,17 +19,14 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
-use snn_rolls::emit::{EmitMeta, emit};
 use snn_rolls::image::ChipImage;
-use snn_rolls::spec::Rolls;
 use snn_runtime::emu::ChipConfig;
 use snn_runtime::experiment::{Experiment, ImageDescription, Runner};
 use snn_runtime::interface::{ChipError, SpikingChip};
-use snn_runtime::profile::{ProfileProtocol, profile_chip};
 use snn_runtime::robot::SimPushbot;
 use snn_runtime::session::{self, EmuChip};
 
+use super::common::{compile_for, read};
 use super::cpu_s;
 
 /// One call of the closed loop into the chip.
@@ -76,32 +73,6 @@ pub struct Workload {
     pub closed_spikes: usize,
     /// Stimulus events sent to the chip.
     pub stimuli: usize,
-}
-
-fn read(rel: &str) -> String {
-    let path = format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"));
-    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-/// The controller compiled for chip `seed` with its measured profile (as `snn run --chip`).
-pub fn compile_for(seed: u64) -> ChipImage {
-    let src = read("examples/controller.snn");
-    let file = snn_lang::parse(&src).unwrap_or_else(|e| panic!("parse: {e:?}"));
-    let prof = profile_chip(seed, ChipConfig::default(), &ProfileProtocol::default())
-        .expect("default protocol is valid")
-        .to_mismatch_profile();
-    let cfg = PlaceConfig {
-        seed: 0,
-        strategy: PlaceStrategy::Mismatch,
-    };
-    let c = snn_compiler::compile(&file, &Rolls::new(), &prof, &cfg)
-        .unwrap_or_else(|e| panic!("compile: {e:?}"));
-    let meta = EmitMeta {
-        source: src.clone(),
-        profile_chip_id: prof.chip.clone(),
-    };
-    emit(&c.network, &c.info, &c.placement, &c.quantized, &meta)
-        .unwrap_or_else(|e| panic!("emit: {e:?}"))
 }
 
 /// Runs `examples/experiments/{experiment}.toml` in closed loop on chip `seed` (fast
@@ -274,7 +245,7 @@ fn image(seed: u64) -> ChipImage {
     if let Some((_, i)) = m.lock().expect("lock").iter().find(|(s, _)| *s == seed) {
         return i.clone();
     }
-    let img = compile_for(seed);
+    let img = compile_for(seed, PlaceStrategy::Mismatch);
     m.lock().expect("lock").push((seed, img.clone()));
     img
 }
