@@ -3,27 +3,9 @@
 
 mod common;
 
-use common::{names, run, s, snn, write_file};
+use common::{NET, names, run, s, snn, write_file};
 
 use std::path::Path;
-
-/// Two goals; goal 0 silences one of the two tonic drive neurons, so goal 0 runs the motor on
-/// one drive neuron and goal 1 on two (gyro bins 0 and 1, see runtime/tests/session_loop.rs).
-const NET: &str = r#"// A two-level speed setter.
-const N = 2;
-params {
-    tau_mem = 20 ms;
-}
-pop sense[N];
-pop sel[N];
-pop drive[N] {
-    tonic 800 Hz;
-}
-sensor imu: gyro bins(N, 0 .. 2000) -> sense at 800 Hz;
-command goal[N]: excite sel at 800 Hz;
-connect sel -> drive pairs(0 -> 1) -4;
-motor wheel = count(drive, 100 ms) * 4.5 clamp 0 .. 100;
-"#;
 
 const EXP: &str = r#"duration = "8 s"
 chip_seed = 2

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{assert_contains_all, names, s, snn, write_file};
+use common::{NET, assert_contains_all, names, s, snn, write_file};
 
 use std::path::Path;
 
@@ -266,23 +266,6 @@ fn one_chip_with_the_real_controller_agrees_with_its_summaries() {
     let again = read_experiment(&out.join("mismatch-1/sweep/experiment.toml")).expect("reads");
     assert_eq!(again.exp.duration.us(), 130_000_000);
 }
-
-/// Two goals, as in tests/cli_run.rs: goal 0 runs the motor on one drive neuron, goal 1 on two.
-const NET: &str = r#"// A two-level speed setter.
-const N = 2;
-params {
-    tau_mem = 20 ms;
-}
-pop sense[N];
-pop sel[N];
-pop drive[N] {
-    tonic 800 Hz;
-}
-sensor imu: gyro bins(N, 0 .. 2000) -> sense at 800 Hz;
-command goal[N]: excite sel at 800 Hz;
-connect sel -> drive pairs(0 -> 1) -4;
-motor wheel = count(drive, 100 ms) * 4.5 clamp 0 .. 100;
-"#;
 
 const EXP: &str = r#"duration = "4 s"
 chip_seed = 2

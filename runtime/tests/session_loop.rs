@@ -12,26 +12,8 @@ use snn_runtime::experiment::{Experiment, RunOutput};
 use snn_runtime::metrics::{MetricsConfig, Summary, summarize};
 use snn_runtime::session::{self, SessionError};
 
-/// Both drive neurons fire on a tonic drive; goal 0 excites sel[0], which silences drive[1], so
-/// goal 0 runs the motor on one drive neuron and goal 1 on two (measured on chips 1-5: about 4.5
-/// and 8.5 spikes per 100 ms, so u ≈ 20 and 38 with the gain 4.5: gyro bins 0 and 1). The gyro
-/// is binned into `sense` and stimulated like the controller's feedback; the loop closes
-/// through the plant, the law itself is feedforward.
-const SRC: &str = r#"
-const N = 2;
-params {
-    tau_mem = 20 ms;
-}
-pop sense[N];
-pop sel[N];
-pop drive[N] {
-    tonic 800 Hz;
-}
-sensor imu: gyro bins(N, 0 .. 2000) -> sense at 800 Hz;
-command goal[N]: excite sel at 800 Hz;
-connect sel -> drive pairs(0 -> 1) -4;
-motor wheel = count(drive, 100 ms) * 4.5 clamp 0 .. 100;
-"#;
+/// The two-goal network shared with the command-line tests (its header says what it does).
+const SRC: &str = include_str!("../../tests/fixtures/two_goals.snn");
 
 fn image() -> ChipImage {
     let src = SRC.to_string();

@@ -6,6 +6,10 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+/// The two-goal network of `tests/fixtures/two_goals.snn` (also used by the runtime's session
+/// tests): goal 0 runs the motor on one drive neuron, goal 1 on two.
+pub const NET: &str = include_str!("../fixtures/two_goals.snn");
+
 /// Runs the built `snn` binary from the repository root: (exit code, stdout, stderr).
 pub fn snn(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_snn"))
