@@ -41,7 +41,7 @@ fn fail(f: Failure) -> i32 {
     f.code
 }
 
-mod report;
+pub(crate) mod report;
 
 pub use report::{DemoContext, demo_table, run_table};
 

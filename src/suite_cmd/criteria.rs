@@ -9,6 +9,7 @@
 //! - H "stop-and-go": `hold` exists, `reached`, `recovery_s` <= 5, `command_peak > command_before`.
 //! - L "learning": every probe `reached` with `time_s` <= 1.0.
 
+use crate::run_cmds::report::median;
 use serde_json::{Value, json};
 use snn_runtime::metrics::Summary;
 
@@ -47,20 +48,6 @@ pub struct Verdict {
     pub probes: (usize, usize),
 }
 
-/// The median of `v` (mean of the two middle values for an even count); `None` if empty.
-pub fn median(mut v: Vec<f64>) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    })
-}
-
 impl Verdict {
     /// Evaluates the criteria on the summaries of the sweep, stop-and-go and learning runs.
     pub fn of(sweep: &Summary, stop_and_go: &Summary, learning: &Summary) -> Verdict {
@@ -73,7 +60,7 @@ impl Verdict {
                 .filter_map(|s| s.settling_s)
                 .collect();
             let n = v.len();
-            (median(v), n)
+            (median(&v), n)
         };
         let pooled = sweep
             .pooled_fluctuation(BAND.0, BAND.1)
