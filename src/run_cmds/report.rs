@@ -7,6 +7,8 @@ use snn_runtime::metrics::{StepMetrics, Summary};
 use snn_runtime::plant::PlantConfig;
 use snn_runtime::profile::ChipProfile;
 
+use crate::suite_cmd::criteria::BAND;
+
 /// `1.23` or `—` for a time that was not measured.
 fn secs(v: Option<f64>) -> String {
     v.map_or_else(|| "—".to_string(), |s| format!("{s:.2}"))
@@ -174,11 +176,11 @@ pub fn demo_table(ctx: &DemoContext<'_>, runs: &[(&str, Option<Summary>)]) -> St
                 settling(&steps, false),
             ));
             // The paper's operating point (1012 units) lies in goal 2's bin, 800..1200: the
-            // steady fluctuation pooled over every settled step there.
+            // steady fluctuation pooled over every settled step there (the suite's band).
             rows.push((
                 "sweep: steady gyro std near 1012 units".into(),
                 "84 units".into(),
-                s.pooled_fluctuation(800.0, 1200.0).map_or_else(
+                s.pooled_fluctuation(BAND.0, BAND.1).map_or_else(
                     || "no settled step in 800..1200".to_string(),
                     |f| {
                         format!(
