@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{NET, names, run, s, snn, write_file};
+use common::{NET, names, run, s, snn, two_goal_examples, write_file};
 
 use std::path::Path;
 
@@ -204,21 +204,7 @@ fn bad_experiments_are_located_and_write_nothing() {
 #[test]
 fn demo_runs_three_experiments_and_prints_the_paper_next_to_ours() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let ex = dir.path().join("examples");
-    std::fs::create_dir_all(ex.join("experiments")).expect("mkdir");
-    write_file(ex.join("controller.snn"), NET);
-    let hold = format!("{EXP}[[event]]\nat = \"5 s\"\nhold = \"1 s\"\n");
-    let probe = EXP.replace(
-        "at = \"4 s\"\nset",
-        "at = \"4 s\"\nprobe = \"learned_1\"\nlength = \"4 s\"\n[[event]]\nat = \"4 s\"\nset",
-    );
-    for (name, text) in [
-        ("sweep", EXP.to_string()),
-        ("stop_and_go", hold),
-        ("learning", probe),
-    ] {
-        write_file(ex.join("experiments").join(format!("{name}.toml")), text);
-    }
+    let ex = two_goal_examples(dir.path(), EXP, 4, "1 s");
     let demo = |out: &Path| snn(&["demo", "--chip", "2", "--examples", s(&ex), "--out", s(out)]);
     let out = dir.path().join("out");
     let (code, table, err) = demo(&out);

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{NET, assert_contains_all, names, s, snn, write_file};
+use common::{assert_contains_all, names, s, snn, two_goal_examples};
 
 use std::path::Path;
 
@@ -283,21 +283,7 @@ value = 1
 #[test]
 fn results_do_not_depend_on_the_number_of_jobs() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let ex = dir.path().join("examples");
-    std::fs::create_dir_all(ex.join("experiments")).expect("mkdir");
-    write_file(ex.join("controller.snn"), NET);
-    let hold = format!("{EXP}[[event]]\nat = \"3 s\"\nhold = \"500 ms\"\n");
-    let probe = EXP.replace(
-        "at = \"2 s\"\nset",
-        "at = \"2 s\"\nprobe = \"learned_1\"\nlength = \"2 s\"\n[[event]]\nat = \"2 s\"\nset",
-    );
-    for (name, text) in [
-        ("sweep", EXP.to_string()),
-        ("stop_and_go", hold),
-        ("learning", probe),
-    ] {
-        write_file(ex.join("experiments").join(format!("{name}.toml")), text);
-    }
+    let ex = two_goal_examples(dir.path(), EXP, 2, "500 ms");
     let out = dir.path().join("out");
     let suite = |jobs: &str| {
         let (code, stdout, err) = snn(&[

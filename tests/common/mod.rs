@@ -66,3 +66,32 @@ pub fn assert_contains_all(text: &str, needles: &[&str]) {
         assert!(text.contains(needle), "missing `{needle}` in:\n{text}");
     }
 }
+
+/// An examples folder under `parent` for `snn demo` / `snn suite`: the two-goal [`NET`] as
+/// `controller.snn`, and as its three experiments `exp` (a goal change at `step_s`) itself, with
+/// a hold of `hold` from `step_s + 1` s, and with a probe of `step_s` s from the goal change.
+pub fn two_goal_examples(parent: &Path, exp: &str, step_s: u32, hold: &str) -> PathBuf {
+    let ex = parent.join("examples");
+    std::fs::create_dir_all(ex.join("experiments")).expect("mkdir");
+    write_file(ex.join("controller.snn"), NET);
+    let hold = format!(
+        "{exp}[[event]]\nat = \"{} s\"\nhold = \"{hold}\"\n",
+        step_s + 1
+    );
+    let at = format!("at = \"{step_s} s\"\nset");
+    let probe = exp.replace(
+        &at,
+        &format!(
+            "at = \"{step_s} s\"\nprobe = \"learned_1\"\nlength = \"{step_s} s\"\n[[event]]\n{at}"
+        ),
+    );
+    assert_ne!(probe, exp, "the experiment changes the goal at {step_s} s");
+    for (name, text) in [
+        ("sweep", exp.to_string()),
+        ("stop_and_go", hold),
+        ("learning", probe),
+    ] {
+        write_file(ex.join("experiments").join(format!("{name}.toml")), text);
+    }
+    ex
+}
