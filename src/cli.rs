@@ -90,6 +90,11 @@ pub enum Command {
         /// Print a JSON summary on stdout instead of text.
         #[arg(long)]
         json: bool,
+        /// Measure under the bias set of this program (`.snn` or `.rolls`) instead of the
+        /// chip's defaults; only its biases are programmed, every neuron still gets the same
+        /// settings and the protocol's input.
+        #[arg(long, value_name = "PROGRAM")]
+        biases: Option<PathBuf>,
     },
     /// Run an experiment in closed loop: a `.rolls` image, or a `.snn` file (profiled on the
     /// chip and compiled with that profile first), on an emulated chip with the Pushbot.
@@ -111,6 +116,10 @@ pub enum Command {
         /// Placement seed (for a `.snn` input).
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Which biases the chip is profiled under before placement: the program's own
+        /// (`program`) or the chip's defaults (`default`, the paper's figure).
+        #[arg(long, value_enum, default_value = "program")]
+        profile_biases: run_cmds::ProfileBiases,
     },
     /// Reproduce the paper: profile a chip, compile examples/controller.snn for it, run the
     /// sweep, stop-and-go and learning experiments and print the results next to the paper's.
@@ -128,6 +137,10 @@ pub enum Command {
         /// How the controller is placed (`naive` for the comparison with mismatch-aware).
         #[arg(long, value_enum, default_value = "mismatch")]
         placement: image_cmds::Placement,
+        /// Which biases the chip is profiled under before placement: the program's own
+        /// (`program`) or the chip's defaults (`default`, the paper's figure).
+        #[arg(long, value_enum, default_value = "program")]
+        profile_biases: run_cmds::ProfileBiases,
     },
     /// The comparison across chips (docs/results.md) in one command: for every chip and
     /// placement, profile, compile and run the repeated sweep, stop-and-go and learning, then
@@ -151,6 +164,10 @@ pub enum Command {
         /// Worker threads; default: the available parallelism.
         #[arg(long)]
         jobs: Option<usize>,
+        /// Which biases the chip is profiled under before placement: the program's own
+        /// (`program`) or the chip's defaults (`default`, the paper's figure).
+        #[arg(long, value_enum, default_value = "program")]
+        profile_biases: run_cmds::ProfileBiases,
     },
 }
 
@@ -199,10 +216,16 @@ pub fn main() -> i32 {
         }),
         Command::Inspect { image, json } => image_cmds::inspect(&image, json),
         Command::Diff { a, b } => image_cmds::diff(&a, &b),
-        Command::Profile { chip, out, json } => run_cmds::profile(&run_cmds::ProfileArgs {
+        Command::Profile {
+            chip,
+            out,
+            json,
+            biases,
+        } => run_cmds::profile(&run_cmds::ProfileArgs {
             chip,
             out: out.as_deref(),
             json,
+            biases: biases.as_deref(),
         }),
         Command::Run {
             input,
@@ -211,6 +234,7 @@ pub fn main() -> i32 {
             out,
             placement,
             seed,
+            profile_biases,
         } => run_cmds::run(&run_cmds::RunArgs {
             input: &input,
             chip,
@@ -218,17 +242,20 @@ pub fn main() -> i32 {
             out: &out,
             placement,
             seed,
+            profile_biases,
         }),
         Command::Demo {
             chip,
             out,
             examples,
             placement,
+            profile_biases,
         } => run_cmds::demo(&run_cmds::DemoArgs {
             chip,
             out: &out,
             examples: examples.as_deref(),
             placement,
+            profile_biases,
         }),
         Command::Suite {
             chips,
@@ -237,6 +264,7 @@ pub fn main() -> i32 {
             examples,
             out,
             jobs,
+            profile_biases,
         } => suite_cmd::suite(&suite_cmd::SuiteArgs {
             chips: &chips,
             placement,
@@ -244,6 +272,7 @@ pub fn main() -> i32 {
             examples: examples.as_deref(),
             out: &out,
             jobs,
+            profile_biases,
         }),
     }
 }

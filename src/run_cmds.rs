@@ -23,7 +23,7 @@ use snn_runtime::experiment::{
 };
 use snn_runtime::metrics::Summary;
 use snn_runtime::plot::{FigureSpec, PanelGroup};
-use snn_runtime::profile::{ChipProfile, ProfileProtocol, profile_chip};
+use snn_runtime::profile::{ChipProfile, ProfileProtocol, profile_chip, profile_chip_under};
 use snn_runtime::session::{self, SessionError};
 use snn_runtime::trace::{PopulationMap, Trace};
 
@@ -55,12 +55,64 @@ pub struct ProfileArgs<'a> {
     pub out: Option<&'a Path>,
     /// Print a JSON summary instead of text.
     pub json: bool,
+    /// Measure under the bias set of this program (`.snn` or `.rolls`) instead of the defaults.
+    pub biases: Option<&'a Path>,
 }
 
 /// Runs the paper's mismatch protocol on chip `seed` (default biases and protocol).
 pub fn measure_chip(seed: u64) -> Result<ChipProfile, Failure> {
     profile_chip(seed, ChipConfig::default(), &ProfileProtocol::default())
         .map_err(|e| Failure::msg(format!("cannot profile chip {seed}: {e}")))
+}
+
+/// Runs the paper's protocol on chip `seed` under the bias set of `image`.
+pub fn measure_chip_under(seed: u64, image: &ChipImage) -> Result<ChipProfile, Failure> {
+    profile_chip_under(
+        seed,
+        ChipConfig::default(),
+        &ProfileProtocol::default(),
+        image,
+    )
+    .map_err(|e| Failure::msg(format!("cannot profile chip {seed}: {e}")))
+}
+
+/// Which biases a chip is profiled under before a program is placed on it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ProfileBiases {
+    /// The program's own bias set: the profile predicts the neurons at the operating point
+    /// the program runs at.
+    Program,
+    /// The chip's default biases (the paper's protocol and figure).
+    Default,
+}
+
+impl ProfileBiases {
+    /// For messages: "the program's biases" / "the default biases".
+    pub fn describe(self) -> &'static str {
+        match self {
+            ProfileBiases::Program => "the program's biases",
+            ProfileBiases::Default => "the default biases",
+        }
+    }
+}
+
+/// Profiles chip `seed` for placing the program `src` (read from `path`): under the program's
+/// biases (compiled once without a profile for them: biases do not depend on placement) or
+/// under the chip's defaults.
+pub fn measure_chip_for(
+    path: &Path,
+    src: &str,
+    seed: u64,
+    biases: ProfileBiases,
+) -> Result<ChipProfile, Failure> {
+    match biases {
+        ProfileBiases::Default => measure_chip(seed),
+        ProfileBiases::Program => {
+            let ideal = pipeline::load_profile(None)?;
+            let built = pipeline::build(path, src, ideal, PlaceStrategy::Naive, 0)?;
+            measure_chip_under(seed, &built.image)
+        }
+    }
 }
 
 /// The one-line text summary of a profile.
@@ -104,7 +156,14 @@ pub fn profile_json(p: &ChipProfile, out: Option<&Path>) -> serde_json::Value {
 
 /// Runs `snn profile`; returns the exit code.
 pub fn profile(a: &ProfileArgs<'_>) -> i32 {
-    let p = match measure_chip(a.chip) {
+    let measured = match a.biases {
+        None => measure_chip(a.chip),
+        Some(path) => read_input(path).and_then(|input| match input {
+            Input::Image(img) => measure_chip_under(a.chip, &img),
+            Input::Source(src) => measure_chip_for(path, &src, a.chip, ProfileBiases::Program),
+        }),
+    };
+    let p = match measured {
         Ok(p) => p,
         Err(f) => return fail(f),
     };
@@ -116,7 +175,12 @@ pub fn profile(a: &ProfileArgs<'_>) -> i32 {
         }
     }
     if a.json {
-        match serde_json::to_string_pretty(&profile_json(&p, a.out)) {
+        let mut doc = profile_json(&p, a.out);
+        doc["biases"] = a
+            .biases
+            .map_or("default".into(), |b| b.display().to_string())
+            .into();
+        match serde_json::to_string_pretty(&doc) {
             Ok(s) => println!("{s}"),
             Err(e) => {
                 eprintln!("error: cannot write JSON: {e}");
@@ -124,7 +188,10 @@ pub fn profile(a: &ProfileArgs<'_>) -> i32 {
             }
         }
     } else {
-        println!("{}", profile_line(&p));
+        match a.biases {
+            Some(b) => println!("{}; biases of {}", profile_line(&p), b.display()),
+            None => println!("{}", profile_line(&p)),
+        }
         if let Some(out) = a.out {
             println!("wrote {}", out.display());
         }
@@ -351,15 +418,17 @@ fn write_spikes_with_coordinates(
     write_file(&dir.join("spikes.csv"), trace.spikes_csv(&map).as_bytes())
 }
 
-/// Profiles chip `chip` and compiles `src` with its profile (as a user would before a run).
+/// Profiles chip `chip` (under `biases`) and compiles `src` with its profile (as a user would
+/// before a run).
 pub fn compile_for_chip(
     path: &Path,
     src: &str,
     chip: u64,
     placement: Placement,
     seed: u64,
+    biases: ProfileBiases,
 ) -> Result<(ChipImage, ChipProfile), Failure> {
-    let measured = measure_chip(chip)?;
+    let measured = measure_chip_for(path, src, chip, biases)?;
     let strategy: PlaceStrategy = placement.into();
     let built = pipeline::build(path, src, measured.to_mismatch_profile(), strategy, seed)?;
     eprint!("{}", built.warnings);
@@ -382,6 +451,8 @@ pub struct RunArgs<'a> {
     pub placement: Placement,
     /// Placement seed for a `.snn` input.
     pub seed: u64,
+    /// Which biases the chip is profiled under (for a `.snn` input).
+    pub profile_biases: ProfileBiases,
 }
 
 /// Runs `snn run`; returns the exit code.
@@ -400,8 +471,13 @@ fn run_inner(a: &RunArgs<'_>) -> Result<(), Failure> {
     let (image, measured) = match input {
         Input::Image(img) => (*img, None),
         Input::Source(src) => {
-            let (img, p) = compile_for_chip(a.input, &src, chip, a.placement, a.seed)?;
-            eprintln!("profiled {}", profile_line(&p));
+            let (img, p) =
+                compile_for_chip(a.input, &src, chip, a.placement, a.seed, a.profile_biases)?;
+            eprintln!(
+                "profiled {} under {}",
+                profile_line(&p),
+                a.profile_biases.describe()
+            );
             (img, Some(p))
         }
     };
@@ -455,6 +531,8 @@ pub struct DemoArgs<'a> {
     pub examples: Option<&'a Path>,
     /// Placement strategy (mismatch-aware by default; `naive` for the comparison).
     pub placement: Placement,
+    /// Which biases the chip is profiled under.
+    pub profile_biases: ProfileBiases,
 }
 
 /// The paper's three experiments, in the order the demo reports them.
@@ -491,8 +569,13 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
         .map(|n| read_experiment(&dir.join("experiments").join(format!("{n}.toml"))))
         .collect::<Result<Vec<_>, _>>()?;
     let src = pipeline::read_source(&source_path)?;
-    eprintln!("profiling chip {} ...", a.chip);
-    let (image, measured) = compile_for_chip(&source_path, &src, a.chip, a.placement, 0)?;
+    eprintln!(
+        "profiling chip {} under {} ...",
+        a.chip,
+        a.profile_biases.describe()
+    );
+    let (image, measured) =
+        compile_for_chip(&source_path, &src, a.chip, a.placement, 0, a.profile_biases)?;
     let neurons = image.neurons.iter().filter(|n| n.used).count();
     eprintln!(
         "compiled {} for {}: {neurons} neurons",

@@ -1,7 +1,8 @@
 //! `snn suite`: the 20-chip comparison of `docs/results.md` in one command.
 //!
-//! For every chip: profile it once (the paper's protocol), compile `controller.snn` with that
-//! profile for each placement asked for, and run the sweep (repeated `--sweeps` times back to
+//! For every chip: profile it once (the paper's protocol, under the program's biases unless
+//! `--profile-biases default`), compile `controller.snn` with that profile for each placement
+//! asked for, and run the sweep (repeated `--sweeps` times back to
 //! back), stop-and-go and learning experiments on it, as `snn demo` does for one chip. Each
 //! run's `summary.json` goes to `OUT/<placement>-<chip>/<experiment>/`; the pass criteria
 //! (`criteria`) are evaluated on the summaries and printed one line per chip, then a table per
@@ -85,6 +86,8 @@ pub struct SuiteArgs<'a> {
     pub out: &'a Path,
     /// Worker threads; default: the available parallelism.
     pub jobs: Option<usize>,
+    /// Which biases each chip is profiled under.
+    pub profile_biases: run_cmds::ProfileBiases,
 }
 
 /// Parses a chip list: comma-separated chip seeds and inclusive ranges `A..=B`; the result is
@@ -279,18 +282,19 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
         .count();
     let src = pipeline::read_source(&source_path)?;
     eprintln!(
-        "suite: {} chip{} x {} placement{}, sweep x {}, on {jobs} thread{}",
+        "suite: {} chip{} x {} placement{}, sweep x {}, on {jobs} thread{}; profiles under {}",
         chips.len(),
         if chips.len() == 1 { "" } else { "s" },
         placements.len(),
         if placements.len() == 1 { "" } else { "s" },
         a.sweeps,
         if jobs == 1 { "" } else { "s" },
+        a.profile_biases.describe(),
     );
 
     // Phase 1: profile each chip once and compile for every placement from that profile.
     let prepared = par_map(&chips, jobs, |&chip| -> Result<Prepared, Failure> {
-        let measured = run_cmds::measure_chip(chip)?;
+        let measured = run_cmds::measure_chip_for(&source_path, &src, chip, a.profile_biases)?;
         let images = placements
             .iter()
             .map(|&p| {
@@ -450,6 +454,7 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
         "chips": chips,
         "placements": placements.iter().map(|&p| placement_name(p)).collect::<Vec<_>>(),
         "sweeps": a.sweeps,
+        "profile_biases": a.profile_biases.to_possible_value().map(|v| v.get_name().to_string()),
         "examples": dir.display().to_string(),
         "table": tallies,
         "results": per_chip,

@@ -8,7 +8,7 @@ use common::snn;
 fn check_exit_codes() {
     let (code, out, _) = snn(&["check", "examples/controller.snn"]);
     assert_eq!(code, 0);
-    assert!(out.contains("ok (95 neurons)"), "{out}");
+    assert!(out.contains("ok (99 neurons)"), "{out}");
     let (code, _, err) = snn(&["check", "tests/corpus/check/three_mistakes.snn"]);
     assert_eq!(code, 1);
     for place in [

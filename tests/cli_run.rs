@@ -75,6 +75,104 @@ fn profile_writes_a_profile_the_compiler_reads() {
 }
 
 #[test]
+fn profile_under_a_programs_biases() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // A long refractory period changes every neuron's rate.
+    let program = NET.replace(
+        "tau_mem = 20 ms;",
+        "tau_mem = 20 ms;\n    refractory = 8 ms;",
+    );
+    assert_ne!(program, NET);
+    let src = write_file(dir.path().join("two.snn"), &program);
+    let default = dir.path().join("default.toml");
+    let under = dir.path().join("under.toml");
+    assert_eq!(snn(&["profile", "--chip", "2", "-o", s(&default)]).0, 0);
+    let (code, out, err) = snn(&[
+        "profile",
+        "--chip",
+        "2",
+        "--biases",
+        s(&src),
+        "-o",
+        s(&under),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains(&format!("; biases of {}\n", src.display())),
+        "{out}"
+    );
+    let read = |p: &std::path::Path| {
+        let text = std::fs::read_to_string(p).expect("profile written");
+        snn_compiler::profile::MismatchProfile::from_toml(&text).expect("parses")
+    };
+    let (d, u) = (read(&default), read(&under));
+    // The same protocol at another operating point: other rates, another bias hash.
+    assert_eq!(u.protocol.input_rate_hz, d.protocol.input_rate_hz);
+    assert_ne!(u.protocol.bias_hash, d.protocol.bias_hash);
+    let max = |p: &snn_compiler::profile::MismatchProfile| {
+        p.neurons.iter().map(|n| n.rate_hz).fold(0.0, f64::max)
+    };
+    // At most 1 / 8 ms under the program's refractory period; far faster neurons at the defaults.
+    assert!(
+        max(&u) < 125.0 && max(&d) > 125.0,
+        "{} {}",
+        max(&u),
+        max(&d)
+    );
+    // The program's image gives the same profile as its source.
+    let img = dir.path().join("two.rolls");
+    assert_eq!(snn(&["compile", s(&src), "-o", s(&img)]).0, 0);
+    let (code, json, err) = snn(&["profile", "--chip", "2", "--biases", s(&img), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&json).expect("JSON");
+    assert_eq!(v["bias_hash"].as_str(), Some(u.protocol.bias_hash.as_str()));
+    assert_eq!(v["biases"].as_str(), Some(s(&img)));
+    // A program with an error is reported, located, and nothing is written.
+    let bad = write_file(
+        dir.path().join("bad.snn"),
+        "pop a[2];\nconnect a -> b all +1;\n",
+    );
+    let none = dir.path().join("none.toml");
+    let (code, _, err) = snn(&[
+        "profile",
+        "--chip",
+        "2",
+        "--biases",
+        s(&bad),
+        "-o",
+        s(&none),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("bad.snn:2:"), "{err}");
+    assert!(!none.exists());
+}
+
+#[test]
+fn run_profiles_under_the_programs_biases_unless_told_otherwise() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let src = write_file(dir.path().join("two.snn"), NET);
+    let exp = write_file(dir.path().join("steps.toml"), EXP);
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let (code, _, err) = run(&src, &exp, &a, &[]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("under the program's biases"), "{err}");
+    let (code, _, err) = run(&src, &exp, &b, &["--profile-biases", "default"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("under the default biases"), "{err}");
+    let hash = |dir: &std::path::Path| {
+        let text = std::fs::read_to_string(dir.join("profile.toml")).expect("profile");
+        let p = snn_compiler::profile::MismatchProfile::from_toml(&text).expect("parses");
+        p.protocol.bias_hash
+    };
+    let paper = dir.path().join("paper.toml");
+    assert_eq!(snn(&["profile", "--chip", "2", "-o", s(&paper)]).0, 0);
+    let paper_text = std::fs::read_to_string(&paper).expect("profile");
+    let paper = snn_compiler::profile::MismatchProfile::from_toml(&paper_text).expect("parses");
+    assert_eq!(hash(&b), paper.protocol.bias_hash);
+    assert_ne!(hash(&a), paper.protocol.bias_hash);
+}
+
+#[test]
 fn run_a_source_then_its_image_gives_the_same_trace() {
     let dir = tempfile::tempdir().expect("tempdir");
     let src = write_file(dir.path().join("two.snn"), NET);

@@ -67,25 +67,27 @@ fn controller_transformation_and_rate_code() {
     let file = snn_lang::parse(&src).unwrap();
     let res = snn_lang::resolve(&file).unwrap();
     let t = relation(&file, "transform");
-    // Row i is the error d = i + 1 (no row for d = 0): rplus[min(m + d, 4)] from every column
-    // but the top one, rminus[max(m - d, 0)] from every column but the bottom one (a command at
-    // the clamp has nowhere to go): 4 x 4 outputs each.
+    // Row i is the error d = i + 1 (no row for d = 0). rplus[k] raises the command to k + 1 and
+    // rminus[k] lowers it to k: rplus[min(m + d, 4) - 1] from every column but the top one,
+    // rminus[max(m - d, 0)] from every column but the bottom one (a command at the clamp has
+    // nowhere to go): 4 x 4 outputs each.
     let plus = res.readout_synapses(&t.readouts[0], 4, 5).unwrap();
     let minus = res.readout_synapses(&t.readouts[1], 4, 5).unwrap();
     assert_eq!(plus.len(), 16);
     assert_eq!(minus.len(), 16);
-    // T(d = 1, m = 2) = neuron 2 -> rplus[3], rminus[1]; T(d = 3, m = 3) = 2 * 5 + 3 -> the
-    // clamp rplus[4]; T(d = 3, m = 4) lowers to rminus[1] and does not raise.
-    assert!(plus.contains(&syn("rplus", 2, 3)) && minus.contains(&syn("rminus", 2, 1)));
-    assert!(plus.contains(&syn("rplus", 2 * 5 + 3, 4)));
-    assert!(!plus.iter().any(|s| *s == syn("rplus", 2 * 5 + 4, 4)));
+    // T(d = 1, m = 2) = neuron 2 -> raise to 3 (rplus[2]), lower to 1 (rminus[1]);
+    // T(d = 3, m = 3) = 2 * 5 + 3 -> raise to the clamp 4 (rplus[3]); T(d = 3, m = 4) lowers to
+    // rminus[1] and does not raise.
+    assert!(plus.contains(&syn("rplus", 2, 2)) && minus.contains(&syn("rminus", 2, 1)));
+    assert!(plus.contains(&syn("rplus", 2 * 5 + 3, 3)));
+    assert!(!plus.iter().any(|s| s.from == 2 * 5 + 4));
     assert!(minus.contains(&syn("rminus", 2 * 5 + 4, 1)));
     assert!(minus.contains(&syn("rminus", 3 * 5 + 1, 0)));
     assert!(!minus.iter().any(|s| *s == syn("rminus", 3 * 5, 0)));
     // dplus[1..] and dminus both drive rows 0..4 one to one (no map).
     let rows_dminus: &RelInput = &t.inputs[1];
     assert!(rows_dminus.map.is_none());
-    // ms[m] -> mr[0..=m]: 1 + 2 + 3 + 4 + 5 synapses.
+    // ms[m] -> mr[0..=2m+1] (two rate neurons per level): 2 + 4 + 6 + 8 + 10 synapses.
     let connect = file
         .items
         .iter()
@@ -94,9 +96,10 @@ fn controller_transformation_and_rate_code() {
             _ => None,
         })
         .unwrap();
-    let pairs = res.pattern_pairs(&connect.pattern, 5, 5, "mr").unwrap();
-    assert_eq!(pairs.len(), 15);
-    assert!(pairs.contains(&(4, 0)) && pairs.contains(&(4, 4)) && !pairs.contains(&(0, 1)));
+    let pairs = res.pattern_pairs(&connect.pattern, 5, 12, "mr").unwrap();
+    assert_eq!(pairs.len(), 30);
+    assert!(pairs.contains(&(4, 0)) && pairs.contains(&(4, 9)) && !pairs.contains(&(4, 10)));
+    assert!(pairs.contains(&(0, 1)) && !pairs.contains(&(0, 2)));
 }
 
 #[test]

@@ -41,7 +41,7 @@ fn controller_has_the_papers_populations_and_fewer_than_100_neurons() {
             .map(|(_, p)| p.size)
             .unwrap_or_else(|| panic!("no population {n}"))
     };
-    // 5 + 5 + 25 + 5 + 4 + 20 + 5 + 5 + 5 + 5 + 6 + 5
+    // 5 + 5 + 25 + 5 + 4 + 20 + 4 + 4 + 5 + 5 + 12 + 5
     let expected = [
         ("goal", 5),
         ("feedback", 5),
@@ -49,11 +49,11 @@ fn controller_has_the_papers_populations_and_fewer_than_100_neurons() {
         ("dplus", 5),
         ("dminus", 4),
         ("transform", 20),
-        ("rplus", 5),
-        ("rminus", 5),
+        ("rplus", 4),
+        ("rminus", 4),
         ("ms", 5),
         ("ms_inv", 5),
-        ("mr", 6),
+        ("mr", 12),
         ("learn", 5),
     ];
     for (n, s) in expected {
@@ -64,7 +64,7 @@ fn controller_has_the_papers_populations_and_fewer_than_100_neurons() {
     };
     // The command WTA is a plain population with direct lateral inhibition (no pool neuron).
     assert_eq!(ms.kind, PopKind::Plain);
-    assert_eq!(res.neuron_count(), 95);
+    assert_eq!(res.neuron_count(), 99);
     assert!(res.neuron_count() < 100);
 }
 
@@ -116,13 +116,16 @@ fn controller_constructs_and_ast() {
 fn controller_scales_with_the_resolution_constant() {
     let src = common::read("examples/controller.snn");
     assert!(src.contains("const N = 5;"));
-    for (n, neurons) in [(7usize, 161usize), (9, 243)] {
+    for (n, neurons) in [(7usize, 167usize), (9, 251)] {
         let scaled = src.replace("const N = 5;", &format!("const N = {n};"));
         let res = resolve(&format!("controller at N = {n}"), &scaled);
         assert_eq!(res.pop("dminus").map(|(_, p)| p.size), Some(n - 1));
         assert_eq!(res.pop("transform").map(|(_, p)| p.size), Some(n * (n - 1)));
-        // N^2 + N (N - 1) in the arrays + 10 N one-dimensional neurons (Mr has N + 1).
-        assert_eq!(res.neuron_count(), 2 * n * n + 9 * n);
+        // N^2 + N (N - 1) in the arrays + 11 N - 1 one-dimensional neurons (R+ and R- have
+        // N - 1 members each, Mr 2 N + 2).
+        assert_eq!(res.pop("rplus").map(|(_, p)| p.size), Some(n - 1));
+        assert_eq!(res.pop("mr").map(|(_, p)| p.size), Some(2 * n + 2));
+        assert_eq!(res.neuron_count(), 2 * n * n + 10 * n - 1);
         assert_eq!(res.neuron_count(), neurons);
     }
 }

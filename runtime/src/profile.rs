@@ -5,9 +5,19 @@
 //! default the chip seed), so a second run with another phase seed measures the same chip with
 //! different stimulus timing. Neurons that fire during a quiet period without input are flagged
 //! hot; neurons that never fire under stimulation are flagged dead.
+//!
+//! The paper measures with the chip's default biases ([`profile_chip`]: its figure, mean
+//! 94.7 Hz). Mismatch depends on the operating point, though: a neuron's rate under a long
+//! refractory period or a slow leak is set by other transistors than at the defaults. So a
+//! profile can also be measured under the bias set of the program that will run
+//! ([`profile_chip_under`]): the same protocol, the same identical settings for every neuron,
+//! only the biases are the program's.
 
 use snn_compiler::profile::{MismatchProfile, NeuronProfile, Protocol};
+use snn_rolls::aer::AerWord;
 use snn_rolls::circuit::bias_set_hash;
+use snn_rolls::image::ChipImage;
+use snn_rolls::program::{self, ProgramError};
 
 use crate::emu::{Chip, ChipConfig, EmuError, NEURONS, OutEvent, mismatch, regular_train};
 
@@ -116,9 +126,12 @@ pub enum ProfileError {
     /// Rate or durations not positive and finite.
     #[error("profile rate and durations must be positive and finite")]
     BadTiming,
-    /// The emulator refused a stimulus.
+    /// The emulator refused a stimulus or a bias word.
     #[error(transparent)]
     Emu(#[from] EmuError),
+    /// The image's programming words could not be built.
+    #[error(transparent)]
+    Program(#[from] ProgramError),
 }
 
 /// Measure `chip` (as currently programmed) from its current time with the protocol.
@@ -180,6 +193,27 @@ pub fn profile_chip(
     proto: &ProfileProtocol,
 ) -> Result<ChipProfile, ProfileError> {
     let mut chip = Chip::new(seed, cfg);
+    measure(&mut chip, proto, seed)
+}
+
+/// Profile a fresh chip `seed` under the bias set of `image` (phases from the chip seed).
+///
+/// Only the image's bias words are replayed, through [`Chip::apply`] as on the hardware path;
+/// the synapse matrices, input routes, per-neuron settings and taps stay at power-up, so every
+/// neuron receives the protocol's train and nothing else, with identical parameters: the
+/// program's. An image with default biases gives exactly [`profile_chip`]'s profile.
+pub fn profile_chip_under(
+    seed: u64,
+    cfg: ChipConfig,
+    proto: &ProfileProtocol,
+    image: &ChipImage,
+) -> Result<ChipProfile, ProfileError> {
+    let mut chip = Chip::new(seed, cfg);
+    for w in program::encode(image)? {
+        if matches!(w, AerWord::Bias { .. }) {
+            chip.apply(w)?;
+        }
+    }
     measure(&mut chip, proto, seed)
 }
 

@@ -1,7 +1,8 @@
 //! The paper's controller (`examples/controller.snn`) block by block, in open loop, on emulated
-//! chips 1, 2 and 3: each chip is profiled (the paper's 200 Hz protocol), the controller is
-//! compiled with mismatch-aware placement from that chip's own profile, and a fresh chip with the
-//! same seed is programmed by replaying the image's AER words. The test then plays the host: it
+//! chips 1, 2 and 3: each chip is profiled (the paper's 200 Hz protocol, under the controller's
+//! own biases), the controller is compiled with mismatch-aware placement from that chip's own
+//! profile, and a fresh chip with the same seed is programmed by replaying the image's AER
+//! words. The test then plays the host: it
 //! drives the image's routes itself (tonic routes always on, the sensor bin's route, goal and
 //! freeze commands) with regular trains, adds extra stimuli to impose a command, and reads each
 //! population's spikes through the image's logical -> physical map. Assertions are bounds on
@@ -12,7 +13,7 @@
 //! 8 ms), inhibition is slow (150 ms), Delta and Transformation are built by double inhibition
 //! (Transformation's columns are released by `ms_inv`, the inverted copy of Ms), Ms is a
 //! tonic-driven winner-take-all that holds a converged command by itself, and the command m
-//! drives exactly mr[0..=m].
+//! drives exactly mr[0..=2m+1].
 
 mod common;
 
@@ -216,7 +217,7 @@ impl Rig {
     /// The learned state of learn[g] -> mr[j] for every mr neuron (N + 1 of them; the
     /// emulator's debug read-out).
     fn learned(&self, g: usize) -> Vec<bool> {
-        (0..=self.n)
+        (0..mr_size(self.n))
             .map(|j| {
                 self.chip
                     .plastic_state(self.phys("learn", g), self.phys("mr", j))
@@ -225,12 +226,18 @@ impl Rig {
     }
 }
 
-/// The Mr neurons command `m` of `n` drives: mr[0..=m], and the extra top neuron mr[n] for the
-/// top command.
+/// The size of Mr at resolution `n`: two rate neurons per command level and two more for the
+/// open top bin.
+fn mr_size(n: usize) -> usize {
+    2 * n + 2
+}
+
+/// The Mr neurons command `m` of `n` drives: mr[0..=2m+1] (two per level), and the two extra
+/// top neurons mr[2n], mr[2n+1] for the top command.
 fn driven(m: usize, n: usize) -> Vec<usize> {
-    let mut on: Vec<usize> = (0..=m).collect();
+    let mut on: Vec<usize> = (0..=2 * m + 1).collect();
     if m + 1 == n {
-        on.push(n);
+        on.extend([2 * n, 2 * n + 1]);
     }
     on
 }
@@ -303,10 +310,14 @@ fn difference(f: usize, g: usize) -> (&'static str, usize) {
     }
 }
 
+/// One spike in the 500 ms window of [`upstream`].
+const STRAY_HZ: f64 = 2.0;
+
 /// (a) goal: every goal neuron fires except goal[g], which the goal command silences;
 /// feedback: only feedback[f]; delta: only delta[f, g]; D: only dplus[g - f] or
 /// dminus[f - g - 1]; learn[g] fires only when f == g (every non-zero D gates it off).
-/// "Only" allows one stray spike in 500 ms (< 2 Hz); measured: none at all.
+/// "Only" allows one stray spike in 500 ms ([`STRAY_HZ`]); measured: none, except one spike
+/// of learn[1] on chip 3 at f = 3, g = 1.
 #[test]
 fn goal_delta_difference_and_learning_command_select_one_neuron() {
     for &seed in &SEEDS {
@@ -331,7 +342,10 @@ fn goal_delta_difference_and_learning_command_select_one_neuron() {
                 assert!(r.at("learn", gu) > 25.0, "learn[g] on converged; {ctx}");
                 assert!(r.max_except("learn", &[gu]) < 2.0, "{ctx}");
             } else {
-                assert!(r.max_except("learn", &[]) < 2.0, "learn gated off; {ctx}");
+                assert!(
+                    r.max_except("learn", &[]) <= STRAY_HZ,
+                    "learn gated off; {ctx}"
+                );
             }
         }
     }
@@ -439,11 +453,12 @@ fn a_persistent_error_moves_the_command_slowly() {
     }
 }
 
-/// (d) The command m drives exactly mr[0..=m] (and mr[5] for the top command), each saturated (measured 70-95 Hz) at a similar
+/// (d) The command m drives exactly mr[0..=2m+1] (and mr[10], mr[11] for the top command), each
+/// saturated (measured 70-95 Hz) at a similar
 /// rate (within 25 % of their mean), the others silent. The command is imposed by the kick
 /// with no feedback and no goal (no difference, so the inner loop stays out of it).
 #[test]
-fn the_command_drives_m_plus_one_saturated_rate_neurons() {
+fn the_command_drives_two_saturated_rate_neurons_per_level() {
     for &seed in &SEEDS {
         for m in 0..5 {
             let mut rig = kicked(seed, &Drive::default(), m);
@@ -522,15 +537,17 @@ fn learned_text(rig: &Rig) -> String {
         .join(" ")
 }
 
-/// Checks the full learning claim at goal g: exactly learn[g] -> mr[0..=g] potentiated, and
-/// the frozen probe drives exactly mr[0..=g] with ms silent.
+/// Checks the full learning claim at goal g: exactly learn[g] -> mr[0..=2g+1] potentiated, and
+/// the frozen probe drives exactly those with ms silent.
 fn check_learning(seed: u64, g: usize) {
     let (mut rig, r) = learn_at(seed, g);
     let ctx = format!("chip {seed} g={g}: learned {}", learned_text(&rig));
     assert_eq!(command(&r), Some(g), "{ctx}: ms {}", fmt(r.of("ms")));
     for l in 0..rig.n {
         let on = driven(g, rig.n);
-        let want: Vec<bool> = (0..=rig.n).map(|j| l == g && on.contains(&j)).collect();
+        let want: Vec<bool> = (0..mr_size(rig.n))
+            .map(|j| l == g && on.contains(&j))
+            .collect();
         assert_eq!(
             rig.learned(l),
             want,
@@ -555,9 +572,9 @@ fn check_learning(seed: u64, g: usize) {
 }
 
 /// (e) While the loop has converged on goal g (feedback in bin g, command g held), learn[g]
-/// and mr[0..=g] fire together and exactly the synapses learn[g] -> mr[0..=g] potentiate;
+/// and mr[0..=2g+1] fire together and exactly the synapses learn[g] -> mr[0..=2g+1] potentiate;
 /// then with learning frozen, the feedback controller frozen and goal g set, ms is silent and
-/// learn[g] alone drives exactly mr[0..=g] (measured 70-90 Hz), plus mr[5] for the top goal.
+/// learn[g] alone drives exactly those (measured 70-90 Hz), plus mr[10], mr[11] for the top goal.
 /// Every goal on every chip. (With the rule's default calcium thresholds, chip 3's slowest Mr
 /// neuron, ~65 Hz, sat at the lower edge of the potentiation window and inside the depression
 /// window and never potentiated; the controller's `SL_THMIN_N` / `SL_THDN_P` fix that.)
@@ -591,7 +608,7 @@ fn learning_is_confined_to_the_goal_row_and_the_commanded_neurons() {
                 }
             }
             let row = rig.learned(g);
-            let high: Vec<usize> = (0..=rig.n).filter(|&j| row[j]).collect();
+            let high: Vec<usize> = (0..mr_size(rig.n)).filter(|&j| row[j]).collect();
             assert!(high.len() + 1 >= driven(g, rig.n).len(), "{ctx}");
             let p = probe(&mut rig, g);
             let ctx = format!("{ctx}: probe ms {} mr {}", fmt(p.of("ms")), fmt(p.of("mr")));

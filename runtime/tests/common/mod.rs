@@ -2,11 +2,12 @@
 
 use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::place::PlaceConfig;
+use snn_compiler::profile::MismatchProfile;
 use snn_rolls::emit::{EmitMeta, emit};
 use snn_rolls::image::ChipImage;
 use snn_rolls::spec::Rolls;
 use snn_runtime::emu::ChipConfig;
-use snn_runtime::profile::{ProfileProtocol, profile_chip};
+use snn_runtime::profile::{ProfileProtocol, profile_chip_under};
 
 /// A file of the repository, by its path from the workspace root.
 pub fn read(rel: &str) -> String {
@@ -15,18 +16,31 @@ pub fn read(rel: &str) -> String {
 }
 
 /// Compiles the controller for chip `seed` with the placement from that chip's profile (the
-/// paper's protocol), as `snn run --chip` does.
+/// paper's protocol under the controller's own biases), as `snn run --chip` does.
 pub fn compile_for(seed: u64, strategy: PlaceStrategy) -> ChipImage {
     let src = read("examples/controller.snn");
-    let file = snn_lang::parse(&src).unwrap_or_else(|e| panic!("parse: {e:?}"));
-    let prof = profile_chip(seed, ChipConfig::default(), &ProfileProtocol::default())
-        .expect("default protocol is valid")
-        .to_mismatch_profile();
+    // Biases do not depend on placement: the image placed without a profile has the program's.
+    let ideal = MismatchProfile::ideal("ideal", 256, 100.0);
+    let unplaced = compile_with(&src, &ideal, PlaceStrategy::Naive);
+    let prof = profile_chip_under(
+        seed,
+        ChipConfig::default(),
+        &ProfileProtocol::default(),
+        &unplaced,
+    )
+    .expect("default protocol and a valid image")
+    .to_mismatch_profile();
+    compile_with(&src, &prof, strategy)
+}
+
+/// Compiles the source `src` with the profile `prof`.
+pub fn compile_with(src: &str, prof: &MismatchProfile, strategy: PlaceStrategy) -> ChipImage {
+    let file = snn_lang::parse(src).unwrap_or_else(|e| panic!("parse: {e:?}"));
     let cfg = PlaceConfig { seed: 0, strategy };
-    let c = snn_compiler::compile(&file, &Rolls::new(), &prof, &cfg)
+    let c = snn_compiler::compile(&file, &Rolls::new(), prof, &cfg)
         .unwrap_or_else(|e| panic!("compile: {e:?}"));
     let meta = EmitMeta {
-        source: src.clone(),
+        source: src.to_string(),
         profile_chip_id: prof.chip.clone(),
     };
     emit(&c.network, &c.info, &c.placement, &c.quantized, &meta)

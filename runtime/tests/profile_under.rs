@@ -1,0 +1,103 @@
+//! Profiling under the program's biases (`profile::profile_chip_under`): only the bias words
+//! of the image reach the chip, an image with default biases gives the paper's profile exactly,
+//! and under the controller's biases the profile predicts that chip's neurons at that operating
+//! point better than the default-bias profile does.
+
+mod common;
+
+use snn_compiler::ir::PlaceStrategy;
+use snn_rolls::circuit::bias_set_hash;
+use snn_rolls::image::ChipImage;
+use snn_runtime::emu::{Chip, ChipConfig};
+use snn_runtime::profile::{
+    ProfileProtocol, correlation, measure, profile_chip, profile_chip_under,
+};
+use snn_runtime::session;
+
+#[test]
+fn an_image_with_default_biases_gives_the_papers_profile() {
+    let proto = ProfileProtocol::default();
+    let paper = profile_chip(4, ChipConfig::default(), &proto).expect("valid protocol");
+    let image = ChipImage::new();
+    let under =
+        profile_chip_under(4, ChipConfig::default(), &proto, &image).expect("valid protocol");
+    assert_eq!(under.rates_hz, paper.rates_hz);
+    assert_eq!((&under.hot, &under.dead), (&paper.hot, &paper.dead));
+    // The bias words carry codes: the currents the chip receives are the codes' (the default
+    // currents rounded to the bias generator), the same as loading the whole empty image.
+    let loaded = session::load(&image, 4, ChipConfig::default()).expect("image loads");
+    assert_eq!(under.bias_hash, bias_set_hash(loaded.chip().biases()));
+}
+
+#[test]
+fn the_profile_runs_under_the_images_biases_and_nothing_else() {
+    let image = common::compile_for(2, PlaceStrategy::Naive);
+    let proto = ProfileProtocol::default();
+    let under = profile_chip_under(2, ChipConfig::default(), &proto, &image)
+        .expect("valid protocol and image");
+    let loaded = session::load(&image, 2, ChipConfig::default()).expect("image loads");
+    assert_eq!(under.bias_hash, bias_set_hash(loaded.chip().biases()));
+    let paper = profile_chip(2, ChipConfig::default(), &proto).expect("valid protocol");
+    assert_ne!(under.bias_hash, paper.bias_hash);
+    // The controller's 8 ms refractory period caps every neuron below 125 Hz; the defaults let
+    // the typical neuron fire at about 95 Hz and the fast ones far above it.
+    let max = under.rates_hz.iter().cloned().fold(0.0, f64::max);
+    assert!(max < 125.0, "max {max} Hz under an 8 ms refractory period");
+    assert!(
+        under.mean_hz() < paper.mean_hz() - 20.0,
+        "{} vs {}",
+        under.mean_hz(),
+        paper.mean_hz()
+    );
+    // No synapse, route or tap was programmed: no neuron fires in the quiet period.
+    assert!(under.hot.is_empty(), "hot {:?}", under.hot);
+}
+
+#[test]
+fn under_the_programs_biases_the_profile_predicts_the_chip_at_that_operating_point() {
+    let image = common::compile_for(3, PlaceStrategy::Naive);
+    let proto = ProfileProtocol::default();
+    let under = profile_chip_under(3, ChipConfig::default(), &proto, &image)
+        .expect("valid protocol and image");
+    let paper = profile_chip(3, ChipConfig::default(), &proto).expect("valid protocol");
+    // A later measurement of the same chip at the program's operating point (its biases set
+    // directly, not through the bias words), with other stimulus phases.
+    let biases = *session::load(&image, 3, ChipConfig::default())
+        .expect("image loads")
+        .chip()
+        .biases();
+    let mut chip = Chip::new(3, ChipConfig::default());
+    chip.set_biases(&biases)
+        .expect("the image's biases are valid");
+    let later = measure(&mut chip, &proto, 99).expect("valid protocol");
+    // What placement does with a profile: take the neurons nearest the median. Those chosen by
+    // the profile under the program's biases are alike at that operating point; those chosen
+    // by the default-bias profile much less so.
+    let spread = |by: &[f64]| {
+        let chosen = typical(by, 25);
+        let r: Vec<f64> = chosen.iter().map(|&n| later.rates_hz[n]).collect();
+        let mean = r.iter().sum::<f64>() / r.len() as f64;
+        (r.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / r.len() as f64).sqrt()
+    };
+    let (s_under, s_paper) = (spread(&under.rates_hz), spread(&paper.rates_hz));
+    assert!(
+        s_under < 0.5 * s_paper,
+        "std of the chosen neurons: under {s_under:.2} Hz, default {s_paper:.2} Hz"
+    );
+    assert!(correlation(&under.rates_hz, &later.rates_hz) > 0.99);
+}
+
+/// The `k` neurons whose rates are nearest the median of `rates`.
+fn typical(rates: &[f64], k: usize) -> Vec<usize> {
+    let mut sorted = rates.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    let mut idx: Vec<usize> = (0..rates.len()).collect();
+    idx.sort_by(|&a, &b| {
+        (rates[a] - median)
+            .abs()
+            .total_cmp(&(rates[b] - median).abs())
+    });
+    idx.truncate(k);
+    idx
+}
