@@ -73,11 +73,46 @@ pub fn compile(a: &CompileArgs<'_>) -> i32 {
     }
 }
 
+/// A note when the profile at `path` was measured under other biases than the program's: the
+/// placement then predicts the neurons at another operating point (`docs/placement.md`,
+/// "Profiling under the program's biases"). Empty when they match, for a naive placement
+/// (which ignores the profile), for a synthetic profile (no biases recorded), or when the
+/// image's bias hash cannot be computed.
+fn operating_point_note(path: &Path, file: &Path, built: &pipeline::Built) -> String {
+    // Synthetic profiles record the hash of the empty bias set: no operating point to compare.
+    let synthetic = snn_compiler::profile::Protocol::default_test().bias_hash;
+    let unknown = built.profile.protocol.bias_hash == synthetic;
+    if built.compiled.placement.strategy != PlaceStrategy::Mismatch || unknown {
+        return String::new();
+    }
+    // `snn profile` names chip N `rolls-000N`; another chip id keeps the placeholder.
+    let chip = built
+        .profile
+        .chip
+        .strip_prefix("rolls-")
+        .and_then(|n| n.parse::<u64>().ok())
+        .map_or("N".to_string(), |n| n.to_string());
+    match snn_runtime::profile::image_bias_hash(&built.image) {
+        Ok(h) if h != built.profile.protocol.bias_hash => format!(
+            "note: {} was measured under other biases than {}'s, so mismatch-aware placement \
+             predicts its neurons at another operating point; measure the chip with \
+             `snn profile --chip {chip} --biases {}`\n",
+            path.display(),
+            file.display(),
+            file.display()
+        ),
+        _ => String::new(),
+    }
+}
+
 fn compile_inner(a: &CompileArgs<'_>) -> Result<(), Failure> {
     let src = pipeline::read_source(a.file)?;
     let profile = pipeline::load_profile(a.profile)?;
     let built = pipeline::build(a.file, &src, profile, a.placement.into(), a.seed)?;
     eprint!("{}", built.warnings);
+    if let Some(path) = a.profile {
+        eprint!("{}", operating_point_note(path, a.file, &built));
+    }
     let c = &built.compiled;
     let text = match a.emit {
         Emit::Ir => Some(dump::network(&c.network)),

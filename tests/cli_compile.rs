@@ -1,5 +1,6 @@
 //! `snn compile` warns (W1032, located at the projection, exit 0, output still written) when the
-//! quantiser realises a real weight more than 25 % off, and the shipped examples do not warn.
+//! quantiser realises a real weight more than 25 % off, and the shipped examples do not warn;
+//! it notes a profile measured under other biases than the program's.
 
 mod common;
 
@@ -76,4 +77,34 @@ fn a_weight_far_from_every_level_warns_at_its_projection() {
     );
     let (_, _, err) = run(&src, &exp, &dir.path().join("r"), &[]);
     assert_contains_all(&err, &["far.snn:7:1", "W1032"]);
+}
+
+/// A profile measured at the default biases, for a program with other biases, gets a note
+/// naming the command that measures the chip at the program's operating point; the profile
+/// measured under the program's biases, a naive placement and synthetic profiles get none.
+#[test]
+fn a_profile_from_another_operating_point_gets_a_note() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let src = "examples/controller.snn";
+    let (default, under) = (dir.path().join("d.toml"), dir.path().join("u.toml"));
+    assert_eq!(snn(&["profile", "--chip", "3", "-o", s(&default)]).0, 0);
+    let (code, _, err) = snn(&["profile", "--chip", "3", "--biases", src, "-o", s(&under)]);
+    assert_eq!(code, 0, "{err}");
+    let out = dir.path().join("x.rolls");
+    let note = format!("measure the chip with `snn profile --chip 3 --biases {src}`");
+    let (code, _, err) = snn(&["compile", src, "--profile", s(&default), "-o", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains(&note), "{err}");
+    assert!(out.exists());
+    for extra in [
+        vec!["--profile", s(&under)],
+        vec!["--profile", s(&default), "--placement", "naive"],
+        vec!["--profile", "tests/fixtures/profiles/measured-a.toml"],
+    ] {
+        let mut args = vec!["compile", src, "-o", s(&out)];
+        args.extend(extra.iter().copied());
+        let (code, _, err) = snn(&args);
+        assert_eq!(code, 0, "{err}");
+        assert!(!err.contains("note:"), "{args:?}: {err}");
+    }
 }

@@ -209,12 +209,26 @@ pub fn profile_chip_under(
     image: &ChipImage,
 ) -> Result<ChipProfile, ProfileError> {
     let mut chip = Chip::new(seed, cfg);
+    apply_biases(&mut chip, image)?;
+    measure(&mut chip, proto, seed)
+}
+
+/// The [`ChipProfile::bias_hash`] a profile measured under `image`'s biases has: compare it
+/// with a profile's to tell whether the profile was measured at the image's operating point.
+pub fn image_bias_hash(image: &ChipImage) -> Result<String, ProfileError> {
+    let mut chip = Chip::new(0, ChipConfig::default());
+    apply_biases(&mut chip, image)?;
+    Ok(bias_set_hash(chip.biases()))
+}
+
+/// Replays only the bias words of `image` into `chip`.
+fn apply_biases(chip: &mut Chip, image: &ChipImage) -> Result<(), ProfileError> {
     for w in program::encode(image)? {
         if matches!(w, AerWord::Bias { .. }) {
             chip.apply(w)?;
         }
     }
-    measure(&mut chip, proto, seed)
+    Ok(())
 }
 
 /// Pearson correlation of two equally long rate vectors (0 if either is constant).
