@@ -637,10 +637,16 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
             }
         }
     }
+    // The paper's figure is measured at the default biases; the placement's profile may not be.
+    let paper = match a.profile_biases {
+        ProfileBiases::Default => None,
+        ProfileBiases::Program => Some(measure_chip(a.chip)?),
+    };
     let ctx = DemoContext {
         chip: a.chip,
         source: source_path.display().to_string(),
-        profile: &measured,
+        profile: paper.as_ref().unwrap_or(&measured),
+        placed_with: paper.as_ref().map(|_| &measured),
         neurons,
         total_wall_s: started.elapsed().as_secs_f64(),
         sim_wall_s: sim_wall,

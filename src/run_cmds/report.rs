@@ -102,8 +102,11 @@ pub struct DemoContext<'a> {
     pub chip: u64,
     /// The controller source path.
     pub source: String,
-    /// The chip's measured profile.
+    /// The chip's profile at its default biases (the paper's figure).
     pub profile: &'a ChipProfile,
+    /// The profile the controller was placed with, when it was measured under the controller's
+    /// own biases (none: placed with `profile`).
+    pub placed_with: Option<&'a ChipProfile>,
     /// Neurons the compiled image uses.
     pub neurons: usize,
     /// Wall time of the whole demo, s.
@@ -129,19 +132,28 @@ pub fn demo_table(ctx: &DemoContext<'_>, runs: &[(&str, Option<Summary>)]) -> St
             .and_then(|(_, s)| s.as_ref())
     };
     let failed = "did not run (see the error above)".to_string();
-    let p = ctx.profile;
-    let mut rows: Vec<(String, String, String)> = vec![
-        (
-            "mismatch (200 Hz input, 2 s, 256 neurons)".into(),
-            "94.7 ± 11.9 Hz".into(),
-            format!(
-                "{:.1} ± {:.1} Hz ({} hot, {} dead)",
-                p.mean_hz(),
-                p.std_hz(),
-                p.hot.len(),
-                p.dead.len()
-            ),
-        ),
+    let rates = |p: &ChipProfile| {
+        format!(
+            "{:.1} ± {:.1} Hz ({} hot, {} dead)",
+            p.mean_hz(),
+            p.std_hz(),
+            p.hot.len(),
+            p.dead.len()
+        )
+    };
+    let mut rows: Vec<(String, String, String)> = vec![(
+        "mismatch (200 Hz input, 2 s, 256 neurons)".into(),
+        "94.7 ± 11.9 Hz".into(),
+        rates(ctx.profile),
+    )];
+    if let Some(placed) = ctx.placed_with {
+        rows.push((
+            "  the same under the controller's biases (placement)".into(),
+            "-".into(),
+            rates(placed),
+        ));
+    }
+    rows.extend([
         (
             "neurons used".into(),
             "< 100".into(),
@@ -155,7 +167,7 @@ pub fn demo_table(ctx: &DemoContext<'_>, runs: &[(&str, Option<Summary>)]) -> St
                 PlantConfig::default().noise_std(1012.0)
             ),
         ),
-    ];
+    ]);
     match get("sweep") {
         Some(s) => {
             let steps: Vec<&StepMetrics> = s.steps.iter().collect();
@@ -378,10 +390,15 @@ mod tests {
             hot: vec![],
             dead: vec![],
         };
+        let under = ChipProfile {
+            rates_hz: vec![55.0, 65.0],
+            ..profile.clone()
+        };
         let ctx = DemoContext {
             chip: 1,
             source: "c.snn".into(),
             profile: &profile,
+            placed_with: Some(&under),
             neurons: 96,
             total_wall_s: 10.0,
             sim_wall_s: 8.0,
@@ -407,6 +424,11 @@ mod tests {
         };
         assert!(
             row("mismatch").ends_with("100.0 ± 10.0 Hz (0 hot, 0 dead)"),
+            "{t}"
+        );
+        assert!(
+            row("  the same under the controller's biases")
+                .ends_with("60.0 ± 5.0 Hz (0 hot, 0 dead)"),
             "{t}"
         );
         assert!(row("sweep: goals reached").ends_with("2 of 3"), "{t}");
