@@ -142,12 +142,26 @@ struct Run {
     out: PathBuf,
 }
 
-/// `snn run INPUT --experiment EXP --out DIR` (chip from the experiment unless `chip` is given),
-/// checked for success and for the chip the table names.
+/// `snn run INPUT --experiment EXP --out DIR` (chip from the experiment unless `chip` is given)
+/// with the program's biases for the profile, checked for success and for the chip the table
+/// names.
 fn run(input: &str, exp: &str, chip: Option<&str>, expect_chip: u32, dir: &Path) -> Run {
+    run_with(input, exp, chip, expect_chip, dir, "program")
+}
+
+/// [`run`] with `--profile-biases BIASES` (`program` or `default`): for a `.snn` input the
+/// stderr line the tutorial shows names the chip and the biases it was profiled under.
+fn run_with(
+    input: &str,
+    exp: &str,
+    chip: Option<&str>,
+    expect_chip: u32,
+    dir: &Path,
+    biases: &str,
+) -> Run {
     let stem = Path::new(input).file_stem().expect("file name");
     let out: PathBuf = dir.join(format!(
-        "{}-{}",
+        "{}-{}-{biases}",
         stem.to_string_lossy(),
         chip.unwrap_or("exp")
     ));
@@ -156,6 +170,10 @@ fn run(input: &str, exp: &str, chip: Option<&str>, expect_chip: u32, dir: &Path)
     if let Some(c) = chip {
         args.extend(["--chip", c]);
     }
+    let source = input.ends_with(".snn");
+    if source {
+        args.extend(["--profile-biases", biases]);
+    }
     let (code, table, err) = snn(&args);
     assert_eq!(code, 0, "{input} on {exp}:\n{err}");
     assert!(table.contains("hold") || table.contains("probe"), "{table}");
@@ -163,6 +181,20 @@ fn run(input: &str, exp: &str, chip: Option<&str>, expect_chip: u32, dir: &Path)
         table.contains(&format!(" on chip {expect_chip}: ")),
         "{input} on {exp} should run on chip {expect_chip}:\n{table}"
     );
+    if source {
+        let under = if biases == "default" {
+            "the default biases"
+        } else {
+            "the program's biases"
+        };
+        let line = err.lines().next().unwrap_or_default();
+        assert!(
+            line.starts_with(&format!(
+                "profiled chip {expect_chip} (rolls-{expect_chip:04}): 256 neurons at 200 Hz"
+            )) && line.ends_with(&format!(" under {under}")),
+            "the profile line the tutorial shows:\n{err}"
+        );
+    }
     for name in ["trace.csv", "spikes.csv", "summary.json", "figure.png"] {
         assert!(out.join(name).is_file(), "{input}: {name} not written");
     }
@@ -279,9 +311,9 @@ fn step_6_open_loop_holds_still_and_the_feedback_pushes_back() {
     assert_eq!(busiest(&spikes, "dplus", 17.0, 20.0), "2");
 
     // On chip 3 each file misses one goal (open loop 3 -> 2, the delta file 1 -> 3: both too
-    // fast), and the hold still shows the difference (35 -> 36 against 33 -> 40).
+    // fast), and the hold still shows the difference (34 -> 36 against 34 -> 40).
     let open3 = run(open_file, exp, Some("3"), 3, dir.path()).summary;
-    let closed3 = run(delta_file, exp, Some("3"), 3, dir.path()).summary;
+    let closed3 = run(delta_file, exp, Some("3"), 3, dir.path());
     assert_eq!(
         reached(&open3),
         [true, true, false, true],
@@ -289,10 +321,10 @@ fn step_6_open_loop_holds_still_and_the_feedback_pushes_back() {
         open3["steps"]
     );
     assert_eq!(
-        reached(&closed3),
+        reached(&closed3.summary),
         [true, false, true, true],
         "chip 3, delta: update docs/tutorial.md step 6 if this changed: {}",
-        closed3["steps"]
+        closed3.summary["steps"]
     );
     assert!(
         hold_rise(&open3) <= 3,
@@ -300,10 +332,24 @@ fn step_6_open_loop_holds_still_and_the_feedback_pushes_back() {
         open3["hold"]
     );
     assert!(
-        hold_rise(&closed3) >= 5,
+        hold_rise(&closed3.summary) >= 5,
         "chip 3, feedback: {}",
-        closed3["hold"]
+        closed3.summary["hold"]
     );
+    // These files set only weight currents, so the profile under the chip's default biases
+    // gives the same placement: `snn diff` of the two images says "images are identical".
+    let default3 = run_with(delta_file, exp, Some("3"), 3, dir.path(), "default");
+    let (code, out, err) = snn(&[
+        "diff",
+        common::s(&closed3.out.join("image.rolls")),
+        common::s(&default3.out.join("image.rolls")),
+    ]);
+    assert_eq!(
+        (code, out.as_str()),
+        (0, "images are identical\n"),
+        "--profile-biases default on chip 3: update docs/tutorial.md step 6 if this changed: {err}"
+    );
+    assert_eq!(reached(&default3.summary), reached(&closed3.summary));
 }
 
 /// (probe name, reached) of a run's `summary.json`.
@@ -332,8 +378,9 @@ fn step_4_learned_commands_alone_drive_the_robot() {
     // The outcomes the tutorial prints: on chip 3 (the experiment's) both learned commands
     // reach their goal, on chip 2 learned_3 runs a little fast and is not reached.
     let both = vec![probe("learned_1", true), probe("learned_3", true)];
+    let chip3 = run(file, exp, None, 3, dir.path());
     assert_eq!(
-        probes(&run(file, exp, None, 3, dir.path()).summary),
+        probes(&chip3.summary),
         both,
         "chip 3: update docs/tutorial.md step 6 if this changed"
     );
@@ -342,11 +389,41 @@ fn step_4_learned_commands_alone_drive_the_robot() {
         vec![probe("learned_1", true), probe("learned_3", false)],
         "chip 2: update docs/tutorial.md step 6 if this changed"
     );
-    // Step 5's naive image for chip 3, run on chip 3: it reaches both probes too.
+    // Step 5's profile, under the file's biases: the one `snn run` made above.
     let profile = dir.path().join("chip3.toml");
-    let naive = dir.path().join("learn-naive.rolls");
-    let (code, _, err) = snn(&["profile", "--chip", "3", "-o", common::s(&profile)]);
+    let (code, out, err) = snn(&[
+        "profile",
+        "--chip",
+        "3",
+        "--biases",
+        file,
+        "-o",
+        common::s(&profile),
+    ]);
     assert_eq!(code, 0, "{err}");
+    assert!(
+        out.starts_with("chip 3 (rolls-0003): 256 neurons at 200 Hz for 2 s: mean ")
+            && out.contains(&format!("; biases of {file}\n")),
+        "{out}"
+    );
+    let text = |p: &Path| std::fs::read_to_string(p).expect("profile TOML");
+    assert_eq!(
+        text(&profile),
+        text(&chip3.out.join("profile.toml")),
+        "step 6: the image of step 5 is what `snn run` of the source uses"
+    );
+    // The file sets only weight currents, so without `--biases` the rates are the same (only
+    // the bias hash differs): what step 5 says.
+    let default_profile = dir.path().join("chip3-default.toml");
+    let (code, _, err) = snn(&["profile", "--chip", "3", "-o", common::s(&default_profile)]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        rates(&text(&profile)),
+        rates(&text(&default_profile)),
+        "step 5 says the profile under 04_learn.snn's biases has the default rates"
+    );
+    // Step 5's naive image for chip 3, run on chip 3: it reaches both probes too.
+    let naive = dir.path().join("learn-naive.rolls");
     let (code, _, err) = snn(&[
         "compile",
         file,
@@ -362,5 +439,91 @@ fn step_4_learned_commands_alone_drive_the_robot() {
         probes(&run(common::s(&naive), exp, None, 3, dir.path()).summary),
         both,
         "the naive image on chip 3: update docs/tutorial.md step 6 if this changed"
+    );
+}
+
+/// The `(id, rate_hz)` entries of a profile TOML, in file order (the lines
+/// `  { id = 0, rate_hz = 116.0 },` of `docs/placement.md`'s format).
+fn rates(profile: &str) -> Vec<(u32, f64)> {
+    let v: Vec<(u32, f64)> = profile
+        .lines()
+        .filter_map(|l| {
+            let l = l.trim().strip_prefix("{ id = ")?;
+            let (id, rest) = l.split_once(", rate_hz = ")?;
+            let rate = rest.trim_end_matches(['}', ',', ' ']);
+            Some((id.parse().ok()?, rate.parse().ok()?))
+        })
+        .collect();
+    assert_eq!(v.len(), 256, "a profile of the whole chip:\n{profile}");
+    v
+}
+
+/// Population standard deviation, in `b`'s rates, of the `k` neurons whose rates in `a` are
+/// nearest `a`'s median: how alike the neurons a profile `a` calls typical are at the
+/// operating point `b` was measured at.
+fn spread_of_typical(a: &[(u32, f64)], b: &[(u32, f64)], k: usize) -> f64 {
+    let mut sorted: Vec<f64> = a.iter().map(|&(_, r)| r).collect();
+    sorted.sort_by(f64::total_cmp);
+    let median = (sorted[(sorted.len() - 1) / 2] + sorted[sorted.len() / 2]) / 2.0;
+    let mut by_distance: Vec<(f64, u32)> =
+        a.iter().map(|&(id, r)| ((r - median).abs(), id)).collect();
+    by_distance.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    let picked: Vec<f64> = by_distance[..k]
+        .iter()
+        .map(|&(_, id)| b.iter().find(|&&(j, _)| j == id).expect("same neurons").1)
+        .collect();
+    let mean = picked.iter().sum::<f64>() / k as f64;
+    (picked.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / k as f64).sqrt()
+}
+
+#[test]
+fn step_7_the_controllers_biases_make_chip_1_a_different_chip() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let profile = |name: &str, biases: Option<&str>| {
+        let path = dir.path().join(name);
+        let mut args = vec!["profile", "--chip", "1", "-o", common::s(&path)];
+        args.extend(biases.map(|b| ["--biases", b]).into_iter().flatten());
+        let (code, out, err) = snn(&args);
+        assert_eq!(code, 0, "{err}");
+        let text = std::fs::read_to_string(&path).expect("profile TOML");
+        let line = out.lines().next().unwrap_or_default().to_string();
+        (line, rates(&text))
+    };
+    let (default_line, default) = profile("chip1-default.toml", None);
+    let (program_line, program) = profile("chip1.toml", Some("examples/controller.snn"));
+    // The two lines step 7 shows (means 94.51 and 60.09 Hz, stds 12.17 and 5.34 Hz).
+    let mean_std = |line: &str| -> (f64, f64) {
+        let num = |key: &str| -> f64 {
+            let rest = line.split(key).nth(1).expect("key in the line");
+            rest.split(' ')
+                .next()
+                .expect("number")
+                .parse()
+                .expect("a number")
+        };
+        (num("mean "), num("std "))
+    };
+    let (dm, ds) = mean_std(&default_line);
+    let (pm, ps) = mean_std(&program_line);
+    assert!(
+        (90.0..100.0).contains(&dm) && (10.0..14.0).contains(&ds),
+        "{default_line}"
+    );
+    assert!(
+        (55.0..65.0).contains(&pm) && (4.0..7.0).contains(&ps),
+        "{program_line}"
+    );
+    assert!(
+        program_line.ends_with("; biases of examples/controller.snn"),
+        "{program_line}"
+    );
+    // The typical neurons of each profile, judged at the controller's operating point: the
+    // tutorial shows 1.76 Hz for the default profile's 25 and 0.43 Hz for the profile's own.
+    let from_default = spread_of_typical(&default, &program, 25);
+    let from_program = spread_of_typical(&program, &program, 25);
+    assert!(
+        from_program < 0.6 && from_default > 1.2 && from_default > 2.0 * from_program,
+        "step 7: 25 typical neurons of the default profile spread {from_default:.2} Hz under the \
+         controller's biases, those of the profile under them {from_program:.2} Hz"
     );
 }
