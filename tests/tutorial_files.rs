@@ -422,6 +422,25 @@ fn step_4_learned_commands_alone_drive_the_robot() {
         rates(&text(&default_profile)),
         "step 5 says the profile under 04_learn.snn's biases has the default rates"
     );
+    // ... and `snn compile` with that profile notes on stderr that it was measured under other
+    // biases (step 5 says so).
+    let (code, _, err) = snn(&[
+        "compile",
+        file,
+        "--profile",
+        common::s(&default_profile),
+        "-o",
+        common::s(&dir.path().join("learn-default-profile.rolls")),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_contains_all(
+        &err,
+        &[
+            "note: ",
+            "was measured under other biases than",
+            "snn profile --chip 3 --biases examples/tutorial/04_learn.snn",
+        ],
+    );
     // Step 5's naive image for chip 3, run on chip 3: it reaches both probes too.
     let naive = dir.path().join("learn-naive.rolls");
     let (code, _, err) = snn(&[
