@@ -18,10 +18,14 @@ pub fn read(rel: &str) -> String {
 /// Compiles the controller for chip `seed` with the placement from that chip's profile (the
 /// paper's protocol under the controller's own biases), as `snn run --chip` does.
 pub fn compile_for(seed: u64, strategy: PlaceStrategy) -> ChipImage {
-    let src = read("examples/controller.snn");
+    compile_source_for(&read("examples/controller.snn"), seed, strategy)
+}
+
+/// [`compile_for`] for the source text `src` (e.g. the controller at another resolution).
+pub fn compile_source_for(src: &str, seed: u64, strategy: PlaceStrategy) -> ChipImage {
     // Biases do not depend on placement: the image placed without a profile has the program's.
     let ideal = MismatchProfile::ideal("ideal", 256, 100.0);
-    let unplaced = compile_with(&src, &ideal, PlaceStrategy::Naive);
+    let unplaced = compile_with(src, &ideal, PlaceStrategy::Naive);
     let prof = profile_chip_under(
         seed,
         ChipConfig::default(),
@@ -30,7 +34,7 @@ pub fn compile_for(seed: u64, strategy: PlaceStrategy) -> ChipImage {
     )
     .expect("default protocol and a valid image")
     .to_mismatch_profile();
-    compile_with(&src, &prof, strategy)
+    compile_with(src, &prof, strategy)
 }
 
 /// Compiles the source `src` with the profile `prof`.
