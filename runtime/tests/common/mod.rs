@@ -17,6 +17,7 @@ pub fn read(rel: &str) -> String {
 
 /// Compiles the controller for chip `seed` with the placement from that chip's profile (the
 /// paper's protocol under the controller's own biases), as `snn run --chip` does.
+#[allow(dead_code)] // the resolution tests compile other sources only
 pub fn compile_for(seed: u64, strategy: PlaceStrategy) -> ChipImage {
     compile_source_for(&read("examples/controller.snn"), seed, strategy)
 }
