@@ -120,6 +120,9 @@ pub enum Command {
         /// (`program`) or the chip's defaults (`default`, the paper's figure).
         #[arg(long, value_enum, default_value = "program")]
         profile_biases: run_cmds::ProfileBiases,
+        /// Replaces the experiment files' `plant_seed` (the simulated robot's noise).
+        #[arg(long)]
+        plant_seed: Option<u64>,
     },
     /// Reproduce the paper: profile a chip, compile examples/controller.snn for it, run the
     /// sweep, stop-and-go and learning experiments and print the results next to the paper's.
@@ -141,6 +144,9 @@ pub enum Command {
         /// (`program`) or the chip's defaults (`default`, the paper's figure).
         #[arg(long, value_enum, default_value = "program")]
         profile_biases: run_cmds::ProfileBiases,
+        /// Replaces the experiment files' `plant_seed` (the simulated robot's noise).
+        #[arg(long)]
+        plant_seed: Option<u64>,
     },
     /// The comparison across chips (docs/results.md) in one command: for every chip and
     /// placement, profile, compile and run the repeated sweep, stop-and-go and learning, then
@@ -168,6 +174,9 @@ pub enum Command {
         /// (`program`) or the chip's defaults (`default`, the paper's figure).
         #[arg(long, value_enum, default_value = "program")]
         profile_biases: run_cmds::ProfileBiases,
+        /// Replaces the experiment files' `plant_seed` (the simulated robot's noise).
+        #[arg(long)]
+        plant_seed: Option<u64>,
     },
 }
 
@@ -235,6 +244,7 @@ pub fn main() -> i32 {
             placement,
             seed,
             profile_biases,
+            plant_seed,
         } => run_cmds::run(&run_cmds::RunArgs {
             input: &input,
             chip,
@@ -243,6 +253,7 @@ pub fn main() -> i32 {
             placement,
             seed,
             profile_biases,
+            plant_seed,
         }),
         Command::Demo {
             chip,
@@ -250,12 +261,14 @@ pub fn main() -> i32 {
             examples,
             placement,
             profile_biases,
+            plant_seed,
         } => run_cmds::demo(&run_cmds::DemoArgs {
             chip,
             out: &out,
             examples: examples.as_deref(),
             placement,
             profile_biases,
+            plant_seed,
         }),
         Command::Suite {
             chips,
@@ -265,6 +278,7 @@ pub fn main() -> i32 {
             out,
             jobs,
             profile_biases,
+            plant_seed,
         } => suite_cmd::suite(&suite_cmd::SuiteArgs {
             chips: &chips,
             placement,
@@ -273,6 +287,7 @@ pub fn main() -> i32 {
             out: &out,
             jobs,
             profile_biases,
+            plant_seed,
         }),
     }
 }

@@ -211,6 +211,16 @@ pub struct ExperimentFile {
     pub exp: Experiment,
 }
 
+impl ExperimentFile {
+    /// The same file with its plant seed replaced by `seed`, if given (`--plant-seed`).
+    pub fn with_plant_seed(mut self, seed: Option<u64>) -> ExperimentFile {
+        if let Some(s) = seed {
+            self.exp.plant_seed = s;
+        }
+        self
+    }
+}
+
 /// Renders located experiment errors like source diagnostics.
 fn experiment_failure(
     path: &Path,
@@ -453,6 +463,8 @@ pub struct RunArgs<'a> {
     pub seed: u64,
     /// Which biases the chip is profiled under (for a `.snn` input).
     pub profile_biases: ProfileBiases,
+    /// Replaces the experiment's `plant_seed`.
+    pub plant_seed: Option<u64>,
 }
 
 /// Runs `snn run`; returns the exit code.
@@ -465,7 +477,7 @@ pub fn run(a: &RunArgs<'_>) -> i32 {
 
 fn run_inner(a: &RunArgs<'_>) -> Result<(), Failure> {
     // Cheap checks first: the experiment on its own, then the input, before any simulation.
-    let file = read_experiment(a.experiment)?;
+    let file = read_experiment(a.experiment)?.with_plant_seed(a.plant_seed);
     let chip = a.chip.unwrap_or(file.exp.chip_seed);
     let input = read_input(a.input)?;
     let (image, measured) = match input {
@@ -533,6 +545,8 @@ pub struct DemoArgs<'a> {
     pub placement: Placement,
     /// Which biases the chip is profiled under.
     pub profile_biases: ProfileBiases,
+    /// Replaces the experiments' `plant_seed`.
+    pub plant_seed: Option<u64>,
 }
 
 /// The paper's three experiments, in the order the demo reports them.
@@ -566,7 +580,10 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
     // Read and parse everything before the first simulated millisecond.
     let files = DEMO_EXPERIMENTS
         .iter()
-        .map(|n| read_experiment(&dir.join("experiments").join(format!("{n}.toml"))))
+        .map(|n| {
+            read_experiment(&dir.join("experiments").join(format!("{n}.toml")))
+                .map(|f| f.with_plant_seed(a.plant_seed))
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let src = pipeline::read_source(&source_path)?;
     eprintln!(

@@ -88,6 +88,8 @@ pub struct SuiteArgs<'a> {
     pub jobs: Option<usize>,
     /// Which biases each chip is profiled under.
     pub profile_biases: run_cmds::ProfileBiases,
+    /// Replaces the experiments' `plant_seed`.
+    pub plant_seed: Option<u64>,
 }
 
 /// Parses a chip list: comma-separated chip seeds and inclusive ranges `A..=B`; the result is
@@ -270,7 +272,10 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
     let source_path = dir.join("controller.snn");
     let mut files = DEMO_EXPERIMENTS
         .iter()
-        .map(|n| run_cmds::read_experiment(&dir.join("experiments").join(format!("{n}.toml"))))
+        .map(|n| {
+            run_cmds::read_experiment(&dir.join("experiments").join(format!("{n}.toml")))
+                .map(|f| f.with_plant_seed(a.plant_seed))
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let single_sweep = files.remove(0);
     files.insert(0, repeated_file(&single_sweep, a.sweeps)?);
@@ -455,6 +460,7 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
         "placements": placements.iter().map(|&p| placement_name(p)).collect::<Vec<_>>(),
         "sweeps": a.sweeps,
         "profile_biases": a.profile_biases.to_possible_value().map(|v| v.get_name().to_string()),
+        "plant_seed": a.plant_seed,
         "examples": dir.display().to_string(),
         "table": tallies,
         "results": per_chip,

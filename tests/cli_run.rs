@@ -173,6 +173,22 @@ fn run_profiles_under_the_programs_biases_unless_told_otherwise() {
 }
 
 #[test]
+fn plant_seed_replaces_the_experiments_own() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let src = write_file(dir.path().join("two.snn"), NET);
+    let exp = write_file(dir.path().join("steps.toml"), EXP);
+    let trace = |out: &Path, extra: &[&str]| {
+        let (code, _, err) = run(&src, &exp, out, extra);
+        assert_eq!(code, 0, "{err}");
+        std::fs::read_to_string(out.join("trace.csv")).expect("trace")
+    };
+    let own = trace(&dir.path().join("own"), &[]);
+    assert!(EXP.contains("plant_seed = 4"));
+    assert_eq!(trace(&dir.path().join("same"), &["--plant-seed", "4"]), own);
+    assert_ne!(trace(&dir.path().join("other"), &["--plant-seed", "5"]), own);
+}
+
+#[test]
 fn run_a_source_then_its_image_gives_the_same_trace() {
     let dir = tempfile::tempdir().expect("tempdir");
     let src = write_file(dir.path().join("two.snn"), NET);

@@ -234,6 +234,8 @@ fn one_chip_with_the_real_controller_agrees_with_its_summaries() {
     let doc = read_json(&out.join("suite.json"));
     assert_eq!(doc["chips"], serde_json::json!([1]));
     assert_eq!(doc["sweeps"], 1);
+    assert_eq!(doc["profile_biases"], "program");
+    assert_eq!(doc["plant_seed"], serde_json::Value::Null);
     let r = &doc["results"][0];
     check_result(r, &out);
     // One sweep of sweep.toml: 13 goal steps.
