@@ -17,11 +17,12 @@
 
 pub mod mismatch;
 pub mod neuron;
+mod pending;
 pub mod plastic;
 pub mod testnet;
 
 use std::cmp::Reverse;
-use std::collections::{BinaryHeap, VecDeque};
+use std::collections::BinaryHeap;
 
 use snn_rolls::aer::{AerWord, AerWordError, LtpLatch, StpLatch};
 use snn_rolls::bias::{self, BIAS_COUNT};
@@ -31,6 +32,7 @@ use mismatch::ChipMismatch;
 pub use mismatch::MismatchSpec;
 pub use neuron::{DT, FastTol};
 use neuron::{LEVELS, NeuronConsts, NeuronState, deliver, inhibitory};
+use pending::Pending;
 use plastic::{PlasticArray, SynParams};
 
 /// Number of neurons.
@@ -167,7 +169,8 @@ pub struct Chip {
     /// there but the DPI, which gets it exactly).
     has_exc_in: Vec<bool>,
     fan_dirty: bool,
-    pending: Vec<VecDeque<(u64, u16)>>,
+    /// Per neuron, the inputs that lie ahead of it (regular runs as one train entry).
+    pending: Vec<Pending>,
     awake: Vec<bool>,
     active: Vec<u8>,
     wake: BinaryHeap<Reverse<(u64, u8)>>,
@@ -202,7 +205,7 @@ impl Chip {
             has_ltp_in: vec![false; NEURONS],
             has_exc_in: vec![false; NEURONS],
             fan_dirty: false,
-            pending: vec![VecDeque::new(); NEURONS],
+            pending: vec![Pending::default(); NEURONS],
             awake: vec![false; NEURONS],
             active: Vec::new(),
             wake: BinaryHeap::new(),
@@ -487,6 +490,7 @@ impl Chip {
     // ---------------------------------------------------------------- running
 
     /// Queue one stimulus. It must not be earlier than the chip's time.
+    #[inline]
     pub fn push_stimulus(&mut self, s: Stimulus) -> Result<(), EmuError> {
         if s.addr >= STIMULUS_END {
             return Err(EmuError::BadAddress(s.addr));
@@ -500,21 +504,9 @@ impl Chip {
         }
         let n = (s.addr % 256) as usize;
         let row = (s.addr / 256) as u16;
-        let q = &mut self.pending[n];
-        // Stimuli mostly come in time order: append (and a sleeping neuron already has a
-        // wake-up entry at or before its queue's front).
-        if q.back().is_none_or(|&(t, _)| t <= tick) {
-            let first = q.is_empty();
-            q.push_back((tick, row));
-            if first && !self.awake[n] {
-                self.wake.push(Reverse((tick, n as u8)));
-            }
-        } else {
-            let pos = q.iter().rposition(|&(t, _)| t <= tick).map_or(0, |p| p + 1);
-            q.insert(pos, (tick, row));
-            if pos == 0 && !self.awake[n] {
-                self.wake.push(Reverse((tick, n as u8)));
-            }
+        // A sleeping neuron already has a wake-up entry at or before its queue's front.
+        if self.pending[n].push(tick, row) && !self.awake[n] {
+            self.wake.push(Reverse((tick, n as u8)));
         }
         Ok(())
     }
@@ -600,7 +592,7 @@ impl Chip {
                 self.advance(n, w_end, end, cap_level);
                 if self.state[n].t >= w_end && self.state[n].quiescent(&self.consts[n]) {
                     self.awake[n] = false;
-                    if let Some(&(tick, _)) = self.pending[n].front() {
+                    if let Some(tick) = self.pending[n].front_tick() {
                         self.wake.push(Reverse((tick, n as u8)));
                     }
                     self.active.swap_remove(k);
@@ -631,17 +623,13 @@ impl Chip {
             st.hist_start(self.now);
         }
         loop {
-            while let Some(&(tick, row)) = self.pending[n].front() {
-                if tick > st.t {
-                    break;
-                }
-                self.pending[n].pop_front();
+            while let Some((tick, row, period, count)) = self.pending[n].take_due(st.t) {
                 deliver(
                     st,
                     c,
                     n,
                     row,
-                    tick,
+                    (tick, period, count),
                     &self.stp,
                     &self.mm,
                     &self.params,
@@ -651,7 +639,7 @@ impl Chip {
             if st.t >= w_end {
                 return;
             }
-            let next_ev = self.pending[n].front().map_or(u64::MAX, |p| p.0);
+            let next_ev = self.pending[n].front_tick().unwrap_or(u64::MAX);
             if st.quiescent(c) {
                 st.t = next_ev.min(w_end);
                 continue;
@@ -679,11 +667,8 @@ impl Chip {
                         } else {
                             end.max(st.t + 1)
                         };
-                        let next = self.pending[n]
-                            .iter()
-                            .take_while(|&&(t, _)| t < stop)
-                            .find(|&&(_, row)| !inhibitory(&self.stp, n, row))
-                            .map_or(stop, |p| p.0);
+                        let next =
+                            self.pending[n].next_stop(stop, |row| inhibitory(&self.stp, n, row));
                         next.max(limit)
                     } else {
                         limit
@@ -733,13 +718,7 @@ impl Chip {
         if self.state[n].t < t {
             // The spike lies ahead of the post (the pre's last step ended past the window):
             // queue it like a stimulus of the same synapse row, delivered on time.
-            let q = &mut self.pending[n];
-            if q.back().is_none_or(|&(e, _)| e <= t) {
-                q.push_back((t, row));
-            } else {
-                let pos = q.iter().rposition(|&(e, _)| e <= t).map_or(0, |p| p + 1);
-                q.insert(pos, (t, row));
-            }
+            self.pending[n].push(t, row);
             return;
         }
         let st = &mut self.state[n];
@@ -748,7 +727,7 @@ impl Chip {
             &self.consts[n],
             n,
             row,
-            t,
+            (t, 0, 1),
             &self.stp,
             &self.mm,
             &self.params,

@@ -252,6 +252,54 @@ impl DpiState {
     fn idle(&self) -> bool {
         self.i <= I_0 && self.pulses.is_empty()
     }
+
+    /// Exact integration of DPI `j` from tick `t` to tick `to`, through its own pulse ends
+    /// on the way (ending them). Between ends the drive is constant, and
+    /// `I(to) = g D_to + (I(t) − g D_t) e^{−Δ} + g Σ_ended I_w,k e^{−(to − end_k)}`
+    /// (Δ in units of τ; the superposition of the pulses). That is the piecewise solution
+    /// exactly when the floor I_0 binds nowhere on the way; since every pulse only adds,
+    /// the trajectory stays above `I(t) e^{−Δ}`, so `I(t) e^{−Δ} ≥ I_0` proves it. Else
+    /// (a DPI near its floor) piece by piece with the floor at each end, as the reference's
+    /// clamp does.
+    fn through(&mut self, c: &NeuronConsts, j: usize, t: u64, to: u64) {
+        let g = c.gain[j];
+        let e_all = c.decay_pow(j, to - t);
+        if self.i * e_all >= I_0 {
+            let d0 = self.drive;
+            let mut acc = 0.0;
+            while let Some(&(e, iw)) = self.pulses.front() {
+                if e > to {
+                    break;
+                }
+                acc += iw * c.decay_pow(j, to - e);
+                self.drive -= iw;
+                self.pulses.pop_front();
+            }
+            if self.pulses.is_empty() {
+                self.drive = 0.0;
+            }
+            self.i = (g * self.drive + (self.i - g * d0) * e_all + g * acc).max(I_0);
+            return;
+        }
+        let mut s = t;
+        while let Some(&(e, iw)) = self.pulses.front() {
+            if e > to {
+                break;
+            }
+            if e > s {
+                let inf = g * self.drive;
+                self.i = (inf + (self.i - inf) * c.decay_pow(j, e - s)).max(I_0);
+                s = e;
+            }
+            self.drive -= iw;
+            self.pulses.pop_front();
+        }
+        if self.pulses.is_empty() {
+            self.drive = 0.0;
+        }
+        let inf = g * self.drive;
+        self.i = (inf + (self.i - inf) * c.decay_pow(j, to - s)).max(I_0);
+    }
 }
 
 /// Dynamic state of one neuron.
@@ -473,7 +521,43 @@ impl NeuronState {
     /// Exact linear integrators from `self.t` to tick `to`, through the pulse ends on the way;
     /// the soma is held at `x` (the floor, or the reset level while refractory). Sets
     /// `self.t = to`.
-    fn linear_through(&mut self, c: &NeuronConsts, to: u64, x: f64) {
+    ///
+    /// Each DPI is linear and sees only its own pulses, so each goes through its own pulse
+    /// ends independently ([`DpiState::through`]: in closed form when its floor cannot bind,
+    /// else piece by piece), instead of all five stopping at every pulse end of any of them
+    /// (a neuron inhibited at 5 kHz through 1 ms pulses has a pulse end every 20 ticks).
+    pub(super) fn linear_through(&mut self, c: &NeuronConsts, to: u64, x: f64) {
+        if self.next_end > to {
+            self.linear_to(c, to - self.t);
+        } else {
+            let (t, mut bits, mut next) = (self.t, self.live, u64::MAX);
+            while bits != 0 {
+                let j = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let d = &mut self.dpi[j];
+                d.through(c, j, t, to);
+                if let Some(&(e, _)) = d.pulses.front() {
+                    next = next.min(e);
+                } else if d.i <= I_0 {
+                    self.live &= !(1 << j);
+                }
+            }
+            self.next_end = next;
+            if self.ahp > 0.0 {
+                self.ahp *= c.decay_pow(AHP, to - t);
+                if self.ahp < 1e-18 {
+                    self.ahp = 0.0;
+                }
+            }
+        }
+        self.t = to;
+        self.x = x;
+    }
+
+    /// [`Self::linear_through`] the way it was done before the closed form: all DPIs
+    /// together, stopping at every pulse end (kept for the exactness test).
+    #[cfg(test)]
+    fn linear_through_stepwise(&mut self, c: &NeuronConsts, to: u64, x: f64) {
         while self.next_end <= to {
             let e = self.next_end;
             self.linear_to(c, e - self.t);
@@ -525,6 +609,64 @@ impl Default for FastTol {
         FastTol {
             rtol: 1e-4,
             atol: 0.01e-12,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::mismatch::MismatchSpec;
+    use super::*;
+
+    fn consts() -> NeuronConsts {
+        let mm = ChipMismatch::draw(3, MismatchSpec::default());
+        NeuronConsts::new(&PhysicalParams::default(), &mm, 7)
+    }
+
+    /// A neuron at the floor with `trains` of pulses `(dpi, first start, period, count)`
+    /// (weights ≈ 1 nA, every start at or before `t`) delivered at tick `t`.
+    fn loaded(c: &NeuronConsts, t: u64, trains: &[(usize, u64, u64, u64)]) -> NeuronState {
+        let mut s = NeuronState::rest(0);
+        s.t = t;
+        for &(k, t0, p, n) in trains {
+            for i in 0..n {
+                s.pulse(c, k, 1e-9 * (1.0 + 0.1 * i as f64), t0 + i * p);
+            }
+        }
+        s
+    }
+
+    #[test]
+    fn the_closed_form_through_pulse_ends_matches_the_stepwise_path() {
+        let c = consts();
+        // Inhibition at 5 kHz (20 ticks) through 1 ms pulses, an excitatory train near its
+        // floor, a single late plastic pulse, one pulse on an idle DPI (at its floor: the
+        // piecewise branch); steps across many ends and beyond 128 ticks.
+        let cases: [&[(usize, u64, u64, u64)]; 4] = [
+            &[(4, 0, 20, 30)],
+            &[(4, 500, 20, 26), (0, 540, 20, 3), (2, 600, 1, 1)],
+            &[(1, 400, 1, 200)],
+            &[(3, 600, 50, 1)],
+        ];
+        for trains in cases {
+            for to in [601, 640, 700, 728, 900, 2000] {
+                let mut a = loaded(&c, 600, trains);
+                let mut b = a.clone();
+                a.linear_through(&c, to, I_0);
+                b.linear_through_stepwise(&c, to, I_0);
+                assert_eq!(a.t, b.t);
+                assert_eq!(a.live, b.live, "{trains:?} to {to}");
+                assert_eq!(a.next_end, b.next_end);
+                for j in 0..5 {
+                    let (x, y) = (a.dpi[j].i, b.dpi[j].i);
+                    assert!(
+                        (x - y).abs() <= 1e-12 * y,
+                        "{trains:?} to {to} dpi {j}: {x} vs {y}"
+                    );
+                    assert_eq!(a.dpi[j].pulses, b.dpi[j].pulses);
+                    assert!((a.dpi[j].drive - b.dpi[j].drive).abs() <= 1e-21);
+                }
+            }
         }
     }
 }

@@ -26,27 +26,33 @@ pub(crate) fn inhibitory(stp: &[u8], n: usize, row: u16) -> bool {
     }
 }
 
-/// One spike into synapse `row` of neuron `n` that started at tick `t0` (≤ the neuron's time).
+/// Spikes into synapse `row` of neuron `n` at ticks `t0 + k · period`, k < `count` (a
+/// queued train; all at or before the neuron's time), one after the other exactly as single
+/// spikes would be delivered; the synapse's weight is looked up once (the learning rule of a
+/// plastic row still runs at every spike).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn deliver(
     st: &mut NeuronState,
     c: &NeuronConsts,
     n: usize,
     row: u16,
-    t0: u64,
+    (t0, period, count): (u64, u64, u16),
     stp: &[u8],
     mm: &ChipMismatch,
     params: &PhysicalParams,
     plastic: &mut PlasticArray,
 ) {
+    let ticks = (0..u64::from(count)).map(|k| t0 + k * period);
     match row {
         0..=255 => {
             let idx = n * 256 + usize::from(row);
             let p = SynParams::new(&params.learn, &mm.ltp[idx]);
-            // A late recurrent spike: the rule reads membrane and calcium at its own time.
-            let ca = st.ca_before(c, t0);
-            let (_, iw) = plastic.on_pre(idx, t0, st.x_at(t0), ca, (c.theta_mem, c.theta_ca), &p);
-            st.pulse(c, 2, iw, t0);
+            for t in ticks {
+                // A late recurrent spike: the rule reads membrane and calcium at its own time.
+                let ca = st.ca_before(c, t);
+                let (_, iw) = plastic.on_pre(idx, t, st.x_at(t), ca, (c.theta_mem, c.theta_ca), &p);
+                st.pulse(c, 2, iw, t);
+            }
         }
         256..=511 => {
             let pre = usize::from(row - 256);
@@ -67,11 +73,15 @@ pub(crate) fn deliver(
             if bits & stp_bit::W1 != 0 {
                 iw += a1 * f64::from(f[2]);
             }
-            st.pulse(c, if exc { 0 } else { 1 }, iw, t0);
+            for t in ticks {
+                st.pulse(c, if exc { 0 } else { 1 }, iw, t);
+            }
         }
         _ => {
             let r = usize::from(row - 512).min(7);
-            st.pulse(c, if r < 4 { 3 } else { 4 }, c.virt_w[r], t0);
+            for t in ticks {
+                st.pulse(c, if r < 4 { 3 } else { 4 }, c.virt_w[r], t);
+            }
         }
     }
 }
@@ -80,6 +90,7 @@ impl NeuronState {
     /// Start a pulse of weight current `iw` on DPI `k` at tick `t0 <= self.t`. A pulse that
     /// started in the past (a recurrent spike delivered after the post already stepped past it)
     /// is added with its exact contribution to the synaptic current up to `self.t`.
+    #[inline]
     pub fn pulse(&mut self, c: &NeuronConsts, k: usize, iw: f64, t0: u64) {
         if iw <= 0.0 {
             return;
@@ -90,31 +101,33 @@ impl NeuronState {
             // depend on whether the neuron slept or idled awake before this input.
             self.level = 0;
         }
-        let end = t0 + c.pulse[k];
+        let w = c.pulse[k];
+        let end = t0 + w;
         let el = self.t.saturating_sub(t0);
+        self.live |= 1 << k;
         if el > 0 {
-            let ts = c.tau_lin[k];
-            let e = |m: u64| c.decay_pow(k, m);
             let inf = c.gain[k] * iw;
-            let a = el.min(c.pulse[k]);
-            let peak = inf * (1.0 - e(a));
-            // Charge ∫ δI dt the synapse delivered during the lag [t0, t] (pulse phase, then
-            // decay phase), for the first-order soma correction below.
-            let mut q = inf * (a as f64 * DT - ts * (1.0 - e(a)));
-            if el > a {
-                q += peak * ts * (1.0 - e(el - a));
+            let a = el.min(w);
+            let ea = c.decay_pow(k, a);
+            let peak = inf * (1.0 - ea);
+            if let Some(sign) = self.catch_up_sign(c, k, t0) {
+                // Charge ∫ δI dt the synapse delivered during the lag [t0, t] (pulse phase,
+                // then decay phase), for the first-order soma correction.
+                let ts = c.tau_lin[k];
+                let mut q = inf * (a as f64 * DT - ts * (1.0 - ea));
+                if el > a {
+                    q += peak * ts * (1.0 - c.decay_pow(k, el - a));
+                }
+                self.soma_catch_up(c, sign, q);
             }
-            self.soma_catch_up(c, k, q, t0);
-            self.live |= 1 << k;
             let d = &mut self.dpi[k];
-            if el < c.pulse[k] {
+            if el < w {
                 d.i += peak;
             } else {
-                d.i += peak * e(el - c.pulse[k]);
+                d.i += peak * c.decay_pow(k, el - w);
                 return;
             }
         }
-        self.live |= 1 << k;
         let d = &mut self.dpi[k];
         d.drive += iw;
         // Pulses of one class have equal widths, so ends arrive in start order; a retroactive
@@ -132,17 +145,16 @@ impl NeuronState {
         self.next_end = self.next_end.min(end);
     }
 
-    /// First-order correction of the soma for synaptic charge `q` (A·s) of DPI `k` that it
-    /// missed because the spike reached this neuron after its current step had started: near
-    /// the current state, `δx ≈ (I_th/I_τ) q / τ_eff` (the soma's response to a short input is
-    /// its gain times the input charge over its effective time constant). Nothing happens
-    /// while refractory (input is ignored then).
-    fn soma_catch_up(&mut self, c: &NeuronConsts, k: usize, q: f64, t0: u64) {
-        // The whole lag [t0, t] lies in the refractory period (an input a refractory step
-        // passed): the soma ignored it.
+    /// Whether a spike into DPI `k` that started at tick `t0` and reaches this neuron late
+    /// needs a soma catch-up, and its sign: not while refractory (input is ignored then), not
+    /// if the whole lag `[t0, t]` lies in the refractory period (an input a refractory step
+    /// passed), and not for inhibition (or a closed NMDA gate) at the floor, where the clamp
+    /// holds the soma.
+    #[inline]
+    fn catch_up_sign(&self, c: &NeuronConsts, k: usize, t0: u64) -> Option<f64> {
         let lag_refractory = self.t <= self.free && t0 >= self.free.saturating_sub(c.n_ref);
-        if self.t < self.free || lag_refractory || q <= 0.0 {
-            return;
+        if self.t < self.free || lag_refractory {
+            return None;
         }
         let sign = match k {
             1 | 4 => -1.0,
@@ -150,7 +162,17 @@ impl NeuronState {
             _ => 1.0,
         };
         if sign <= 0.0 && self.x <= I_0 {
-            // Inhibition (or a closed gate) at the floor: the clamp holds the soma there.
+            return None;
+        }
+        Some(sign)
+    }
+
+    /// First-order correction of the soma for synaptic charge `q` (A·s, sign `sign`) that it
+    /// missed because the spike reached this neuron after its current step had started: near
+    /// the current state, `δx ≈ (I_th/I_τ) q / τ_eff` (the soma's response to a short input is
+    /// its gain times the input charge over its effective time constant).
+    fn soma_catch_up(&mut self, c: &NeuronConsts, sign: f64, q: f64) {
+        if q <= 0.0 {
             return;
         }
         let sel = self.sel;

@@ -1,0 +1,325 @@
+//! The queue of one neuron's pending inputs (stimuli and recurrent spikes that lie ahead of
+//! it), kept as **regular trains**: a run of inputs into the same synapse row at a constant
+//! tick interval, appended one after the other, is one entry `(first tick, row, count,
+//! period)`. The closed loop hands the chip each 5 ms slice of a regular stimulus train at
+//! once (the learning probe inhibits 35 neurons at 5 kHz, 25 inputs per neuron and slice),
+//! so the queue holds one entry where it held 25, and a step that passes them scans one.
+//!
+//! The trains are expanded lazily, input by input, in exactly the order the individual
+//! entries had (time order, equal ticks in push order; the chip's API stays "stimulus events
+//! in, output events out"): entries are sorted by their first tick, equal first ticks in push
+//! order; an input extends the train at the back only if it is later than every input
+//! queued so far, so any input with the same tick as a train's later input was pushed after
+//! it, and a train whose first input was taken goes back in front of the entries with the
+//! same tick as its next input.
+
+use std::collections::VecDeque;
+
+/// One queued run of inputs into synapse `row`: ticks `tick + k · period`, k < `count`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Train {
+    tick: u64,
+    period: u32,
+    count: u16,
+    row: u16,
+}
+
+impl Train {
+    fn last(&self) -> u64 {
+        self.tick + u64::from(self.count - 1) * u64::from(self.period)
+    }
+}
+
+/// Pending inputs of one neuron, earliest first.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Pending {
+    q: VecDeque<Train>,
+    /// The latest tick ever queued (a train is extended only past it).
+    horizon: u64,
+}
+
+impl Pending {
+    /// Queue an input into `row` at `tick`. Returns true if it is now the earliest input (the
+    /// queue was empty or every queued input is later).
+    #[inline]
+    pub(crate) fn push(&mut self, tick: u64, row: u16) -> bool {
+        let later = tick > self.horizon;
+        self.horizon = self.horizon.max(tick);
+        let Some(b) = self.q.back_mut() else {
+            self.q.push_back(Train::single(tick, row));
+            return true;
+        };
+        if later && b.row == row && b.count < u16::MAX {
+            // The next input of the train at the back (the first two set its period).
+            if b.count == 1 && tick - b.tick <= u64::from(u32::MAX) {
+                b.period = (tick - b.tick) as u32;
+                b.count = 2;
+                return false;
+            }
+            if b.count > 1 && tick == b.last() + u64::from(b.period) {
+                b.count += 1;
+                return false;
+            }
+        }
+        if b.tick <= tick {
+            self.q.push_back(Train::single(tick, row));
+            return false;
+        }
+        let pos = self
+            .q
+            .iter()
+            .rposition(|e| e.tick <= tick)
+            .map_or(0, |p| p + 1);
+        self.q.insert(pos, Train::single(tick, row));
+        pos == 0
+    }
+
+    /// The tick of the earliest input.
+    #[inline]
+    pub(crate) fn front_tick(&self) -> Option<u64> {
+        self.q.front().map(|e| e.tick)
+    }
+
+    /// Takes the earliest inputs if they are due at or before `t`: `(tick, row, period,
+    /// count)`, the next `count ≥ 1` inputs of the front train (ticks `tick + k · period`),
+    /// as many as are due and come before every other entry, so taking them in a row keeps
+    /// the order of single entries.
+    #[inline]
+    pub(crate) fn take_due(&mut self, t: u64) -> Option<(u64, u16, u64, u16)> {
+        let f = *self.q.front()?;
+        if f.tick > t {
+            return None;
+        }
+        if f.count == 1 {
+            self.q.pop_front();
+            return Some((f.tick, f.row, 0, 1));
+        }
+        // Inputs of the train at a tick equal to the next entry's come first (see the
+        // module header), so the bound is inclusive.
+        let bound = match self.q.get(1) {
+            Some(e) => t.min(e.tick),
+            None => t,
+        };
+        let period = u64::from(f.period);
+        let k = if bound < f.tick {
+            1
+        } else {
+            ((bound - f.tick) / period + 1).min(u64::from(f.count)) as u16
+        };
+        if k == f.count {
+            self.q.pop_front();
+        } else {
+            self.take_rest(k);
+        }
+        Some((f.tick, f.row, period, k))
+    }
+
+    /// Drops the first `k` (< count) inputs of the front train and moves the rest behind
+    /// the entries that are now earlier, in front of those at the same tick as its next
+    /// input (pushed after it, see the module header).
+    fn take_rest(&mut self, k: u16) {
+        let Some(f) = self.q.front_mut() else {
+            return;
+        };
+        f.count -= k;
+        f.tick += u64::from(k) * u64::from(f.period);
+        let next = f.tick;
+        if self.q.len() > 1
+            && self.q[1].tick < next
+            && let Some(rest) = self.q.pop_front()
+        {
+            let pos = self
+                .q
+                .iter()
+                .rposition(|e| e.tick < next)
+                .map_or(0, |p| p + 1);
+            self.q.insert(pos, rest);
+        }
+    }
+
+    /// Takes the earliest input if it is due at or before `t`: `(tick, row)`.
+    #[cfg(test)]
+    fn pop_due(&mut self, t: u64) -> Option<(u64, u16)> {
+        let f = *self.q.front()?;
+        if f.tick > t {
+            return None;
+        }
+        if f.count == 1 {
+            self.q.pop_front();
+        } else {
+            self.take_rest(1);
+        }
+        Some((f.tick, f.row))
+    }
+
+    /// The earliest input before `stop` whose row fails `passable` (e.g. one that is not
+    /// inhibitory), or `stop` if there is none.
+    pub(crate) fn next_stop(&self, stop: u64, passable: impl Fn(u16) -> bool) -> u64 {
+        self.q
+            .iter()
+            .take_while(|e| e.tick < stop)
+            .find(|e| !passable(e.row))
+            .map_or(stop, |e| e.tick)
+    }
+
+    /// Number of queued inputs (every input of every train).
+    #[cfg(test)]
+    fn len(&self) -> usize {
+        self.q.iter().map(|e| usize::from(e.count)).sum()
+    }
+
+    /// Number of queue entries (trains).
+    #[cfg(test)]
+    fn entries(&self) -> usize {
+        self.q.len()
+    }
+}
+
+impl Train {
+    fn single(tick: u64, row: u16) -> Self {
+        Train {
+            tick,
+            period: 0,
+            count: 1,
+            row,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The queue before trains: one entry per input, appended in time order or inserted
+    /// after the entries at or before its tick.
+    #[derive(Default)]
+    struct Singles(VecDeque<(u64, u16)>);
+
+    impl Singles {
+        fn push(&mut self, tick: u64, row: u16) -> bool {
+            let q = &mut self.0;
+            if q.back().is_none_or(|&(t, _)| t <= tick) {
+                q.push_back((tick, row));
+                return q.len() == 1;
+            }
+            let pos = q.iter().rposition(|&(t, _)| t <= tick).map_or(0, |p| p + 1);
+            q.insert(pos, (tick, row));
+            pos == 0
+        }
+
+        fn pop_due(&mut self, t: u64) -> Option<(u64, u16)> {
+            if self.0.front()?.0 > t {
+                return None;
+            }
+            self.0.pop_front()
+        }
+    }
+
+    proptest! {
+        /// Regular runs on a few rows, interleaved with single inputs (some behind the
+        /// queue's back, like a recurrent spike) and partial drains: the trains give the
+        /// same inputs in the same order, the same "new front" answers and the same
+        /// pass-through stops.
+        #[test]
+        fn trains_behave_like_single_entries(
+            ops in prop::collection::vec((0u8..6, 0u64..40, 0u16..3), 1..200)
+        ) {
+            let (mut p, mut s) = (Pending::default(), Singles::default());
+            let (mut clock, mut now) = (0u64, 0u64);
+            for (op, dt, r) in ops {
+                let row = 514 + r;
+                match op {
+                    // A regular run of 1-12 inputs every 2-4 ticks on one row.
+                    0 | 1 => {
+                        for k in 0..=(dt % 12) {
+                            let t = clock + k * (2 + u64::from(r));
+                            prop_assert_eq!(p.push(t, row), s.push(t, row));
+                        }
+                        clock += dt;
+                    }
+                    // A single input anywhere from now on.
+                    2 | 3 => {
+                        let t = now + dt;
+                        prop_assert_eq!(p.push(t, row), s.push(t, row));
+                        clock = clock.max(t);
+                    }
+                    // Take what is due in runs (as the chip does).
+                    4 => {
+                        now += dt;
+                        while let Some((t0, row, p, k)) = p.take_due(now) {
+                            for i in 0..u64::from(k) {
+                                prop_assert_eq!(s.pop_due(now), Some((t0 + i * p, row)));
+                            }
+                        }
+                        prop_assert!(s.pop_due(now).is_none());
+                    }
+                    // Take what is due a little later, one by one.
+                    _ => {
+                        now += dt;
+                        prop_assert_eq!(p.next_stop(now + 5, |x| x != 515),
+                            s.0.iter().take_while(|e| e.0 < now + 5).find(|e| e.1 == 515)
+                                .map_or(now + 5, |e| e.0));
+                        loop {
+                            let (a, b) = (p.pop_due(now), s.pop_due(now));
+                            prop_assert_eq!(a, b);
+                            if a.is_none() { break; }
+                        }
+                    }
+                }
+                prop_assert_eq!(p.front_tick(), s.0.front().map(|e| e.0));
+                prop_assert_eq!(p.len(), s.0.len());
+            }
+            loop {
+                let (a, b) = (p.pop_due(u64::MAX), s.pop_due(u64::MAX));
+                prop_assert_eq!(a, b);
+                if a.is_none() { break; }
+            }
+        }
+    }
+
+    fn drain(p: &mut Pending) -> Vec<(u64, u16)> {
+        std::iter::from_fn(|| p.pop_due(u64::MAX)).collect()
+    }
+
+    #[test]
+    fn a_regular_run_is_one_entry_and_comes_out_input_by_input() {
+        let mut p = Pending::default();
+        assert!(p.push(100, 516));
+        for k in 1..25 {
+            assert!(!p.push(100 + 20 * k, 516));
+        }
+        assert_eq!((p.entries(), p.len()), (1, 25));
+        assert_eq!(p.next_stop(1000, |r| r >= 516), 1000);
+        assert_eq!(p.next_stop(1000, |r| r < 516), 100);
+        assert_eq!(p.pop_due(99), None);
+        assert_eq!(p.pop_due(100), Some((100, 516)));
+        assert_eq!(p.front_tick(), Some(120));
+        let rest = drain(&mut p);
+        assert_eq!(rest.len(), 24);
+        assert!(
+            rest.iter()
+                .zip(1..)
+                .all(|(&(t, r), k)| t == 100 + 20 * k && r == 516)
+        );
+    }
+
+    #[test]
+    fn interleaved_inputs_come_out_in_the_order_of_single_entries() {
+        // The same inputs queued one entry each (a stable sort by tick) and as trains.
+        let mut inputs: Vec<(u64, u16)> = Vec::new();
+        inputs.extend((0..10).map(|k| (50 + 20 * k, 516)));
+        inputs.push((95, 300));
+        inputs.push((110, 300));
+        inputs.push((110, 516));
+        inputs.extend((0..4).map(|k| (200 + 7 * k, 515)));
+        inputs.push((60, 2));
+        let mut p = Pending::default();
+        for &(t, r) in &inputs {
+            p.push(t, r);
+        }
+        let mut want = inputs.clone();
+        want.sort_by_key(|&(t, _)| t);
+        assert_eq!(drain(&mut p), want);
+    }
+}
