@@ -274,6 +274,8 @@ pub struct CommandEncoder {
     specs: Vec<CommandSpec>,
     active: Vec<Option<usize>>,
     trains: Vec<RegularTrain>,
+    /// Scratch for [`Self::stimuli`]: (spike time, command) of the slice's train spikes.
+    spikes: Vec<(u64, usize)>,
 }
 
 impl CommandEncoder {
@@ -285,6 +287,7 @@ impl CommandEncoder {
         Ok(CommandEncoder {
             active: specs.iter().map(|s| s.initial).collect(),
             trains: specs.iter().map(|s| RegularTrain::new(s.rate_hz)).collect(),
+            spikes: Vec::new(),
             specs,
         })
     }
@@ -312,17 +315,24 @@ impl CommandEncoder {
     }
 
     /// Appends the stimuli for `[from, to)`, sorted by time, to `out`.
+    ///
+    /// Equal times come in command order, each command's targets in their order (what a
+    /// stable sort of the commands' streams by time gives). Each train's spikes are in time
+    /// order (at most 100 kHz: the rounded times strictly increase), so only the slice's
+    /// (time, command) pairs are sorted, not every stimulus (a 5 kHz command to 69 targets
+    /// is 25 pairs and 1725 stimuli per 5 ms).
     pub fn stimuli(&mut self, from: u64, to: u64, out: &mut Vec<(u64, u32)>) {
-        let start = out.len();
-        for (k, spec) in self.specs.iter().enumerate() {
-            let targets = self.active[k].map(|v| &spec.values[v]);
-            self.trains[k].emit(from, to, targets.is_some(), |t| {
-                for &a in targets.into_iter().flatten() {
-                    out.push((t, a));
-                }
-            });
+        let spikes = &mut self.spikes;
+        spikes.clear();
+        for (k, train) in self.trains.iter_mut().enumerate() {
+            train.emit(from, to, self.active[k].is_some(), |t| spikes.push((t, k)));
         }
-        out[start..].sort_by_key(|&(t, _)| t);
+        spikes.sort_unstable();
+        for &(t, k) in spikes.iter() {
+            if let Some(v) = self.active[k] {
+                out.extend(self.specs[k].values[v].iter().map(|&a| (t, a)));
+            }
+        }
     }
 }
 
@@ -487,5 +497,69 @@ impl SpikingChip for RateChip {
 
     fn set_learning(&mut self, enabled: bool) {
         self.learning = enabled;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What `CommandEncoder::stimuli` gave before: each command's stream, concatenated in
+    /// command order and stably sorted by time.
+    fn stable_sorted(
+        specs: &[CommandSpec],
+        from: u64,
+        to: u64,
+        trains: &mut [RegularTrain],
+    ) -> Vec<(u64, u32)> {
+        let mut out = Vec::new();
+        for (k, spec) in specs.iter().enumerate() {
+            let targets = spec.initial.map(|v| &spec.values[v]);
+            trains[k].emit(from, to, targets.is_some(), |t| {
+                for &a in targets.into_iter().flatten() {
+                    out.push((t, a));
+                }
+            });
+        }
+        out.sort_by_key(|&(t, _)| t);
+        out
+    }
+
+    #[test]
+    fn command_stimuli_come_in_the_order_of_a_stable_sort() {
+        // Rates with common multiples (equal times across commands), one command off.
+        let spec = |name: &str, rate_hz: f64, base: u32, initial| CommandSpec {
+            name: name.into(),
+            values: vec![(0..4).map(|i| base + 7 * i).collect(), vec![base + 1]],
+            rate_hz,
+            initial,
+        };
+        let specs = vec![
+            spec("a", 5000.0, 516 * 256, Some(0)),
+            spec("b", 200.0, 515 * 256, Some(0)),
+            spec("c", 1000.0, 512 * 256, None),
+            spec("d", 1000.0, 519 * 256 + 3, Some(1)),
+            spec("e", 333.0, 513 * 256 + 9, Some(0)),
+        ];
+        let mut enc = CommandEncoder::new(specs.clone()).expect("valid");
+        let mut trains: Vec<RegularTrain> =
+            specs.iter().map(|s| RegularTrain::new(s.rate_hz)).collect();
+        let mut t = 0;
+        let mut ties = 0;
+        for slice in [5_000u64, 5_000, 1_234, 10_000, 5_000] {
+            let mut got = Vec::new();
+            enc.stimuli(t, t + slice, &mut got);
+            let want = stable_sorted(&specs, t, t + slice, &mut trains);
+            assert_eq!(got, want);
+            ties += got
+                .windows(2)
+                .filter(|w| w[0].0 == w[1].0 && w[0].1 / 256 != w[1].1 / 256)
+                .count();
+            t += slice;
+        }
+        assert!(
+            ties > 10,
+            "the case has equal times across commands ({ties})"
+        );
     }
 }

@@ -42,12 +42,11 @@ pub(crate) fn deliver(
     params: &PhysicalParams,
     plastic: &mut PlasticArray,
 ) {
-    let ticks = (0..u64::from(count)).map(|k| t0 + k * period);
     match row {
         0..=255 => {
             let idx = n * 256 + usize::from(row);
             let p = SynParams::new(&params.learn, &mm.ltp[idx]);
-            for t in ticks {
+            for t in (0..u64::from(count)).map(|k| t0 + k * period) {
                 // A late recurrent spike: the rule reads membrane and calcium at its own time.
                 let ca = st.ca_before(c, t);
                 let (_, iw) = plastic.on_pre(idx, t, st.x_at(t), ca, (c.theta_mem, c.theta_ca), &p);
@@ -73,15 +72,16 @@ pub(crate) fn deliver(
             if bits & stp_bit::W1 != 0 {
                 iw += a1 * f64::from(f[2]);
             }
-            for t in ticks {
-                st.pulse(c, if exc { 0 } else { 1 }, iw, t);
-            }
+            st.pulse_train(c, if exc { 0 } else { 1 }, iw, (t0, period, count));
         }
         _ => {
             let r = usize::from(row - 512).min(7);
-            for t in ticks {
-                st.pulse(c, if r < 4 { 3 } else { 4 }, c.virt_w[r], t);
-            }
+            st.pulse_train(
+                c,
+                if r < 4 { 3 } else { 4 },
+                c.virt_w[r],
+                (t0, period, count),
+            );
         }
     }
 }
@@ -143,6 +143,62 @@ impl NeuronState {
             d.pulses.insert(pos, (end, iw));
         }
         self.next_end = self.next_end.min(end);
+    }
+
+    /// `count` pulses of weight `iw` on DPI `k` at ticks `t0 + j · period` (all at or before
+    /// the neuron's time), exactly as `count` calls of [`Self::pulse`] in a row add them.
+    /// If the first needs no soma catch-up none does (the conditions do not depend on the
+    /// pulse, except that a lag that lies in the refractory period does so for every later
+    /// pulse too), so the loop only adds the DPI contributions and queues the pulse ends,
+    /// with the constants hoisted (a neuron inhibited at 5 kHz gets 6-7 such pulses per
+    /// step, late).
+    pub(crate) fn pulse_train(
+        &mut self,
+        c: &NeuronConsts,
+        k: usize,
+        iw: f64,
+        (t0, period, count): (u64, u64, u16),
+    ) {
+        if count == 1 || iw <= 0.0 || (t0 < self.t && self.catch_up_sign(c, k, t0).is_some()) {
+            for j in 0..u64::from(count) {
+                self.pulse(c, k, iw, t0 + j * period);
+            }
+            return;
+        }
+        if self.quiescent(c) {
+            self.level = 0;
+        }
+        self.live |= 1 << k;
+        let (w, t, inf) = (c.pulse[k], self.t, c.gain[k] * iw);
+        let d = &mut self.dpi[k];
+        let mut next_end = self.next_end;
+        for j in 0..u64::from(count) {
+            let s = t0 + j * period;
+            let el = t.saturating_sub(s);
+            if el > 0 {
+                let peak = inf * (1.0 - c.decay_pow(k, el.min(w)));
+                if el < w {
+                    d.i += peak;
+                } else {
+                    d.i += peak * c.decay_pow(k, el - w);
+                    continue;
+                }
+            }
+            let end = s + w;
+            d.drive += iw;
+            if d.pulses.back().is_none_or(|&(e, _)| e <= end) {
+                d.pulses.push_back((end, iw));
+            } else {
+                let pos = d
+                    .pulses
+                    .iter()
+                    .rposition(|&(e, _)| e <= end)
+                    .map_or(0, |p| p + 1);
+                d.pulses.insert(pos, (end, iw));
+            }
+            next_end = next_end.min(end);
+        }
+        self.next_end = next_end;
     }
 
     /// Whether a spike into DPI `k` that started at tick `t0` and reaches this neuron late
