@@ -19,15 +19,11 @@ use std::collections::VecDeque;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Train {
     tick: u64,
+    /// The tick its next input would have (`u64::MAX` while it has one input).
+    next: u64,
     period: u32,
     count: u16,
     row: u16,
-}
-
-impl Train {
-    fn last(&self) -> u64 {
-        self.tick + u64::from(self.count - 1) * u64::from(self.period)
-    }
 }
 
 /// Pending inputs of one neuron, earliest first.
@@ -51,13 +47,15 @@ impl Pending {
         };
         if later && b.row == row && b.count < u16::MAX {
             // The next input of the train at the back (the first two set its period).
+            if tick == b.next {
+                b.count += 1;
+                b.next += u64::from(b.period);
+                return false;
+            }
             if b.count == 1 && tick - b.tick <= u64::from(u32::MAX) {
                 b.period = (tick - b.tick) as u32;
                 b.count = 2;
-                return false;
-            }
-            if b.count > 1 && tick == b.last() + u64::from(b.period) {
-                b.count += 1;
+                b.next = 2 * tick - b.tick;
                 return false;
             }
         }
@@ -179,6 +177,7 @@ impl Train {
     fn single(tick: u64, row: u16) -> Self {
         Train {
             tick,
+            next: u64::MAX,
             period: 0,
             count: 1,
             row,
