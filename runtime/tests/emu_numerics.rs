@@ -35,7 +35,9 @@ fn decay_powers_match_the_exponential() {
     for n in [0usize, 77, 255] {
         let c = NeuronConsts::new(&p, &mm, n);
         for j in 0..6 {
-            for m in [0u64, 1, 2, 7, 64, 127, 128, 129, 1000] {
+            for m in [
+                0u64, 1, 2, 7, 64, 127, 128, 129, 300, 1000, 2100, 2176, 5000,
+            ] {
                 let exact = (-(m as f64) * DT / c.tau_lin[j]).exp();
                 let got = c.decay_pow(j, m);
                 assert!(

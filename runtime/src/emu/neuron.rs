@@ -196,7 +196,25 @@ impl NeuronConsts {
     pub fn decay_pow(&self, j: usize, m: u64) -> f64 {
         match self.pow.get(m as usize) {
             Some(row) => row[j],
-            None => self.decay[j][0].powi(m.min(i32::MAX as u64) as i32),
+            None => self.decay_pow_long(j, m),
+        }
+    }
+
+    /// [`Self::decay_pow`] beyond the table: `(e^{−128 DT/τ})^q · e^{−r DT/τ}` for
+    /// `m = 128 q + r` with a few multiplications for the spans the passive steps take (a
+    /// refractory period of 8 ms is 800 ticks: 6), `powi` for long ones.
+    fn decay_pow_long(&self, j: usize, m: u64) -> f64 {
+        let top = (self.pow.len() - 1) as u64;
+        let (q, r) = (m / top, m % top);
+        if q <= 16 {
+            let step = self.pow[top as usize][j];
+            let mut v = self.pow[r as usize][j];
+            for _ in 0..q {
+                v *= step;
+            }
+            v
+        } else {
+            self.decay[j][0].powi(m.min(i32::MAX as u64) as i32)
         }
     }
 
@@ -254,33 +272,13 @@ impl DpiState {
     }
 
     /// Exact integration of DPI `j` from tick `t` to tick `to`, through its own pulse ends
-    /// on the way (ending them). Between ends the drive is constant, and
-    /// `I(to) = g D_to + (I(t) − g D_t) e^{−Δ} + g Σ_ended I_w,k e^{−(to − end_k)}`
-    /// (Δ in units of τ; the superposition of the pulses). That is the piecewise solution
-    /// exactly when the floor I_0 binds nowhere on the way; since every pulse only adds,
-    /// the trajectory stays above `I(t) e^{−Δ}`, so `I(t) e^{−Δ} ≥ I_0` proves it. Else
-    /// (a DPI near its floor) piece by piece with the floor at each end, as the reference's
-    /// clamp does.
+    /// on the way (ending them): between its ends the drive is constant, so each piece is
+    /// an exact exponential, with the floor I_0 applied at each end as the reference's clamp
+    /// does. (The other DPIs' ends need no stop: a piece that is not cut gives the same
+    /// value; a closed-form superposition over all ends was tried and is dearer, since a
+    /// refractory step's spans are longer than the 128-tick decay table.)
     fn through(&mut self, c: &NeuronConsts, j: usize, t: u64, to: u64) {
         let g = c.gain[j];
-        let e_all = c.decay_pow(j, to - t);
-        if self.i * e_all >= I_0 {
-            let d0 = self.drive;
-            let mut acc = 0.0;
-            while let Some(&(e, iw)) = self.pulses.front() {
-                if e > to {
-                    break;
-                }
-                acc += iw * c.decay_pow(j, to - e);
-                self.drive -= iw;
-                self.pulses.pop_front();
-            }
-            if self.pulses.is_empty() {
-                self.drive = 0.0;
-            }
-            self.i = (g * self.drive + (self.i - g * d0) * e_all + g * acc).max(I_0);
-            return;
-        }
         let mut s = t;
         while let Some(&(e, iw)) = self.pulses.front() {
             if e > to {
@@ -523,8 +521,8 @@ impl NeuronState {
     /// `self.t = to`.
     ///
     /// Each DPI is linear and sees only its own pulses, so each goes through its own pulse
-    /// ends independently ([`DpiState::through`]: in closed form when its floor cannot bind,
-    /// else piece by piece), instead of all five stopping at every pulse end of any of them
+    /// ends independently ([`DpiState::through`], piece by piece between its own ends),
+    /// instead of all five stopping at every pulse end of any of them
     /// (a neuron inhibited at 5 kHz through 1 ms pulses has a pulse end every 20 ticks).
     pub(super) fn linear_through(&mut self, c: &NeuronConsts, to: u64, x: f64) {
         if self.next_end > to {
@@ -554,8 +552,8 @@ impl NeuronState {
         self.x = x;
     }
 
-    /// [`Self::linear_through`] the way it was done before the closed form: all DPIs
-    /// together, stopping at every pulse end (kept for the exactness test).
+    /// [`Self::linear_through`] the way it was done before: all DPIs together, stopping at
+    /// every pulse end of any of them (kept for the exactness test).
     #[cfg(test)]
     fn linear_through_stepwise(&mut self, c: &NeuronConsts, to: u64, x: f64) {
         while self.next_end <= to {
@@ -637,7 +635,7 @@ mod tests {
     }
 
     #[test]
-    fn the_closed_form_through_pulse_ends_matches_the_stepwise_path() {
+    fn each_dpi_through_its_own_pulse_ends_matches_the_stepwise_path() {
         let c = consts();
         // Inhibition at 5 kHz (20 ticks) through 1 ms pulses, an excitatory train near its
         // floor, a single late plastic pulse, one pulse on an idle DPI (at its floor: the

@@ -84,14 +84,15 @@ impl Pending {
     /// the order of single entries.
     #[inline]
     pub(crate) fn take_due(&mut self, t: u64) -> Option<(u64, u16, u64, u16)> {
-        let f = *self.q.front()?;
+        let f = self.q.front()?;
         if f.tick > t {
             return None;
         }
         if f.count == 1 {
-            self.q.pop_front();
+            let f = self.q.pop_front()?;
             return Some((f.tick, f.row, 0, 1));
         }
+        let f = *f;
         // Inputs of the train at a tick equal to the next entry's come first (see the
         // module header), so the bound is inclusive.
         let bound = match self.q.get(1) {

@@ -152,6 +152,7 @@ impl NeuronState {
     /// pulse too), so the loop only adds the DPI contributions and queues the pulse ends,
     /// with the constants hoisted (a neuron inhibited at 5 kHz gets 6-7 such pulses per
     /// step, late).
+    #[inline]
     pub(crate) fn pulse_train(
         &mut self,
         c: &NeuronConsts,
@@ -159,7 +160,11 @@ impl NeuronState {
         iw: f64,
         (t0, period, count): (u64, u64, u16),
     ) {
-        if count == 1 || iw <= 0.0 || (t0 < self.t && self.catch_up_sign(c, k, t0).is_some()) {
+        if count == 1 {
+            self.pulse(c, k, iw, t0);
+            return;
+        }
+        if iw <= 0.0 || (t0 < self.t && self.catch_up_sign(c, k, t0).is_some()) {
             for j in 0..u64::from(count) {
                 self.pulse(c, k, iw, t0 + j * period);
             }
