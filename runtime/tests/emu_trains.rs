@@ -1,6 +1,6 @@
 //! The event path's fast forms against the per-event path (docs/emulator.md, Numerics):
 //! regular stimulus runs queued as one train entry per neuron and row, and a neuron held at
-//! the floor passing the pulse ends of a 5 kHz inhibitory train in closed form.
+//! the floor whose DPI goes through the pulse ends of a 5 kHz inhibitory train in one step.
 
 use snn_rolls::circuit::I_0;
 use snn_runtime::emu::mismatch::ChipMismatch;
