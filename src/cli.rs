@@ -1,7 +1,7 @@
 //! Argument parsing and dispatch of the `snn` subcommands.
 //!
-//! Exit codes: 0 success, 1 the input was wrong (diagnostics printed) or a run failed,
-//! 2 usage error or unreadable file. Every subcommand is documented in `docs/cli.md`.
+//! Exit codes: 0 success, 1 anything wrong: the input (diagnostics printed), the arguments
+//! (clap's message), a file that cannot be read or written, a failed run. Every subcommand is documented in `docs/cli.md`.
 
 use std::path::PathBuf;
 
@@ -185,7 +185,7 @@ pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
+            let code = i32::from(e.use_stderr());
             let _ = e.print();
             return code;
         }

@@ -39,7 +39,7 @@ impl Failure {
 pub fn read_source(path: &Path) -> Result<String, Failure> {
     let bytes = crate::fsio::read_bytes(path).map_err(|e| Failure {
         report: format!("error: {e}\n"),
-        code: 2,
+        code: 1,
     })?;
     decode_source(bytes).map_err(|e| {
         let (lossy, d) = *e;

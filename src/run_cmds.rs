@@ -253,7 +253,7 @@ fn experiment_failure(
     }
 }
 
-/// Reads and parses an experiment file (exit 2 if unreadable, 1 with located errors if wrong).
+/// Reads and parses an experiment file (exit 1: unreadable, or located errors).
 pub fn read_experiment(path: &Path) -> Result<ExperimentFile, Failure> {
     let src = pipeline::read_source(path)?;
     match Experiment::parse(&src) {
@@ -292,7 +292,7 @@ pub enum Input {
 pub fn read_input(path: &Path) -> Result<Input, Failure> {
     let bytes = crate::fsio::read_bytes(path).map_err(|e| Failure {
         report: format!("error: {e}\n"),
-        code: 2,
+        code: 1,
     })?;
     let named_rolls = path.extension().is_some_and(|e| e == "rolls");
     if bytes.starts_with(&snn_rolls::binary::MAGIC) || named_rolls {

@@ -75,9 +75,9 @@ enum Outcome {
 /// `snn fmt FILE... [--check | --write]`.
 ///
 /// Exit codes: 0 when every file is (now) canonical, or was printed; 1 when `--check` found a
-/// file to reformat, a file does not parse, or a rewrite failed; 2 when a file cannot be read
-/// or several files are given without `--check`/`--write`. Every file is handled even if an
-/// earlier one failed; the exit code is the worst.
+/// file to reformat, a file cannot be read or does not parse, a rewrite failed, or several
+/// files are given without `--check`/`--write`. Every file is handled even if an earlier one
+/// failed.
 pub fn fmt(files: &[PathBuf], mode: FmtMode) -> i32 {
     if mode == FmtMode::Print && files.len() != 1 {
         eprintln!(
@@ -85,7 +85,7 @@ pub fn fmt(files: &[PathBuf], mode: FmtMode) -> i32 {
              `--check` to list the ones that are not canonical",
             files.len()
         );
-        return 2;
+        return 1;
     }
     let mut worst = 0;
     let mut changed = 0;

@@ -310,7 +310,7 @@ fn bad_experiments_are_located_and_write_nothing() {
     // Unreadable files are exit 2; an input that is neither an image nor UTF-8 text is 1.
     let exp = write_file(dir.path().join("ok.toml"), EXP);
     let missing = dir.path().join("missing.toml");
-    assert_eq!(run(&src, &missing, &out, &[]).0, 2);
+    assert_eq!(run(&src, &missing, &out, &[]).0, 1);
     let junk = write_file(dir.path().join("junk.rolls"), b"ROLLSIMG\x00\x01");
     let (code, _, err) = run(&junk, &exp, &out, &[]);
     assert_eq!(code, 1);

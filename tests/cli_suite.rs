@@ -99,10 +99,10 @@ fn bad_arguments_exit_1_with_a_message_and_write_nothing() {
         assert!(stdout.is_empty(), "{stdout}");
         assert!(!out.exists(), "{args:?} created the output folder");
     }
-    // A missing examples folder is an unreadable file: exit 2, still nothing written.
+    // A missing examples folder is an unreadable file: exit 1, still nothing written.
     let missing = dir.path().join("nowhere");
     let (code, _, err) = snn(&["suite", "--examples", s(&missing), "--out", s(&out)]);
-    assert_eq!(code, 2, "{err}");
+    assert_eq!(code, 1, "{err}");
     assert!(err.contains("nowhere"), "{err}");
     assert!(!out.exists());
 }
