@@ -13,6 +13,9 @@
 //! Knobs: `EMU_CTRL_S=s` replays only the first `s` simulated seconds (default: the whole
 //! experiment), `EMU_CTRL_EXP=learning,sweep` the experiments, `EMU_CTRL_CHIPS=1-5` (or a
 //! comma list) the chips of the error table, `EMU_REPEAT` the timed repetitions (best of).
+//! `EMU_CONDITIONING=1` adds, per chip, a reference replay whose input has every 100th event
+//! moved one tick (10 µs) later: how far the reference moves from itself under a change of
+//! its input far below the chip's own timing precision, against the fast path's error.
 
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -130,6 +133,8 @@ pub struct Replay {
     pub soma_steps: u64,
     /// Simulated length (s).
     pub sim_s: f64,
+    /// The plastic synapses (pre, post) in the high state at the end.
+    pub high: Vec<(u8, u8)>,
 }
 
 /// Replays the first `limit_us` of `w` open loop into a fresh chip with `cfg` (loading is not
@@ -182,13 +187,61 @@ pub fn replay(w: &Workload, cfg: ChipConfig, limit_us: u64) -> Replay {
             );
         }
     }
+    let c = chip.chip();
+    let high = (0..=255u8)
+        .flat_map(|pre| (0..=255u8).map(move |post| (pre, post)))
+        .filter(|&(pre, post)| c.plastic_state(pre, post))
+        .collect();
     Replay {
         counts,
         wall_s,
         cpu_s: cpu,
-        soma_steps: chip.chip().soma_steps(),
+        soma_steps: c.soma_steps(),
         sim_s: end as f64 * 1e-6,
+        high,
     }
+}
+
+/// The plastic synapses high in one replay and not in the other.
+pub fn learned_differences(a: &Replay, b: &Replay) -> usize {
+    let (x, y): (std::collections::BTreeSet<_>, std::collections::BTreeSet<_>) =
+        (a.high.iter().collect(), b.high.iter().collect());
+    x.symmetric_difference(&y).count()
+}
+
+/// `w` with every `every`-th input event moved one tick (10 µs) later where that keeps the
+/// slice sorted and inside its end: a timing jitter far below the chip's, on a fraction of
+/// the input. Returns the workload and how many events moved.
+pub fn nudged(w: &Workload, every: usize) -> (Workload, usize) {
+    let mut ops = w.ops.clone();
+    let (mut k, mut moved) = (0usize, 0usize);
+    for op in &mut ops {
+        if let Op::Advance(until, stim) = op {
+            for i in 0..stim.len() {
+                k += 1;
+                if k % every != 0 {
+                    continue;
+                }
+                let t = stim[i].0 + 10;
+                if t < *until && stim.get(i + 1).is_none_or(|n| n.0 >= t) {
+                    stim[i].0 = t;
+                    moved += 1;
+                }
+            }
+        }
+    }
+    (
+        Workload {
+            seed: w.seed,
+            image: w.image.clone(),
+            ops,
+            duration_us: w.duration_us,
+            closed_wall_s: w.closed_wall_s,
+            closed_spikes: w.closed_spikes,
+            stimuli: w.stimuli,
+        },
+        moved,
+    )
 }
 
 /// Rate errors of `fast` against `reference`: (mean rate of the neurons active in the
@@ -249,6 +302,13 @@ fn image(seed: u64) -> ChipImage {
     m.lock().expect("lock").push((seed, img.clone()));
     img
 }
+
+/// Every how many input events [`nudged`] moves one (`EMU_CONDITIONING`).
+const NUDGE_EVERY: usize = 100;
+
+/// Plastic synapses in another state than the reference's, and with `EMU_CONDITIONING` the
+/// nudged reference's errors and differing synapses against the reference.
+type Conditioning = (usize, Option<((f64, f64, f64, usize), usize)>);
 
 fn rtf(sim: f64, t: Option<f64>) -> String {
     t.map_or("n/a".into(), |t| format!("{:.1}x", sim / t))
@@ -312,6 +372,12 @@ pub fn summary(cfg: ChipConfig) {
         println!(
             "  chip 1 rate error vs reference: mean rate of {n} active neurons {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %"
         );
+        let conditioning = std::env::var_os("EMU_CONDITIONING").is_some();
+        let mut chip1 = (learned_differences(&f, &r), None);
+        if conditioning {
+            let q = replay(&nudged(&w, NUDGE_EVERY).0, ChipConfig::reference(), limit);
+            chip1.1 = Some((errors(&q, &r), learned_differences(&q, &r)));
+        }
         drop(w);
         // The other chips: each its own image and recording; fast and reference replays are
         // not timed, so they run on both cores.
@@ -319,7 +385,8 @@ pub fn summary(cfg: ChipConfig) {
         for &s in &chips {
             image(s);
         }
-        let mut rows: Vec<(u64, (f64, f64, f64, usize))> = chips
+        type Row = (u64, (f64, f64, f64, usize), Conditioning);
+        let mut rows: Vec<Row> = chips
             .par_iter()
             .map(|&seed| {
                 let w = record(&exp, seed, image(seed));
@@ -327,18 +394,29 @@ pub fn summary(cfg: ChipConfig) {
                     || replay(&w, cfg, limit),
                     || replay(&w, ChipConfig::reference(), limit),
                 );
-                (seed, errors(&f, &r))
+                let mut cond = (learned_differences(&f, &r), None);
+                if conditioning {
+                    let q = replay(&nudged(&w, NUDGE_EVERY).0, ChipConfig::reference(), limit);
+                    cond.1 = Some((errors(&q, &r), learned_differences(&q, &r)));
+                }
+                (seed, errors(&f, &r), cond)
             })
             .collect();
         if chips_from_env().contains(&1) {
-            rows.insert(0, (1, (m, t, p, n)));
+            rows.insert(0, (1, (m, t, p, n), chip1));
         }
-        for (seed, (m, t, p, n)) in &rows {
+        for (seed, (m, t, p, n), (flips, nudge)) in &rows {
             println!(
-                "  chip {seed}: mean rate ({n} active) {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %"
+                "  chip {seed}: mean rate ({n} active) {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %; {flips} plastic synapses in another state"
             );
+            if let Some(((m, t, p, _), flips)) = nudge {
+                println!(
+                    "    reference with 1 % of the events 10 µs later, vs reference: mean rate {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %; {flips} plastic synapses in another state"
+                );
+            }
         }
         let k = rows.len().max(1) as f64;
+        let rows: Vec<_> = rows.iter().map(|r| (r.0, r.1)).collect();
         let ma = rows.iter().map(|r| r.1.0.abs()).sum::<f64>() / k;
         let ta = rows.iter().map(|r| r.1.1.abs()).sum::<f64>() / k;
         println!("  chips mean |error|: mean rate {ma:.2} %, total spikes {ta:.2} %");
