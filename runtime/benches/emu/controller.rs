@@ -13,6 +13,7 @@
 //! Knobs: `EMU_CTRL_S=s` replays only the first `s` simulated seconds (default: the whole
 //! experiment), `EMU_CTRL_EXP=learning,sweep` the experiments, `EMU_CTRL_CHIPS=1-5` (or a
 //! comma list) the chips of the error table, `EMU_REPEAT` the timed repetitions (best of).
+//! `EMU_CTRL_DIFF=1` lists the neurons whose spike counts differ from the reference's.
 //! `EMU_CONDITIONING=1` adds, per chip, a reference replay whose input has every 100th event
 //! moved one tick (10 µs) later: how far the reference moves from itself under a change of
 //! its input far below the chip's own timing precision, against the fast path's error.
@@ -265,6 +266,22 @@ pub fn errors(fast: &Replay, reference: &Replay) -> (f64, f64, f64, usize) {
     (mean_err, total_err, 100.0 * per, active.len())
 }
 
+/// The neurons whose spike counts differ from the reference's by more than 2 % (and 2
+/// spikes), one line each (`EMU_CTRL_DIFF=1`).
+pub fn differing_neurons(fast: &Replay, reference: &Replay) -> String {
+    let mut out = String::new();
+    for n in 0..256 {
+        let (a, b) = (fast.counts[n], reference.counts[n]);
+        if a.abs_diff(b) > 2 && a.abs_diff(b) as f64 > 0.02 * b as f64 {
+            out.push_str(&format!(
+                "    neuron {n:3}: {a:7} spikes, reference {b:7} ({:+.1} %)\n",
+                100.0 * (a as f64 / b.max(1) as f64 - 1.0)
+            ));
+        }
+    }
+    out
+}
+
 fn env_list(key: &str, default: &str) -> Vec<String> {
     std::env::var(key)
         .unwrap_or_else(|_| default.to_string())
@@ -385,7 +402,13 @@ pub fn summary(cfg: ChipConfig) {
         for &s in &chips {
             image(s);
         }
-        type Row = (u64, (f64, f64, f64, usize), Conditioning);
+        let diff = std::env::var_os("EMU_CTRL_DIFF").is_some();
+        let chip1_diff = if diff {
+            differing_neurons(&f, &r)
+        } else {
+            String::new()
+        };
+        type Row = (u64, (f64, f64, f64, usize), Conditioning, String);
         let mut rows: Vec<Row> = chips
             .par_iter()
             .map(|&seed| {
@@ -399,13 +422,18 @@ pub fn summary(cfg: ChipConfig) {
                     let q = replay(&nudged(&w, NUDGE_EVERY).0, ChipConfig::reference(), limit);
                     cond.1 = Some((errors(&q, &r), learned_differences(&q, &r)));
                 }
-                (seed, errors(&f, &r), cond)
+                let d = if diff {
+                    differing_neurons(&f, &r)
+                } else {
+                    String::new()
+                };
+                (seed, errors(&f, &r), cond, d)
             })
             .collect();
         if chips_from_env().contains(&1) {
-            rows.insert(0, (1, (m, t, p, n), chip1));
+            rows.insert(0, (1, (m, t, p, n), chip1, chip1_diff));
         }
-        for (seed, (m, t, p, n), (flips, nudge)) in &rows {
+        for (seed, (m, t, p, n), (flips, nudge), d) in &rows {
             println!(
                 "  chip {seed}: mean rate ({n} active) {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %; {flips} plastic synapses in another state"
             );
@@ -414,6 +442,7 @@ pub fn summary(cfg: ChipConfig) {
                     "    reference with 1 % of the events 10 µs later, vs reference: mean rate {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %; {flips} plastic synapses in another state"
                 );
             }
+            print!("{d}");
         }
         let k = rows.len().max(1) as f64;
         let rows: Vec<_> = rows.iter().map(|r| (r.0, r.1)).collect();
