@@ -185,7 +185,10 @@ fn plant_seed_replaces_the_experiments_own() {
     let own = trace(&dir.path().join("own"), &[]);
     assert!(EXP.contains("plant_seed = 4"));
     assert_eq!(trace(&dir.path().join("same"), &["--plant-seed", "4"]), own);
-    assert_ne!(trace(&dir.path().join("other"), &["--plant-seed", "5"]), own);
+    assert_ne!(
+        trace(&dir.path().join("other"), &["--plant-seed", "5"]),
+        own
+    );
 }
 
 #[test]
