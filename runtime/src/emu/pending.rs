@@ -39,6 +39,24 @@ impl Pending {
     /// queue was empty or every queued input is later).
     #[inline]
     pub(crate) fn push(&mut self, tick: u64, row: u16) -> bool {
+        // The common case, inline: the next input of the train at the back.
+        if tick > self.horizon
+            && let Some(b) = self.q.back_mut()
+            && b.row == row
+            && tick == b.next
+            && b.count < u16::MAX
+        {
+            self.horizon = tick;
+            b.count += 1;
+            b.next += u64::from(b.period);
+            return false;
+        }
+        self.push_other(tick, row)
+    }
+
+    /// [`Self::push`] for every case but extending the back train by its next input.
+    #[inline(never)]
+    fn push_other(&mut self, tick: u64, row: u16) -> bool {
         let later = tick > self.horizon;
         self.horizon = self.horizon.max(tick);
         let Some(b) = self.q.back_mut() else {
