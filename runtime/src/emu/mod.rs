@@ -31,7 +31,7 @@ use snn_rolls::circuit::{CircuitError, I_0, PhysicalParams};
 use mismatch::ChipMismatch;
 pub use mismatch::MismatchSpec;
 pub use neuron::{DT, FastTol};
-use neuron::{LEVELS, NeuronConsts, NeuronState, deliver, inhibitory};
+use neuron::{LEVELS, NeuronConsts, NeuronState, deliver, inhibitory, stp_weight};
 use pending::Pending;
 use plastic::{PlasticArray, SynParams};
 
@@ -168,6 +168,12 @@ pub struct Chip {
     /// cap while their soma is pinned at the floor (a late inhibitory spike changes nothing
     /// there but the DPI, which gets it exactly).
     has_exc_in: Vec<bool>,
+    /// Per post neuron, for the robust floor step ([`NeuronState::step_robust`]): per DPI
+    /// class the most current one spike of each excitatory (or plastic, taken as high) pre
+    /// can add, summed over those pres (`g I_w (1 − e^{−w DT/τ})`: the pulse's rise, which
+    /// then only decays), and the shortest spike interval of those pres (`n_ref + 1`
+    /// ticks). Rebuilt with the fan-out.
+    exc_bound: Vec<([f64; 5], u64)>,
     fan_dirty: bool,
     /// Per neuron, the inputs that lie ahead of it (regular runs as one train entry).
     pending: Vec<Pending>,
@@ -204,6 +210,7 @@ impl Chip {
             has_fan_in: vec![false; NEURONS],
             has_ltp_in: vec![false; NEURONS],
             has_exc_in: vec![false; NEURONS],
+            exc_bound: vec![([0.0; 5], u64::MAX); NEURONS],
             fan_dirty: false,
             pending: vec![Pending::default(); NEURONS],
             awake: vec![false; NEURONS],
@@ -309,9 +316,8 @@ impl Chip {
         } else {
             self.stp[idx] &= !bit;
         }
-        if latch == StpLatch::Connect {
-            self.fan_dirty = true;
-        }
+        // The polarity and weight latches enter `exc_bound` too.
+        self.fan_dirty = true;
     }
 
     /// Write one latch of the plastic synapse (row pre of neuron post).
@@ -366,6 +372,8 @@ impl Chip {
         for n in 0..NEURONS {
             self.consts[n] = NeuronConsts::rebuild(&self.params, &self.mm, n, &mut self.consts[n]);
         }
+        // Weights, gains and refractory periods enter `exc_bound`.
+        self.fan_dirty = true;
         // A bias change can move the rest point (I_dc): let every neuron re-check.
         for n in 0..NEURONS {
             self.wake_now(n as u8);
@@ -553,7 +561,33 @@ impl Chip {
                 }
             }
         }
+        for post in 0..NEURONS {
+            self.exc_bound[post] = self.exc_bound_of(post);
+        }
         self.fan_dirty = false;
+    }
+
+    /// [`Chip::exc_bound`] of neuron `post` (the latches and constants as they are now).
+    fn exc_bound_of(&self, post: usize) -> ([f64; 5], u64) {
+        let c = &self.consts[post];
+        let rise = |k: usize| c.gain[k] * (1.0 - c.decay_pow(k, c.pulse[k]));
+        let (mut npdpie, mut pdpie, mut gap) = (0.0, 0.0, u64::MAX);
+        for pre in 0..NEURONS {
+            let idx = post * 256 + pre;
+            let bits = self.stp[idx];
+            let exc = bits & stp_bit::CONNECT != 0 && bits & stp_bit::EXC != 0;
+            let ltp = self.ltp[idx] & 1 != 0;
+            if exc {
+                npdpie += stp_weight(bits, &self.mm.stp[idx], &self.params);
+            }
+            if ltp {
+                pdpie += self.syn_params(idx).i_w_high;
+            }
+            if exc || ltp {
+                gap = gap.min(self.consts[pre].n_ref.saturating_add(1));
+            }
+        }
+        ([rise(0) * npdpie, 0.0, rise(2) * pdpie, 0.0, 0.0], gap)
     }
 
     /// Run until `t_us` (µs), appending output spikes in time order (ties by neuron).
@@ -655,6 +689,27 @@ impl Chip {
                     let limit = next_ev.min(cap).min(end.max(st.t + 1));
                     // A soma at the floor may pass inhibitory inputs in one step.
                     let stop = cap.min(end.max(st.t + 1)).min(w_end.max(st.t + 1));
+                    // At the floor whatever recurrent spikes come: no window cap, one step
+                    // to the end of the run or the next input that is not inhibitory.
+                    if st.x <= I_0
+                        && st.t >= st.free
+                        && self.has_exc_in[n]
+                        && st.t >= st.robust_retry
+                    {
+                        let long = self.pending[n]
+                            .next_stop(end.max(st.t + 1), |row| inhibitory(&self.stp, n, row));
+                        // Spikes not yet delivered are at or after the window start, so
+                        // each pre adds at most (long − now)/gap + 1 of them.
+                        let (unit, gap) = &self.exc_bound[n];
+                        let most = ((long - self.now) / gap + 1) as f64;
+                        let extra = unit.map(|u| u * most);
+                        if long > stop && st.step_robust(c, long, &extra) {
+                            if record {
+                                st.hist_push(c, None);
+                            }
+                            continue;
+                        }
+                    }
                     let pinned = if st.t < st.free {
                         // Refractory: every input only moves the DPIs, and a late recurrent
                         // spike needs no catch-up of the soma, so the period needs no window

@@ -19,7 +19,7 @@ use super::mismatch::{ChipMismatch, soma as sf};
 
 mod input;
 mod soma;
-pub(crate) use input::{deliver, inhibitory};
+pub(crate) use input::{deliver, inhibitory, stp_weight};
 pub use soma::sigmoid;
 
 /// The tick: AER times are quantised to it, the reference integrator steps by it (10 µs).
@@ -343,6 +343,12 @@ pub struct NeuronState {
     /// Calcium and its time before the last post spike (for a pre spike that arrives after a
     /// post spike that happened later than it).
     ca_prev: (f64, u64),
+    /// Ticks `[from, to]` over which the soma is proven to stay at the floor whatever
+    /// recurrent spikes arrive ([`Self::step_robust`]): a late spike whose lag lies inside
+    /// needs no soma catch-up. Empty (`from > to`) if none.
+    robust: (u64, u64),
+    /// The next tick at which [`Self::step_robust`] is tried again after a failed proof.
+    pub(crate) robust_retry: u64,
 }
 
 impl NeuronState {
@@ -369,17 +375,20 @@ impl NeuronState {
             live: 0,
             hist: Vec::new(),
             ca_prev: (0.0, t),
+            robust: (u64::MAX, 0),
+            robust_retry: 0,
         }
     }
 
     /// True if nothing changes until the next input: soma at the floor, synapses idle,
     /// no adaptation, not refractory and the rest is stable.
     pub fn quiescent(&self, c: &NeuronConsts) -> bool {
-        c.rest_stable[self.sel]
+        // Cheapest and most often false first (it is asked for every input).
+        self.live == 0
             && self.x <= I_0
             && self.ahp <= 0.0
             && self.t >= self.free
-            && self.live == 0
+            && c.rest_stable[self.sel]
     }
 
     /// Total soma input from the DPIs, gated and floored (§3.1).
@@ -516,6 +525,33 @@ impl NeuronState {
         self.step_dp(c, room, tol)
     }
 
+    /// A soma at the floor that provably stays there up to tick `to` (> `self.t`) whatever
+    /// recurrent spikes arrive on the way: `extra[k]` bounds the current that every pulse not
+    /// yet delivered may add to DPI `k` at any moment (see `Chip::exc_bound`), and the
+    /// floor test of [`Self::pinned_bound`] holds with it. Then one step to `to`, through the
+    /// window boundaries: a late spike whose lag lies in `[start, to]` changes nothing at the
+    /// floor but its DPI, which gets it exactly (no catch-up, see `catch_up_sign`). Returns
+    /// false, with nothing changed but the retry tick, if the proof fails.
+    pub(crate) fn step_robust(&mut self, c: &NeuronConsts, to: u64, extra: &[f64; 5]) -> bool {
+        /// After a failed proof, ticks until the next attempt (the normal steps go on).
+        const RETRY: u64 = 512;
+        let t = self.t;
+        if to <= t || self.x > I_0 || t < self.free || !self.pinned_bound(c, to - t, true, extra) {
+            self.robust_retry = t + RETRY;
+            return false;
+        }
+        // Contiguous intervals join: each proof bounds every pulse not delivered at its start.
+        self.robust = if self.robust.0 <= self.robust.1 && self.robust.1 == t {
+            (self.robust.0, to)
+        } else {
+            (t, to)
+        };
+        self.steps += 1;
+        self.linear_through(c, to, I_0);
+        self.in_dp = false;
+        true
+    }
+
     /// Exact linear integrators from `self.t` to tick `to`, through the pulse ends on the way;
     /// the soma is held at `x` (the floor, or the reset level while refractory). Sets
     /// `self.t = to`.
@@ -632,6 +668,40 @@ mod tests {
             }
         }
         s
+    }
+
+    #[test]
+    fn a_robust_floor_step_holds_against_the_bounded_excitation() {
+        let c = consts();
+        // Inhibited at 5 kHz through 1 ms pulses (≈ 1-4 nA each) up to tick 600, at the floor.
+        let base = loaded(&c, 600, &[(4, 0, 20, 31)]);
+        // One late excitatory spike of 0.2 µA on NPDPIE (one-tick pulse) at tick 700: its
+        // rise is the bound a single pre may add.
+        let iw = 2e-7;
+        let rise = c.gain[0] * (1.0 - c.decay_pow(0, c.pulse[0]));
+        let extra = [rise * iw, 0.0, 0.0, 0.0, 0.0];
+        let mut a = base.clone();
+        assert!(a.step_robust(&c, 1100, &extra));
+        assert_eq!((a.t, a.x), (1100, I_0));
+        // The late spike gets no catch-up inside the proven interval, so the soma stays put.
+        assert!(a.catch_up_sign(&c, 0, 700).is_none());
+        a.pulse(&c, 0, iw, 700);
+        assert_eq!(a.x, I_0);
+        // The reference, tick by tick with the same spike on time, never leaves the floor.
+        let mut r = base.clone();
+        while r.t < 1100 {
+            if r.t == 700 {
+                r.pulse(&c, 0, iw, 700);
+            }
+            assert!(!r.step_reference(&c));
+            assert_eq!(r.x, I_0, "tick {}", r.t);
+        }
+        assert!((r.dpi[0].i - a.dpi[0].i).abs() <= 0.02 * (a.dpi[0].i - I_0));
+        // A bound the inhibition cannot hold: no step, only the retry tick moves.
+        let mut b = base.clone();
+        assert!(!b.step_robust(&c, 1100, &[1e-6, 0.0, 0.0, 0.0, 0.0]));
+        assert_eq!((b.t, b.steps), (base.t, base.steps));
+        assert!(b.robust_retry > b.t);
     }
 
     #[test]

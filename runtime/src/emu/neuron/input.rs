@@ -26,6 +26,26 @@ pub(crate) fn inhibitory(stp: &[u8], n: usize, row: u16) -> bool {
     }
 }
 
+/// The weight current of a non-plastic synapse with latches `bits` and mismatch factors `f`
+/// (base + W0 + W1 branches of its polarity).
+#[inline]
+pub(crate) fn stp_weight(bits: u8, f: &[f32; 3], params: &PhysicalParams) -> f64 {
+    let l = &params.stp;
+    let (b, a0, a1) = if bits & stp_bit::EXC != 0 {
+        (l.exc_base, l.exc_w0, l.exc_w1)
+    } else {
+        (l.inh_base, l.inh_w0, l.inh_w1)
+    };
+    let mut iw = b * f64::from(f[0]);
+    if bits & stp_bit::W0 != 0 {
+        iw += a0 * f64::from(f[1]);
+    }
+    if bits & stp_bit::W1 != 0 {
+        iw += a1 * f64::from(f[2]);
+    }
+    iw
+}
+
 /// Spikes into synapse `row` of neuron `n` at ticks `t0 + k · period`, k < `count` (a
 /// queued train; all at or before the neuron's time), one after the other exactly as single
 /// spikes would be delivered; the synapse's weight is looked up once (the learning rule of a
@@ -57,21 +77,8 @@ pub(crate) fn deliver(
             let pre = usize::from(row - 256);
             let idx = n * 256 + pre;
             let bits = stp[idx];
-            let f = &mm.stp[idx];
             let exc = bits & stp_bit::EXC != 0;
-            let l = &params.stp;
-            let (b, a0, a1) = if exc {
-                (l.exc_base, l.exc_w0, l.exc_w1)
-            } else {
-                (l.inh_base, l.inh_w0, l.inh_w1)
-            };
-            let mut iw = b * f64::from(f[0]);
-            if bits & stp_bit::W0 != 0 {
-                iw += a0 * f64::from(f[1]);
-            }
-            if bits & stp_bit::W1 != 0 {
-                iw += a1 * f64::from(f[2]);
-            }
+            let iw = stp_weight(bits, &mm.stp[idx], params);
             st.pulse_train(c, if exc { 0 } else { 1 }, iw, (t0, period, count));
         }
         _ => {
@@ -212,9 +219,13 @@ impl NeuronState {
     /// passed), and not for inhibition (or a closed NMDA gate) at the floor, where the clamp
     /// holds the soma.
     #[inline]
-    fn catch_up_sign(&self, c: &NeuronConsts, k: usize, t0: u64) -> Option<f64> {
+    pub(super) fn catch_up_sign(&self, c: &NeuronConsts, k: usize, t0: u64) -> Option<f64> {
         let lag_refractory = self.t <= self.free && t0 >= self.free.saturating_sub(c.n_ref);
         if self.t < self.free || lag_refractory {
+            return None;
+        }
+        // The whole lag lies in a proven floor interval: the clamp held the soma.
+        if self.robust.0 <= t0 && self.t <= self.robust.1 {
             return None;
         }
         let sign = match k {
