@@ -21,7 +21,7 @@ use std::ops::ControlFlow;
 use snn_rolls::image::ChipImage;
 use snn_rolls::program::{self, ProgramError};
 
-use crate::emu::{Chip, ChipConfig, EmuError, OutEvent, Stimulus};
+use crate::emu::{Chip, ChipConfig, EmuError, OutEvent};
 use crate::experiment::{
     Experiment, ExperimentErrors, ImageDescription, Progress, RunError, RunOutput, Runner,
 };
@@ -97,7 +97,7 @@ impl SpikingChip for EmuChip {
         out: &mut Vec<(u64, u8)>,
     ) -> Result<(), ChipError> {
         self.chip
-            .push_stimuli(stimuli.iter().map(|&(t_us, addr)| Stimulus { t_us, addr }))
+            .push_events(stimuli)
             .map_err(|e| ChipError(e.to_string()))?;
         self.events.clear();
         self.chip.run_until(until_us, &mut self.events);

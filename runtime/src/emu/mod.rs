@@ -519,6 +519,24 @@ impl Chip {
         Ok(())
     }
 
+    /// Queue stimuli given as `(t_us, addr)` pairs (the closed loop's form), in order, as
+    /// [`Self::push_stimulus`] one by one; stops at the first one it rejects (those before it
+    /// stay queued).
+    pub fn push_events(&mut self, events: &[(u64, u32)]) -> Result<(), EmuError> {
+        for &(t_us, addr) in events {
+            let tick = t_us.div_ceil(TICK_US);
+            if addr >= STIMULUS_END || tick < self.now {
+                return self.push_stimulus(Stimulus { t_us, addr });
+            }
+            let n = (addr % 256) as usize;
+            // A sleeping neuron already has a wake-up entry at or before its queue's front.
+            if self.pending[n].push(tick, (addr / 256) as u16) && !self.awake[n] {
+                self.wake.push(Reverse((tick, n as u8)));
+            }
+        }
+        Ok(())
+    }
+
     /// Queue many stimuli (any order).
     pub fn push_stimuli(&mut self, s: impl IntoIterator<Item = Stimulus>) -> Result<(), EmuError> {
         for x in s {
@@ -823,10 +841,8 @@ impl crate::interface::SpikingChip for Chip {
         stimuli: &[(u64, u32)],
         out: &mut Vec<(u64, u8)>,
     ) -> Result<(), crate::interface::ChipError> {
-        for &(t_us, addr) in stimuli {
-            self.push_stimulus(Stimulus { t_us, addr })
-                .map_err(|e| crate::interface::ChipError(e.to_string()))?;
-        }
+        self.push_events(stimuli)
+            .map_err(|e| crate::interface::ChipError(e.to_string()))?;
         let mut ev = Vec::new();
         self.run_until(until_us, &mut ev);
         out.extend(ev.iter().map(|e| (e.t_us, e.neuron)));

@@ -76,6 +76,9 @@ pub struct NeuronConsts {
     /// fast integrator's steps are at most that long; built by repeated multiplication of the
     /// one-tick decay, so it costs no `exp` when the biases change).
     pub pow: Vec<[f64; 6]>,
+    /// `e^{−128 q DT/τ}` for q = 0..=16 (repeated products of the table's last row): a
+    /// longer span `128 q + r` is `pow128[q] · pow[r]`, one multiplication.
+    pub pow128: [[f64; 6]; 17],
     /// Virtual row weights (A), rows 512..520, row gain and mismatch included.
     pub virt_w: [f64; 8],
     /// Calcium jump per post spike (A).
@@ -131,8 +134,8 @@ impl NeuronConsts {
                 *d = (-((1u64 << k) as f64) * DT / tl).exp();
             }
         }
-        let pow = match old {
-            Some(o) if o.tau_lin == tau_lin => std::mem::take(&mut o.pow),
+        let (pow, pow128) = match old {
+            Some(o) if o.tau_lin == tau_lin => (std::mem::take(&mut o.pow), o.pow128),
             _ => {
                 let mut pow = vec![[1.0; 6]; (1 << (LEVELS - 1)) + 1];
                 for m in 1..pow.len() {
@@ -140,7 +143,13 @@ impl NeuronConsts {
                         pow[m][j] = pow[m - 1][j] * decay[j][0];
                     }
                 }
-                pow
+                let mut pow128 = [[1.0; 6]; 17];
+                for q in 1..pow128.len() {
+                    for j in 0..6 {
+                        pow128[q][j] = pow128[q - 1][j] * pow[pow.len() - 1][j];
+                    }
+                }
+                (pow, pow128)
             }
         };
         let mut virt_w = [0.0; 8];
@@ -174,6 +183,7 @@ impl NeuronConsts {
             z1: tau_lin.map(|t| DT / t),
             inv_z1: tau_lin.map(|t| t / DT),
             pow,
+            pow128,
             virt_w,
             ca_jump: l.ca_jump * slf[0],
             tau_ca: l.tau_ca / slf[1],
@@ -201,18 +211,14 @@ impl NeuronConsts {
     }
 
     /// [`Self::decay_pow`] beyond the table: `(e^{−128 DT/τ})^q · e^{−r DT/τ}` for
-    /// `m = 128 q + r` with a few multiplications for the spans the passive steps take (a
-    /// refractory period of 8 ms is 800 ticks: 6), `powi` for long ones.
+    /// `m = 128 q + r` from the two tables for the spans the passive steps take (a
+    /// refractory period of 8 ms is 800 ticks, a robust floor step up to a 5 ms run),
+    /// `powi` for longer ones.
     fn decay_pow_long(&self, j: usize, m: u64) -> f64 {
         let top = (self.pow.len() - 1) as u64;
         let (q, r) = (m / top, m % top);
-        if q <= 16 {
-            let step = self.pow[top as usize][j];
-            let mut v = self.pow[r as usize][j];
-            for _ in 0..q {
-                v *= step;
-            }
-            v
+        if let (Some(hi), Some(lo)) = (self.pow128.get(q as usize), self.pow.get(r as usize)) {
+            hi[j] * lo[j]
         } else {
             self.decay[j][0].powi(m.min(i32::MAX as u64) as i32)
         }
