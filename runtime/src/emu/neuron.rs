@@ -215,8 +215,8 @@ impl NeuronConsts {
     /// refractory period of 8 ms is 800 ticks, a robust floor step up to a 5 ms run),
     /// `powi` for longer ones.
     fn decay_pow_long(&self, j: usize, m: u64) -> f64 {
-        let top = (self.pow.len() - 1) as u64;
-        let (q, r) = (m / top, m % top);
+        // The table has 2^(LEVELS−1) + 1 rows: a shift and a mask, not a division.
+        let (q, r) = (m >> (LEVELS - 1), m & ((1 << (LEVELS - 1)) - 1));
         if let (Some(hi), Some(lo)) = (self.pow128.get(q as usize), self.pow.get(r as usize)) {
             hi[j] * lo[j]
         } else {

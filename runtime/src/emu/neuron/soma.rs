@@ -65,15 +65,20 @@ const SIG_RES: f64 = 128.0;
 /// tested), the exact formula outside it.
 #[inline]
 pub fn sigmoid(s: f64) -> f64 {
-    let tab = sigmoid_table();
+    sigmoid_in(sigmoid_table(), s)
+}
+
+/// [`sigmoid`] with the table at hand (the transition solver fetches it once per step).
+#[inline]
+fn sigmoid_in(tab: &[f64], s: f64) -> f64 {
     let pos = (s + SIG_HALF) * SIG_RES;
-    if pos >= 0.0 && pos < (tab.len() - 1) as f64 {
+    if pos >= 0.0 {
         let k = pos as usize;
-        let fr = pos - k as f64;
-        tab[k] + fr * (tab[k + 1] - tab[k])
-    } else {
-        1.0 / (1.0 + (-s).exp())
+        if let (Some(&a), Some(&b)) = (tab.get(k), tab.get(k + 1)) {
+            return a + (pos - k as f64) * (b - a);
+        }
     }
+    1.0 / (1.0 + (-s).exp())
 }
 
 fn sigmoid_table() -> &'static [f64] {
@@ -353,6 +358,7 @@ impl NeuronState {
         let mut m = start.clamp(1, mmax);
         let sel = self.sel;
         let x0 = self.x;
+        let tab = sigmoid_table();
         loop {
             self.steps += 1;
             let (e, iin, ahp) = self.step_means(c, m);
@@ -366,7 +372,7 @@ impl NeuronState {
             let inv_tau = 1.0 / c.tau[sel];
             let f = |x: f64| {
                 let x = x.max(I_0);
-                let ia = c.i_again * sigmoid((x - c.i_ath) * (1.0 / I_ANORM));
+                let ia = c.i_again * sigmoid_in(tab, (x - c.i_ath) * (1.0 / I_ANORM));
                 let u = x + I_0;
                 (a0 - b0 * x + ia * (g + inv_it * x)) * u * inv_tau / (u + c.i_th)
             };
