@@ -641,7 +641,16 @@ impl Chip {
             let mut k = 0;
             while k < self.active.len() {
                 let n = usize::from(self.active[k]);
-                self.advance(n, w_end, end, cap_level);
+                // A neuron already past this window with nothing due (a robust floor step
+                // goes to the end of the run) has nothing to do: skip the call (exactly what
+                // `advance` would do; a recorded neuron still starts its window record).
+                let st = &self.state[n];
+                let idle = st.t >= w_end
+                    && !self.has_ltp_in[n]
+                    && self.pending[n].front_tick().is_none_or(|t| t > st.t);
+                if !idle {
+                    self.advance(n, w_end, end, cap_level);
+                }
                 if self.state[n].t >= w_end && self.state[n].quiescent(&self.consts[n]) {
                     self.awake[n] = false;
                     if let Some(tick) = self.pending[n].front_tick() {
