@@ -73,7 +73,8 @@ pub fn sigmoid(s: f64) -> f64 {
 fn sigmoid_in(tab: &[f64], s: f64) -> f64 {
     let pos = (s + SIG_HALF) * SIG_RES;
     if pos >= 0.0 {
-        let k = pos as usize;
+        // Through i64: one truncating conversion (`as usize` of an f64 costs a range fix-up).
+        let k = pos as i64 as usize;
         if let (Some(&a), Some(&b)) = (tab.get(k), tab.get(k + 1)) {
             return a + (pos - k as f64) * (b - a);
         }
