@@ -277,6 +277,24 @@ impl DpiState {
         self.i <= I_0 && self.pulses.is_empty()
     }
 
+    /// Starts a pulse of weight current `iw` that ends at tick `end`. Pulses of one class
+    /// have equal widths, so ends arrive in start order; a retroactive pulse may end before
+    /// queued ones, so it is inserted in order.
+    #[inline]
+    pub(crate) fn start_pulse(&mut self, end: u64, iw: f64) {
+        self.drive += iw;
+        if self.pulses.back().is_none_or(|&(e, _)| e <= end) {
+            self.pulses.push_back((end, iw));
+        } else {
+            let pos = self
+                .pulses
+                .iter()
+                .rposition(|&(e, _)| e <= end)
+                .map_or(0, |p| p + 1);
+            self.pulses.insert(pos, (end, iw));
+        }
+    }
+
     /// Exact integration of DPI `j` from tick `t` to tick `to`, through its own pulse ends
     /// on the way (ending them): between its ends the drive is constant, so each piece is
     /// an exact exponential, with the floor I_0 applied at each end as the reference's clamp

@@ -135,20 +135,7 @@ impl NeuronState {
                 return;
             }
         }
-        let d = &mut self.dpi[k];
-        d.drive += iw;
-        // Pulses of one class have equal widths, so ends arrive in start order; a retroactive
-        // pulse may end before queued ones, so insert in order.
-        if d.pulses.back().is_none_or(|&(e, _)| e <= end) {
-            d.pulses.push_back((end, iw));
-        } else {
-            let pos = d
-                .pulses
-                .iter()
-                .rposition(|&(e, _)| e <= end)
-                .map_or(0, |p| p + 1);
-            d.pulses.insert(pos, (end, iw));
-        }
+        self.dpi[k].start_pulse(end, iw);
         self.next_end = self.next_end.min(end);
     }
 
@@ -197,17 +184,7 @@ impl NeuronState {
                 }
             }
             let end = s + w;
-            d.drive += iw;
-            if d.pulses.back().is_none_or(|&(e, _)| e <= end) {
-                d.pulses.push_back((end, iw));
-            } else {
-                let pos = d
-                    .pulses
-                    .iter()
-                    .rposition(|&(e, _)| e <= end)
-                    .map_or(0, |p| p + 1);
-                d.pulses.insert(pos, (end, iw));
-            }
+            d.start_pulse(end, iw);
             next_end = next_end.min(end);
         }
         self.next_end = next_end;
