@@ -136,6 +136,19 @@ pub enum EmuError {
     },
 }
 
+/// One entry per neuron: a fixed-length array, so an index that comes from a `u8` needs no
+/// bounds check.
+type PerNeuron<T> = Box<[T; NEURONS]>;
+
+/// A [`PerNeuron`] with entry `n` = `f(n)`.
+fn per_neuron<T>(f: impl FnMut(usize) -> T) -> PerNeuron<T> {
+    let v: Box<[T]> = (0..NEURONS).map(f).collect();
+    match v.try_into() {
+        Ok(a) => a,
+        Err(_) => unreachable!("NEURONS entries"),
+    }
+}
+
 /// STP latch bits in [`Chip`]'s matrix (same indices as [`StpLatch::index`]).
 mod stp_bit {
     pub const CONNECT: u8 = 1;
@@ -152,32 +165,34 @@ pub struct Chip {
     biases: [f64; BIAS_COUNT],
     params: PhysicalParams,
     mm: ChipMismatch,
-    consts: Vec<NeuronConsts>,
-    state: Vec<NeuronState>,
+    consts: PerNeuron<NeuronConsts>,
+    state: PerNeuron<NeuronState>,
     /// STP latches, `post * 256 + pre`, bits as [`StpLatch::index`].
     stp: Vec<u8>,
     /// LTP latches, `post * 256 + pre`, bit 0 connect, bit 1 broadcast.
     ltp: Vec<u8>,
     plastic: PlasticArray,
-    fan_stp: Vec<Vec<u8>>,
-    fan_ltp: Vec<Vec<u8>>,
-    has_fan_in: Vec<bool>,
+    fan_stp: PerNeuron<Vec<u8>>,
+    fan_ltp: PerNeuron<Vec<u8>>,
+    has_fan_in: PerNeuron<bool>,
     /// Neurons with recurrent plastic inputs (the fast integrator records their membrane).
-    has_ltp_in: Vec<bool>,
+    has_ltp_in: PerNeuron<bool>,
     /// Neurons with an excitatory (or plastic) recurrent input: only these need the window
     /// cap while their soma is pinned at the floor (a late inhibitory spike changes nothing
     /// there but the DPI, which gets it exactly).
-    has_exc_in: Vec<bool>,
+    has_exc_in: PerNeuron<bool>,
     /// Per post neuron, for the robust floor step ([`NeuronState::step_robust`]): per DPI
     /// class the most current one spike of each excitatory (or plastic, taken as high) pre
     /// can add, summed over those pres (`g I_w (1 − e^{−w DT/τ})`: the pulse's rise, which
     /// then only decays), and the shortest spike interval of those pres (`n_ref + 1`
     /// ticks). Rebuilt with the fan-out.
-    exc_bound: Vec<([f64; 5], u64)>,
+    exc_bound: PerNeuron<([f64; 5], u64)>,
     fan_dirty: bool,
     /// Per neuron, the inputs that lie ahead of it (regular runs as one train entry).
-    pending: Vec<Pending>,
-    awake: Vec<bool>,
+    pending: PerNeuron<Pending>,
+    awake: PerNeuron<bool>,
+    /// The awake neurons, in no particular order (each neuron's window is independent of
+    /// the others': see `run_until`).
     active: Vec<u8>,
     wake: BinaryHeap<Reverse<(u64, u8)>>,
     spikes: Vec<(u64, u8)>,
@@ -191,9 +206,7 @@ impl Chip {
         let params = PhysicalParams::default();
         let biases = params.to_biases();
         let mm = ChipMismatch::draw(seed, cfg.mismatch);
-        let consts = (0..NEURONS)
-            .map(|n| NeuronConsts::new(&params, &mm, n))
-            .collect();
+        let consts = per_neuron(|n| NeuronConsts::new(&params, &mm, n));
         Chip {
             seed,
             cfg,
@@ -201,19 +214,19 @@ impl Chip {
             params,
             mm,
             consts,
-            state: (0..NEURONS).map(|_| NeuronState::rest(0)).collect(),
+            state: per_neuron(|_| NeuronState::rest(0)),
             stp: vec![0; 65536],
             ltp: vec![0; 65536],
             plastic: PlasticArray::new(),
-            fan_stp: vec![Vec::new(); NEURONS],
-            fan_ltp: vec![Vec::new(); NEURONS],
-            has_fan_in: vec![false; NEURONS],
-            has_ltp_in: vec![false; NEURONS],
-            has_exc_in: vec![false; NEURONS],
-            exc_bound: vec![([0.0; 5], u64::MAX); NEURONS],
+            fan_stp: per_neuron(|_| Vec::new()),
+            fan_ltp: per_neuron(|_| Vec::new()),
+            has_fan_in: per_neuron(|_| false),
+            has_ltp_in: per_neuron(|_| false),
+            has_exc_in: per_neuron(|_| false),
+            exc_bound: per_neuron(|_| ([0.0; 5], u64::MAX)),
             fan_dirty: false,
-            pending: vec![Pending::default(); NEURONS],
-            awake: vec![false; NEURONS],
+            pending: per_neuron(|_| Pending::default()),
+            awake: per_neuron(|_| false),
             active: Vec::new(),
             wake: BinaryHeap::new(),
             spikes: Vec::new(),
@@ -636,8 +649,10 @@ impl Chip {
                 }
             }
             self.spikes.clear();
-            // Canonical order, so the result never depends on how neurons were woken.
-            self.active.sort_unstable();
+            // The order of the neurons does not matter (it need not be canonical): a
+            // neuron's window reads and writes only its own state, queue and plastic
+            // synapses, and the window's spikes are sorted by (tick, neuron) before they go
+            // out (`deliver_spikes`).
             let mut k = 0;
             while k < self.active.len() {
                 let n = usize::from(self.active[k]);
