@@ -516,7 +516,7 @@ impl Chip {
         if s.addr >= STIMULUS_END {
             return Err(EmuError::BadAddress(s.addr));
         }
-        let tick = s.t_us.div_ceil(TICK_US);
+        let tick = tick_of(s.t_us);
         if tick < self.now {
             return Err(EmuError::InThePast {
                 t_us: s.t_us,
@@ -537,7 +537,7 @@ impl Chip {
     /// stay queued).
     pub fn push_events(&mut self, events: &[(u64, u32)]) -> Result<(), EmuError> {
         for &(t_us, addr) in events {
-            let tick = t_us.div_ceil(TICK_US);
+            let tick = tick_of(t_us);
             if addr >= STIMULUS_END || tick < self.now {
                 return self.push_stimulus(Stimulus { t_us, addr });
             }
@@ -830,6 +830,18 @@ impl Chip {
             &self.params,
             &mut self.plastic,
         );
+    }
+}
+
+/// The tick a stimulus at `t_us` is delivered at: the first at or after it, `⌈t_us / 10⌉`.
+/// The same value as `t_us.div_ceil(TICK_US)`, in fewer instructions (one add instead of
+/// the remainder test) where `t_us + 9` does not overflow.
+#[inline]
+fn tick_of(t_us: u64) -> u64 {
+    match t_us.checked_add(TICK_US - 1) {
+        #[allow(clippy::manual_div_ceil)]
+        Some(u) => u / TICK_US,
+        None => t_us.div_ceil(TICK_US),
     }
 }
 
