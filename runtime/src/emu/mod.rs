@@ -523,13 +523,18 @@ impl Chip {
                 now_us: self.now_us(),
             });
         }
-        let n = (s.addr % 256) as usize;
-        let row = (s.addr / 256) as u16;
+        self.enqueue(tick, s.addr);
+        Ok(())
+    }
+
+    /// Queues a checked stimulus (address below `STIMULUS_END`, tick not in the past).
+    #[inline]
+    fn enqueue(&mut self, tick: u64, addr: u32) {
+        let n = (addr % 256) as usize;
         // A sleeping neuron already has a wake-up entry at or before its queue's front.
-        if self.pending[n].push(tick, row) && !self.awake[n] {
+        if self.pending[n].push(tick, (addr / 256) as u16) && !self.awake[n] {
             self.wake.push(Reverse((tick, n as u8)));
         }
-        Ok(())
     }
 
     /// Queue stimuli given as `(t_us, addr)` pairs (the closed loop's form), in order, as
@@ -541,11 +546,7 @@ impl Chip {
             if addr >= STIMULUS_END || tick < self.now {
                 return self.push_stimulus(Stimulus { t_us, addr });
             }
-            let n = (addr % 256) as usize;
-            // A sleeping neuron already has a wake-up entry at or before its queue's front.
-            if self.pending[n].push(tick, (addr / 256) as u16) && !self.awake[n] {
-                self.wake.push(Reverse((tick, n as u8)));
-            }
+            self.enqueue(tick, addr);
         }
         Ok(())
     }
