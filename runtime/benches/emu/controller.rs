@@ -15,8 +15,9 @@
 //! comma list) the chips of the error table, `EMU_REPEAT` the timed repetitions (best of).
 //! `EMU_CTRL_DIFF=1` lists the neurons whose spike counts differ from the reference's.
 //! `EMU_CONDITIONING=1` adds, per chip, a reference replay whose input has every 100th event
-//! moved one tick (10 µs) later: how far the reference moves from itself under a change of
-//! its input far below the chip's own timing precision, against the fast path's error.
+//! moved one tick (10 µs) later where the slice stays sorted (the line gives how many moved):
+//! how far the reference moves from itself under a change of its input far below the chip's
+//! own timing precision, against the fast path's error.
 
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -324,8 +325,32 @@ fn image(seed: u64) -> ChipImage {
 const NUDGE_EVERY: usize = 100;
 
 /// Plastic synapses in another state than the reference's, and with `EMU_CONDITIONING` the
-/// nudged reference's errors and differing synapses against the reference.
-type Conditioning = (usize, Option<((f64, f64, f64, usize), usize)>);
+/// nudged reference's errors, differing synapses and moved events against the reference.
+type Conditioning = (usize, Option<((f64, f64, f64, usize), usize, usize)>);
+
+/// One chip's line of the error table: seed, [`errors`], [`Conditioning`] and, with
+/// `EMU_CTRL_DIFF`, the [`differing_neurons`].
+type Row = (u64, (f64, f64, f64, usize), Conditioning, String);
+
+/// The error-table row of chip `w.seed` from its fast and reference replays `f` and `r`
+/// (with `EMU_CONDITIONING`, one more reference replay of the nudged recording).
+fn row(w: &Workload, f: &Replay, r: &Replay, limit: u64) -> Row {
+    let nudge = std::env::var_os("EMU_CONDITIONING").map(|_| {
+        let (nw, moved) = nudged(w, NUDGE_EVERY);
+        let q = replay(&nw, ChipConfig::reference(), limit);
+        (errors(&q, r), learned_differences(&q, r), moved)
+    });
+    let diff = match std::env::var_os("EMU_CTRL_DIFF") {
+        Some(_) => differing_neurons(f, r),
+        None => String::new(),
+    };
+    (
+        w.seed,
+        errors(f, r),
+        (learned_differences(f, r), nudge),
+        diff,
+    )
+}
 
 fn rtf(sim: f64, t: Option<f64>) -> String {
     t.map_or("n/a".into(), |t| format!("{:.1}x", sim / t))
@@ -389,12 +414,7 @@ pub fn summary(cfg: ChipConfig) {
         println!(
             "  chip 1 rate error vs reference: mean rate of {n} active neurons {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %"
         );
-        let conditioning = std::env::var_os("EMU_CONDITIONING").is_some();
-        let mut chip1 = (learned_differences(&f, &r), None);
-        if conditioning {
-            let q = replay(&nudged(&w, NUDGE_EVERY).0, ChipConfig::reference(), limit);
-            chip1.1 = Some((errors(&q, &r), learned_differences(&q, &r)));
-        }
+        let chip1 = row(&w, &f, &r, limit);
         drop(w);
         // The other chips: each its own image and recording; fast and reference replays are
         // not timed, so they run on both cores.
@@ -402,13 +422,6 @@ pub fn summary(cfg: ChipConfig) {
         for &s in &chips {
             image(s);
         }
-        let diff = std::env::var_os("EMU_CTRL_DIFF").is_some();
-        let chip1_diff = if diff {
-            differing_neurons(&f, &r)
-        } else {
-            String::new()
-        };
-        type Row = (u64, (f64, f64, f64, usize), Conditioning, String);
         let mut rows: Vec<Row> = chips
             .par_iter()
             .map(|&seed| {
@@ -417,29 +430,19 @@ pub fn summary(cfg: ChipConfig) {
                     || replay(&w, cfg, limit),
                     || replay(&w, ChipConfig::reference(), limit),
                 );
-                let mut cond = (learned_differences(&f, &r), None);
-                if conditioning {
-                    let q = replay(&nudged(&w, NUDGE_EVERY).0, ChipConfig::reference(), limit);
-                    cond.1 = Some((errors(&q, &r), learned_differences(&q, &r)));
-                }
-                let d = if diff {
-                    differing_neurons(&f, &r)
-                } else {
-                    String::new()
-                };
-                (seed, errors(&f, &r), cond, d)
+                row(&w, &f, &r, limit)
             })
             .collect();
         if chips_from_env().contains(&1) {
-            rows.insert(0, (1, (m, t, p, n), chip1, chip1_diff));
+            rows.insert(0, chip1);
         }
         for (seed, (m, t, p, n), (flips, nudge), d) in &rows {
             println!(
                 "  chip {seed}: mean rate ({n} active) {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %; {flips} plastic synapses in another state"
             );
-            if let Some(((m, t, p, _), flips)) = nudge {
+            if let Some(((m, t, p, _), flips, moved)) = nudge {
                 println!(
-                    "    reference with 1 % of the events 10 µs later, vs reference: mean rate {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %; {flips} plastic synapses in another state"
+                    "    reference with {moved} events 10 µs later, vs reference: mean rate {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %; {flips} plastic synapses in another state"
                 );
             }
             print!("{d}");
