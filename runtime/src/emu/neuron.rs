@@ -17,6 +17,7 @@ use snn_rolls::circuit::{self, I_0, I_ANORM, PhysicalParams};
 
 use super::mismatch::{ChipMismatch, soma as sf};
 
+mod fastmath;
 mod input;
 mod soma;
 pub(crate) use input::{deliver, inhibitory, stp_weight};

@@ -171,6 +171,8 @@ impl NeuronState {
         }
         let sel = self.sel;
         let (g, inv_it, tau) = (c.gain_soma[sel], c.inv_i_tau[sel], c.tau[sel]);
+        // Inline `exp`/`ln` (rounding-level differences from `std`, see `fastmath`).
+        let fm = super::fastmath::tables();
         let mut m = room.min(1 << (LEVELS - 1));
         let mut cut = false;
         loop {
@@ -206,7 +208,7 @@ impl NeuronState {
                 if r.is_nan() || r <= 0.0 || u <= 0.0 {
                     return f64::INFINITY;
                 }
-                let tt = tau / b * (q * -r.ln() + p * (u / u0).ln());
+                let tt = tau / b * (q * -fm.ln(r) + p * fm.ln(u / u0));
                 if tt >= 0.0 { tt } else { f64::INFINITY }
             };
             let x_new = if ia == 0.0 && uinf < floor_u && time_to(floor_u) <= h {
@@ -224,14 +226,14 @@ impl NeuronState {
                 let mut w_ok = 0.0;
                 let mut u_end = f64::NAN;
                 for _ in 0..30 {
-                    let u = uinf - d0 * (-w).exp();
+                    let u = uinf - d0 * fm.exp(-w);
                     if u.is_nan() || u <= 0.5 * I_0 {
                         // Overshot into the invalid side: back off towards the last valid w.
                         w = 0.5 * (w + w_ok);
                         continue;
                     }
                     w_ok = w;
-                    let f = q * w + p * (u / u0).ln() - s;
+                    let f = q * w + p * fm.ln(u / u0) - s;
                     let dw = f * u / (u + c.i_th);
                     w -= dw;
                     if dw.abs() <= 1e-6 * (1.0 + w.abs()) {
