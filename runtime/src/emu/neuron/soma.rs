@@ -96,7 +96,9 @@ impl NeuronState {
     /// Decay factors `e^{−m DT/τ}` of the five DPIs and the adaptation over `m` ticks, and
     /// the mean soma input and adaptation over that step (exact for the constant drive
     /// between breakpoints: the mean of a unit exponential excess is `(1 − e)/(m DT/τ)`).
-    #[inline]
+    // Always inlined: a call costs ≈ 20 of its ≈ 85 instructions (register saves, the
+    // arrays returned through memory), and it runs once per soma step attempt.
+    #[inline(always)]
     fn step_means(&self, c: &NeuronConsts, m: u64) -> ([f64; 6], f64, f64) {
         let mut e = [1.0; 6];
         let mut ex = [I_0; 5];
