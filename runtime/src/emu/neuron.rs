@@ -630,6 +630,9 @@ impl NeuronState {
     }
 
     /// Exact linear integrators over `m` ticks (constant drive: no pulse ends inside).
+    // Always inlined: it runs after every floor, spike and refractory step, and a call is
+    // ≈ 15 of its ≈ 70 instructions.
+    #[inline(always)]
     pub(super) fn linear_to(&mut self, c: &NeuronConsts, m: u64) {
         if m == 0 {
             return;
