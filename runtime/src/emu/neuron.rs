@@ -526,7 +526,7 @@ impl NeuronState {
         if pinned_limit > limit.min(self.next_end).max(t + 1)
             && self.x <= I_0
             && t >= self.free
-            && self.pinned_bound(c, pinned_limit - t, true, &[0.0; 5])
+            && self.pinned_now(c, pinned_limit - t, true)
         {
             self.steps += 1;
             self.linear_through(c, pinned_limit, I_0);

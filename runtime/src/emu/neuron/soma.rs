@@ -298,7 +298,23 @@ impl NeuronState {
         if self.x > I_0 || self.t < self.free {
             return false;
         }
-        self.pinned_bound(c, h, false, &[0.0; 5])
+        self.pinned_now(c, h, false)
+    }
+
+    /// [`Self::pinned_bound`] with no pulses to come (`extra` = 0). True at once, without the
+    /// decay powers, if no excitatory DPI is live and the rest is stable on this leak
+    /// (`NeuronConsts::rest_stable`): then the bound gives true as well, in floating point
+    /// too. Every excitatory term of its sum is `I_0 − I_0 = 0`, the inhibitory ones are
+    /// `≥ 0` and subtracted, so the sum is `≤ 0` and the input `≤ (I_0 + i_dc).max(I_0)`,
+    /// the rest's; the drive `g (iin + I_0 + ia) − I_th − (1 − ia/I_τ) I_0` is computed in
+    /// the same operations as the rest test's `A − B I_0` (no adaptation) and rounding is
+    /// monotone, so it is `≤` the rest's, which is `≤ 0`.
+    #[inline]
+    pub(crate) fn pinned_now(&self, c: &NeuronConsts, h: u64, ends_inside: bool) -> bool {
+        /// The excitatory DPIs (0 non-plastic, 2 plastic, 3 virtual).
+        const EXC: u8 = 0b0_1101;
+        (self.live & EXC == 0 && c.rest_stable[self.sel])
+            || self.pinned_bound(c, h, ends_inside, &[0.0; 5])
     }
 
     /// The drive at the floor is ≤ 0 for the next `h` ticks with the DPIs bounded from the
@@ -306,7 +322,9 @@ impl NeuronState {
     /// drive (pulse ends only lower it), plus `extra[j]`, a bound of the pulses still to
     /// come; an inhibitory one by the smaller end of its exponential, or, if pulses may end
     /// inside (`ends_inside`), by its value decayed for `h` ticks with no drive (drive only
-    /// adds); no adaptation (it only inhibits).
+    /// adds); no adaptation (it only inhibits). Inlined: its callers are few, and with the
+    /// call gone the zero `extra` of two of them folds away.
+    #[inline(always)]
     pub(crate) fn pinned_bound(
         &self,
         c: &NeuronConsts,
