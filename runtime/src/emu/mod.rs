@@ -695,7 +695,12 @@ impl Chip {
         if st.t < self.now {
             st.t = self.now;
         }
-        let record = self.has_ltp_in[n] && matches!(self.cfg.integrator, Integrator::Fast(_));
+        // The neuron's flags and the integrator read once: the loop below writes the state
+        // through a pointer the compiler cannot prove apart from these tables, so it would
+        // load them again in every step.
+        let (fan_in, exc_in) = (self.has_fan_in[n], self.has_exc_in[n]);
+        let integrator = self.cfg.integrator;
+        let record = self.has_ltp_in[n] && matches!(integrator, Integrator::Fast(_));
         if record {
             st.hist_start(self.now);
         }
@@ -721,10 +726,10 @@ impl Chip {
                 st.t = next_ev.min(w_end);
                 continue;
             }
-            let spike = match self.cfg.integrator {
+            let spike = match integrator {
                 Integrator::Reference => st.step_reference(c).then_some(st.t),
                 Integrator::Fast(tol) => {
-                    let cap = if self.has_fan_in[n] {
+                    let cap = if fan_in {
                         st.t + (1u64 << cap_level)
                     } else {
                         u64::MAX
@@ -734,11 +739,7 @@ impl Chip {
                     let stop = cap.min(end.max(st.t + 1)).min(w_end.max(st.t + 1));
                     // At the floor whatever recurrent spikes come: no window cap, one step
                     // to the end of the run or the next input that is not inhibitory.
-                    if st.x <= I_0
-                        && st.t >= st.free
-                        && self.has_exc_in[n]
-                        && st.t >= st.robust_retry
-                    {
+                    if st.x <= I_0 && st.t >= st.free && exc_in && st.t >= st.robust_retry {
                         let long = self.pending[n]
                             .next_stop(end.max(st.t + 1), |row| inhibitory(&self.stp, n, row));
                         // Spikes not yet delivered are at or after the window start, so
@@ -760,11 +761,7 @@ impl Chip {
                         st.free.min(end.max(st.t + 1)).max(limit)
                     } else if st.x <= I_0 {
                         // Only inhibitory recurrent inputs: no window cap at the floor.
-                        let stop = if self.has_exc_in[n] {
-                            stop
-                        } else {
-                            end.max(st.t + 1)
-                        };
+                        let stop = if exc_in { stop } else { end.max(st.t + 1) };
                         let next =
                             self.pending[n].next_stop(stop, |row| inhibitory(&self.stp, n, row));
                         next.max(limit)
