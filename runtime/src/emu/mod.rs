@@ -541,12 +541,19 @@ impl Chip {
     /// [`Self::push_stimulus`] one by one; stops at the first one it rejects (those before it
     /// stay queued).
     pub fn push_events(&mut self, events: &[(u64, u32)]) -> Result<(), EmuError> {
+        // One range test instead of two: `tick_of(t_us) >= now` exactly if `t_us >= lo`
+        // (⌈t/10⌉ ≥ now ⟺ t > 10 (now − 1)), and `t_us + 9` does not overflow if also
+        // `t_us − lo <= span`; then the tick is `(t_us + 9) / 10` (as in `tick_of`).
+        let lo = (self.now * TICK_US).saturating_sub(TICK_US - 1);
+        let span = u64::MAX - (TICK_US - 1) - lo;
         for &(t_us, addr) in events {
-            let tick = tick_of(t_us);
-            if addr >= STIMULUS_END || tick < self.now {
-                return self.push_stimulus(Stimulus { t_us, addr });
+            if addr >= STIMULUS_END || t_us.wrapping_sub(lo) > span {
+                // Rejected, or the tick needs `div_ceil`: the checked path.
+                self.push_stimulus(Stimulus { t_us, addr })?;
+                continue;
             }
-            self.enqueue(tick, addr);
+            #[allow(clippy::manual_div_ceil)]
+            self.enqueue((t_us + (TICK_US - 1)) / TICK_US, addr);
         }
         Ok(())
     }
@@ -661,9 +668,8 @@ impl Chip {
                 // goes to the end of the run) has nothing to do: skip the call (exactly what
                 // `advance` would do; a recorded neuron still starts its window record).
                 let st = &self.state[n];
-                let idle = st.t >= w_end
-                    && !self.has_ltp_in[n]
-                    && self.pending[n].front_tick().is_none_or(|t| t > st.t);
+                let idle =
+                    st.t >= w_end && !self.has_ltp_in[n] && self.pending[n].next_tick() > st.t;
                 if !idle {
                     self.advance(n, w_end, end, cap_level);
                 }
@@ -716,7 +722,7 @@ impl Chip {
             if st.t >= w_end {
                 return;
             }
-            let next_ev = self.pending[n].front_tick().unwrap_or(u64::MAX);
+            let next_ev = self.pending[n].next_tick();
             if st.quiescent(c) {
                 st.t = next_ev.min(w_end);
                 continue;

@@ -26,12 +26,32 @@ struct Train {
     row: u16,
 }
 
-/// Pending inputs of one neuron, earliest first.
-#[derive(Clone, Debug, Default)]
+/// Pending inputs of one neuron, earliest first: the entries of `q`, then `back`.
+///
+/// The last entry is kept out of the `VecDeque` so that the common push, the next input of
+/// the train at the back (the closed loop's regular stimulus trains), touches one small
+/// struct: no length test, no wrapped index. Invariant: `back.next > horizon` unless it is
+/// `u64::MAX` (a back that can no longer be extended: one input, or the queue empty, or a
+/// train whose next tick some other input has passed), so `tick == back.next` already says
+/// that `tick` is later than every input queued so far.
+#[derive(Clone, Debug)]
 pub(crate) struct Pending {
+    /// Every entry but the last.
     q: VecDeque<Train>,
+    /// The last entry; `count == 0` (and then `q` is empty): no entry.
+    back: Train,
     /// The latest tick ever queued (a train is extended only past it).
     horizon: u64,
+}
+
+impl Default for Pending {
+    fn default() -> Self {
+        Pending {
+            q: VecDeque::new(),
+            back: Train::NONE,
+            horizon: 0,
+        }
+    }
 }
 
 impl Pending {
@@ -39,13 +59,11 @@ impl Pending {
     /// queue was empty or every queued input is later).
     #[inline]
     pub(crate) fn push(&mut self, tick: u64, row: u16) -> bool {
-        // The common case, inline: the next input of the train at the back.
-        if tick > self.horizon
-            && let Some(b) = self.q.back_mut()
-            && b.row == row
-            && tick == b.next
-            && b.count < u16::MAX
-        {
+        // The common case, inline: the next input of the train at the back (later than
+        // every queued input, by the invariant on `back.next`).
+        let b = &mut self.back;
+        if tick == b.next && b.row == row && b.count < u16::MAX {
+            debug_assert!(tick > self.horizon);
             self.horizon = tick;
             b.count += 1;
             b.next += u64::from(b.period);
@@ -59,10 +77,11 @@ impl Pending {
     fn push_other(&mut self, tick: u64, row: u16) -> bool {
         let later = tick > self.horizon;
         self.horizon = self.horizon.max(tick);
-        let Some(b) = self.q.back_mut() else {
-            self.q.push_back(Train::single(tick, row));
+        let b = &mut self.back;
+        if b.count == 0 {
+            *b = Train::single(tick, row);
             return true;
-        };
+        }
         if later && b.row == row && b.count < u16::MAX {
             // The next input of the train at the back (the first two set its period).
             if tick == b.next {
@@ -78,22 +97,87 @@ impl Pending {
             }
         }
         if b.tick <= tick {
-            self.q.push_back(Train::single(tick, row));
+            self.push_back(Train::single(tick, row));
             return false;
         }
-        let pos = self
-            .q
-            .iter()
-            .rposition(|e| e.tick <= tick)
-            .map_or(0, |p| p + 1);
-        self.q.insert(pos, Train::single(tick, row));
+        let pos = self.after_last(|e| e.tick <= tick);
+        self.insert(pos, Train::single(tick, row));
         pos == 0
+    }
+
+    /// The entries, earliest first.
+    #[cfg(test)]
+    fn iter(&self) -> impl Iterator<Item = &Train> {
+        self.q
+            .iter()
+            .chain((self.back.count > 0).then_some(&self.back))
+    }
+
+    /// The position after the last entry that satisfies `pred` (0 if none does).
+    fn after_last(&self, pred: impl Fn(&Train) -> bool) -> usize {
+        if self.back.count > 0 && pred(&self.back) {
+            return self.q.len() + 1;
+        }
+        self.q.iter().rposition(pred).map_or(0, |p| p + 1)
+    }
+
+    /// Number of entries.
+    fn entries(&self) -> usize {
+        self.q.len() + usize::from(self.back.count > 0)
+    }
+
+    /// The front entry.
+    #[cfg(test)]
+    fn front(&self) -> Option<&Train> {
+        match self.q.front() {
+            Some(e) => Some(e),
+            None => (self.back.count > 0).then_some(&self.back),
+        }
+    }
+
+    /// Removes the front entry.
+    #[inline]
+    fn pop_front(&mut self) -> Option<Train> {
+        match self.q.pop_front() {
+            Some(e) => Some(e),
+            None if self.back.count > 0 => Some(std::mem::replace(&mut self.back, Train::NONE)),
+            None => None,
+        }
+    }
+
+    /// Appends `e` as the new last entry (its `next` must keep the invariant).
+    fn push_back(&mut self, e: Train) {
+        let old = std::mem::replace(&mut self.back, e);
+        if old.count > 0 {
+            self.q.push_back(old);
+        }
+    }
+
+    /// Inserts `e` as entry `pos` (≤ [`Self::entries`]); as the last entry it may be
+    /// extended only if its next tick is later than every queued input.
+    fn insert(&mut self, pos: usize, mut e: Train) {
+        if pos == self.entries() {
+            if e.next <= self.horizon {
+                e.next = u64::MAX;
+            }
+            self.push_back(e);
+        } else {
+            self.q.insert(pos, e);
+        }
     }
 
     /// The tick of the earliest input.
     #[inline]
     pub(crate) fn front_tick(&self) -> Option<u64> {
-        self.q.front().map(|e| e.tick)
+        let t = self.next_tick();
+        (t != u64::MAX).then_some(t)
+    }
+
+    /// The tick of the earliest input, `u64::MAX` if there is none (queued ticks are below
+    /// it; an empty back has that tick).
+    #[inline]
+    pub(crate) fn next_tick(&self) -> u64 {
+        self.q.front().map_or(self.back.tick, |e| e.tick)
     }
 
     /// Takes the earliest inputs if they are due at or before `t`: `(tick, row, period,
@@ -102,21 +186,24 @@ impl Pending {
     /// the order of single entries.
     #[inline]
     pub(crate) fn take_due(&mut self, t: u64) -> Option<(u64, u16, u64, u16)> {
-        let f = self.q.front()?;
+        // The front is `back` if `q` is empty (an empty back's tick `u64::MAX` is never due).
+        let f = self.q.front().unwrap_or(&self.back);
         if f.tick > t {
             return None;
         }
         if f.count == 1 {
-            let f = self.q.pop_front()?;
+            let f = self.pop_front()?;
             return Some((f.tick, f.row, 0, 1));
         }
         let f = *f;
         // Inputs of the train at a tick equal to the next entry's come first (see the
         // module header), so the bound is inclusive.
-        let bound = match self.q.get(1) {
-            Some(e) => t.min(e.tick),
-            None => t,
+        let second = match self.q.len() {
+            0 => u64::MAX,
+            1 => self.back.tick,
+            _ => self.q[1].tick,
         };
+        let bound = t.min(second);
         let period = u64::from(f.period);
         let k = if bound < f.tick {
             1
@@ -124,7 +211,7 @@ impl Pending {
             ((bound - f.tick) / period + 1).min(u64::from(f.count)) as u16
         };
         if k == f.count {
-            self.q.pop_front();
+            self.pop_front();
         } else {
             self.take_rest(k);
         }
@@ -135,34 +222,33 @@ impl Pending {
     /// the entries that are now earlier, in front of those at the same tick as its next
     /// input (pushed after it, see the module header).
     fn take_rest(&mut self, k: u16) {
-        let Some(f) = self.q.front_mut() else {
-            return;
-        };
+        // The front is `back` if `q` is empty (and then there is nothing to reorder).
+        let f = self.q.front_mut().unwrap_or(&mut self.back);
         f.count -= k;
         f.tick += u64::from(k) * u64::from(f.period);
         let next = f.tick;
-        if self.q.len() > 1
-            && self.q[1].tick < next
+        let second = match self.q.len() {
+            0 => return,
+            1 => self.back.tick,
+            _ => self.q[1].tick,
+        };
+        if second < next
             && let Some(rest) = self.q.pop_front()
         {
-            let pos = self
-                .q
-                .iter()
-                .rposition(|e| e.tick < next)
-                .map_or(0, |p| p + 1);
-            self.q.insert(pos, rest);
+            let pos = self.after_last(|e| e.tick < next);
+            self.insert(pos, rest);
         }
     }
 
     /// Takes the earliest input if it is due at or before `t`: `(tick, row)`.
     #[cfg(test)]
     fn pop_due(&mut self, t: u64) -> Option<(u64, u16)> {
-        let f = *self.q.front()?;
+        let f = *self.front()?;
         if f.tick > t {
             return None;
         }
         if f.count == 1 {
-            self.q.pop_front();
+            self.pop_front();
         } else {
             self.take_rest(1);
         }
@@ -172,27 +258,40 @@ impl Pending {
     /// The earliest input before `stop` whose row fails `passable` (e.g. one that is not
     /// inhibitory), or `stop` if there is none.
     pub(crate) fn next_stop(&self, stop: u64, passable: impl Fn(u16) -> bool) -> u64 {
-        self.q
-            .iter()
-            .take_while(|e| e.tick < stop)
-            .find(|e| !passable(e.row))
-            .map_or(stop, |e| e.tick)
+        for e in &self.q {
+            if e.tick >= stop {
+                return stop;
+            }
+            if !passable(e.row) {
+                return e.tick;
+            }
+        }
+        // An empty back has tick `u64::MAX`, never before `stop`.
+        let b = &self.back;
+        if b.tick < stop && !passable(b.row) {
+            return b.tick;
+        }
+        stop
     }
 
     /// Number of queued inputs (every input of every train).
     #[cfg(test)]
     fn len(&self) -> usize {
-        self.q.iter().map(|e| usize::from(e.count)).sum()
-    }
-
-    /// Number of queue entries (trains).
-    #[cfg(test)]
-    fn entries(&self) -> usize {
-        self.q.len()
+        self.iter().map(|e| usize::from(e.count)).sum()
     }
 }
 
 impl Train {
+    /// No entry (the empty back slot; its `next` never matches a tick, and its `tick` is
+    /// never due: queued ticks are below `u64::MAX`).
+    const NONE: Train = Train {
+        tick: u64::MAX,
+        next: u64::MAX,
+        period: 0,
+        count: 0,
+        row: 0,
+    };
+
     fn single(tick: u64, row: u16) -> Self {
         Train {
             tick,
