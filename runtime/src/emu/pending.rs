@@ -386,6 +386,9 @@ mod tests {
                 }
                 prop_assert_eq!(p.front_tick(), s.0.front().map(|e| e.0));
                 prop_assert_eq!(p.len(), s.0.len());
+                // The invariant the inline push relies on.
+                prop_assert!(p.back.next == u64::MAX || p.back.next > p.horizon);
+                prop_assert!(p.back.count > 0 || p.q.is_empty());
             }
             loop {
                 let (a, b) = (p.pop_due(u64::MAX), s.pop_due(u64::MAX));

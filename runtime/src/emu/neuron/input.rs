@@ -49,8 +49,11 @@ pub(crate) fn stp_weight(bits: u8, f: &[f32; 3], params: &PhysicalParams) -> f64
 /// Spikes into synapse `row` of neuron `n` at ticks `t0 + k · period`, k < `count` (a
 /// queued train; all at or before the neuron's time), one after the other exactly as single
 /// spikes would be delivered; the synapse's weight is looked up once (the learning rule of a
-/// plastic row still runs at every spike).
+/// plastic row still runs at every spike). Inline, with the plastic rows out of line: it
+/// runs for every queued train and every recurrent spike, and a single spike goes straight
+/// to [`NeuronState::pulse`].
 #[allow(clippy::too_many_arguments)]
+#[inline]
 pub(crate) fn deliver(
     st: &mut NeuronState,
     c: &NeuronConsts,
@@ -62,16 +65,10 @@ pub(crate) fn deliver(
     params: &PhysicalParams,
     plastic: &mut PlasticArray,
 ) {
-    match row {
+    let (k, iw) = match row {
         0..=255 => {
-            let idx = n * 256 + usize::from(row);
-            let p = SynParams::new(&params.learn, &mm.ltp[idx]);
-            for t in (0..u64::from(count)).map(|k| t0 + k * period) {
-                // A late recurrent spike: the rule reads membrane and calcium at its own time.
-                let ca = st.ca_before(c, t);
-                let (_, iw) = plastic.on_pre(idx, t, st.x_at(t), ca, (c.theta_mem, c.theta_ca), &p);
-                st.pulse(c, 2, iw, t);
-            }
+            deliver_plastic(st, c, n, row, (t0, period, count), mm, params, plastic);
+            return;
         }
         256..=511 => {
             let pre = usize::from(row - 256);
@@ -79,17 +76,40 @@ pub(crate) fn deliver(
             let bits = stp[idx];
             let exc = bits & stp_bit::EXC != 0;
             let iw = stp_weight(bits, &mm.stp[idx], params);
-            st.pulse_train(c, if exc { 0 } else { 1 }, iw, (t0, period, count));
+            (if exc { 0 } else { 1 }, iw)
         }
         _ => {
             let r = usize::from(row - 512).min(7);
-            st.pulse_train(
-                c,
-                if r < 4 { 3 } else { 4 },
-                c.virt_w[r],
-                (t0, period, count),
-            );
+            (if r < 4 { 3 } else { 4 }, c.virt_w[r])
         }
+    };
+    if count == 1 {
+        st.pulse(c, k, iw, t0);
+    } else {
+        st.pulse_train(c, k, iw, (t0, period, count));
+    }
+}
+
+/// [`deliver`] for a plastic row: the learning rule runs at every spike, then its pulse.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn deliver_plastic(
+    st: &mut NeuronState,
+    c: &NeuronConsts,
+    n: usize,
+    row: u16,
+    (t0, period, count): (u64, u64, u16),
+    mm: &ChipMismatch,
+    params: &PhysicalParams,
+    plastic: &mut PlasticArray,
+) {
+    let idx = n * 256 + usize::from(row);
+    let p = SynParams::new(&params.learn, &mm.ltp[idx]);
+    for t in (0..u64::from(count)).map(|k| t0 + k * period) {
+        // A late recurrent spike: the rule reads membrane and calcium at its own time.
+        let ca = st.ca_before(c, t);
+        let (_, iw) = plastic.on_pre(idx, t, st.x_at(t), ca, (c.theta_mem, c.theta_ca), &p);
+        st.pulse(c, 2, iw, t);
     }
 }
 
@@ -143,9 +163,15 @@ impl NeuronState {
     /// the neuron's time), exactly as `count` calls of [`Self::pulse`] in a row add them.
     /// If the first needs no soma catch-up none does (the conditions do not depend on the
     /// pulse, except that a lag that lies in the refractory period does so for every later
-    /// pulse too), so the loop only adds the DPI contributions and queues the pulse ends,
-    /// with the constants hoisted (a neuron inhibited at 5 kHz gets 6-7 such pulses per
-    /// step, late).
+    /// pulse too), so only the DPI contributions are added and the pulse ends queued, in
+    /// three runs with the constants hoisted (a neuron inhibited at 5 kHz gets 6-7 such
+    /// pulses per step, late, and 25 after a 5 ms floor step): the pulses that have ended
+    /// by the neuron's time (each adds its full rise `peak`, the same for all of them,
+    /// decayed since its end), those still on (each adds its rise so far) and then the
+    /// ends of those still on or starting now. Each accumulator (`i`, `drive`) gets the
+    /// same additions in the same order as from single pulses, so the sums are the same
+    /// bit for bit; the ends of one train increase, so after the first (queued in order
+    /// like [`DpiState::start_pulse`]) they go to the back in one `extend`.
     #[inline]
     pub(crate) fn pulse_train(
         &mut self,
@@ -158,7 +184,8 @@ impl NeuronState {
             self.pulse(c, k, iw, t0);
             return;
         }
-        if iw <= 0.0 || (t0 < self.t && self.catch_up_sign(c, k, t0).is_some()) {
+        // (A queued train of several inputs has a period ≥ 1.)
+        if iw <= 0.0 || period == 0 || (t0 < self.t && self.catch_up_sign(c, k, t0).is_some()) {
             for j in 0..u64::from(count) {
                 self.pulse(c, k, iw, t0 + j * period);
             }
@@ -168,26 +195,50 @@ impl NeuronState {
             self.level = 0;
         }
         self.live |= 1 << k;
-        let (w, t, inf) = (c.pulse[k], self.t, c.gain[k] * iw);
+        let (w, t, inf, n) = (c.pulse[k], self.t, c.gain[k] * iw, u64::from(count));
         let d = &mut self.dpi[k];
-        let mut next_end = self.next_end;
-        for j in 0..u64::from(count) {
-            let s = t0 + j * period;
-            let el = t.saturating_sub(s);
-            if el > 0 {
-                let peak = inf * (1.0 - c.decay_pow(k, el.min(w)));
-                if el < w {
-                    d.i += peak;
-                } else {
-                    d.i += peak * c.decay_pow(k, el - w);
-                    continue;
-                }
+        // Pulse j has been on for el = t − (t0 + j·period) ticks: it has ended if el ≥ w
+        // (and el > 0: a pulse of zero width that starts now is still queued), it is on if
+        // 0 < el < w, it starts now if el = 0. `ended` and `started` count the pulses with
+        // el ≥ max(w, 1) and with el > 0.
+        debug_assert!(t0 <= t, "a train is delivered at or after its first input");
+        let span = t - t0;
+        let ended = match span.checked_sub(w.max(1)) {
+            Some(m) => (m / period + 1).min(n),
+            None => 0,
+        };
+        let started = span.div_ceil(period).min(n);
+        if ended > 0 {
+            let peak = inf * (1.0 - c.decay_pow(k, w));
+            // m = el − w, the time since its end.
+            let mut m = span - w;
+            for _ in 0..ended {
+                d.i += peak * c.decay_pow(k, m);
+                m = m.wrapping_sub(period);
             }
-            let end = s + w;
-            d.start_pulse(end, iw);
-            next_end = next_end.min(end);
+            if ended == n {
+                return;
+            }
         }
-        self.next_end = next_end;
+        let first = t0 + ended * period;
+        let mut s = first;
+        for _ in ended..started {
+            d.i += inf * (1.0 - c.decay_pow(k, t - s));
+            s += period;
+        }
+        let j1 = ended;
+        let end = first + w;
+        if d.pulses.back().is_none_or(|&(e, _)| e <= end) {
+            for _ in j1..n {
+                d.drive += iw;
+            }
+            d.pulses.extend((0..n - j1).map(|i| (end + i * period, iw)));
+        } else {
+            for i in 0..n - j1 {
+                d.start_pulse(end + i * period, iw);
+            }
+        }
+        self.next_end = self.next_end.min(end);
     }
 
     /// Whether a spike into DPI `k` that started at tick `t0` and reaches this neuron late
@@ -286,6 +337,47 @@ mod tests {
     fn consts() -> NeuronConsts {
         let mm = ChipMismatch::draw(1, MismatchSpec::none());
         NeuronConsts::new(&PhysicalParams::default(), &mm, 0)
+    }
+
+    proptest::proptest! {
+        /// A train of pulses (late, some ended, some still on, some starting now; into a DPI
+        /// with earlier pulses queued, some ending after the train's) leaves exactly the
+        /// state that its pulses one call each leave, bit for bit.
+        #[test]
+        fn a_pulse_train_adds_exactly_what_its_pulses_add(
+            k in 0usize..5,
+            lag in 0u64..900,
+            period in 1u64..60,
+            count in 2u16..40,
+            prior in proptest::collection::vec((0u64..400, 1e-10f64..5e-9), 0..6),
+            iw in 1e-10f64..1e-8,
+            refractory in proptest::bool::ANY,
+        ) {
+            let c = consts();
+            let t0 = 1000;
+            let mut a = NeuronState::rest(0);
+            a.t = t0 + u64::from(count - 1) * period + lag;
+            if refractory {
+                a.free = a.t + 10;
+            }
+            for &(back, w) in &prior {
+                let t = a.t.saturating_sub(back);
+                a.pulse(&c, k, w, t);
+            }
+            let mut b = a.clone();
+            a.pulse_train(&c, k, iw, (t0, period, count));
+            for j in 0..u64::from(count) {
+                b.pulse(&c, k, iw, t0 + j * period);
+            }
+            for j in 0..5 {
+                let (x, y) = (&a.dpi[j], &b.dpi[j]);
+                proptest::prop_assert_eq!(x.i.to_bits(), y.i.to_bits(), "dpi {} i", j);
+                proptest::prop_assert_eq!(x.drive.to_bits(), y.drive.to_bits(), "dpi {} drive", j);
+                proptest::prop_assert_eq!(&x.pulses, &y.pulses);
+            }
+            proptest::prop_assert_eq!(a.x.to_bits(), b.x.to_bits());
+            proptest::prop_assert_eq!((a.next_end, a.live, a.level), (b.next_end, b.live, b.level));
+        }
     }
 
     #[test]
