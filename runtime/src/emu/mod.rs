@@ -541,12 +541,19 @@ impl Chip {
     /// [`Self::push_stimulus`] one by one; stops at the first one it rejects (those before it
     /// stay queued).
     pub fn push_events(&mut self, events: &[(u64, u32)]) -> Result<(), EmuError> {
+        // One range test instead of two: `tick_of(t_us) >= now` exactly if `t_us >= lo`
+        // (⌈t/10⌉ ≥ now ⟺ t > 10 (now − 1)), and `t_us + 9` does not overflow if also
+        // `t_us − lo <= span`; then the tick is `(t_us + 9) / 10` (as in `tick_of`).
+        let lo = (self.now * TICK_US).saturating_sub(TICK_US - 1);
+        let span = u64::MAX - (TICK_US - 1) - lo;
         for &(t_us, addr) in events {
-            let tick = tick_of(t_us);
-            if addr >= STIMULUS_END || tick < self.now {
-                return self.push_stimulus(Stimulus { t_us, addr });
+            if addr >= STIMULUS_END || t_us.wrapping_sub(lo) > span {
+                // Rejected, or the tick needs `div_ceil`: the checked path.
+                self.push_stimulus(Stimulus { t_us, addr })?;
+                continue;
             }
-            self.enqueue(tick, addr);
+            #[allow(clippy::manual_div_ceil)]
+            self.enqueue((t_us + (TICK_US - 1)) / TICK_US, addr);
         }
         Ok(())
     }
@@ -661,9 +668,8 @@ impl Chip {
                 // goes to the end of the run) has nothing to do: skip the call (exactly what
                 // `advance` would do; a recorded neuron still starts its window record).
                 let st = &self.state[n];
-                let idle = st.t >= w_end
-                    && !self.has_ltp_in[n]
-                    && self.pending[n].front_tick().is_none_or(|t| t > st.t);
+                let idle =
+                    st.t >= w_end && !self.has_ltp_in[n] && self.pending[n].next_tick() > st.t;
                 if !idle {
                     self.advance(n, w_end, end, cap_level);
                 }
@@ -695,7 +701,12 @@ impl Chip {
         if st.t < self.now {
             st.t = self.now;
         }
-        let record = self.has_ltp_in[n] && matches!(self.cfg.integrator, Integrator::Fast(_));
+        // The neuron's flags and the integrator read once: the loop below writes the state
+        // through a pointer the compiler cannot prove apart from these tables, so it would
+        // load them again in every step.
+        let (fan_in, exc_in) = (self.has_fan_in[n], self.has_exc_in[n]);
+        let integrator = self.cfg.integrator;
+        let record = self.has_ltp_in[n] && matches!(integrator, Integrator::Fast(_));
         if record {
             st.hist_start(self.now);
         }
@@ -716,15 +727,15 @@ impl Chip {
             if st.t >= w_end {
                 return;
             }
-            let next_ev = self.pending[n].front_tick().unwrap_or(u64::MAX);
+            let next_ev = self.pending[n].next_tick();
             if st.quiescent(c) {
                 st.t = next_ev.min(w_end);
                 continue;
             }
-            let spike = match self.cfg.integrator {
+            let spike = match integrator {
                 Integrator::Reference => st.step_reference(c).then_some(st.t),
                 Integrator::Fast(tol) => {
-                    let cap = if self.has_fan_in[n] {
+                    let cap = if fan_in {
                         st.t + (1u64 << cap_level)
                     } else {
                         u64::MAX
@@ -734,11 +745,7 @@ impl Chip {
                     let stop = cap.min(end.max(st.t + 1)).min(w_end.max(st.t + 1));
                     // At the floor whatever recurrent spikes come: no window cap, one step
                     // to the end of the run or the next input that is not inhibitory.
-                    if st.x <= I_0
-                        && st.t >= st.free
-                        && self.has_exc_in[n]
-                        && st.t >= st.robust_retry
-                    {
+                    if st.x <= I_0 && st.t >= st.free && exc_in && st.t >= st.robust_retry {
                         let long = self.pending[n]
                             .next_stop(end.max(st.t + 1), |row| inhibitory(&self.stp, n, row));
                         // Spikes not yet delivered are at or after the window start, so
@@ -760,11 +767,7 @@ impl Chip {
                         st.free.min(end.max(st.t + 1)).max(limit)
                     } else if st.x <= I_0 {
                         // Only inhibitory recurrent inputs: no window cap at the floor.
-                        let stop = if self.has_exc_in[n] {
-                            stop
-                        } else {
-                            end.max(st.t + 1)
-                        };
+                        let stop = if exc_in { stop } else { end.max(st.t + 1) };
                         let next =
                             self.pending[n].next_stop(stop, |row| inhibitory(&self.stp, n, row));
                         next.max(limit)
