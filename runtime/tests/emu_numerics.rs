@@ -12,8 +12,8 @@ fn the_sigmoid_table_is_within_its_interpolation_bound() {
     // (max|σ''| = 1/(6√3) ≈ 0.0962). Sample between and on the nodes, also outside the table.
     let bound = (1.0f64 / 128.0).powi(2) / 8.0 * (1.0 / (6.0 * 3f64.sqrt()));
     let mut worst: f64 = 0.0;
-    let mut k = -25_000i64;
-    while k <= 25_000 {
+    let mut k = -40_000i64;
+    while k <= 40_000 {
         let s = k as f64 * 1e-3 + 1.7e-5;
         let exact = 1.0 / (1.0 + (-s).exp());
         worst = worst.max((sigmoid(s) - exact).abs());
@@ -22,8 +22,8 @@ fn the_sigmoid_table_is_within_its_interpolation_bound() {
     assert!(worst <= bound * 1.0001, "worst {worst:e} > bound {bound:e}");
     // The bound is attained to within a factor 2 (the test would see a coarser table).
     assert!(worst > 0.5 * bound, "worst {worst:e}");
-    // Outside [−16, 16] the exact formula is used.
-    for s in [-40.0f64, -16.5, 16.5, 40.0] {
+    // Outside [−32, 32] the exact formula is used.
+    for s in [-40.0f64, -32.5, 32.5, 40.0] {
         assert_eq!(sigmoid(s), 1.0 / (1.0 + (-s).exp()));
     }
 }

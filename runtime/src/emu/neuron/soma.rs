@@ -56,13 +56,16 @@ const E: [f64; 7] = [
 ];
 
 /// Sigmoid table: `1/(1 + e^{−s})` at `s = −SIG_HALF + k/SIG_RES`, k = 0..=2 SIG_HALF SIG_RES.
-const SIG_HALF: f64 = 16.0;
+const SIG_HALF: f64 = 32.0;
 /// Table points per unit of `s`.
 const SIG_RES: f64 = 128.0;
 
 /// The logistic function `1/(1 + e^{−s})` for the transition solver: linear interpolation in
-/// a table of spacing 1/128 on [−16, 16] (interpolation error ≤ d²/8 · max|σ''| = 7.4e-7,
-/// tested), the exact formula outside it.
+/// a table of spacing 1/128 on [−32, 32] (interpolation error ≤ d²/8 · max|σ''| = 7.4e-7,
+/// tested), the exact formula outside it. The band is ±12, but the solver's stages overshoot
+/// it: with a table on [−16, 16] the stages beyond called `exp` about 100 k times per
+/// simulated s of the controller's sweep. In the tails σ'' is tiny, so there the table is
+/// within ≈ 1e-12 of the formula.
 #[inline]
 pub fn sigmoid(s: f64) -> f64 {
     sigmoid_in(sigmoid_table(), s)
