@@ -82,19 +82,13 @@ impl Pending {
             *b = Train::single(tick, row);
             return true;
         }
-        if later && b.row == row && b.count < u16::MAX {
-            // The next input of the train at the back (the first two set its period).
-            if tick == b.next {
-                b.count += 1;
-                b.next += u64::from(b.period);
-                return false;
-            }
-            if b.count == 1 && tick - b.tick <= u64::from(u32::MAX) {
-                b.period = (tick - b.tick) as u32;
-                b.count = 2;
-                b.next = 2 * tick - b.tick;
-                return false;
-            }
+        // The back train's next input was [`Self::push`]'s case; here a single input at the
+        // back becomes a train of two (the two set its period).
+        if later && b.row == row && b.count == 1 && tick - b.tick <= u64::from(u32::MAX) {
+            b.period = (tick - b.tick) as u32;
+            b.count = 2;
+            b.next = 2 * tick - b.tick;
+            return false;
         }
         if b.tick <= tick {
             self.push_back(Train::single(tick, row));

@@ -226,15 +226,17 @@ impl NeuronState {
             d.i += inf * (1.0 - c.decay_pow(k, t - s));
             s += period;
         }
-        let j1 = ended;
         let end = first + w;
         if d.pulses.back().is_none_or(|&(e, _)| e <= end) {
-            for _ in j1..n {
+            // One addition per pulse, as `start_pulse` does (not `(n − ended) · iw`: the
+            // same sum bit for bit).
+            for _ in ended..n {
                 d.drive += iw;
             }
-            d.pulses.extend((0..n - j1).map(|i| (end + i * period, iw)));
+            d.pulses
+                .extend((0..n - ended).map(|i| (end + i * period, iw)));
         } else {
-            for i in 0..n - j1 {
+            for i in 0..n - ended {
                 d.start_pulse(end + i * period, iw);
             }
         }
