@@ -19,7 +19,9 @@ use super::mismatch::{ChipMismatch, soma as sf};
 
 mod input;
 mod soma;
+
 pub(crate) use input::{deliver, inhibitory, stp_weight};
+use soma::DP_BINS;
 pub use soma::sigmoid;
 
 /// The tick: AER times are quantised to it, the reference integrator steps by it (10 µs).
@@ -354,6 +356,10 @@ pub struct NeuronState {
     /// The transition solver's first accepted step (ticks) of its last passage: the start
     /// of the next passage (firing is nearly periodic, so it rarely needs a rejection).
     dp_entry: u64,
+    /// The transition solver's step lengths (ticks, 0 = none yet) by where in the band a
+    /// step starts (bins of I_anorm from `I_ath − 12 I_anorm`): the first attempt of a step
+    /// inside a passage ([`Self::step_dp`]).
+    dp_mem: [u8; DP_BINS],
     /// Whether the last soma step was a transition-solver step.
     in_dp: bool,
     /// Bit j set if DPI j may be non-idle (above the floor or with active pulses); a clear
@@ -395,6 +401,7 @@ impl NeuronState {
             rejects: 0,
             next_end: u64::MAX,
             dp_entry: 1,
+            dp_mem: [0; DP_BINS],
             in_dp: false,
             live: 0,
             hist: Vec::new(),

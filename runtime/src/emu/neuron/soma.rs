@@ -92,6 +92,36 @@ fn sigmoid_table() -> &'static [f64] {
     })
 }
 
+/// Bins of I_anorm across the transition band `I_ath ± 12 I_anorm` for the transition
+/// solver's step memory.
+pub(super) const DP_BINS: usize = 24;
+
+/// The step-size factor `0.9 (scale/err)^{1/5}` clamped to [0.2, 2] (5 for a zero error).
+/// The fifth root is the exponent-bits estimate `2^{log2(r)/5}` (the bits of an f64 are an
+/// affine function of log2 of its value, to ±0.09 in log2; relative error of the root up to
+/// 6 %) refined by one Newton step for `y⁵ = r` (below 0.7 %, tested): a step-size heuristic
+/// needs no more, and it takes far fewer instructions than the f32 `powf` it replaces.
+#[inline]
+pub(super) fn step_factor(scale: f64, err: f64) -> f64 {
+    if err <= 0.0 {
+        return 5.0;
+    }
+    let r = scale / err;
+    // Outside [(0.2/0.9)^5, (2/0.9)^5] the factor is clamped anyway (and the bits trick
+    // would need guards for subnormals and infinities).
+    if r >= 54.2 {
+        return 2.0;
+    }
+    if r <= 5.42e-4 {
+        return 0.2;
+    }
+    const ONE: i64 = 1023 << 52;
+    let y = f64::from_bits(((r.to_bits() as i64 - ONE) / 5 + ONE) as u64);
+    let y2 = y * y;
+    let y = 0.2 * (4.0 * y + r / (y2 * y2));
+    (0.9 * y).clamp(0.2, 2.0)
+}
+
 impl NeuronState {
     /// Decay factors `e^{−m DT/τ}` of the five DPIs and the adaptation over `m` ticks, and
     /// the mean soma input and adaptation over that step (exact for the constant drive
@@ -344,10 +374,25 @@ impl NeuronState {
 
     /// One adaptive Dormand–Prince 5(4) step of at most `room` ticks (and at most 128), the
     /// input frozen at its exact mean over the step. The local error estimate (5th minus 4th
-    /// order) must stay below `rtol·|x| + atol`; the next step length follows the usual
-    /// `0.9 (tol/err)^{1/5}` rule, kept in ticks in [`NeuronState::level`]. A step that would
-    /// cross the spike threshold is shortened until it does not (or is one tick), so the
-    /// crossing itself is found by the exact solver above I_ath.
+    /// order) must stay below `rtol·|x| + atol`; a rejected step shrinks by the usual
+    /// `0.9 (tol/err)^{1/5}` rule ([`step_factor`]). A step that would cross the spike
+    /// threshold is shortened until it does not (or is one tick), so the crossing itself is
+    /// found by the exact solver above I_ath.
+    ///
+    /// The first attempt's length: at the entry of a passage the first accepted step of the
+    /// previous passage (`dp_entry`); inside a passage the step last accepted from the same
+    /// bin of the band (`dp_mem`, bins of I_anorm), else the `0.9 (tol/err)^{1/5}` rule's
+    /// proposal kept in [`NeuronState::level`]. The rule assumes an error ∝ h⁵, which does
+    /// not hold here: the sigmoid's knee is a feature of fixed width in I_mem that the soma
+    /// crosses at 2-7 pA per tick, so the error of a step grows far faster than h⁵ while its
+    /// end approaches the knee (the estimate rises from 1e-3 to 2 tol between 10 and 22 ticks
+    /// from 5.7 I_anorm below I_ath) and then saturates once the step spans it (the estimate
+    /// stays ≈ 1 tol from 22 to 60 ticks from I_ath). A step grown by the rule after a
+    /// short one is rejected two or three times in a row (37 % of the attempts were
+    /// rejections). Firing is nearly periodic, so the passages repeat: the remembered length
+    /// of the same bin is accepted most of the time; an accepted first attempt probes 1/8
+    /// longer next time, a rejection stores the length finally accepted. The acceptance test
+    /// is unchanged, so this only picks other step lengths under the same tolerance.
     pub(super) fn step_dp(&mut self, c: &NeuronConsts, room: u64, tol: &FastTol) -> Option<u64> {
         let mmax = room.min(1 << (LEVELS - 1));
         let entry = !self.in_dp;
@@ -356,9 +401,18 @@ impl NeuronState {
         } else {
             self.level as u64
         };
-        let mut m = start.clamp(1, mmax);
         let sel = self.sel;
         let x0 = self.x;
+        // Bin of the band the step starts in (a start just outside the band, where the exact
+        // solver handed over, counts to the edge bin).
+        let bin = (((x0 - c.i_ath) * (1.0 / I_ANORM) + 12.0).max(0.0) as usize).min(DP_BINS - 1);
+        let remembered = self.dp_mem[bin];
+        let start = if !entry && remembered > 0 {
+            u64::from(remembered)
+        } else {
+            start
+        };
+        let mut m = start.clamp(1, mmax);
         let tab = sigmoid_table();
         loop {
             self.steps += 1;
@@ -388,12 +442,7 @@ impl NeuronState {
             let err =
                 (h * (E[0] * k1 + E[2] * k3 + E[3] * k4 + E[4] * k5 + E[5] * k6 + E[6] * k7)).abs();
             let scale = tol.rtol * x5.abs().max(x0) + tol.atol;
-            let fac = if err > 0.0 {
-                // f32 is plenty for a step-size heuristic and twice as fast.
-                (0.9 * f64::from(((scale / err) as f32).powf(0.2))).clamp(0.2, 2.0)
-            } else {
-                5.0
-            };
+            let fac = step_factor(scale, err);
             if m > 1 && (err > scale || x5 > c.i_spkthr) {
                 self.rejects += 1;
                 let shrink = if err > scale { fac } else { 0.5 };
@@ -404,6 +453,11 @@ impl NeuronState {
             if entry {
                 // Probe a slightly longer first step next time unless this one was cut.
                 self.dp_entry = if m == start { m + m / 4 + 1 } else { m };
+            } else if m == start {
+                self.dp_mem[bin] = (m + m / 8 + 1).min(1 << (LEVELS - 1)) as u8;
+            } else if m < mmax {
+                // Cut by the error test (not by the room): remember the length that passed.
+                self.dp_mem[bin] = m as u8;
             }
             self.in_dp = true;
             self.linear_by(c, &e);
@@ -415,6 +469,24 @@ impl NeuronState {
             }
             self.x = x5.max(I_0);
             return None;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::step_factor;
+
+    #[test]
+    fn step_factor_is_the_clamped_fifth_root_rule() {
+        assert_eq!(step_factor(1.0, 0.0), 5.0);
+        let n = 100_000;
+        for k in 0..=n {
+            // r from 1e-5 to 1e3, across both clamps.
+            let r = 1e-5 * 1e8f64.powf(k as f64 / n as f64);
+            let want = (0.9 * r.powf(0.2)).clamp(0.2, 2.0);
+            let got = step_factor(r * 1e-13, 1e-13);
+            assert!((got / want - 1.0).abs() < 7e-3, "r {r}: {got} vs {want}");
         }
     }
 }
