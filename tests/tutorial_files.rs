@@ -221,9 +221,15 @@ fn reached(summary: &serde_json::Value) -> Vec<bool> {
         .collect()
 }
 
-/// The most active neuron of `population` in `spikes.csv` over `[from, to)` seconds, by its
-/// index as the file writes it (`"f,g"` quoted for a relation array), unquoted.
-fn busiest(spikes: &Path, population: &str, from: f64, to: f64) -> String {
+/// The spike count of every neuron of `population` in `spikes.csv` over `[from, to)` seconds
+/// that fired there, by its index as the file writes it (`"f,g"` quoted for a relation array),
+/// unquoted.
+fn spike_counts(
+    spikes: &Path,
+    population: &str,
+    from: f64,
+    to: f64,
+) -> std::collections::BTreeMap<String, usize> {
     let text = std::fs::read_to_string(spikes).expect("spikes.csv");
     let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
     for line in text.lines().skip(1) {
@@ -243,10 +249,41 @@ fn busiest(spikes: &Path, population: &str, from: f64, to: f64) -> String {
         *counts.entry(index).or_default() += 1;
     }
     counts
+}
+
+/// The most active neuron of `population` in `spikes.csv` over `[from, to)` seconds, by its
+/// index (see [`spike_counts`]).
+fn busiest(spikes: &Path, population: &str, from: f64, to: f64) -> String {
+    spike_counts(spikes, population, from, to)
         .into_iter()
         .max_by_key(|(_, n)| *n)
         .map(|(i, _)| i)
         .unwrap_or_else(|| panic!("no spike of {population} in {from}..{to} s"))
+}
+
+/// The mean raw gyro of `trace.csv` over `[from, to)` seconds: the tutorial's `awk` check.
+fn mean_gyro(trace: &Path, from: f64, to: f64) -> f64 {
+    let text = std::fs::read_to_string(trace).expect("trace.csv");
+    let (mut sum, mut n) = (0.0, 0usize);
+    for line in text.lines().skip(1) {
+        let mut fields = line.split(',');
+        let t: f64 = fields
+            .next()
+            .expect("time")
+            .parse()
+            .expect("time is a number");
+        let gyro: f64 = fields
+            .next()
+            .expect("gyro")
+            .parse()
+            .expect("gyro is a number");
+        if t >= from && t < to {
+            sum += gyro;
+            n += 1;
+        }
+    }
+    assert!(n > 0, "no gyro sample in {from}..{to} s");
+    sum / n as f64
 }
 
 #[test]
@@ -284,8 +321,8 @@ fn step_6_open_loop_holds_still_and_the_feedback_pushes_back() {
         "examples/tutorial/03_delta.snn",
     );
     // On the experiment's chip 6 both files reach all four goals; open loop the command does
-    // not move during the hold (28 -> 29), with the delta array's correction it is driven up
-    // (28 -> 39).
+    // not move during the hold (29 -> 30), with the delta array's correction it is driven up
+    // (30 -> 42).
     let open = run(open_file, exp, None, 6, dir.path()).summary;
     let closed = run(delta_file, exp, None, 6, dir.path());
     for s in [&open, &closed.summary] {
@@ -311,7 +348,7 @@ fn step_6_open_loop_holds_still_and_the_feedback_pushes_back() {
     assert_eq!(busiest(&spikes, "dplus", 17.0, 20.0), "2");
 
     // On chip 3 each file misses one goal (open loop 3 -> 2, the delta file 1 -> 3: both too
-    // fast), and the hold still shows the difference (34 -> 36 against 34 -> 40).
+    // fast), and the hold still shows the difference (35 -> 36 against 33 -> 41).
     let open3 = run(open_file, exp, Some("3"), 3, dir.path()).summary;
     let closed3 = run(delta_file, exp, Some("3"), 3, dir.path());
     assert_eq!(
@@ -375,20 +412,77 @@ fn step_4_learned_commands_alone_drive_the_robot() {
         "examples/tutorial/learn.toml",
     );
     let probe = |name: &str, reached: bool| (name.to_string(), reached);
-    // The outcomes the tutorial prints: on chip 3 (the experiment's) both learned commands
-    // reach their goal, on chip 2 learned_3 runs a little fast and is not reached.
+    // The outcomes the tutorial prints: on chip 3 (the experiment's) learned_3 reaches its goal
+    // and learned_1 does not, because nothing was learned for goal 1; on chip 2 both learned
+    // commands run a little fast and neither is reached.
     let both = vec![probe("learned_1", true), probe("learned_3", true)];
     let chip3 = run(file, exp, None, 3, dir.path());
     assert_eq!(
         probes(&chip3.summary),
-        both,
+        vec![probe("learned_1", false), probe("learned_3", true)],
         "chip 3: update docs/tutorial.md step 6 if this changed"
     );
+    let (spikes3, trace3) = (chip3.out.join("spikes.csv"), chip3.out.join("trace.csv"));
+    // Why on chip 3 (the `rates` and `awk` checks of step 6): learning at goal 1 (0.5-10 s), the
+    // hand-wired feedforward keeps the robot one bin low, dplus[1] reports it throughout and the
+    // gate holds the learning command silent, so nothing potentiates ...
+    assert!(!reached(&chip3.summary)[0], "{}", chip3.summary["steps"]);
+    assert_eq!(busiest(&spikes3, "dplus", 0.5, 10.0), "1");
+    let learn_at_goal_1 = spike_counts(&spikes3, "learn", 0.5, 10.0);
+    assert!(
+        learn_at_goal_1.is_empty(),
+        "chip 3: the gate should keep `learn` silent at goal 1: {learn_at_goal_1:?}"
+    );
+    let gyro = mean_gyro(&trace3, 0.5, 10.0);
+    assert!(
+        (0.0..400.0).contains(&gyro),
+        "chip 3 at goal 1 runs under bin 1: {gyro:.0}"
+    );
+    // ... and in the goal-1 probe learn[1] fires into synapses that are all low: no rate neuron
+    // answers and the robot stands (the gyro averages -1, its noise around 0).
+    assert_eq!(busiest(&spikes3, "learn", 23.5, 30.0), "1");
+    let mr_in_probe_1 = spike_counts(&spikes3, "mr", 21.5, 30.0);
+    assert!(
+        mr_in_probe_1.is_empty(),
+        "chip 3: no rate neuron should fire in the goal-1 probe: {mr_in_probe_1:?}"
+    );
+    let gyro = mean_gyro(&trace3, 23.5, 30.0);
+    assert!(
+        gyro.abs() < 50.0,
+        "chip 3, goal-1 probe: the robot stands: {gyro:.0}"
+    );
+    // The learned goal-3 command: mr[0..=3] fire (mr[4] does not) and the gyro is in bin 3.
+    let mr = spike_counts(&spikes3, "mr", 33.5, 40.0);
     assert_eq!(
-        probes(&run(file, exp, Some("2"), 2, dir.path()).summary),
-        vec![probe("learned_1", true), probe("learned_3", false)],
+        mr.keys().map(String::as_str).collect::<Vec<_>>(),
+        ["0", "1", "2", "3"],
+        "chip 3, goal-3 probe: {mr:?}"
+    );
+    let gyro = mean_gyro(&trace3, 33.5, 40.0);
+    assert!(
+        (1200.0..1600.0).contains(&gyro),
+        "chip 3, goal-3 probe: {gyro:.0}"
+    );
+
+    // On chip 2 the loop converges at goal 1 while learning (dplus[0] fires, so does learn[1]),
+    // but both learned commands are too strong: the gyro at the top of bin 1 (793) and above
+    // bin 3 (1670).
+    let chip2 = run(file, exp, Some("2"), 2, dir.path());
+    assert_eq!(
+        probes(&chip2.summary),
+        vec![probe("learned_1", false), probe("learned_3", false)],
         "chip 2: update docs/tutorial.md step 6 if this changed"
     );
+    let (spikes2, trace2) = (chip2.out.join("spikes.csv"), chip2.out.join("trace.csv"));
+    assert_eq!(busiest(&spikes2, "dplus", 0.5, 10.0), "0");
+    assert_eq!(busiest(&spikes2, "learn", 0.5, 10.0), "1");
+    let gyro = mean_gyro(&trace2, 23.5, 30.0);
+    assert!(
+        (700.0..800.0).contains(&gyro),
+        "chip 2, goal-1 probe: {gyro:.0}"
+    );
+    let gyro = mean_gyro(&trace2, 33.5, 40.0);
+    assert!(gyro >= 1600.0, "chip 2, goal-3 probe: {gyro:.0}");
     // Step 5's profile, under the file's biases: the one `snn run` made above.
     let profile = dir.path().join("chip3.toml");
     let (code, out, err) = snn(&[
@@ -441,7 +535,8 @@ fn step_4_learned_commands_alone_drive_the_robot() {
             "snn profile --chip 3 --biases examples/tutorial/04_learn.snn",
         ],
     );
-    // Step 5's naive image for chip 3, run on chip 3: it reaches both probes too.
+    // Step 5's naive image for chip 3, run on chip 3: it reaches both probes, where the
+    // mismatch-aware one misses learned_1.
     let naive = dir.path().join("learn-naive.rolls");
     let (code, _, err) = snn(&[
         "compile",
@@ -454,10 +549,17 @@ fn step_4_learned_commands_alone_drive_the_robot() {
         common::s(&naive),
     ]);
     assert_eq!(code, 0, "{err}");
+    let naive3 = run(common::s(&naive), exp, None, 3, dir.path());
     assert_eq!(
-        probes(&run(common::s(&naive), exp, None, 3, dir.path()).summary),
+        probes(&naive3.summary),
         both,
         "the naive image on chip 3: update docs/tutorial.md step 6 if this changed"
+    );
+    // Its faster feedforward takes the loop through convergence at goal 1, so learn[1] fires
+    // (and learns) where the mismatch-aware image's stays silent.
+    assert_eq!(
+        busiest(&naive3.out.join("spikes.csv"), "learn", 0.5, 10.0),
+        "1"
     );
 }
 
@@ -510,7 +612,7 @@ fn step_7_the_controllers_biases_make_chip_1_a_different_chip() {
     };
     let (default_line, default) = profile("chip1-default.toml", None);
     let (program_line, program) = profile("chip1.toml", Some("examples/controller.snn"));
-    // The two lines step 7 shows (means 94.51 and 60.09 Hz, stds 12.17 and 5.34 Hz).
+    // The two lines step 7 shows (means 94.52 and 60.09 Hz, stds 12.17 and 5.34 Hz).
     let mean_std = |line: &str| -> (f64, f64) {
         let num = |key: &str| -> f64 {
             let rest = line.split(key).nth(1).expect("key in the line");
@@ -537,7 +639,7 @@ fn step_7_the_controllers_biases_make_chip_1_a_different_chip() {
         "{program_line}"
     );
     // The typical neurons of each profile, judged at the controller's operating point: the
-    // tutorial shows 1.76 Hz for the default profile's 25 and 0.43 Hz for the profile's own.
+    // tutorial shows 1.82 Hz for the default profile's 25 and 0.43 Hz for the profile's own.
     let from_default = spread_of_typical(&default, &program, 25);
     let from_program = spread_of_typical(&program, &program, 25);
     assert!(
