@@ -412,44 +412,38 @@ fn step_4_learned_commands_alone_drive_the_robot() {
         "examples/tutorial/learn.toml",
     );
     let probe = |name: &str, reached: bool| (name.to_string(), reached);
-    // The outcomes the tutorial prints: on chip 3 (the experiment's) learned_3 reaches its goal
-    // and learned_1 does not, because nothing was learned for goal 1; on chip 2 both learned
-    // commands run a little fast and neither is reached.
+    // The outcomes the tutorial prints: on chip 3 (the experiment's) both learned commands reach
+    // their goal; on chip 2 both run a little fast and neither is reached.
     let both = vec![probe("learned_1", true), probe("learned_3", true)];
     let chip3 = run(file, exp, None, 3, dir.path());
     assert_eq!(
         probes(&chip3.summary),
-        vec![probe("learned_1", false), probe("learned_3", true)],
+        both,
         "chip 3: update docs/tutorial.md step 6 if this changed"
     );
     let (spikes3, trace3) = (chip3.out.join("spikes.csv"), chip3.out.join("trace.csv"));
-    // Why on chip 3 (the `rates` and `awk` checks of step 6): learning at goal 1 (0.5-10 s), the
-    // hand-wired feedforward keeps the robot one bin low, dplus[1] reports it throughout and the
-    // gate holds the learning command silent, so nothing potentiates ...
-    assert!(!reached(&chip3.summary)[0], "{}", chip3.summary["steps"]);
-    assert_eq!(busiest(&spikes3, "dplus", 0.5, 10.0), "1");
-    let learn_at_goal_1 = spike_counts(&spikes3, "learn", 0.5, 10.0);
-    assert!(
-        learn_at_goal_1.is_empty(),
-        "chip 3: the gate should keep `learn` silent at goal 1: {learn_at_goal_1:?}"
-    );
+    // Why on chip 3 (the `rates` checks of step 6): at goal 1 (0.5-10 s) dplus[1..] -> mr
+    // corrects the error of one bin, the loop converges (dplus[0] the busiest error neuron), the
+    // gate opens and learn[1] fires, while the robot runs in or above bin 1.
+    assert_eq!(busiest(&spikes3, "dplus", 0.5, 10.0), "0");
+    assert_eq!(busiest(&spikes3, "learn", 0.5, 10.0), "1");
     let gyro = mean_gyro(&trace3, 0.5, 10.0);
     assert!(
-        (0.0..400.0).contains(&gyro),
-        "chip 3 at goal 1 runs under bin 1: {gyro:.0}"
+        gyro >= 400.0,
+        "chip 3 at goal 1 should run in bin 1 or above while learning: {gyro:.0}"
     );
-    // ... and in the goal-1 probe learn[1] fires into synapses that are all low: no rate neuron
-    // answers and the robot stands (the gyro averages -1, its noise around 0).
+    // ... so in the goal-1 probe learn[1] drives mr[0] and mr[1] only, and the gyro is in bin 1.
     assert_eq!(busiest(&spikes3, "learn", 23.5, 30.0), "1");
-    let mr_in_probe_1 = spike_counts(&spikes3, "mr", 21.5, 30.0);
-    assert!(
-        mr_in_probe_1.is_empty(),
-        "chip 3: no rate neuron should fire in the goal-1 probe: {mr_in_probe_1:?}"
+    let mr = spike_counts(&spikes3, "mr", 23.5, 30.0);
+    assert_eq!(
+        mr.keys().map(String::as_str).collect::<Vec<_>>(),
+        ["0", "1"],
+        "chip 3, goal-1 probe: {mr:?}"
     );
     let gyro = mean_gyro(&trace3, 23.5, 30.0);
     assert!(
-        gyro.abs() < 50.0,
-        "chip 3, goal-1 probe: the robot stands: {gyro:.0}"
+        (400.0..800.0).contains(&gyro),
+        "chip 3, goal-1 probe: {gyro:.0}"
     );
     // The learned goal-3 command: mr[0..=3] fire (mr[4] does not) and the gyro is in bin 3.
     let mr = spike_counts(&spikes3, "mr", 33.5, 40.0);
@@ -535,8 +529,7 @@ fn step_4_learned_commands_alone_drive_the_robot() {
             "snn profile --chip 3 --biases examples/tutorial/04_learn.snn",
         ],
     );
-    // Step 5's naive image for chip 3, run on chip 3: it reaches both probes, where the
-    // mismatch-aware one misses learned_1.
+    // Step 5's naive image for chip 3, run on chip 3: it reaches both probes too.
     let naive = dir.path().join("learn-naive.rolls");
     let (code, _, err) = snn(&[
         "compile",
@@ -555,11 +548,18 @@ fn step_4_learned_commands_alone_drive_the_robot() {
         both,
         "the naive image on chip 3: update docs/tutorial.md step 6 if this changed"
     );
-    // Its faster feedforward takes the loop through convergence at goal 1, so learn[1] fires
-    // (and learns) where the mismatch-aware image's stays silent.
-    assert_eq!(
-        busiest(&naive3.out.join("spikes.csv"), "learn", 0.5, 10.0),
-        "1"
+    // Its faster feedforward runs the robot further above bin 1 while learning (820 against
+    // 759 on average), yet the loop still passes through convergence, so learn[1] fires.
+    let naive_spikes = naive3.out.join("spikes.csv");
+    assert_eq!(busiest(&naive_spikes, "learn", 0.5, 10.0), "1");
+    assert_eq!(busiest(&naive_spikes, "want", 0.5, 10.0), "1");
+    let (naive_want, want) = (
+        spike_counts(&naive_spikes, "want", 0.5, 10.0)["1"],
+        spike_counts(&spikes3, "want", 0.5, 10.0)["1"],
+    );
+    assert!(
+        naive_want > want,
+        "the naive image's want[1] should fire faster at goal 1: {naive_want} against {want}"
     );
 }
 
