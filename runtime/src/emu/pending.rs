@@ -174,6 +174,16 @@ impl Pending {
         self.q.front().map_or(self.back.tick, |e| e.tick)
     }
 
+    /// The first tick of the second entry, `u64::MAX` if there is none.
+    #[inline]
+    fn second_tick(&self) -> u64 {
+        match self.q.len() {
+            0 => u64::MAX,
+            1 => self.back.tick,
+            _ => self.q[1].tick,
+        }
+    }
+
     /// Takes the earliest inputs if they are due at or before `t`: `(tick, row, period,
     /// count)`, the next `count ≥ 1` inputs of the front train (ticks `tick + k · period`),
     /// as many as are due and come before every other entry, so taking them in a row keeps
@@ -192,12 +202,7 @@ impl Pending {
         let f = *f;
         // Inputs of the train at a tick equal to the next entry's come first (see the
         // module header), so the bound is inclusive.
-        let second = match self.q.len() {
-            0 => u64::MAX,
-            1 => self.back.tick,
-            _ => self.q[1].tick,
-        };
-        let bound = t.min(second);
+        let bound = t.min(self.second_tick());
         let period = u64::from(f.period);
         let k = if bound < f.tick {
             1
@@ -221,12 +226,8 @@ impl Pending {
         f.count -= k;
         f.tick += u64::from(k) * u64::from(f.period);
         let next = f.tick;
-        let second = match self.q.len() {
-            0 => return,
-            1 => self.back.tick,
-            _ => self.q[1].tick,
-        };
-        if second < next
+        // With one entry (the back) the second tick is `u64::MAX`: nothing to reorder.
+        if self.second_tick() < next
             && let Some(rest) = self.q.pop_front()
         {
             let pos = self.after_last(|e| e.tick < next);

@@ -50,8 +50,7 @@ pub(crate) fn stp_weight(bits: u8, f: &[f32; 3], params: &PhysicalParams) -> f64
 /// queued train; all at or before the neuron's time), one after the other exactly as single
 /// spikes would be delivered; the synapse's weight is looked up once (the learning rule of a
 /// plastic row still runs at every spike). Inline, with the plastic rows out of line: it
-/// runs for every queued train and every recurrent spike, and a single spike goes straight
-/// to [`NeuronState::pulse`].
+/// runs for every queued train and every recurrent spike.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub(crate) fn deliver(
@@ -83,11 +82,8 @@ pub(crate) fn deliver(
             (if r < 4 { 3 } else { 4 }, c.virt_w[r])
         }
     };
-    if count == 1 {
-        st.pulse(c, k, iw, t0);
-    } else {
-        st.pulse_train(c, k, iw, (t0, period, count));
-    }
+    // A single spike goes straight to `pulse` there.
+    st.pulse_train(c, k, iw, (t0, period, count));
 }
 
 /// [`deliver`] for a plastic row: the learning rule runs at every spike, then its pulse.

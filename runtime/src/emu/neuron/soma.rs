@@ -95,9 +95,12 @@ fn sigmoid_table() -> &'static [f64] {
     })
 }
 
-/// Bins of I_anorm across the transition band `I_ath ± 12 I_anorm` for the transition
-/// solver's step memory.
-pub(super) const DP_BINS: usize = 24;
+/// Half-width of the transition band `I_ath ± BAND · I_anorm`, where the transition solver
+/// runs (outside it the positive feedback is constant and the exact solver runs).
+const BAND: f64 = 12.0;
+
+/// Bins of one I_anorm across the transition band, for the transition solver's step memory.
+pub(super) const DP_BINS: usize = 2 * BAND as usize;
 
 /// The step-size factor `0.9 (scale/err)^{1/5}` clamped to [0.2, 2] (5 for a zero error).
 /// The fifth root is the exponent-bits estimate `2^{log2(r)/5}` (the bits of an f64 are an
@@ -186,8 +189,8 @@ impl NeuronState {
     /// or in degenerate cases (`u∞ ≈ 0`, no convergence).
     pub(super) fn step_exact(&mut self, c: &NeuronConsts, room: u64) -> Option<Option<u64>> {
         let x0 = self.x;
-        let lo = c.i_ath - 12.0 * I_ANORM;
-        let hi = c.i_ath + 12.0 * I_ANORM;
+        let lo = c.i_ath - BAND * I_ANORM;
+        let hi = c.i_ath + BAND * I_ANORM;
         let ia = if x0 <= lo {
             0.0
         } else if x0 >= hi {
@@ -421,21 +424,15 @@ impl NeuronState {
     pub(super) fn step_dp(&mut self, c: &NeuronConsts, room: u64, tol: &FastTol) -> Option<u64> {
         let mmax = room.min(1 << (LEVELS - 1));
         let entry = !self.in_dp;
-        let start = if entry {
-            self.dp_entry
-        } else {
-            self.level as u64
-        };
         let sel = self.sel;
         let x0 = self.x;
         // Bin of the band the step starts in (a start just outside the band, where the exact
         // solver handed over, counts to the edge bin).
-        let bin = (((x0 - c.i_ath) * (1.0 / I_ANORM) + 12.0).max(0.0) as usize).min(DP_BINS - 1);
-        let remembered = self.dp_mem[bin];
-        let start = if !entry && remembered > 0 {
-            u64::from(remembered)
-        } else {
-            start
+        let bin = (((x0 - c.i_ath) * (1.0 / I_ANORM) + BAND).max(0.0) as usize).min(DP_BINS - 1);
+        let start = match self.dp_mem[bin] {
+            _ if entry => self.dp_entry,
+            0 => self.level as u64,
+            remembered => u64::from(remembered),
         };
         let mut m = start.clamp(1, mmax);
         let tab = sigmoid_table();
