@@ -192,7 +192,7 @@ pub fn main() -> i32 {
     };
     match cli.command {
         Command::Version => {
-            print!("{}", version_text());
+            out!("{}", version_text());
             0
         }
         Command::Check { files } => source_cmds::check(&files),

@@ -126,7 +126,7 @@ fn compile_inner(a: &CompileArgs<'_>) -> Result<(), Failure> {
         return match a.out {
             Some(out) => write(out, text.as_bytes()),
             None => {
-                print!("{text}");
+                out!("{text}");
                 Ok(())
             }
         };
@@ -165,14 +165,14 @@ pub fn inspect(path: &Path, json: bool) -> i32 {
             if json {
                 let v = snn_rolls::inspect::to_json(&img);
                 match serde_json::to_string_pretty(&v) {
-                    Ok(s) => println!("{s}"),
+                    Ok(s) => outln!("{s}"),
                     Err(e) => {
                         eprintln!("error: cannot write JSON: {e}");
                         return 1;
                     }
                 }
             } else {
-                print!("{}", snn_rolls::inspect::summary(&img));
+                out!("{}", snn_rolls::inspect::summary(&img));
             }
             0
         }
@@ -194,11 +194,11 @@ pub fn diff(a: &Path, b: &Path) -> i32 {
     };
     let changes = snn_rolls::inspect::diff(&ia, &ib);
     if changes.is_empty() {
-        println!("images are identical");
+        outln!("images are identical");
         0
     } else {
         for c in &changes {
-            println!("{c}");
+            outln!("{c}");
         }
         1
     }

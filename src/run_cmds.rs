@@ -181,7 +181,7 @@ pub fn profile(a: &ProfileArgs<'_>) -> i32 {
             .map_or("default".into(), |b| b.display().to_string())
             .into();
         match serde_json::to_string_pretty(&doc) {
-            Ok(s) => println!("{s}"),
+            Ok(s) => outln!("{s}"),
             Err(e) => {
                 eprintln!("error: cannot write JSON: {e}");
                 return 1;
@@ -189,11 +189,11 @@ pub fn profile(a: &ProfileArgs<'_>) -> i32 {
         }
     } else {
         match a.biases {
-            Some(b) => println!("{}; biases of {}", profile_line(&p), b.display()),
-            None => println!("{}", profile_line(&p)),
+            Some(b) => outln!("{}; biases of {}", profile_line(&p), b.display()),
+            None => outln!("{}", profile_line(&p)),
         }
         if let Some(out) = a.out {
-            println!("wrote {}", out.display());
+            outln!("wrote {}", out.display());
         }
     }
     0
@@ -515,8 +515,8 @@ fn run_inner(a: &RunArgs<'_>) -> Result<(), Failure> {
             .map_err(|e| Failure::msg(format!("cannot encode image: {e}")))?;
         write_file(&a.out.join("image.rolls"), &bytes)?;
     }
-    print!("{}", run_table(&title, &summary));
-    println!("outputs in {}", a.out.display());
+    out!("{}", run_table(&title, &summary));
+    outln!("outputs in {}", a.out.display());
     Ok(())
 }
 
@@ -668,11 +668,11 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
         total_wall_s: started.elapsed().as_secs_f64(),
         sim_wall_s: sim_wall,
     };
-    print!("{}", demo_table(&ctx, &summaries));
+    out!("{}", demo_table(&ctx, &summaries));
     for (n, s) in &summaries {
         if let Some(s) = s {
-            println!();
-            print!("{}", run_table(n, s));
+            outln!();
+            out!("{}", run_table(n, s));
         }
     }
     let ran: Vec<&str> = summaries
@@ -680,8 +680,8 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
         .filter(|(_, s)| s.is_some())
         .map(|(n, _)| *n)
         .collect();
-    println!();
-    println!(
+    outln!();
+    outln!(
         "outputs in {}/: profile.toml, controller.rolls{}",
         a.out.display(),
         if ran.is_empty() {

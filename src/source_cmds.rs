@@ -46,7 +46,7 @@ pub fn check(files: &[PathBuf]) -> i32 {
             Ok(file) => {
                 let (res, diags) = snn_lang::analyse(&file);
                 if diags.is_empty() {
-                    println!("{name}: ok ({} neurons)", res.neuron_count());
+                    outln!("{name}: ok ({} neurons)", res.neuron_count());
                 }
                 diags
             }
@@ -126,7 +126,7 @@ fn fmt_one(path: &Path, mode: FmtMode) -> Outcome {
     };
     match mode {
         FmtMode::Print => {
-            print!("{text}");
+            out!("{text}");
             Outcome::Canonical
         }
         _ if text == src => Outcome::Canonical,
@@ -139,7 +139,7 @@ fn fmt_one(path: &Path, mode: FmtMode) -> Outcome {
         }
         FmtMode::Write => match crate::fsio::replace_atomic(path, text.as_bytes()) {
             Ok(()) => {
-                println!("reformatted {}", path.display());
+                outln!("reformatted {}", path.display());
                 Outcome::Changed
             }
             Err(e) => {

@@ -471,9 +471,9 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
         &a.out.join("suite.json"),
         format!("{json_text}\n").as_bytes(),
     )?;
-    print!("{text}");
-    println!();
-    println!(
+    out!("{text}");
+    outln!();
+    outln!(
         "outputs in {}/: suite.json; <placement>-<chip>/ with profile.toml, controller.rolls, \
          {{{}}}/summary.json",
         a.out.display(),

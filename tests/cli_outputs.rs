@@ -87,3 +87,51 @@ fn run_creates_nested_output_folders() {
         assert!(files.iter().any(|n| n == f), "{f} in {files:?}");
     }
 }
+
+/// A reader that has closed the pipe (`snn inspect x.rolls | head`) ends the output, not the
+/// command: no panic, and the command's own exit status (the read end is closed before the
+/// command starts, so every write fails with a broken pipe).
+#[test]
+fn a_closed_standard_output_is_not_a_panic() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let img = dir.path().join("c.rolls");
+    let (code, _, err) = snn(&["compile", "examples/controller.snn", "-o", s(&img)]);
+    assert_eq!(code, 0, "{err}");
+    let other = dir.path().join("naive.rolls");
+    let (code, _, err) = snn(&[
+        "compile",
+        "examples/controller.snn",
+        "--placement",
+        "naive",
+        "-o",
+        s(&other),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for (args, want) in [
+        (vec!["version"], 0),
+        (vec!["inspect", s(&img)], 0),
+        (
+            vec!["compile", "examples/controller.snn", "--emit", "ir"],
+            0,
+        ),
+        // `diff` exits 1 when the images differ, with or without a reader.
+        (vec!["diff", s(&img), s(&other)], 1),
+    ] {
+        let (reader, writer) = std::io::pipe().expect("pipe");
+        drop(reader);
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_snn"))
+            .args(&args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stdout(writer)
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .expect("run snn");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(want), "{args:?}: {err}");
+        assert!(
+            err.is_empty(),
+            "{args:?}: a closed pipe is not an error: {err}"
+        );
+    }
+}
