@@ -34,7 +34,7 @@ pub fn stdout_write(args: std::fmt::Arguments<'_>, newline: bool) {
     if let Err(e) = r {
         STDOUT_GONE.store(true, Ordering::Relaxed);
         if e.kind() != std::io::ErrorKind::BrokenPipe {
-            eprintln!("snn: cannot write to standard output: {e}");
+            eprintln!("error: cannot write to standard output: {e}");
         }
     }
 }

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{names, run, s, snn, write_file};
+use common::{names, run, s, snn, snn_to, write_file};
 
 const REFLEX: &str = "examples/reflex.snn";
 
@@ -119,16 +119,9 @@ fn a_closed_standard_output_is_not_a_panic() {
     ] {
         let (reader, writer) = std::io::pipe().expect("pipe");
         drop(reader);
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_snn"))
-            .args(&args)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .stdout(writer)
-            .stderr(std::process::Stdio::piped())
-            .output()
-            .expect("run snn");
-        let err = String::from_utf8_lossy(&out.stderr);
+        let (code, _, err) = snn_to(&args, writer.into());
         assert!(!err.contains("panicked"), "{args:?}: {err}");
-        assert_eq!(out.status.code(), Some(want), "{args:?}: {err}");
+        assert_eq!(code, want, "{args:?}: {err}");
         assert!(
             err.is_empty(),
             "{args:?}: a closed pipe is not an error: {err}"

@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Stdio};
 
 /// The two-goal network of `tests/fixtures/two_goals.snn` (also used by the runtime's session
 /// tests): goal 0 runs the motor on one drive neuron, goal 1 on two.
@@ -12,9 +12,15 @@ pub const NET: &str = include_str!("../fixtures/two_goals.snn");
 
 /// Runs the built `snn` binary from the repository root: (exit code, stdout, stderr).
 pub fn snn(args: &[&str]) -> (i32, String, String) {
+    snn_to(args, Stdio::piped())
+}
+
+/// [`snn`] with its standard output sent to `stdout` (then the returned stdout is empty).
+pub fn snn_to(args: &[&str], stdout: Stdio) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_snn"))
         .args(args)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(stdout)
         .output()
         .expect("run snn");
     let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
