@@ -259,24 +259,38 @@ impl NeuronState {
                 let mut w = if p.abs() < 0.5 {
                     s / q
                 } else {
-                    s / (1.0 + c.i_th / u0)
+                    // One Halley step from w = 0 (f(0) = −s, f'(0) = 1 + I_th/u0,
+                    // f''(0) = −I_th d0/u0²): no exp or ln needed there.
+                    let fp = 1.0 + c.i_th / u0;
+                    let fpp = -c.i_th * d0 / (u0 * u0);
+                    2.0 * s * fp / (2.0 * fp * fp + s * fpp)
                 };
                 let mut w_ok = 0.0;
                 let mut u_end = f64::NAN;
+                // The last iterate's u and ln(u/u0), and the correction applied since.
+                let mut prev: Option<(f64, f64, f64)> = None;
                 for _ in 0..30 {
-                    let u = uinf - d0 * fm.exp(-w);
+                    let (u, lr) = match prev.and_then(|(up, lp, dw)| Self::near(uinf, up, lp, dw)) {
+                        Some(ul) => ul,
+                        None => {
+                            let u = uinf - d0 * fm.exp(-w);
+                            (u, if u > 0.0 { fm.ln(u / u0) } else { f64::NAN })
+                        }
+                    };
                     if u.is_nan() || u <= 0.5 * I_0 {
                         // Overshot into the invalid side: back off towards the last valid w.
                         w = 0.5 * (w + w_ok);
+                        prev = None;
                         continue;
                     }
                     w_ok = w;
-                    let f = q * w + p * fm.ln(u / u0) - s;
+                    let f = q * w + p * lr - s;
                     let dw = f * u / (u + c.i_th);
                     w -= dw;
-                    if dw.abs() <= 1e-6 * (1.0 + w.abs()) {
+                    prev = Some((u, lr, dw));
+                    if dw.abs() <= 1e-4 * (1.0 + w.abs()) {
                         // Newton converges quadratically: after a correction this small the
-                        // error is O(dw²) ≈ 1e-12; apply it to first order (du/dw = u∞ − u).
+                        // error is O(dw²) ≈ 1e-8 in w; apply it to first order (du/dw = u∞ − u).
                         u_end = u - dw * (uinf - u);
                         break;
                     }
@@ -327,6 +341,28 @@ impl NeuronState {
             self.x = x_new;
             return Some(None);
         }
+    }
+
+    /// u and ln(u/u0) at `w − dw` from their values `up`, `lp` at `w`, by series instead of
+    /// `exp` and `ln` when the correction is small (`u(w) = u∞ − d0 e^{−w}`, so
+    /// `u(w − dw) − u(w) = −(u∞ − u(w)) (e^{dw} − 1)`): `expm1` and `ln_1p` to the fifth
+    /// order: for |dw| and |δu/u| under 0.03 the errors are below dw⁶/720 ≈ 1e-12 (of u∞ − u,
+    /// in u) and (δu/u)⁶/6 ≈ 1.3e-10 (absolute, in the log), far inside the Newton stop's
+    /// 1e-8. `None` if either is larger.
+    #[inline]
+    fn near(uinf: f64, up: f64, lp: f64, dw: f64) -> Option<(f64, f64)> {
+        const SMALL: f64 = 0.03;
+        if dw.abs() >= SMALL {
+            return None;
+        }
+        let em1 = dw * (1.0 + dw * (0.5 + dw * (1.0 / 6.0 + dw * (1.0 / 24.0 + dw / 120.0))));
+        let du = -(uinf - up) * em1;
+        let r = du / up;
+        if r.abs() >= SMALL {
+            return None;
+        }
+        let l1p = r * (1.0 - r * (0.5 - r * (1.0 / 3.0 - r * (0.25 - r * 0.2))));
+        Some((up + du, lp + l1p))
     }
 
     /// True if the soma is at the floor and provably stays there for the next `h` ticks,
@@ -451,7 +487,9 @@ impl NeuronState {
                 let x = x.max(I_0);
                 let ia = c.i_again * sigmoid_in(tab, (x - c.i_ath) * (1.0 / I_ANORM));
                 let u = x + I_0;
-                (a0 - b0 * x + ia * (g + inv_it * x)) * u * inv_tau / (u + c.i_th)
+                // `1/τ_eff` apart, off the sigmoid's dependency chain.
+                let r = u * inv_tau / (u + c.i_th);
+                (a0 - b0 * x + ia * (g + inv_it * x)) * r
             };
             let k1 = f(x0);
             let k2 = f(x0 + h * A2[0] * k1);
@@ -497,7 +535,40 @@ impl NeuronState {
 
 #[cfg(test)]
 mod tests {
-    use super::step_factor;
+    use super::{NeuronState, step_factor};
+
+    #[test]
+    fn newton_series_step_matches_exp_and_ln() {
+        // u(w) = u∞ − d0 e^{−w}: the series step from w to w − dw against the direct formulas,
+        // over the range it is taken in (|dw| and |δu/u| below 0.03), and refused outside it.
+        let (uinf, d0) = (3e-10, 2.5e-10);
+        let u_at = |w: f64| uinf - d0 * (-w).exp();
+        let u0 = u_at(0.0);
+        let mut taken = 0;
+        for i in 0..=400 {
+            let w = 0.02 + 4.0 * i as f64 / 400.0;
+            for j in -40..=40 {
+                let dw = 0.03 * j as f64 / 40.5;
+                let (up, lp) = (u_at(w), (u_at(w) / u0).ln());
+                let want_u = u_at(w - dw);
+                let Some((u, l)) = NeuronState::near(uinf, up, lp, dw) else {
+                    assert!(
+                        ((want_u - up) / up).abs() >= 0.03 * 0.999,
+                        "w {w} dw {dw} refused"
+                    );
+                    continue;
+                };
+                taken += 1;
+                assert!(((u - want_u) / want_u).abs() < 1e-11, "u at w {w} dw {dw}");
+                assert!(
+                    (l - (want_u / u0).ln()).abs() < 1.3e-10,
+                    "ln at w {w} dw {dw}"
+                );
+            }
+        }
+        assert!(taken > 20_000, "{taken}");
+        assert!(NeuronState::near(uinf, u0, 0.0, 0.031).is_none());
+    }
 
     #[test]
     fn step_factor_is_the_clamped_fifth_root_rule() {
