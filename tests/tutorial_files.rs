@@ -321,8 +321,8 @@ fn step_6_open_loop_holds_still_and_the_feedback_pushes_back() {
         "examples/tutorial/03_delta.snn",
     );
     // On the experiment's chip 6 both files reach all four goals; open loop the command does
-    // not move during the hold (29 -> 30), with the delta array's correction it is driven up
-    // (30 -> 42).
+    // not move during the hold (28 -> 30), with the delta array's correction it is driven up
+    // (28 -> 42).
     let open = run(open_file, exp, None, 6, dir.path()).summary;
     let closed = run(delta_file, exp, None, 6, dir.path());
     for s in [&open, &closed.summary] {
@@ -348,7 +348,7 @@ fn step_6_open_loop_holds_still_and_the_feedback_pushes_back() {
     assert_eq!(busiest(&spikes, "dplus", 17.0, 20.0), "2");
 
     // On chip 3 each file misses one goal (open loop 3 -> 2, the delta file 1 -> 3: both too
-    // fast), and the hold still shows the difference (35 -> 36 against 33 -> 41).
+    // fast), and the hold still shows the difference (35 -> 36 against 33 -> 40).
     let open3 = run(open_file, exp, Some("3"), 3, dir.path()).summary;
     let closed3 = run(delta_file, exp, Some("3"), 3, dir.path());
     assert_eq!(
@@ -460,7 +460,7 @@ fn step_4_learned_commands_alone_drive_the_robot() {
 
     // On chip 2 the loop converges at goal 1 while learning (dplus[0] fires, so does learn[1]),
     // but both learned commands are too strong: the gyro at the top of bin 1 (793) and above
-    // bin 3 (1670).
+    // bin 3 (1671).
     let chip2 = run(file, exp, Some("2"), 2, dir.path());
     assert_eq!(
         probes(&chip2.summary),
@@ -548,8 +548,8 @@ fn step_4_learned_commands_alone_drive_the_robot() {
         both,
         "the naive image on chip 3: update docs/tutorial.md step 6 if this changed"
     );
-    // Its faster feedforward runs the robot further above bin 1 while learning (820 against
-    // 759 on average), yet the loop still passes through convergence, so learn[1] fires.
+    // Its faster feedforward runs the robot further above bin 1 while learning (817 against
+    // 750 on average), yet the loop still passes through convergence, so learn[1] fires.
     let naive_spikes = naive3.out.join("spikes.csv");
     assert_eq!(busiest(&naive_spikes, "learn", 0.5, 10.0), "1");
     assert_eq!(busiest(&naive_spikes, "want", 0.5, 10.0), "1");
