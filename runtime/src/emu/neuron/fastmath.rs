@@ -61,13 +61,29 @@ pub(super) fn tables() -> &'static Tables {
     })
 }
 
+/// `std`'s `exp`, the rare fallback of [`Tables::exp`]: out of line and cold, so that the
+/// compiler cannot speculate the call into the hot path (`exp` is a pure intrinsic; see
+/// `soma::logistic_exact`). The same value as `x.exp()`.
+#[cold]
+#[inline(never)]
+fn std_exp(x: f64) -> f64 {
+    x.exp()
+}
+
+/// `std`'s `ln`, the rare fallback of [`Tables::ln`] (out of line and cold, as [`std_exp`]).
+#[cold]
+#[inline(never)]
+fn std_ln(x: f64) -> f64 {
+    x.ln()
+}
+
 impl Tables {
     /// `e^x` (see the module doc; `std` outside `|x| ≤ 700` and for NaN).
     #[inline]
     pub(super) fn exp(&self, x: f64) -> f64 {
         // |x| > 700 or NaN, on the bits (a NaN's are above those of every finite number).
         if x.to_bits() & !(1 << 63) > 700f64.to_bits() {
-            return x.exp();
+            return std_exp(x);
         }
         let n = (1 << EXP_BITS) as f64;
         let kd = x * (n / std::f64::consts::LN_2) + SHIFT;
@@ -87,7 +103,7 @@ impl Tables {
         const INF: u64 = 0x7ff0_0000_0000_0000;
         let bits = x.to_bits();
         if bits.wrapping_sub(MIN_NORMAL) >= INF - MIN_NORMAL {
-            return x.ln();
+            return std_ln(x);
         }
         let tmp = bits.wrapping_sub(LN_OFF);
         let i = ((tmp >> (52 - LN_BITS)) & ((1 << LN_BITS) - 1)) as usize;

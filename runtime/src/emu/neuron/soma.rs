@@ -82,6 +82,19 @@ fn sigmoid_in(tab: &[f64], s: f64) -> f64 {
             return a + (pos - k as f64) * (b - a);
         }
     }
+    logistic_exact(s)
+}
+
+/// `1/(1 + e^{−s})` with `std`'s `exp`: [`sigmoid_in`] outside its table. Out of line and
+/// cold on purpose: `exp` is a pure intrinsic, so where this was inlined the compiler
+/// hoisted the loop-invariant sigmoid of the transition solver's first stage, `f(x0)`, out of
+/// its attempt loop and evaluated the `exp` there unconditionally, on every
+/// [`NeuronState::step_dp`] call (≈ 1.2 M `exp` calls per learning replay, ≈ 3 % of its
+/// instructions) although the table covers nearly all of them. The value is the same: it
+/// is still taken only outside the table, from the same formula.
+#[cold]
+#[inline(never)]
+fn logistic_exact(s: f64) -> f64 {
     1.0 / (1.0 + (-s).exp())
 }
 
