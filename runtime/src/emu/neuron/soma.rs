@@ -283,13 +283,8 @@ impl NeuronState {
                 // The last iterate's u and ln(u/u0), and the correction applied since.
                 let mut prev: Option<(f64, f64, f64)> = None;
                 for _ in 0..30 {
-                    let (u, lr) = match prev.and_then(|(up, lp, dw)| Self::near(uinf, up, lp, dw)) {
-                        Some(ul) => ul,
-                        None => {
-                            let u = uinf - d0 * fm.exp(-w);
-                            (u, if u > 0.0 { fm.ln(u / u0) } else { f64::NAN })
-                        }
-                    };
+                    let near = prev.and_then(|(up, lp, dw)| Self::near(uinf, up, lp, dw));
+                    let u = near.map_or_else(|| uinf - d0 * fm.exp(-w), |(u, _)| u);
                     if u.is_nan() || u <= 0.5 * I_0 {
                         // Overshot into the invalid side: back off towards the last valid w.
                         w = 0.5 * (w + w_ok);
@@ -297,6 +292,7 @@ impl NeuronState {
                         continue;
                     }
                     w_ok = w;
+                    let lr = near.map_or_else(|| fm.ln(u / u0), |(_, l)| l);
                     let f = q * w + p * lr - s;
                     let dw = f * u / (u + c.i_th);
                     w -= dw;
