@@ -66,8 +66,14 @@ fn queued_trains_give_the_same_chip_as_single_events() {
     for n in 0..=255u8 {
         let (x, y) = (trains.neuron_state(n), singles.neuron_state(n));
         assert_eq!((x.t, x.x, x.steps), (y.t, y.x, y.steps), "neuron {n}");
+        // A late train's ended pulses are summed in closed form, single events one by one:
+        // the synaptic currents agree to rounding.
         for j in 0..5 {
-            assert_eq!(x.dpi[j].i, y.dpi[j].i, "neuron {n} dpi {j}");
+            let (p, q) = (x.dpi[j].i, y.dpi[j].i);
+            assert!(
+                (p - q).abs() <= 1e-12 * q.abs(),
+                "neuron {n} dpi {j}: {p} {q}"
+            );
         }
     }
 }

@@ -227,6 +227,34 @@ impl NeuronConsts {
         }
     }
 
+    /// `1 − e^{−m DT/τ_j}` without the cancellation of `1 − decay_pow`: below `m DT/τ_j` =
+    /// 1/32 from the series of `−expm1` to the seventh order (truncation error below 1e-15,
+    /// relative), above it from `exp_m1` (the tables' error, up to ≈ 1e-13 relative on the
+    /// longest spans, would be amplified by `e^{−y}/(1 − e^{−y})`, up to 31 times).
+    #[inline]
+    pub fn one_minus_decay(&self, j: usize, m: u64) -> f64 {
+        const SMALL: f64 = 1.0 / 32.0;
+        let y = m as f64 * self.z1[j];
+        if y < SMALL {
+            let s = 1.0 / 120.0 - y * (1.0 / 720.0 - y * (1.0 / 5040.0));
+            y * (1.0 - y * (0.5 - y * (1.0 / 6.0 - y * (1.0 / 24.0 - y * s))))
+        } else {
+            -(-y).exp_m1()
+        }
+    }
+
+    /// `Σ_{i<n} e^{−(m + i p) DT/τ_j}`, the decays of `n` events `p ≥ 1` ticks apart, the
+    /// latest `m` ticks back, in closed form: `e^{−m z} (1 − e^{−n p z}) / (1 − e^{−p z})`
+    /// (relative error below ≈ 1e-13 against the sum of the terms, test in `neuron/input.rs`).
+    #[inline]
+    pub fn decay_sum(&self, j: usize, m: u64, p: u64, n: u64) -> f64 {
+        if n <= 1 {
+            return if n == 1 { self.decay_pow(j, m) } else { 0.0 };
+        }
+        let g = self.one_minus_decay(j, p.saturating_mul(n)) / self.one_minus_decay(j, p);
+        self.decay_pow(j, m) * g
+    }
+
     /// Positive-feedback current at membrane current `x` (0 / saturated far from I_ath).
     #[inline]
     pub fn ia(&self, x: f64) -> f64 {

@@ -163,11 +163,13 @@ impl NeuronState {
     /// three runs with the constants hoisted (a neuron inhibited at 5 kHz gets 6-7 such
     /// pulses per step, late, and 25 after a 5 ms floor step): the pulses that have ended
     /// by the neuron's time (each adds its full rise `peak`, the same for all of them,
-    /// decayed since its end), those still on (each adds its rise so far) and then the
-    /// ends of those still on or starting now. Each accumulator (`i`, `drive`) gets the
-    /// same additions in the same order as from single pulses, so the sums are the same
-    /// bit for bit; the ends of one train increase, so after the first (queued in order
-    /// like [`DpiState::start_pulse`]) they go to the back in one `extend`.
+    /// decayed since its end: a geometric series, summed in closed form by
+    /// [`NeuronConsts::decay_sum`], so `i` agrees with the single pulses' sum to rounding,
+    /// ≈ 1e-14 relative), those still on (each adds its rise so far) and then the ends of
+    /// those still on or starting now. `drive` gets the same additions in the same order
+    /// as from single pulses, bit for bit; the ends of one train increase, so after the
+    /// first (queued in order like [`DpiState::start_pulse`]) they go to the back in one
+    /// `extend`.
     #[inline]
     pub(crate) fn pulse_train(
         &mut self,
@@ -206,12 +208,9 @@ impl NeuronState {
         let started = span.div_ceil(period).min(n);
         if ended > 0 {
             let peak = inf * (1.0 - c.decay_pow(k, w));
-            // m = el − w, the time since its end.
-            let mut m = span - w;
-            for _ in 0..ended {
-                d.i += peak * c.decay_pow(k, m);
-                m = m.wrapping_sub(period);
-            }
+            // m = el − w, the time since its end: the last ended pulse's is the smallest.
+            let m_last = span - w - (ended - 1) * period;
+            d.i += peak * c.decay_sum(k, m_last, period, ended);
             if ended == n {
                 return;
             }
@@ -339,10 +338,12 @@ mod tests {
 
     proptest::proptest! {
         /// A train of pulses (late, some ended, some still on, some starting now; into a DPI
-        /// with earlier pulses queued, some ending after the train's) leaves exactly the
-        /// state that its pulses one call each leave, bit for bit.
+        /// with earlier pulses queued, some ending after the train's) leaves the state that
+        /// its pulses one call each leave: the same queue, drive and soma bit for bit, the
+        /// synaptic current to 1e-12 of what the train added (the ended pulses are summed in
+        /// closed form).
         #[test]
-        fn a_pulse_train_adds_exactly_what_its_pulses_add(
+        fn a_pulse_train_adds_what_its_pulses_add(
             k in 0usize..5,
             lag in 0u64..900,
             period in 1u64..60,
@@ -363,18 +364,46 @@ mod tests {
                 a.pulse(&c, k, w, t);
             }
             let mut b = a.clone();
+            let before = a.dpi[k].i;
             a.pulse_train(&c, k, iw, (t0, period, count));
             for j in 0..u64::from(count) {
                 b.pulse(&c, k, iw, t0 + j * period);
             }
             for j in 0..5 {
                 let (x, y) = (&a.dpi[j], &b.dpi[j]);
-                proptest::prop_assert_eq!(x.i.to_bits(), y.i.to_bits(), "dpi {} i", j);
+                let tol = 1e-12 * (y.i - before).abs() + 4.0 * f64::EPSILON * y.i.abs();
+                proptest::prop_assert!((x.i - y.i).abs() <= tol, "dpi {} i {} {}", j, x.i, y.i);
                 proptest::prop_assert_eq!(x.drive.to_bits(), y.drive.to_bits(), "dpi {} drive", j);
                 proptest::prop_assert_eq!(&x.pulses, &y.pulses);
             }
             proptest::prop_assert_eq!(a.x.to_bits(), b.x.to_bits());
             proptest::prop_assert_eq!((a.next_end, a.live, a.level), (b.next_end, b.live, b.level));
+        }
+    }
+
+    proptest::proptest! {
+        /// The closed-form sum of a regular train's decays matches the sum of its terms
+        /// (each from the decay tables) to 1e-12, for the default time constants and for
+        /// synaptic ones up to 30 times longer (the controller's inhibitory 150 ms, where
+        /// `1 − e^{−p DT/τ}` is ≈ 1e-3 at 5 kHz).
+        #[test]
+        fn a_train_decay_sum_matches_the_sum_of_its_terms(
+            slow in 1.0f64..30.0,
+            j in 0usize..6,
+            m in 0u64..3000,
+            p in 1u64..300,
+            n in 0u64..80,
+        ) {
+            let mm = ChipMismatch::draw(1, MismatchSpec::none());
+            let mut params = PhysicalParams::default();
+            for d in &mut params.dpi {
+                d.i_tau /= slow;
+            }
+            params.soma.i_tau_ahp /= slow;
+            let c = NeuronConsts::new(&params, &mm, 0);
+            let want: f64 = (0..n).map(|i| c.decay_pow(j, m + i * p)).sum();
+            let got = c.decay_sum(j, m, p, n);
+            proptest::prop_assert!((got - want).abs() <= 1e-12 * want, "{} {}", got, want);
         }
     }
 
