@@ -149,6 +149,32 @@ fn per_neuron<T>(f: impl FnMut(usize) -> T) -> PerNeuron<T> {
     }
 }
 
+/// [`Chip::push_events`]'s shortcut for one neuron: the µs time and address of the next
+/// input of its back train (the one [`Pending::push`] would take in its common case), and
+/// how many more inputs the train takes (`room` when armed, `left` still).
+#[derive(Clone, Copy, Debug)]
+struct PushFast {
+    next_us: u64,
+    period_us: u64,
+    key: u32,
+    room: u16,
+    left: u16,
+}
+
+impl PushFast {
+    /// Disarmed for neuron `n`: the key is an address of another neuron (`n ^ 1`), which no
+    /// input of `n` has.
+    fn disarmed(n: usize) -> Self {
+        PushFast {
+            next_us: u64::MAX,
+            period_us: 0,
+            key: (n as u32) ^ 1,
+            room: 0,
+            left: 0,
+        }
+    }
+}
+
 /// STP latch bits in [`Chip`]'s matrix (same indices as [`StpLatch::index`]).
 mod stp_bit {
     pub const CONNECT: u8 = 1;
@@ -191,6 +217,10 @@ pub struct Chip {
     /// Per neuron, the inputs that lie ahead of it (regular runs as one train entry).
     pending: PerNeuron<Pending>,
     awake: PerNeuron<bool>,
+    /// [`Chip::push_events`]'s shortcut for the next input of a neuron's back train (all
+    /// disarmed outside that call), and the neurons it armed.
+    push_fast: PerNeuron<PushFast>,
+    push_armed: Vec<u8>,
     /// The awake neurons, in no particular order (each neuron's window is independent of
     /// the others': see `run_until`).
     active: Vec<u8>,
@@ -226,6 +256,8 @@ impl Chip {
             exc_bound: per_neuron(|_| ([0.0; 5], u64::MAX)),
             fan_dirty: false,
             pending: per_neuron(|_| Pending::default()),
+            push_fast: per_neuron(PushFast::disarmed),
+            push_armed: Vec::new(),
             awake: per_neuron(|_| false),
             active: Vec::new(),
             wake: BinaryHeap::new(),
@@ -540,20 +572,82 @@ impl Chip {
     /// Queue stimuli given as `(t_us, addr)` pairs (the closed loop's form), in order, as
     /// [`Self::push_stimulus`] one by one; stops at the first one it rejects (those before it
     /// stay queued).
+    ///
+    /// The closed loop's regular trains (the learning probe inhibits ≈ 70 neurons at 5 kHz:
+    /// 25 inputs per neuron and 5 ms slice, interleaved over the neurons) make most inputs
+    /// the next one of their neuron's back train, which [`Pending::push`] takes in its common
+    /// case. Here such an input is recognised by its µs time and address alone
+    /// ([`PushFast`]: no range test, no tick division) and only counted; the count goes into
+    /// the queue in one [`Pending::extend_back`] before anything else touches that neuron's
+    /// queue and at the end of the call, so the queues and wake-ups are exactly those of
+    /// single pushes.
     pub fn push_events(&mut self, events: &[(u64, u32)]) -> Result<(), EmuError> {
+        let r = self.push_events_inner(events);
+        for &n in &self.push_armed {
+            let n = usize::from(n);
+            let f = &mut self.push_fast[n];
+            self.pending[n].extend_back(f.room - f.left);
+            *f = PushFast::disarmed(n);
+        }
+        self.push_armed.clear();
+        r
+    }
+
+    /// [`Self::push_events`] up to the final flush of the shortcut counts.
+    #[inline]
+    fn push_events_inner(&mut self, events: &[(u64, u32)]) -> Result<(), EmuError> {
         // One range test instead of two: `tick_of(t_us) >= now` exactly if `t_us >= lo`
         // (⌈t/10⌉ ≥ now ⟺ t > 10 (now − 1)), and `t_us + 9` does not overflow if also
         // `t_us − lo <= span`; then the tick is `(t_us + 9) / 10` (as in `tick_of`).
         let lo = (self.now * TICK_US).saturating_sub(TICK_US - 1);
         let span = u64::MAX - (TICK_US - 1) - lo;
         for &(t_us, addr) in events {
+            let n = (addr % 256) as usize;
+            let f = &mut self.push_fast[n];
+            // An armed key is a checked address of neuron `n`, a disarmed one belongs to
+            // another neuron, so a match is the armed train's next input: its tick is that
+            // train's next, later than every input queued (so not in the past).
+            if t_us == f.next_us && addr == f.key {
+                f.next_us += f.period_us;
+                f.left -= 1;
+                if f.left == 0 {
+                    f.key = PushFast::disarmed(n).key;
+                }
+                continue;
+            }
+            // Anything else: the counted inputs go into the queue first.
+            if f.room > f.left {
+                self.pending[n].extend_back(f.room - f.left);
+            }
+            *f = PushFast::disarmed(n);
             if addr >= STIMULUS_END || t_us.wrapping_sub(lo) > span {
                 // Rejected, or the tick needs `div_ceil`: the checked path.
                 self.push_stimulus(Stimulus { t_us, addr })?;
                 continue;
             }
             #[allow(clippy::manual_div_ceil)]
-            self.enqueue((t_us + (TICK_US - 1)) / TICK_US, addr);
+            let tick = (t_us + (TICK_US - 1)) / TICK_US;
+            self.enqueue(tick, addr);
+            // Arm the shortcut if this input is now the last of a train its next input
+            // extends: that input is `period` ticks, i.e. exactly `10 period` µs, later
+            // (⌈(t + 10 p)/10⌉ = ⌈t/10⌉ + p).
+            let row = (addr / 256) as u16;
+            if let Some((period, room)) = self.pending[n].back_after(tick, row) {
+                let period_us = period * TICK_US;
+                // Room also for the µs times: `next_us` never overflows.
+                let fit = ((u64::MAX - t_us) / period_us).saturating_sub(1);
+                let room = u64::from(room).min(fit) as u16;
+                if room > 0 {
+                    self.push_fast[n] = PushFast {
+                        next_us: t_us + period_us,
+                        period_us,
+                        key: addr,
+                        room,
+                        left: room,
+                    };
+                    self.push_armed.push(n as u8);
+                }
+            }
         }
         Ok(())
     }
@@ -891,5 +985,82 @@ impl crate::interface::SpikingChip for Chip {
 
     fn set_learning(&mut self, enabled: bool) {
         Chip::set_learning(self, enabled);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Interleaved regular trains (µs periods that are and are not whole ticks), single
+    /// inputs, bad addresses and inputs in the past, in the closed loop's form.
+    fn events(
+        trains: &[(u32, u64, u64, u16)],
+        singles: &[(u64, u32)],
+        offset: u64,
+    ) -> Vec<(u64, u32)> {
+        let mut v: Vec<(u64, u32)> = singles.iter().map(|&(t, a)| (t + offset, a)).collect();
+        for &(addr, t0, p, n) in trains {
+            v.extend((0..u64::from(n)).map(|k| (offset + t0 + k * p, addr)));
+        }
+        v.sort_by_key(|e| e.0);
+        v
+    }
+
+    proptest::proptest! {
+        /// `push_events` (with its shortcut for the next input of a back train) leaves the
+        /// queues, the wake-ups and the result of pushing the same inputs one by one.
+        #[test]
+        fn push_events_queues_what_single_pushes_queue(
+            trains in proptest::collection::vec(
+                (
+                    (0u32..4, proptest::sample::select(vec![300u32, 301, 516, 519, 2, 520])),
+                    0u64..400,
+                    proptest::sample::select(vec![10u64, 20, 200, 15, 7, 1000]),
+                    1u16..40,
+                ),
+                0..6,
+            ),
+            singles in proptest::collection::vec((0u64..3000, 0u32..44), 0..12),
+            batches in 1u64..3,
+            late in proptest::bool::ANY,
+        ) {
+            let trains: Vec<(u32, u64, u64, u16)> = trains
+                .iter()
+                .map(|&((n, row), t0, p, c)| (row * 256 + n, t0, p, c))
+                .collect();
+            let singles: Vec<(u64, u32)> = singles
+                .iter()
+                .map(|&(t, a)| (t, (a / 4 + 510) * 256 + a % 4))
+                .collect();
+            let mut a = Chip::new(1, ChipConfig::default());
+            let mut b = a.clone();
+            let mut out = Vec::new();
+            for k in 0..batches {
+                let mut ev = events(&trains, &singles, k * 5000);
+                if late && k > 0 {
+                    // An input in the past is rejected, the ones before it stay queued.
+                    ev.insert(ev.len() / 2, (0, 5));
+                }
+                let ra = a.push_events(&ev);
+                let mut rb = Ok(());
+                for &(t_us, addr) in &ev {
+                    rb = b.push_stimulus(Stimulus { t_us, addr });
+                    if rb.is_err() {
+                        break;
+                    }
+                }
+                proptest::prop_assert_eq!(format!("{ra:?}"), format!("{rb:?}"));
+                proptest::prop_assert_eq!(format!("{:?}", a.pending), format!("{:?}", b.pending));
+                proptest::prop_assert_eq!(
+                    a.wake.clone().into_sorted_vec(),
+                    b.wake.clone().into_sorted_vec()
+                );
+                proptest::prop_assert!(a.push_armed.is_empty());
+                // Run a little of the first batch, so the next one finds queues partly taken.
+                a.run_until(k * 5000 + 1000, &mut out);
+                b.run_until(k * 5000 + 1000, &mut out);
+            }
+        }
     }
 }

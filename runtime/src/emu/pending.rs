@@ -72,6 +72,35 @@ impl Pending {
         self.push_other(tick, row)
     }
 
+    /// The back train's next input, if [`Self::push`] would take an input into `row` at
+    /// tick `tick` + `period` as its common case right now: `(period, room)`, the train's
+    /// period and how many more inputs its count can take (≥ 1); `None` if the back train
+    /// does not end with an input into `row` at `tick` or cannot be extended.
+    #[inline]
+    pub(crate) fn back_after(&self, tick: u64, row: u16) -> Option<(u64, u16)> {
+        let b = &self.back;
+        let period = u64::from(b.period);
+        (b.next != u64::MAX && b.row == row && b.count < u16::MAX && b.next - period == tick)
+            .then(|| (period, u16::MAX - b.count))
+    }
+
+    /// `k` inputs pushed in a row as the back train's next ones: exactly what `k` calls of
+    /// [`Self::push`] at ticks `next, next + period, …` leave (each takes its common case,
+    /// so they only move `horizon`, `count` and `next`). `k` must be at most the room
+    /// [`Self::back_after`] gave.
+    #[inline]
+    pub(crate) fn extend_back(&mut self, k: u16) {
+        if k == 0 {
+            return;
+        }
+        let b = &mut self.back;
+        debug_assert!(b.next != u64::MAX && b.count <= u16::MAX - k);
+        let period = u64::from(b.period);
+        self.horizon = b.next + u64::from(k - 1) * period;
+        b.count += k;
+        b.next += u64::from(k) * period;
+    }
+
     /// [`Self::push`] for every case but extending the back train by its next input.
     #[inline(never)]
     fn push_other(&mut self, tick: u64, row: u16) -> bool {
