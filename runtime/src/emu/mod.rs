@@ -601,6 +601,10 @@ impl Chip {
         // `t_us − lo <= span`; then the tick is `(t_us + 9) / 10` (as in `tick_of`).
         let lo = (self.now * TICK_US).saturating_sub(TICK_US - 1);
         let span = u64::MAX - (TICK_US - 1) - lo;
+        // The shortcut is armed only for a train whose next input may come in this call
+        // (the closed loop's events are in time order; if they are not, an input only
+        // misses the shortcut).
+        let last_us = events.last().map_or(0, |e| e.0);
         for &(t_us, addr) in events {
             let n = (addr % 256) as usize;
             let f = &mut self.push_fast[n];
@@ -615,11 +619,12 @@ impl Chip {
                 }
                 continue;
             }
-            // Anything else: the counted inputs go into the queue first.
-            if f.room > f.left {
+            // Anything else: the counted inputs go into the queue first (a disarmed entry
+            // has no room).
+            if f.room > 0 {
                 self.pending[n].extend_back(f.room - f.left);
+                *f = PushFast::disarmed(n);
             }
-            *f = PushFast::disarmed(n);
             if addr >= STIMULUS_END || t_us.wrapping_sub(lo) > span {
                 // Rejected, or the tick needs `div_ceil`: the checked path.
                 self.push_stimulus(Stimulus { t_us, addr })?;
@@ -633,11 +638,9 @@ impl Chip {
             // (⌈(t + 10 p)/10⌉ = ⌈t/10⌉ + p).
             let row = (addr / 256) as u16;
             if let Some((period, room)) = self.pending[n].back_after(tick, row) {
+                // `period < 2^32` and `room < 2^16`: below 2^63 µs `next_us` cannot overflow.
                 let period_us = period * TICK_US;
-                // Room also for the µs times: `next_us` never overflows.
-                let fit = ((u64::MAX - t_us) / period_us).saturating_sub(1);
-                let room = u64::from(room).min(fit) as u16;
-                if room > 0 {
+                if t_us < 1 << 63 && t_us + period_us <= last_us {
                     self.push_fast[n] = PushFast {
                         next_us: t_us + period_us,
                         period_us,
