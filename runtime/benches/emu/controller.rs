@@ -18,6 +18,10 @@
 //! moved one tick (10 µs) later where the slice stays sorted (the line gives how many moved):
 //! how far the reference moves from itself under a change of its input far below the chip's
 //! own timing precision, against the fast path's error.
+//! `EMU_REF_SUBSTEPS=2` (or a comma list, `2,4`) adds, per chip and experiment, a replay with
+//! the reference at that many forward-Euler substeps per tick (`Integrator::ReferenceSub`),
+//! and prints the fast replay and the (one-step) reference replay against it, in the form of
+//! the fast-vs-reference line: a convergence study of the reference's own Euler error.
 
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -328,18 +332,48 @@ const NUDGE_EVERY: usize = 100;
 /// nudged reference's errors, differing synapses and moved events against the reference.
 type Conditioning = (usize, Option<((f64, f64, f64, usize), usize, usize)>);
 
-/// One chip's line of the error table: seed, [`errors`], [`Conditioning`] and, with
-/// `EMU_CTRL_DIFF`, the [`differing_neurons`].
-type Row = (u64, (f64, f64, f64, usize), Conditioning, String);
+/// The [`errors`] of one replay against another.
+type Errors = (f64, f64, f64, usize);
+
+/// With `EMU_REF_SUBSTEPS`, per substep count k: k, the fast replay's [`errors`] and plastic
+/// synapses in another state against the k-substep reference, and the same for the one-step
+/// reference against it.
+type SubRow = (u32, Errors, usize, Errors, usize);
+
+/// One chip's line of the error table: seed, [`errors`], [`Conditioning`], the [`SubRow`]s
+/// and, with `EMU_CTRL_DIFF`, the [`differing_neurons`].
+type Row = (u64, Errors, Conditioning, Vec<SubRow>, String);
+
+/// The substep counts of `EMU_REF_SUBSTEPS` (none without it).
+fn substeps_from_env() -> Vec<u32> {
+    env_list("EMU_REF_SUBSTEPS", "")
+        .iter()
+        .map(|s| s.parse().expect("EMU_REF_SUBSTEPS: substep counts, e.g. 2,4"))
+        .collect()
+}
 
 /// The error-table row of chip `w.seed` from its fast and reference replays `f` and `r`
-/// (with `EMU_CONDITIONING`, one more reference replay of the nudged recording).
+/// (with `EMU_CONDITIONING`, one more reference replay of the nudged recording; with
+/// `EMU_REF_SUBSTEPS`, one sub-stepped reference replay per substep count).
 fn row(w: &Workload, f: &Replay, r: &Replay, limit: u64) -> Row {
     let nudge = std::env::var_os("EMU_CONDITIONING").map(|_| {
         let (nw, moved) = nudged(w, NUDGE_EVERY);
         let q = replay(&nw, ChipConfig::reference(), limit);
         (errors(&q, r), learned_differences(&q, r), moved)
     });
+    let sub = substeps_from_env()
+        .into_iter()
+        .map(|k| {
+            let q = replay(w, ChipConfig::reference_sub(k), limit);
+            (
+                k,
+                errors(f, &q),
+                learned_differences(f, &q),
+                errors(r, &q),
+                learned_differences(r, &q),
+            )
+        })
+        .collect();
     let diff = match std::env::var_os("EMU_CTRL_DIFF") {
         Some(_) => differing_neurons(f, r),
         None => String::new(),
@@ -348,6 +382,7 @@ fn row(w: &Workload, f: &Replay, r: &Replay, limit: u64) -> Row {
         w.seed,
         errors(f, r),
         (learned_differences(f, r), nudge),
+        sub,
         diff,
     )
 }
@@ -436,7 +471,7 @@ pub fn summary(cfg: ChipConfig) {
         if chips_from_env().contains(&1) {
             rows.insert(0, chip1);
         }
-        for (seed, (m, t, p, n), (flips, nudge), d) in &rows {
+        for (seed, (m, t, p, n), (flips, nudge), sub, d) in &rows {
             println!(
                 "  chip {seed}: mean rate ({n} active) {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %; {flips} plastic synapses in another state"
             );
@@ -445,7 +480,36 @@ pub fn summary(cfg: ChipConfig) {
                     "    reference with {moved} events 10 µs later, vs reference: mean rate {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %; {flips} plastic synapses in another state"
                 );
             }
+            for (k, (m, t, p, n), flips, (rm, rt, rp, _), rflips) in sub {
+                println!(
+                    "    fast vs reference at {k} substeps: mean rate ({n} active) {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %; {flips} plastic synapses in another state"
+                );
+                println!(
+                    "    reference vs reference at {k} substeps: mean rate {rm:+.2} %, total spikes {rt:+.2} %, mean |per-neuron| {rp:.2} %; {rflips} plastic synapses in another state"
+                );
+            }
             print!("{d}");
+        }
+        for (i, k) in substeps_from_env().into_iter().enumerate() {
+            // Replays within 1 % of the k-substep reference (mean rate and total spikes).
+            let within = |e: &Errors| e.0.abs() <= 1.0 && e.1.abs() <= 1.0;
+            let (mut nf, mut nr, mut fa, mut ra) = (0, 0, [0.0; 2], [0.0; 2]);
+            for (_, _, _, sub, _) in &rows {
+                let (_, ef, _, er, _) = &sub[i];
+                nf += usize::from(within(ef));
+                nr += usize::from(within(er));
+                fa = [fa[0] + ef.0.abs(), fa[1] + ef.1.abs()];
+                ra = [ra[0] + er.0.abs(), ra[1] + er.1.abs()];
+            }
+            let k_rows = rows.len().max(1) as f64;
+            println!(
+                "  against the reference at {k} substeps: fast within 1 % on {nf} of {}, mean |error| mean rate {:.2} %, total spikes {:.2} %; reference within 1 % on {nr}, mean |error| {:.2} %, {:.2} %",
+                rows.len(),
+                fa[0] / k_rows,
+                fa[1] / k_rows,
+                ra[0] / k_rows,
+                ra[1] / k_rows,
+            );
         }
         let k = rows.len().max(1) as f64;
         let rows: Vec<_> = rows.iter().map(|r| (r.0, r.1)).collect();

@@ -51,6 +51,11 @@ const TICK_US: u64 = 10;
 pub enum Integrator {
     /// Forward Euler at the 10 µs tick (the numpy reference).
     Reference,
+    /// The reference with `k` forward-Euler substeps of `DT/k` per tick (events, pulse ends,
+    /// refractory counts and spike times stay on the tick grid;
+    /// `NeuronState::step_reference_sub`): a convergence study of the reference's own
+    /// first-order error. `ReferenceSub(1)` is `Reference`, bit for bit.
+    ReferenceSub(u32),
     /// Exact synapses; soma exact where separable, Dormand–Prince 5(4) around I_ath.
     Fast(FastTol),
 }
@@ -83,6 +88,15 @@ impl ChipConfig {
     pub fn reference() -> Self {
         ChipConfig {
             integrator: Integrator::Reference,
+            ..Self::default()
+        }
+    }
+
+    /// The default configuration with the reference integrator at `k` substeps per tick
+    /// ([`Integrator::ReferenceSub`]).
+    pub fn reference_sub(k: u32) -> Self {
+        ChipConfig {
+            integrator: Integrator::ReferenceSub(k),
             ..Self::default()
         }
     }
@@ -733,7 +747,7 @@ impl Chip {
         }
         let end = t_us / TICK_US;
         let win = match self.cfg.integrator {
-            Integrator::Reference => 1,
+            Integrator::Reference | Integrator::ReferenceSub(_) => 1,
             Integrator::Fast(_) => self.cfg.window_ticks.max(1),
         };
         // The cap on a recurrent post's step (a power of two not above the window).
@@ -831,6 +845,7 @@ impl Chip {
             }
             let spike = match integrator {
                 Integrator::Reference => st.step_reference(c).then_some(st.t),
+                Integrator::ReferenceSub(k) => st.step_reference_sub(c, k).then_some(st.t),
                 Integrator::Fast(tol) => {
                     let cap = if fan_in {
                         st.t + (1u64 << cap_level)

@@ -511,33 +511,56 @@ impl NeuronState {
     /// Reference: one forward-Euler tick from `t` to `t + 1`. Returns true on a spike (at
     /// tick `t + 1`).
     pub fn step_reference(&mut self, c: &NeuronConsts) -> bool {
-        self.steps += 1;
+        self.step_reference_sub(c, 1)
+    }
+
+    /// Sub-stepped reference: one tick from `t` to `t + 1` as `k` forward-Euler substeps of
+    /// `DT/k` (a convergence study of the reference's own error; `k = 1` is
+    /// [`Self::step_reference`], the same operations bit for bit). Inputs, pulse starts and
+    /// ends and the refractory count stay on the tick grid (the drive is constant over the
+    /// tick). The threshold is checked after every substep; at the first crossing the soma
+    /// is reset and held at the reset level for the rest of the tick (refractory), and the
+    /// spike is reported at the tick's end, `t + 1`, where its jumps (adaptation, calcium)
+    /// and the refractory period start as for `k = 1`. Counts `k` soma steps. Returns true
+    /// on a spike.
+    pub fn step_reference_sub(&mut self, c: &NeuronConsts, k: u32) -> bool {
+        let k = k.max(1);
+        let h = DT / f64::from(k);
+        self.steps += u64::from(k);
         let t = self.t;
-        let mut ex = [0.0; 5];
-        for (k, d) in self.dpi.iter_mut().enumerate() {
-            d.i = (d.i + DT * (-d.i + c.gain[k] * d.drive) / c.tau_lin[k]).max(I_0);
-            ex[k] = d.i;
-            if d.idle() {
-                self.live &= !(1 << k);
+        let refractory = t < self.free;
+        let mut spiked = false;
+        for _ in 0..k {
+            let mut ex = [0.0; 5];
+            for (j, d) in self.dpi.iter_mut().enumerate() {
+                d.i = (d.i + h * (-d.i + c.gain[j] * d.drive) / c.tau_lin[j]).max(I_0);
+                ex[j] = d.i;
+            }
+            self.ahp -= h * self.ahp / c.tau_lin[AHP];
+            if refractory || spiked {
+                self.x = c.i_reset;
             } else {
-                self.live |= 1 << k;
+                let iin = self.iin(c, &ex);
+                let (a, b, te) = c.coeffs(self.sel, self.x, iin, self.ahp);
+                self.x = (self.x + h * (a - b * self.x) / te).max(I_0);
+                if self.x > c.i_spkthr {
+                    spiked = true;
+                }
             }
         }
-        self.ahp -= DT * self.ahp / c.tau_lin[AHP];
-        if t < self.free {
-            self.x = c.i_reset;
-        } else {
-            let iin = self.iin(c, &ex);
-            let (a, b, te) = c.coeffs(self.sel, self.x, iin, self.ahp);
-            self.x = (self.x + DT * (a - b * self.x) / te).max(I_0);
+        for (j, d) in self.dpi.iter().enumerate() {
+            if d.idle() {
+                self.live &= !(1 << j);
+            } else {
+                self.live |= 1 << j;
+            }
         }
         self.t = t + 1;
         self.retire(self.t);
-        if self.x > c.i_spkthr {
+        if spiked {
             self.on_spike(c, self.t);
-            return true;
         }
-        false
+        spiked
     }
 
     /// Fast: advance by one adaptive step, not beyond tick `limit` (> `self.t`). Returns the
