@@ -3,9 +3,7 @@
 //! for bit, and on one neuron the rates converge with k (a convergence study of the
 //! reference's own first-order error, against which the fast integrator is measured).
 
-use snn_runtime::emu::{
-    Chip, ChipConfig, MismatchSpec, OutEvent, bias_id, regular_train, testnet,
-};
+use snn_runtime::emu::{Chip, ChipConfig, MismatchSpec, OutEvent, bias_id, regular_train, testnet};
 
 /// The test network on chip 3 with learning on, its input pushed in 5 ms slices for `until`
 /// µs: the output events and the chip.
@@ -34,7 +32,11 @@ fn one_substep_is_the_reference_bit_for_bit() {
     let until = 500_000;
     let (ea, a) = testnet_run(ChipConfig::reference(), until);
     let (eb, b) = testnet_run(ChipConfig::reference_sub(1), until);
-    assert!(ea.len() > 1000, "the network should fire ({} spikes)", ea.len());
+    assert!(
+        ea.len() > 1000,
+        "the network should fire ({} spikes)",
+        ea.len()
+    );
     assert_eq!(ea, eb, "the same spikes at the same ticks");
     assert_eq!(a.soma_steps(), b.soma_steps());
     for n in 0..=255u8 {
@@ -62,36 +64,54 @@ fn one_substep_is_the_reference_bit_for_bit() {
     }
 }
 
-/// Spikes of neuron 0 of an ideal chip (no mismatch) in `dur_us`: driven by a regular train
-/// at `rate` Hz on row 515 (`dc` = 0) or by the constant input `dc` (A) alone.
-fn one_neuron(cfg: ChipConfig, rate: f64, dc: f64, dur_us: u64) -> usize {
-    let mut chip = Chip::new(
-        1,
-        ChipConfig {
-            mismatch: MismatchSpec::none(),
-            ..cfg
-        },
-    );
-    if dc > 0.0 {
-        chip.set_bias(bias_id::IF_DC_P, dc).expect("valid bias");
-    } else {
-        chip.push_stimuli(regular_train(515 * 256, rate, 0.0, 0, dur_us))
-            .expect("valid");
+/// Spikes of neurons 0..12 of chip 2 (mismatch), each on row 515 at `rate` Hz, phases apart.
+fn population(cfg: ChipConfig, rate: f64, dur_us: u64) -> usize {
+    let mut chip = Chip::new(2, cfg);
+    let ph = snn_runtime::emu::mismatch::uniform_stream(2, 77, 12);
+    for n in 0..12u32 {
+        chip.push_stimuli(regular_train(
+            515 * 256 + n,
+            rate,
+            ph[n as usize],
+            0,
+            dur_us,
+        ))
+        .expect("valid");
     }
     let mut out = Vec::new();
     chip.run_until(dur_us, &mut out);
-    out.iter().filter(|e| e.neuron == 0).count()
+    out.len()
 }
 
+/// On regular input the reference's rate converges with k, from below, at first order (each
+/// doubling of k about halves the distance to the limit); the fast integrator's rate is that
+/// limit, not the one-step reference's. Measured (12 neurons of chip 2, 4 s): at 200 Hz input
+/// k = 1, 2, 4, 8 give 4710, 4718, 4719, 4721 spikes, fast 4723; at 800 Hz 11138, 11161,
+/// 11174, 11180, fast 11186 (first-order extrapolation `2 r8 − r4`: 4723 and 11186). So the
+/// fast path's bias against the one-step reference (+0.28 % and +0.43 % here) is the
+/// reference's own Euler error. (10 s, k up to 16, at 100/200/400/800 Hz: 5954/11804/19267/
+/// 27877 spikes at k = 1, 5960/11829/19327/27995 at k = 16, fast 5960/11829/19330/28002.)
 #[test]
-fn substeps_converge_and_the_fast_path_lies_near_the_limit() {
-    let dur = 20_000_000;
-    for (rate, dc) in [(100.0, 0.0), (200.0, 0.0), (400.0, 0.0), (800.0, 0.0)] {
-        let r: Vec<usize> = [1, 2, 4, 8]
+fn substeps_converge_to_the_fast_rate() {
+    let dur = 4_000_000;
+    for rate in [200.0, 800.0] {
+        let r: Vec<f64> = [1, 2, 4, 8]
             .iter()
-            .map(|&k| one_neuron(ChipConfig::reference_sub(k), rate, dc, dur))
+            .map(|&k| population(ChipConfig::reference_sub(k), rate, dur) as f64)
             .collect();
-        let f = one_neuron(ChipConfig::default(), rate, dc, dur);
-        eprintln!("input {rate} Hz / {dc} A: reference k = 1, 2, 4, 8: {r:?}; fast {f}");
+        let f = population(ChipConfig::default(), rate, dur) as f64;
+        let msg = format!("{rate} Hz: reference at k = 1, 2, 4, 8: {r:?} spikes; fast {f}");
+        // Monotone from below, and the increments shrink.
+        assert!(r[0] < r[1] && r[1] <= r[2] && r[2] <= r[3], "{msg}");
+        assert!(
+            r[2] - r[1] < r[1] - r[0] && r[3] - r[2] < r[1] - r[0],
+            "{msg}"
+        );
+        // The first-order limit: the one-step reference is 0.28 % and 0.43 % below it, the
+        // fast path within 0.01 %.
+        let limit = 2.0 * r[3] - r[2];
+        assert!(r[0] < limit * (1.0 - 0.0015), "{msg}");
+        assert!((f - limit).abs() < 0.001 * limit, "{msg}");
+        assert!((f - r[3]).abs() < (f - r[0]).abs(), "{msg}");
     }
 }

@@ -336,9 +336,16 @@ type Conditioning = (usize, Option<((f64, f64, f64, usize), usize, usize)>);
 type Errors = (f64, f64, f64, usize);
 
 /// With `EMU_REF_SUBSTEPS`, per substep count k: k, the fast replay's [`errors`] and plastic
-/// synapses in another state against the k-substep reference, and the same for the one-step
-/// reference against it.
-type SubRow = (u32, Errors, usize, Errors, usize);
+/// synapses in another state against the k-substep reference, the same for the one-step
+/// reference against it, and for the previous substep count of the list (if any).
+type SubRow = (
+    u32,
+    Errors,
+    usize,
+    Errors,
+    usize,
+    Option<(u32, Errors, usize)>,
+);
 
 /// One chip's line of the error table: seed, [`errors`], [`Conditioning`], the [`SubRow`]s
 /// and, with `EMU_CTRL_DIFF`, the [`differing_neurons`].
@@ -348,7 +355,10 @@ type Row = (u64, Errors, Conditioning, Vec<SubRow>, String);
 fn substeps_from_env() -> Vec<u32> {
     env_list("EMU_REF_SUBSTEPS", "")
         .iter()
-        .map(|s| s.parse().expect("EMU_REF_SUBSTEPS: substep counts, e.g. 2,4"))
+        .map(|s| {
+            s.parse()
+                .expect("EMU_REF_SUBSTEPS: substep counts, e.g. 2,4")
+        })
         .collect()
 }
 
@@ -361,19 +371,23 @@ fn row(w: &Workload, f: &Replay, r: &Replay, limit: u64) -> Row {
         let q = replay(&nw, ChipConfig::reference(), limit);
         (errors(&q, r), learned_differences(&q, r), moved)
     });
-    let sub = substeps_from_env()
-        .into_iter()
-        .map(|k| {
-            let q = replay(w, ChipConfig::reference_sub(k), limit);
-            (
-                k,
-                errors(f, &q),
-                learned_differences(f, &q),
-                errors(r, &q),
-                learned_differences(r, &q),
-            )
-        })
-        .collect();
+    let mut prev: Option<(u32, Replay)> = None;
+    let mut sub = Vec::new();
+    for k in substeps_from_env() {
+        let q = replay(w, ChipConfig::reference_sub(k), limit);
+        let p = prev
+            .as_ref()
+            .map(|(j, p)| (*j, errors(p, &q), learned_differences(p, &q)));
+        sub.push((
+            k,
+            errors(f, &q),
+            learned_differences(f, &q),
+            errors(r, &q),
+            learned_differences(r, &q),
+            p,
+        ));
+        prev = Some((k, q));
+    }
     let diff = match std::env::var_os("EMU_CTRL_DIFF") {
         Some(_) => differing_neurons(f, r),
         None => String::new(),
@@ -449,7 +463,10 @@ pub fn summary(cfg: ChipConfig) {
         println!(
             "  chip 1 rate error vs reference: mean rate of {n} active neurons {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %"
         );
-        let chip1 = row(&w, &f, &r, limit);
+        // (Chip 1's row only if it is listed: its extra replays are dear.)
+        let chip1 = chips_from_env()
+            .contains(&1)
+            .then(|| row(&w, &f, &r, limit));
         drop(w);
         // The other chips: each its own image and recording; fast and reference replays are
         // not timed, so they run on both cores.
@@ -468,7 +485,7 @@ pub fn summary(cfg: ChipConfig) {
                 row(&w, &f, &r, limit)
             })
             .collect();
-        if chips_from_env().contains(&1) {
+        if let Some(chip1) = chip1 {
             rows.insert(0, chip1);
         }
         for (seed, (m, t, p, n), (flips, nudge), sub, d) in &rows {
@@ -480,13 +497,18 @@ pub fn summary(cfg: ChipConfig) {
                     "    reference with {moved} events 10 µs later, vs reference: mean rate {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %; {flips} plastic synapses in another state"
                 );
             }
-            for (k, (m, t, p, n), flips, (rm, rt, rp, _), rflips) in sub {
+            for (k, (m, t, p, n), flips, (rm, rt, rp, _), rflips, prev) in sub {
                 println!(
                     "    fast vs reference at {k} substeps: mean rate ({n} active) {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %; {flips} plastic synapses in another state"
                 );
                 println!(
                     "    reference vs reference at {k} substeps: mean rate {rm:+.2} %, total spikes {rt:+.2} %, mean |per-neuron| {rp:.2} %; {rflips} plastic synapses in another state"
                 );
+                if let Some((j, (m, t, p, _), flips)) = prev {
+                    println!(
+                        "    reference at {j} substeps vs at {k}: mean rate {m:+.2} %, total spikes {t:+.2} %, mean |per-neuron| {p:.2} %; {flips} plastic synapses in another state"
+                    );
+                }
             }
             print!("{d}");
         }
@@ -495,7 +517,7 @@ pub fn summary(cfg: ChipConfig) {
             let within = |e: &Errors| e.0.abs() <= 1.0 && e.1.abs() <= 1.0;
             let (mut nf, mut nr, mut fa, mut ra) = (0, 0, [0.0; 2], [0.0; 2]);
             for (_, _, _, sub, _) in &rows {
-                let (_, ef, _, er, _) = &sub[i];
+                let (_, ef, _, er, ..) = &sub[i];
                 nf += usize::from(within(ef));
                 nr += usize::from(within(er));
                 fa = [fa[0] + ef.0.abs(), fa[1] + ef.1.abs()];
