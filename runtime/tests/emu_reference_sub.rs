@@ -122,6 +122,7 @@ fn substeps_converge_to_the_fast_rate() {
 /// --nocapture`).
 #[test]
 #[ignore = "prints a table"]
+#[allow(clippy::print_stderr)]
 fn transfer_table_with_substeps() {
     let dur = 20_000_000;
     let one = |cfg: ChipConfig, rate: f64| {
