@@ -38,8 +38,138 @@ pub trait SpikingChip {
         stimuli: &[(u64, u32)],
         out: &mut Vec<(u64, u8)>,
     ) -> Result<(), ChipError>;
+    /// [`Self::advance`] with the slice's stimuli as regular trains. The default expands
+    /// them ([`StimulusTrains::expand`]) and calls [`Self::advance`]; a chip that takes
+    /// trains directly must behave exactly as on the expanded events.
+    fn advance_trains(
+        &mut self,
+        until_us: u64,
+        stimuli: &StimulusTrains,
+        out: &mut Vec<(u64, u8)>,
+    ) -> Result<(), ChipError> {
+        let mut ev = Vec::with_capacity(stimuli.events());
+        stimuli.expand(&mut ev);
+        self.advance(until_us, &ev, out)
+    }
     /// Enables (true) or freezes (false) on-chip plasticity.
     fn set_learning(&mut self, enabled: bool);
+}
+
+/// One regular train of stimuli: spikes at `first_us + k · period_us` (k < `count`), each
+/// into every address of a target list, in list order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StimulusTrain {
+    /// Time of the first spike, µs.
+    pub first_us: u64,
+    /// Spike interval, µs (any value if `count` is 1).
+    pub period_us: u64,
+    /// Number of spikes, ≥ 1.
+    pub count: u32,
+    /// The target addresses: `StimulusTrains::targets[start..end]`.
+    start: u32,
+    end: u32,
+}
+
+/// One slice's stimuli as regular trains (the interface's form: a 5 kHz command to 69
+/// targets is one train per 5 ms slice, not 1725 events).
+///
+/// Its **expanded form** ([`Self::expand`]) is the chip API's event list: every train's
+/// events, the trains in push order, stably sorted by time (equal times: earlier-pushed
+/// trains first, each train's targets in list order).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct StimulusTrains {
+    trains: Vec<StimulusTrain>,
+    targets: Vec<u32>,
+}
+
+impl StimulusTrains {
+    /// No trains.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Removes every train (keeps the buffers).
+    pub fn clear(&mut self) {
+        self.trains.clear();
+        self.targets.clear();
+    }
+
+    /// Appends a train of `count` spikes (nothing if `count` is 0 or there are no targets).
+    pub fn push(&mut self, first_us: u64, period_us: u64, count: u32, targets: &[u32]) {
+        if count == 0 || targets.is_empty() {
+            return;
+        }
+        let start = self.targets.len() as u32;
+        self.targets.extend_from_slice(targets);
+        self.trains.push(StimulusTrain {
+            first_us,
+            period_us: if count == 1 { 0 } else { period_us },
+            count,
+            start,
+            end: self.targets.len() as u32,
+        });
+    }
+
+    /// Appends the spike times `times` (strictly increasing) into `targets`, as few trains
+    /// as there are runs of equal intervals (each train as long as its interval holds).
+    pub fn push_times(&mut self, times: &[u64], targets: &[u32]) {
+        let mut i = 0;
+        while i < times.len() {
+            let first = times[i];
+            let mut count = 1;
+            let mut period = 0;
+            if let Some(&second) = times.get(i + 1) {
+                period = second - first;
+                count = 2;
+                while times
+                    .get(i + count)
+                    .is_some_and(|&t| t - times[i + count - 1] == period)
+                {
+                    count += 1;
+                }
+            }
+            self.push(first, period, count as u32, targets);
+            i += count;
+        }
+    }
+
+    /// The trains, in push order, each with its targets.
+    pub fn iter(&self) -> impl Iterator<Item = (&StimulusTrain, &[u32])> {
+        self.trains
+            .iter()
+            .map(|t| (t, &self.targets[t.start as usize..t.end as usize]))
+    }
+
+    /// Train `i` (in push order) and its targets.
+    pub fn train(&self, i: usize) -> (&StimulusTrain, &[u32]) {
+        let t = &self.trains[i];
+        (t, &self.targets[t.start as usize..t.end as usize])
+    }
+
+    /// Whether there are no trains.
+    pub fn is_empty(&self) -> bool {
+        self.trains.is_empty()
+    }
+
+    /// Number of stimulus events in the expanded form.
+    pub fn events(&self) -> usize {
+        self.iter()
+            .map(|(t, a)| t.count as usize * a.len())
+            .sum()
+    }
+
+    /// Appends the expanded form (see the type) to `out`.
+    pub fn expand(&self, out: &mut Vec<(u64, u32)>) {
+        let start = out.len();
+        for (t, targets) in self.iter() {
+            for k in 0..u64::from(t.count) {
+                let at = t.first_us + k * t.period_us;
+                out.extend(targets.iter().map(|&a| (at, a)));
+            }
+        }
+        // Stable: equal times keep push order.
+        out[start..].sort_by_key(|e| e.0);
+    }
 }
 
 /// A chip that could not run a step.
@@ -190,6 +320,8 @@ pub struct SensorEncoder {
     spec: SensorSpec,
     bin: Option<usize>,
     train: RegularTrain,
+    /// Scratch for [`Self::trains`]: the slice's spike times.
+    times: Vec<u64>,
 }
 
 impl SensorEncoder {
@@ -200,6 +332,7 @@ impl SensorEncoder {
             train: RegularTrain::new(spec.rate_hz),
             spec,
             bin: None,
+            times: Vec::new(),
         })
     }
 
@@ -218,6 +351,18 @@ impl SensorEncoder {
     /// The bin of the last sample.
     pub fn bin(&self) -> Option<usize> {
         self.bin
+    }
+
+    /// Appends the stimuli for `[from, to)` as trains to `out`: their expanded form is
+    /// what [`Self::stimuli`] gives.
+    pub fn trains(&mut self, from: u64, to: u64, out: &mut StimulusTrains) {
+        let targets = self.bin.map(|b| &self.spec.targets[b]);
+        let times = &mut self.times;
+        times.clear();
+        self.train.emit(from, to, targets.is_some(), |t| times.push(t));
+        if let Some(targets) = targets {
+            out.push_times(times, targets);
+        }
     }
 
     /// Appends the stimuli for `[from, to)` (time order) to `out`.
@@ -276,6 +421,8 @@ pub struct CommandEncoder {
     trains: Vec<RegularTrain>,
     /// Scratch for [`Self::stimuli`]: (spike time, command) of the slice's train spikes.
     spikes: Vec<(u64, usize)>,
+    /// Scratch for [`Self::trains`]: one command's spike times.
+    times: Vec<u64>,
 }
 
 impl CommandEncoder {
@@ -288,6 +435,7 @@ impl CommandEncoder {
             active: specs.iter().map(|s| s.initial).collect(),
             trains: specs.iter().map(|s| RegularTrain::new(s.rate_hz)).collect(),
             spikes: Vec::new(),
+            times: Vec::new(),
             specs,
         })
     }
@@ -312,6 +460,20 @@ impl CommandEncoder {
     /// The active value of command `index`.
     pub fn value(&self, index: usize) -> Option<usize> {
         self.active.get(index).copied().flatten()
+    }
+
+    /// Appends the stimuli for `[from, to)` as trains to `out`, command after command: their
+    /// expanded form is what [`Self::stimuli`] gives (equal times in command order).
+    pub fn trains(&mut self, from: u64, to: u64, out: &mut StimulusTrains) {
+        let mut times = std::mem::take(&mut self.times);
+        for (k, train) in self.trains.iter_mut().enumerate() {
+            times.clear();
+            train.emit(from, to, self.active[k].is_some(), |t| times.push(t));
+            if let Some(v) = self.active[k] {
+                out.push_times(&times, &self.specs[k].values[v]);
+            }
+        }
+        self.times = times;
     }
 
     /// Appends the stimuli for `[from, to)`, sorted by time, to `out`.
@@ -523,6 +685,77 @@ mod tests {
         }
         out.sort_by_key(|&(t, _)| t);
         out
+    }
+
+    /// The trains of a sensor and the commands, expanded, are the events the loop sent
+    /// before: the sensor's stimuli and the commands', stably merged by time.
+    #[test]
+    fn the_trains_expand_to_the_stimuli() {
+        let spec = |name: &str, rate_hz: f64, base: u32, initial| CommandSpec {
+            name: name.into(),
+            values: vec![(0..4).map(|i| base + 7 * i).collect(), vec![base + 1]],
+            rate_hz,
+            initial,
+        };
+        let specs = vec![
+            spec("a", 5000.0, 516 * 256, Some(0)),
+            spec("b", 800.0, 515 * 256, Some(0)),
+            spec("c", 1000.0, 512 * 256, None),
+            spec("d", 3000.0, 519 * 256 + 3, Some(1)),
+            spec("e", 333.0, 513 * 256 + 9, Some(0)),
+        ];
+        let sensor = SensorSpec {
+            name: "F".into(),
+            channel: 2,
+            lo: -10.0,
+            hi: 10.0,
+            targets: vec![vec![512 * 256 + 40, 512 * 256 + 41], vec![513 * 256 + 3]],
+            rate_hz: 800.0,
+        };
+        let (mut enc, mut enc2) = (
+            CommandEncoder::new(specs.clone()).expect("valid"),
+            CommandEncoder::new(specs).expect("valid"),
+        );
+        let (mut sen, mut sen2) = (
+            SensorEncoder::new(sensor.clone()).expect("valid"),
+            SensorEncoder::new(sensor).expect("valid"),
+        );
+        let mut t = 0;
+        let mut trains = StimulusTrains::new();
+        let (mut regular, mut split) = (0, 0);
+        for (i, slice) in [5_000u64, 5_000, 1_234, 10_000, 5_000, 777].into_iter().enumerate() {
+            if i == 1 {
+                enc.set(3, None);
+                enc2.set(3, None);
+            }
+            if i == 2 {
+                enc.set(3, Some(0));
+                enc2.set(3, Some(0));
+            }
+            if i > 0 {
+                let g = [0, 0, 5 - 10 * (i as i32 % 2)];
+                sen.sample(g);
+                sen2.sample(g);
+            }
+            let mut want = Vec::new();
+            sen.stimuli(t, t + slice, &mut want);
+            let cut = want.len();
+            enc.stimuli(t, t + slice, &mut want);
+            let (a, b) = want.split_at(cut);
+            let mut want = [a, b].concat();
+            want.sort_by_key(|e| e.0);
+            trains.clear();
+            sen2.trains(t, t + slice, &mut trains);
+            enc2.trains(t, t + slice, &mut trains);
+            let mut got = Vec::new();
+            trains.expand(&mut got);
+            assert_eq!(got, want);
+            assert_eq!(trains.events(), want.len());
+            regular += trains.iter().filter(|(x, _)| x.count > 2).count();
+            split += trains.iter().filter(|(x, _)| x.count <= 2).count();
+            t += slice;
+        }
+        assert!(regular > 10 && split > 0, "{regular} {split}");
     }
 
     #[test]
