@@ -3,7 +3,9 @@
 //!
 //! - [`EmuChip`] adapts [`emu::Chip`](crate::emu::Chip) to the loop's [`SpikingChip`] trait:
 //!   the loop's `(t_us, address)` stimuli become emulator stimuli, the emulator's output events
-//!   become `(t_us, neuron)` spikes, and `set_learning` switches the plastic array.
+//!   become `(t_us, neuron)` spikes, and `set_learning` switches the plastic array. The
+//!   loop's regular trains ([`SpikingChip::advance_trains`]) go in as trains
+//!   ([`Chip::push_trains`]), with the same result as their expanded events.
 //! - [`load`] programs a fresh chip instance **only** by replaying the image's AER programming
 //!   stream ([`snn_rolls::program::encode`]) through [`Chip::apply`], the path a real ROLLS is
 //!   programmed by. Host-side parts of the image (routes, taps, sensors, commands) never reach
@@ -25,7 +27,7 @@ use crate::emu::{Chip, ChipConfig, EmuError, OutEvent};
 use crate::experiment::{
     Experiment, ExperimentErrors, ImageDescription, Progress, RunError, RunOutput, Runner,
 };
-use crate::interface::{ChipError, InterfaceError, SpikingChip};
+use crate::interface::{ChipError, InterfaceError, SpikingChip, StimulusTrains};
 use crate::robot::{RobotError, SimPushbot};
 
 /// Why a session could not be set up or run.
@@ -98,6 +100,23 @@ impl SpikingChip for EmuChip {
     ) -> Result<(), ChipError> {
         self.chip
             .push_events(stimuli)
+            .map_err(|e| ChipError(e.to_string()))?;
+        self.events.clear();
+        self.chip.run_until(until_us, &mut self.events);
+        out.extend(self.events.iter().map(|e| (e.t_us, e.neuron)));
+        Ok(())
+    }
+
+    /// The trains go in as trains ([`Chip::push_trains`]: the same queues as their
+    /// expanded events).
+    fn advance_trains(
+        &mut self,
+        until_us: u64,
+        stimuli: &StimulusTrains,
+        out: &mut Vec<(u64, u8)>,
+    ) -> Result<(), ChipError> {
+        self.chip
+            .push_trains(stimuli)
             .map_err(|e| ChipError(e.to_string()))?;
         self.events.clear();
         self.chip.run_until(until_us, &mut self.events);

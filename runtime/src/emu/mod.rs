@@ -32,6 +32,7 @@ use mismatch::ChipMismatch;
 pub use mismatch::MismatchSpec;
 pub use neuron::{DT, FastTol};
 use neuron::{LEVELS, NeuronConsts, NeuronState, deliver, inhibitory, stp_weight};
+use crate::interface::StimulusTrains;
 use pending::Pending;
 use plastic::{PlasticArray, SynParams};
 
@@ -235,6 +236,13 @@ pub struct Chip {
     /// disarmed outside that call), and the neurons it armed.
     push_fast: PerNeuron<PushFast>,
     push_armed: Vec<u8>,
+    /// [`Chip::push_trains`]' scratch: per neuron the number of (train, target) pairs that
+    /// reach it (0 outside that call) and the first such pair (train index, address); the
+    /// neurons reached; the expanded events of those it cannot give whole runs.
+    train_hits: PerNeuron<u32>,
+    train_one: PerNeuron<(u32, u32)>,
+    train_touched: Vec<u8>,
+    train_rest: Vec<(u64, u32)>,
     /// The awake neurons, in no particular order (each neuron's window is independent of
     /// the others': see `run_until`).
     active: Vec<u8>,
@@ -272,6 +280,10 @@ impl Chip {
             pending: per_neuron(|_| Pending::default()),
             push_fast: per_neuron(PushFast::disarmed),
             push_armed: Vec::new(),
+            train_hits: per_neuron(|_| 0),
+            train_one: per_neuron(|_| (0, 0)),
+            train_touched: Vec::new(),
+            train_rest: Vec::new(),
             awake: per_neuron(|_| false),
             active: Vec::new(),
             wake: BinaryHeap::new(),
@@ -669,6 +681,92 @@ impl Chip {
         Ok(())
     }
 
+    /// Queue a slice's stimuli given as regular trains: exactly what [`Self::push_events`]
+    /// on their expanded form ([`StimulusTrains::expand`]) does (the same queues, wake-ups
+    /// and result), in O(targets) per train where it can.
+    ///
+    /// A neuron reached by exactly one (train, target) pair whose period is a whole number
+    /// of ticks (`10 p` µs: the ticks `⌈t/10⌉ + k p` are then regular too) gets the run in
+    /// one [`Pending::push_run`], equivalent to its single pushes. Every other neuron (two
+    /// trains, or two targets of one, into it: their interleaving matters; a period that is
+    /// not whole ticks) gets its events expanded, in the expanded form's order, through
+    /// [`Self::push_events`]. Neurons are independent here: a push reads and writes only its
+    /// neuron's queue and shortcut, and adds to the wake-up heap, whose pops depend only on
+    /// its contents (`(tick, neuron)` pairs), not on the order they came in. If any input
+    /// would be rejected (bad address, in the past) the whole slice goes the expanded way,
+    /// which stops at the first one in event order.
+    pub fn push_trains(&mut self, s: &StimulusTrains) -> Result<(), EmuError> {
+        let lo = (self.now * TICK_US).saturating_sub(TICK_US - 1);
+        let checked = s.iter().all(|(t, targets)| {
+            let last = u64::from(t.count - 1)
+                .checked_mul(t.period_us)
+                .and_then(|d| d.checked_add(t.first_us));
+            t.first_us >= lo
+                && last.is_some_and(|l| l < 1 << 62)
+                && targets.iter().all(|&a| a < STIMULUS_END)
+        });
+        if !checked {
+            let mut ev = Vec::with_capacity(s.events());
+            s.expand(&mut ev);
+            return self.push_events(&ev);
+        }
+        for (i, (_, targets)) in s.iter().enumerate() {
+            for &addr in targets {
+                let n = (addr % 256) as usize;
+                if self.train_hits[n] == 0 {
+                    self.train_touched.push(n as u8);
+                    self.train_one[n] = (i as u32, addr);
+                }
+                self.train_hits[n] += 1;
+            }
+        }
+        let mut rest = false;
+        for j in 0..self.train_touched.len() {
+            let n = usize::from(self.train_touched[j]);
+            if self.train_hits[n] == 1 {
+                let (i, addr) = self.train_one[n];
+                let (t, _) = s.train(i as usize);
+                if t.count == 1 || (t.period_us > 0 && t.period_us.is_multiple_of(TICK_US)) {
+                    let tick = tick_of(t.first_us);
+                    let row = (addr / 256) as u16;
+                    if self.pending[n].push_run(tick, row, t.period_us / TICK_US, t.count)
+                        && !self.awake[n]
+                    {
+                        self.wake.push(Reverse((tick, n as u8)));
+                    }
+                    self.train_hits[n] = 0;
+                    continue;
+                }
+            }
+            rest = true;
+        }
+        let mut r = Ok(());
+        if rest {
+            let mut ev = std::mem::take(&mut self.train_rest);
+            ev.clear();
+            for (t, targets) in s.iter() {
+                for k in 0..u64::from(t.count) {
+                    let at = t.first_us + k * t.period_us;
+                    ev.extend(
+                        targets
+                            .iter()
+                            .filter(|&&a| self.train_hits[(a % 256) as usize] != 0)
+                            .map(|&a| (at, a)),
+                    );
+                }
+            }
+            // Stable: the expanded form's order, restricted to these neurons.
+            ev.sort_by_key(|e| e.0);
+            r = self.push_events(&ev);
+            self.train_rest = ev;
+        }
+        for &n in &self.train_touched {
+            self.train_hits[usize::from(n)] = 0;
+        }
+        self.train_touched.clear();
+        r
+    }
+
     /// Queue many stimuli (any order).
     pub fn push_stimuli(&mut self, s: impl IntoIterator<Item = Stimulus>) -> Result<(), EmuError> {
         for x in s {
@@ -1001,6 +1099,21 @@ impl crate::interface::SpikingChip for Chip {
         Ok(())
     }
 
+    /// [`Self::advance`] with the stimuli as trains ([`Chip::push_trains`]).
+    fn advance_trains(
+        &mut self,
+        until_us: u64,
+        stimuli: &StimulusTrains,
+        out: &mut Vec<(u64, u8)>,
+    ) -> Result<(), crate::interface::ChipError> {
+        self.push_trains(stimuli)
+            .map_err(|e| crate::interface::ChipError(e.to_string()))?;
+        let mut ev = Vec::new();
+        self.run_until(until_us, &mut ev);
+        out.extend(ev.iter().map(|e| (e.t_us, e.neuron)));
+        Ok(())
+    }
+
     fn set_learning(&mut self, enabled: bool) {
         Chip::set_learning(self, enabled);
     }
@@ -1023,6 +1136,104 @@ mod tests {
         }
         v.sort_by_key(|e| e.0);
         v
+    }
+
+    /// A random slice in train form: `(targets as (neuron, row), first µs, period µs,
+    /// count)` each, offset by `offset`.
+    fn trains_of(spec: &[(Vec<(u32, u32)>, u64, u64, u32)], offset: u64) -> StimulusTrains {
+        let mut s = StimulusTrains::new();
+        for (targets, t0, p, c) in spec {
+            let a: Vec<u32> = targets.iter().map(|&(n, row)| row * 256 + n).collect();
+            s.push(offset + t0, *p, *c, &a);
+        }
+        s
+    }
+
+    /// Chips `a` (trains) and `b` (expanded events) after the same slices: the same
+    /// results, queues, wake-ups, output spikes and neuron states.
+    fn trains_vs_events(
+        spec: &[(Vec<(u32, u32)>, u64, u64, u32)],
+        batches: u64,
+        late: bool,
+        cfg: ChipConfig,
+    ) -> Result<usize, proptest::test_runner::TestCaseError> {
+        let mut a = Chip::new(1, cfg);
+        let mut b = a.clone();
+        let (mut oa, mut ob) = (Vec::new(), Vec::new());
+        for k in 0..batches {
+            let mut s = trains_of(spec, k * 5000);
+            if late && k > 0 {
+                // An input in the past: rejected, the slice goes the expanded way.
+                s.push(3, 0, 1, &[512 * 256 + 1]);
+            }
+            let mut ev = Vec::new();
+            s.expand(&mut ev);
+            let ra = a.push_trains(&s);
+            let rb = b.push_events(&ev);
+            proptest::prop_assert_eq!(format!("{ra:?}"), format!("{rb:?}"));
+            proptest::prop_assert_eq!(format!("{:?}", a.pending), format!("{:?}", b.pending));
+            proptest::prop_assert_eq!(
+                a.wake.clone().into_sorted_vec(),
+                b.wake.clone().into_sorted_vec()
+            );
+            proptest::prop_assert!(a.train_touched.is_empty());
+            proptest::prop_assert!(a.train_hits.iter().all(|&h| h == 0));
+            a.run_until(k * 5000 + 4000, &mut oa);
+            b.run_until(k * 5000 + 4000, &mut ob);
+            proptest::prop_assert_eq!(&oa, &ob);
+            proptest::prop_assert_eq!(format!("{:?}", a.state), format!("{:?}", b.state));
+        }
+        a.run_until(batches * 5000 + 20_000, &mut oa);
+        b.run_until(batches * 5000 + 20_000, &mut ob);
+        proptest::prop_assert_eq!(&oa, &ob);
+        proptest::prop_assert_eq!(format!("{:?}", a.state), format!("{:?}", b.state));
+        Ok(oa.len())
+    }
+
+    #[test]
+    fn trains_drive_spikes_as_their_events_do() {
+        // Excitatory 5 kHz into two neurons (one also with an overlapping 3 kHz train of
+        // a period that is not whole ticks), inhibition into a third.
+        let spec = vec![
+            (vec![(0, 512), (1, 512)], 0, 200, 25),
+            (vec![(1, 513)], 7, 333, 15),
+            (vec![(2, 516), (0, 300)], 100, 200, 24),
+        ];
+        for cfg in [ChipConfig::default(), ChipConfig::reference()] {
+            let spikes = trains_vs_events(&spec, 4, false, cfg).expect("identical");
+            assert!(spikes > 0, "the case drives spikes");
+        }
+    }
+
+    proptest::proptest! {
+        /// `push_trains` gives what `push_events` on the expanded form gives: random trains
+        /// into a few neurons (several targets, the same neuron twice, overlapping trains,
+        /// µs periods that are and are not whole ticks, bad addresses, an input in the
+        /// past), over several slices with runs in between.
+        #[test]
+        fn push_trains_is_push_events_of_the_expansion(
+            spec in proptest::collection::vec(
+                (
+                    proptest::collection::vec(
+                        (0u32..5, proptest::sample::select(vec![300u32, 301, 512, 513, 516, 519, 2])),
+                        1..4,
+                    ),
+                    0u64..400,
+                    proptest::sample::select(vec![10u64, 20, 200, 15, 7, 1000, 0, 333]),
+                    1u32..40,
+                ),
+                0..7,
+            ),
+            bad in proptest::bool::weighted(0.1),
+            batches in 1u64..4,
+            late in proptest::bool::weighted(0.2),
+        ) {
+            let mut spec = spec;
+            if bad && !spec.is_empty() {
+                spec[0].0.push((1, 520));
+            }
+            trains_vs_events(&spec, batches, late, ChipConfig::default())?;
+        }
     }
 
     proptest::proptest! {

@@ -101,6 +101,32 @@ impl Pending {
         b.next += u64::from(k) * period;
     }
 
+    /// Queue `count` (≥ 1) inputs into `row` at ticks `tick + k · period`: exactly what
+    /// `count` calls of [`Self::push`] in that order leave, and the first call's answer (the
+    /// later ones never make a new front: each is later than the one before). Whole runs of
+    /// the back train's next inputs go in by [`Self::extend_back`], so a regular run costs a
+    /// few calls, not `count`.
+    pub(crate) fn push_run(&mut self, tick: u64, row: u16, period: u64, count: u32) -> bool {
+        let first = self.push(tick, row);
+        let (mut t, mut left) = (tick, count.saturating_sub(1));
+        while left > 0 {
+            match self.back_after(t, row) {
+                Some((p, room)) if p == period => {
+                    let k = u32::from(room).min(left);
+                    self.extend_back(k as u16);
+                    t += u64::from(k) * period;
+                    left -= k;
+                }
+                _ => {
+                    t += period;
+                    self.push(t, row);
+                    left -= 1;
+                }
+            }
+        }
+        first
+    }
+
     /// [`Self::push`] for every case but extending the back train by its next input.
     #[inline(never)]
     fn push_other(&mut self, tick: u64, row: u16) -> bool {
@@ -420,6 +446,53 @@ mod tests {
                 if a.is_none() { break; }
             }
         }
+    }
+
+    proptest! {
+        /// `push_run` leaves the queue and answer of its single pushes, on queues with
+        /// trains, singles and partly taken entries (runs that extend the back train, start
+        /// behind it, overlap it, on the same row or another; periods 1-4 ticks).
+        #[test]
+        fn a_run_is_its_single_pushes(
+            ops in prop::collection::vec(
+                (0u8..4, 0u64..60, 1u64..5, 1u32..70, 0u16..2), 1..60)
+        ) {
+            let (mut p, mut s) = (Pending::default(), Pending::default());
+            let mut now = 0u64;
+            for (op, dt, period, count, r) in ops {
+                let row = 516 + r;
+                match op {
+                    0..=2 => {
+                        let tick = now + dt;
+                        let want = (0..u64::from(count))
+                            .map(|k| s.push(tick + k * period, row))
+                            .collect::<Vec<_>>();
+                        prop_assert!(want[1..].iter().all(|&w| !w));
+                        prop_assert_eq!(p.push_run(tick, row, period, count), want[0]);
+                    }
+                    _ => {
+                        now += dt;
+                        while let Some(a) = p.take_due(now) {
+                            prop_assert_eq!(Some(a), s.take_due(now));
+                        }
+                        prop_assert!(s.take_due(now).is_none());
+                    }
+                }
+                prop_assert_eq!(format!("{p:?}"), format!("{s:?}"));
+            }
+        }
+    }
+
+    #[test]
+    fn a_run_longer_than_a_train_holds_is_its_single_pushes() {
+        let (mut p, mut s) = (Pending::default(), Pending::default());
+        assert!(p.push_run(5, 516, 2, 70_000));
+        assert!(s.push(5, 516));
+        for k in 1..70_000u64 {
+            assert!(!s.push(5 + 2 * k, 516));
+        }
+        assert_eq!(format!("{p:?}"), format!("{s:?}"));
+        assert_eq!(p.len(), 70_000);
     }
 
     fn drain(p: &mut Pending) -> Vec<(u64, u16)> {
