@@ -31,7 +31,7 @@ use snn_compiler::ir::PlaceStrategy;
 use snn_rolls::image::ChipImage;
 use snn_runtime::emu::ChipConfig;
 use snn_runtime::experiment::{Experiment, ImageDescription, Runner};
-use snn_runtime::interface::{ChipError, SpikingChip};
+use snn_runtime::interface::{ChipError, SpikingChip, StimulusTrains};
 use snn_runtime::robot::SimPushbot;
 use snn_runtime::session::{self, EmuChip};
 
@@ -41,8 +41,8 @@ use super::cpu_s;
 /// One call of the closed loop into the chip.
 #[derive(Clone, Debug)]
 enum Op {
-    /// `advance(until_us, stimuli)`.
-    Advance(u64, Vec<(u64, u32)>),
+    /// `advance_trains(until_us, stimuli)` (the loop's form: the replay takes the train path).
+    Advance(u64, StimulusTrains),
     /// `set_learning(on)`.
     Learning(bool),
 }
@@ -60,14 +60,33 @@ impl SpikingChip for Recorder {
         stimuli: &[(u64, u32)],
         out: &mut Vec<(u64, u8)>,
     ) -> Result<(), ChipError> {
-        self.ops.push(Op::Advance(until_us, stimuli.to_vec()));
+        self.ops.push(Op::Advance(until_us, singles(stimuli)));
         self.chip.advance(until_us, stimuli, out)
+    }
+
+    fn advance_trains(
+        &mut self,
+        until_us: u64,
+        stimuli: &StimulusTrains,
+        out: &mut Vec<(u64, u8)>,
+    ) -> Result<(), ChipError> {
+        self.ops.push(Op::Advance(until_us, stimuli.clone()));
+        self.chip.advance_trains(until_us, stimuli, out)
     }
 
     fn set_learning(&mut self, enabled: bool) {
         self.ops.push(Op::Learning(enabled));
         self.chip.set_learning(enabled);
     }
+}
+
+/// Events as trains of one spike each (their expanded form is `events`).
+fn singles(events: &[(u64, u32)]) -> StimulusTrains {
+    let mut s = StimulusTrains::new();
+    for &(t, a) in events {
+        s.push(t, 0, 1, &[a]);
+    }
+    s
 }
 
 /// A recorded closed-loop run of one experiment on one chip.
@@ -105,7 +124,7 @@ pub fn record(experiment: &str, seed: u64, image: ChipImage) -> Workload {
         .ops
         .iter()
         .map(|o| match o {
-            Op::Advance(_, s) => s.len(),
+            Op::Advance(_, s) => s.events(),
             Op::Learning(_) => 0,
         })
         .sum();
@@ -159,7 +178,8 @@ pub fn replay(w: &Workload, cfg: ChipConfig, limit_us: u64) -> Replay {
                     break;
                 }
                 out.clear();
-                chip.advance(*until, stim, &mut out).expect("replays");
+                chip.advance_trains(*until, stim, &mut out)
+                    .expect("replays");
                 for &(_, n) in &out {
                     counts[usize::from(n)] += 1;
                 }
@@ -222,7 +242,9 @@ pub fn nudged(w: &Workload, every: usize) -> (Workload, usize) {
     let mut ops = w.ops.clone();
     let (mut k, mut moved) = (0usize, 0usize);
     for op in &mut ops {
-        if let Op::Advance(until, stim) = op {
+        if let Op::Advance(until, trains) = op {
+            let mut stim = Vec::new();
+            trains.expand(&mut stim);
             for i in 0..stim.len() {
                 k += 1;
                 if k % every != 0 {
@@ -234,6 +256,7 @@ pub fn nudged(w: &Workload, every: usize) -> (Workload, usize) {
                     moved += 1;
                 }
             }
+            *trains = singles(&stim);
         }
     }
     (

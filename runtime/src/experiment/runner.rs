@@ -18,6 +18,7 @@ use std::time::Instant;
 use super::{Action, Experiment, ExperimentErrors, ImageDescription};
 use crate::interface::{
     CommandEncoder, InterfaceError, MotorDecoder, MotorUpdate, SensorEncoder, SpikingChip,
+    StimulusTrains,
 };
 use crate::robot::{Robot, RobotError, RobotReply, SimPushbot, parse_reply};
 use crate::trace::{ProbeWindow, Trace, TraceRow};
@@ -147,8 +148,7 @@ impl<'a> Runner<'a> {
         let started = Instant::now();
         let mut next_event = 0;
         let mut last_command = 0;
-        let mut stimuli = Vec::new();
-        let mut merged = Vec::new();
+        let mut stimuli = StimulusTrains::new();
         let mut spikes = Vec::new();
         let mut updates: Vec<MotorUpdate> = Vec::new();
         let mut interrupted = false;
@@ -187,13 +187,14 @@ impl<'a> Runner<'a> {
                     }),
                 }
             }
+            // The slice's stimuli as trains, the sensor's first: expanded, the sensor's
+            // stimuli and the commands' stably merged by time (equal times: the sensor's
+            // first, then command order).
             stimuli.clear();
-            sensor.stimuli(t, to, &mut stimuli);
-            let split = stimuli.len();
-            commands.stimuli(t, to, &mut stimuli);
-            merge_runs(&mut stimuli, split, &mut merged);
+            sensor.trains(t, to, &mut stimuli);
+            commands.trains(t, to, &mut stimuli);
             spikes.clear();
-            chip.advance(to, &stimuli, &mut spikes)?;
+            chip.advance_trains(to, &stimuli, &mut spikes)?;
             trace.spikes.extend_from_slice(&spikes);
             for (ts, line) in robot.poll(to)? {
                 // A real robot also sends other lines (echoes, other sensors): only gyro lines
@@ -254,30 +255,6 @@ pub enum OutputError {
     Plot(#[from] crate::plot::PlotError),
 }
 
-/// Merges the two time-ordered runs `v[..split]` (the sensor's stimuli) and `v[split..]` (the
-/// commands') in place, equal times from the first run first: what a stable sort by time
-/// gives, without sorting (`scratch` is reused between slices).
-fn merge_runs(v: &mut Vec<(u64, u32)>, split: usize, scratch: &mut Vec<(u64, u32)>) {
-    if split == 0 || split == v.len() || v[split - 1].0 <= v[split].0 {
-        return;
-    }
-    scratch.clear();
-    let (a, b) = v.split_at(split);
-    let (mut i, mut j) = (0, 0);
-    while i < a.len() && j < b.len() {
-        if b[j].0 < a[i].0 {
-            scratch.push(b[j]);
-            j += 1;
-        } else {
-            scratch.push(a[i]);
-            i += 1;
-        }
-    }
-    scratch.extend_from_slice(&a[i..]);
-    scratch.extend_from_slice(&b[j..]);
-    std::mem::swap(v, scratch);
-}
-
 /// Writes everything a run produces into `dir`: `trace.csv`, `spikes.csv`, `summary.json`,
 /// `figure.png/.svg` and `settling.png/.svg`, each atomically. Returns the summary.
 pub fn write_outputs(
@@ -303,33 +280,4 @@ pub fn write_outputs(
     );
     crate::plot::write_settling_figure(dir, &out.trace, &summary, &title)?;
     Ok(summary)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::merge_runs;
-
-    #[test]
-    fn merging_the_two_runs_is_a_stable_sort() {
-        let sensor = [(0u64, 1u32), (1250, 1), (2500, 1), (3750, 1)];
-        let commands = [
-            (0u64, 7u32),
-            (0, 8),
-            (200, 7),
-            (1250, 9),
-            (2500, 7),
-            (4800, 7),
-        ];
-        for cut in [0, 2, 4] {
-            let mut v: Vec<(u64, u32)> = sensor[..cut].iter().chain(&commands).copied().collect();
-            let mut want = v.clone();
-            want.sort_by_key(|&(t, _)| t);
-            merge_runs(&mut v, cut, &mut Vec::new());
-            assert_eq!(v, want);
-        }
-        // Already in order: untouched.
-        let mut v = vec![(1u64, 1u32), (2, 2), (3, 3)];
-        merge_runs(&mut v, 1, &mut Vec::new());
-        assert_eq!(v, [(1, 1), (2, 2), (3, 3)]);
-    }
 }
