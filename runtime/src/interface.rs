@@ -153,9 +153,7 @@ impl StimulusTrains {
 
     /// Number of stimulus events in the expanded form.
     pub fn events(&self) -> usize {
-        self.iter()
-            .map(|(t, a)| t.count as usize * a.len())
-            .sum()
+        self.iter().map(|(t, a)| t.count as usize * a.len()).sum()
     }
 
     /// Appends the expanded form (see the type) to `out`.
@@ -359,7 +357,8 @@ impl SensorEncoder {
         let targets = self.bin.map(|b| &self.spec.targets[b]);
         let times = &mut self.times;
         times.clear();
-        self.train.emit(from, to, targets.is_some(), |t| times.push(t));
+        self.train
+            .emit(from, to, targets.is_some(), |t| times.push(t));
         if let Some(targets) = targets {
             out.push_times(times, targets);
         }
@@ -723,7 +722,10 @@ mod tests {
         let mut t = 0;
         let mut trains = StimulusTrains::new();
         let (mut regular, mut split) = (0, 0);
-        for (i, slice) in [5_000u64, 5_000, 1_234, 10_000, 5_000, 777].into_iter().enumerate() {
+        for (i, slice) in [5_000u64, 5_000, 1_234, 10_000, 5_000, 777]
+            .into_iter()
+            .enumerate()
+        {
             if i == 1 {
                 enc.set(3, None);
                 enc2.set(3, None);

@@ -28,11 +28,11 @@ use snn_rolls::aer::{AerWord, AerWordError, LtpLatch, StpLatch};
 use snn_rolls::bias::{self, BIAS_COUNT};
 use snn_rolls::circuit::{CircuitError, I_0, PhysicalParams};
 
+use crate::interface::StimulusTrains;
 use mismatch::ChipMismatch;
 pub use mismatch::MismatchSpec;
 pub use neuron::{DT, FastTol};
 use neuron::{LEVELS, NeuronConsts, NeuronState, deliver, inhibitory, stp_weight};
-use crate::interface::StimulusTrains;
 use pending::Pending;
 use plastic::{PlasticArray, SynParams};
 
@@ -238,11 +238,13 @@ pub struct Chip {
     push_armed: Vec<u8>,
     /// [`Chip::push_trains`]' scratch: per neuron the number of (train, target) pairs that
     /// reach it (0 outside that call) and the first such pair (train index, address); the
-    /// neurons reached; the expanded events of those it cannot give whole runs.
+    /// neurons reached; the expanded events of those it cannot give whole runs (and one
+    /// train's targets among them).
     train_hits: PerNeuron<u32>,
     train_one: PerNeuron<(u32, u32)>,
     train_touched: Vec<u8>,
     train_rest: Vec<(u64, u32)>,
+    train_rest_targets: Vec<u32>,
     /// The awake neurons, in no particular order (each neuron's window is independent of
     /// the others': see `run_until`).
     active: Vec<u8>,
@@ -284,6 +286,7 @@ impl Chip {
             train_one: per_neuron(|_| (0, 0)),
             train_touched: Vec::new(),
             train_rest: Vec::new(),
+            train_rest_targets: Vec::new(),
             awake: per_neuron(|_| false),
             active: Vec::new(),
             wake: BinaryHeap::new(),
@@ -743,18 +746,24 @@ impl Chip {
         let mut r = Ok(());
         if rest {
             let mut ev = std::mem::take(&mut self.train_rest);
+            let mut rest_targets = std::mem::take(&mut self.train_rest_targets);
             ev.clear();
             for (t, targets) in s.iter() {
+                rest_targets.clear();
+                rest_targets.extend(
+                    targets
+                        .iter()
+                        .filter(|&&a| self.train_hits[(a % 256) as usize] != 0),
+                );
+                if rest_targets.is_empty() {
+                    continue;
+                }
                 for k in 0..u64::from(t.count) {
                     let at = t.first_us + k * t.period_us;
-                    ev.extend(
-                        targets
-                            .iter()
-                            .filter(|&&a| self.train_hits[(a % 256) as usize] != 0)
-                            .map(|&a| (at, a)),
-                    );
+                    ev.extend(rest_targets.iter().map(|&a| (at, a)));
                 }
             }
+            self.train_rest_targets = rest_targets;
             // Stable: the expanded form's order, restricted to these neurons.
             ev.sort_by_key(|e| e.0);
             r = self.push_events(&ev);
@@ -1138,9 +1147,11 @@ mod tests {
         v
     }
 
-    /// A random slice in train form: `(targets as (neuron, row), first µs, period µs,
-    /// count)` each, offset by `offset`.
-    fn trains_of(spec: &[(Vec<(u32, u32)>, u64, u64, u32)], offset: u64) -> StimulusTrains {
+    /// One train of a test slice: targets as (neuron, row), first µs, period µs, count.
+    type TrainSpec = (Vec<(u32, u32)>, u64, u64, u32);
+
+    /// A test slice in train form, offset by `offset` µs.
+    fn trains_of(spec: &[TrainSpec], offset: u64) -> StimulusTrains {
         let mut s = StimulusTrains::new();
         for (targets, t0, p, c) in spec {
             let a: Vec<u32> = targets.iter().map(|&(n, row)| row * 256 + n).collect();
@@ -1152,7 +1163,7 @@ mod tests {
     /// Chips `a` (trains) and `b` (expanded events) after the same slices: the same
     /// results, queues, wake-ups, output spikes and neuron states.
     fn trains_vs_events(
-        spec: &[(Vec<(u32, u32)>, u64, u64, u32)],
+        spec: &[TrainSpec],
         batches: u64,
         late: bool,
         cfg: ChipConfig,
