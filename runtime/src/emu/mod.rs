@@ -46,6 +46,9 @@ pub const STIMULUS_END: u32 = 520 * 256;
 pub const READOUT_DC: f64 = 80e-12;
 /// Ticks per µs denominator: one tick is 10 µs.
 const TICK_US: u64 = 10;
+/// [`Chip::push_trains`] takes a slice train by train only if one of its trains has at
+/// least this many inputs (else it pushes the expanded events).
+const TRAIN_MIN: u32 = 8;
 
 /// Which integrator the chip uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -708,7 +711,10 @@ impl Chip {
                 && last.is_some_and(|l| l < 1 << 62)
                 && targets.iter().all(|&a| a < STIMULUS_END)
         });
-        if !checked {
+        // A slice of short trains only (the sweep's: a few inputs per neuron) is cheaper
+        // pushed input by input than with the per-neuron bookkeeping below.
+        let long = s.iter().any(|(t, _)| t.count >= TRAIN_MIN);
+        if !checked || !long {
             let mut ev = Vec::with_capacity(s.events());
             s.expand(&mut ev);
             return self.push_events(&ev);

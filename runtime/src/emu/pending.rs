@@ -107,6 +107,30 @@ impl Pending {
     /// the back train's next inputs go in by [`Self::extend_back`], so a regular run costs a
     /// few calls, not `count`.
     pub(crate) fn push_run(&mut self, tick: u64, row: u16, period: u64, count: u32) -> bool {
+        // An empty queue and a run later than every input queued so far: the single pushes
+        // make the first input the back, the second sets the period, the others extend it
+        // (up to the count's limit); that train directly.
+        if self.back.count == 0
+            && tick > self.horizon
+            && count >= 2
+            && period > 0
+            && period <= u64::from(u32::MAX)
+        {
+            let k = count.min(u32::from(u16::MAX));
+            self.back = Train {
+                tick,
+                next: tick + u64::from(k) * period,
+                period: period as u32,
+                count: k as u16,
+                row,
+            };
+            self.horizon = tick + u64::from(k - 1) * period;
+            let t = self.horizon;
+            for j in 1..=u64::from(count - k) {
+                self.push(t + j * period, row);
+            }
+            return true;
+        }
         let first = self.push(tick, row);
         let (mut t, mut left) = (tick, count.saturating_sub(1));
         while left > 0 {
