@@ -156,17 +156,21 @@ impl StimulusTrains {
         self.iter().map(|(t, a)| t.count as usize * a.len()).sum()
     }
 
-    /// Appends the expanded form (see the type) to `out`.
+    /// Appends the expanded form (see the type) to `out`: the (time, train) pairs of every
+    /// spike sorted (trains are few, spikes per train in time order), then each spike's
+    /// targets.
     pub fn expand(&self, out: &mut Vec<(u64, u32)>) {
-        let start = out.len();
-        for (t, targets) in self.iter() {
-            for k in 0..u64::from(t.count) {
-                let at = t.first_us + k * t.period_us;
-                out.extend(targets.iter().map(|&a| (at, a)));
-            }
+        let mut spikes: Vec<(u64, usize)> = Vec::new();
+        for (i, t) in self.trains.iter().enumerate() {
+            spikes.extend((0..u64::from(t.count)).map(|k| (t.first_us + k * t.period_us, i)));
         }
-        // Stable: equal times keep push order.
-        out[start..].sort_by_key(|e| e.0);
+        // Equal (time, train) pairs are equal: an unstable sort gives the stable order.
+        spikes.sort_unstable();
+        out.reserve(self.events());
+        for &(at, i) in &spikes {
+            let (_, targets) = self.train(i);
+            out.extend(targets.iter().map(|&a| (at, a)));
+        }
     }
 }
 
