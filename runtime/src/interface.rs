@@ -160,14 +160,19 @@ impl StimulusTrains {
     /// spike sorted (trains are few, spikes per train in time order), then each spike's
     /// targets.
     pub fn expand(&self, out: &mut Vec<(u64, u32)>) {
-        let mut spikes: Vec<(u64, usize)> = Vec::new();
+        self.expand_with(out, &mut Vec::new());
+    }
+
+    /// [`Self::expand`] with a reusable scratch buffer for the (time, train) pairs.
+    pub fn expand_with(&self, out: &mut Vec<(u64, u32)>, spikes: &mut Vec<(u64, usize)>) {
+        spikes.clear();
         for (i, t) in self.trains.iter().enumerate() {
             spikes.extend((0..u64::from(t.count)).map(|k| (t.first_us + k * t.period_us, i)));
         }
         // Equal (time, train) pairs are equal: an unstable sort gives the stable order.
         spikes.sort_unstable();
         out.reserve(self.events());
-        for &(at, i) in &spikes {
+        for &(at, i) in spikes.iter() {
             let (_, targets) = self.train(i);
             out.extend(targets.iter().map(|&a| (at, a)));
         }

@@ -242,12 +242,13 @@ pub struct Chip {
     /// [`Chip::push_trains`]' scratch: per neuron the number of (train, target) pairs that
     /// reach it (0 outside that call) and the first such pair (train index, address); the
     /// neurons reached; the expanded events of those it cannot give whole runs (and one
-    /// train's targets among them).
+    /// train's targets among them; the expansion's scratch).
     train_hits: PerNeuron<u32>,
     train_one: PerNeuron<(u32, u32)>,
     train_touched: Vec<u8>,
     train_rest: Vec<(u64, u32)>,
     train_rest_targets: Vec<u32>,
+    train_spikes: Vec<(u64, usize)>,
     /// The awake neurons, in no particular order (each neuron's window is independent of
     /// the others': see `run_until`).
     active: Vec<u8>,
@@ -290,6 +291,7 @@ impl Chip {
             train_touched: Vec::new(),
             train_rest: Vec::new(),
             train_rest_targets: Vec::new(),
+            train_spikes: Vec::new(),
             awake: per_neuron(|_| false),
             active: Vec::new(),
             wake: BinaryHeap::new(),
@@ -715,9 +717,15 @@ impl Chip {
         // pushed input by input than with the per-neuron bookkeeping below.
         let long = s.iter().any(|(t, _)| t.count >= TRAIN_MIN);
         if !checked || !long {
-            let mut ev = Vec::with_capacity(s.events());
-            s.expand(&mut ev);
-            return self.push_events(&ev);
+            let (mut ev, mut spikes) = (
+                std::mem::take(&mut self.train_rest),
+                std::mem::take(&mut self.train_spikes),
+            );
+            ev.clear();
+            s.expand_with(&mut ev, &mut spikes);
+            let r = self.push_events(&ev);
+            (self.train_rest, self.train_spikes) = (ev, spikes);
+            return r;
         }
         for (i, (_, targets)) in s.iter().enumerate() {
             for &addr in targets {
