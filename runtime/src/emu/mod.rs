@@ -937,8 +937,14 @@ impl Chip {
         // through a pointer the compiler cannot prove apart from these tables, so it would
         // load them again in every step.
         let (fan_in, exc_in) = (self.has_fan_in[n], self.has_exc_in[n]);
-        let integrator = self.cfg.integrator;
-        let record = self.has_ltp_in[n] && matches!(integrator, Integrator::Fast(_));
+        // Two ways, as the loop had before the sub-stepped reference: with three enum arms
+        // in it, the fast path's loop ran ≈ 8 more instructions per soma step.
+        let (fast, substeps) = match self.cfg.integrator {
+            Integrator::Fast(tol) => (Some(tol), 1),
+            Integrator::Reference => (None, 1),
+            Integrator::ReferenceSub(k) => (None, k),
+        };
+        let record = self.has_ltp_in[n] && fast.is_some();
         if record {
             st.hist_start(self.now);
         }
@@ -964,10 +970,9 @@ impl Chip {
                 st.t = next_ev.min(w_end);
                 continue;
             }
-            let spike = match integrator {
-                Integrator::Reference => st.step_reference(c).then_some(st.t),
-                Integrator::ReferenceSub(k) => st.step_reference_sub(c, k).then_some(st.t),
-                Integrator::Fast(tol) => {
+            let spike = match fast {
+                None => st.step_reference_sub(c, substeps).then_some(st.t),
+                Some(tol) => {
                     let cap = if fan_in {
                         st.t + (1u64 << cap_level)
                     } else {
