@@ -695,16 +695,20 @@ mod tests {
         out
     }
 
-    /// The trains of a sensor and the commands, expanded, are the events the loop sent
-    /// before: the sensor's stimuli and the commands', stably merged by time.
-    #[test]
-    fn the_trains_expand_to_the_stimuli() {
-        let spec = |name: &str, rate_hz: f64, base: u32, initial| CommandSpec {
+    /// A command of four targets `base + 7 i` (value 0) or one, `base + 1` (value 1).
+    fn spec(name: &str, rate_hz: f64, base: u32, initial: Option<usize>) -> CommandSpec {
+        CommandSpec {
             name: name.into(),
             values: vec![(0..4).map(|i| base + 7 * i).collect(), vec![base + 1]],
             rate_hz,
             initial,
-        };
+        }
+    }
+
+    /// The trains of a sensor and the commands, expanded, are the events the loop sent
+    /// before: the sensor's stimuli and the commands', stably merged by time.
+    #[test]
+    fn the_trains_expand_to_the_stimuli() {
         let specs = vec![
             spec("a", 5000.0, 516 * 256, Some(0)),
             spec("b", 800.0, 515 * 256, Some(0)),
@@ -772,12 +776,6 @@ mod tests {
     #[test]
     fn command_stimuli_come_in_the_order_of_a_stable_sort() {
         // Rates with common multiples (equal times across commands), one command off.
-        let spec = |name: &str, rate_hz: f64, base: u32, initial| CommandSpec {
-            name: name.into(),
-            values: vec![(0..4).map(|i| base + 7 * i).collect(), vec![base + 1]],
-            rate_hz,
-            initial,
-        };
         let specs = vec![
             spec("a", 5000.0, 516 * 256, Some(0)),
             spec("b", 200.0, 515 * 256, Some(0)),
