@@ -89,6 +89,13 @@ impl EmuChip {
     pub fn into_inner(self) -> Chip {
         self.chip
     }
+
+    /// Runs the chip to `until_us` and appends its output spikes to `out`.
+    fn run_to(&mut self, until_us: u64, out: &mut Vec<(u64, u8)>) {
+        self.events.clear();
+        self.chip.run_until(until_us, &mut self.events);
+        out.extend(self.events.iter().map(|e| (e.t_us, e.neuron)));
+    }
 }
 
 impl SpikingChip for EmuChip {
@@ -101,9 +108,7 @@ impl SpikingChip for EmuChip {
         self.chip
             .push_events(stimuli)
             .map_err(|e| ChipError(e.to_string()))?;
-        self.events.clear();
-        self.chip.run_until(until_us, &mut self.events);
-        out.extend(self.events.iter().map(|e| (e.t_us, e.neuron)));
+        self.run_to(until_us, out);
         Ok(())
     }
 
@@ -118,9 +123,7 @@ impl SpikingChip for EmuChip {
         self.chip
             .push_trains(stimuli)
             .map_err(|e| ChipError(e.to_string()))?;
-        self.events.clear();
-        self.chip.run_until(until_us, &mut self.events);
-        out.extend(self.events.iter().map(|e| (e.t_us, e.neuron)));
+        self.run_to(until_us, out);
         Ok(())
     }
 

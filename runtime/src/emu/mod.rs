@@ -1110,6 +1110,16 @@ pub fn regular_train(addr: u32, rate_hz: f64, phase: f64, t0_us: u64, t1_us: u64
 /// The bias id table, re-exported for users of [`Chip::set_bias`].
 pub use bias::id as bias_id;
 
+impl Chip {
+    /// Runs to `until_us` and appends the output spikes as `(t_us, neuron)` to `out` (the
+    /// loop's form).
+    fn run_to(&mut self, until_us: u64, out: &mut Vec<(u64, u8)>) {
+        let mut ev = Vec::new();
+        self.run_until(until_us, &mut ev);
+        out.extend(ev.iter().map(|e| (e.t_us, e.neuron)));
+    }
+}
+
 impl crate::interface::SpikingChip for Chip {
     /// Queues `stimuli` (time µs, address) and runs to `until_us`; a stimulus the chip rejects
     /// (bad address, in the past) ends the run with its message.
@@ -1121,9 +1131,7 @@ impl crate::interface::SpikingChip for Chip {
     ) -> Result<(), crate::interface::ChipError> {
         self.push_events(stimuli)
             .map_err(|e| crate::interface::ChipError(e.to_string()))?;
-        let mut ev = Vec::new();
-        self.run_until(until_us, &mut ev);
-        out.extend(ev.iter().map(|e| (e.t_us, e.neuron)));
+        self.run_to(until_us, out);
         Ok(())
     }
 
@@ -1136,9 +1144,7 @@ impl crate::interface::SpikingChip for Chip {
     ) -> Result<(), crate::interface::ChipError> {
         self.push_trains(stimuli)
             .map_err(|e| crate::interface::ChipError(e.to_string()))?;
-        let mut ev = Vec::new();
-        self.run_until(until_us, &mut ev);
-        out.extend(ev.iter().map(|e| (e.t_us, e.neuron)));
+        self.run_to(until_us, out);
         Ok(())
     }
 
