@@ -597,8 +597,16 @@ impl Chip {
     #[inline]
     fn enqueue(&mut self, tick: u64, addr: u32) {
         let n = (addr % 256) as usize;
-        // A sleeping neuron already has a wake-up entry at or before its queue's front.
-        if self.pending[n].push(tick, (addr / 256) as u16) && !self.awake[n] {
+        let front = self.pending[n].push(tick, (addr / 256) as u16);
+        self.wake_for(n, tick, front);
+    }
+
+    /// After a push into neuron `n`'s queue at `tick`: if that made the queue's front
+    /// (`front`) and the neuron sleeps, a wake-up entry for it. (A sleeping neuron already
+    /// has one at or before its queue's front.)
+    #[inline]
+    fn wake_for(&mut self, n: usize, tick: u64, front: bool) {
+        if front && !self.awake[n] {
             self.wake.push(Reverse((tick, n as u8)));
         }
     }
@@ -746,11 +754,8 @@ impl Chip {
                 if t.count == 1 || (t.period_us > 0 && t.period_us.is_multiple_of(TICK_US)) {
                     let tick = tick_of(t.first_us);
                     let row = (addr / 256) as u16;
-                    if self.pending[n].push_run(tick, row, t.period_us / TICK_US, t.count)
-                        && !self.awake[n]
-                    {
-                        self.wake.push(Reverse((tick, n as u8)));
-                    }
+                    let front = self.pending[n].push_run(tick, row, t.period_us / TICK_US, t.count);
+                    self.wake_for(n, tick, front);
                     self.train_hits[n] = 0;
                     continue;
                 }
