@@ -119,10 +119,8 @@ impl NeuronState {
             return;
         }
 
-        if self.quiescent(c) {
-            // Waking from rest: start the step-size ladder afresh, so the trajectory does not
-            // depend on whether the neuron slept or idled awake before this input.
-            self.level = 0;
+        if self.live == 0 {
+            self.wake(c);
         }
         let w = c.pulse[k];
         let end = t0 + w;
@@ -189,8 +187,8 @@ impl NeuronState {
             }
             return;
         }
-        if self.quiescent(c) {
-            self.level = 0;
+        if self.live == 0 {
+            self.wake(c);
         }
         self.live |= 1 << k;
         let (w, t, inf, n) = (c.pulse[k], self.t, c.gain[k] * iw, u64::from(count));
@@ -236,6 +234,19 @@ impl NeuronState {
             }
         }
         self.next_end = self.next_end.min(end);
+    }
+
+    /// An input reaches a neuron whose DPIs are all idle (`live == 0`, the first test of
+    /// [`Self::quiescent`]): if it is at rest, start the step-size ladder afresh, so the
+    /// trajectory does not depend on whether the neuron slept or idled awake before this
+    /// input. Out of line, behind the `live` test at the call: inlined, the whole
+    /// `quiescent` test was evaluated branch-free at every pulse (≈ 20 instructions, and
+    /// `live` is rarely 0 there).
+    #[inline(never)]
+    fn wake(&mut self, c: &NeuronConsts) {
+        if self.quiescent(c) {
+            self.level = 0;
+        }
     }
 
     /// Whether a spike into DPI `k` that started at tick `t0` and reaches this neuron late
