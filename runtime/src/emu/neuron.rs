@@ -317,13 +317,20 @@ impl DpiState {
         if self.pulses.back().is_none_or(|&(e, _)| e <= end) {
             self.pulses.push_back((end, iw));
         } else {
-            let pos = self
-                .pulses
-                .iter()
-                .rposition(|&(e, _)| e <= end)
-                .map_or(0, |p| p + 1);
-            self.pulses.insert(pos, (end, iw));
+            self.insert_pulse(end, iw);
         }
+    }
+
+    /// The rare branch of [`Self::start_pulse`], out of line: a pulse that ends before
+    /// queued ones.
+    #[inline(never)]
+    fn insert_pulse(&mut self, end: u64, iw: f64) {
+        let pos = self
+            .pulses
+            .iter()
+            .rposition(|&(e, _)| e <= end)
+            .map_or(0, |p| p + 1);
+        self.pulses.insert(pos, (end, iw));
     }
 
     /// Exact integration of DPI `j` from tick `t` to tick `to`, through its own pulse ends

@@ -112,42 +112,54 @@ fn deliver_plastic(
 impl NeuronState {
     /// Start a pulse of weight current `iw` on DPI `k` at tick `t0 <= self.t`. A pulse that
     /// started in the past (a recurrent spike delivered after the post already stepped past it)
-    /// is added with its exact contribution to the synaptic current up to `self.t`.
-    #[inline]
+    /// is added with its exact contribution to the synaptic current up to `self.t`
+    /// ([`Self::pulse_late`], out of line: inline, the pulse that starts now, the most
+    /// frequent, needs no call and no saved registers; with the train's run out of line
+    /// too, −0.8 % instructions in the learning replay).
+    #[inline(always)]
     pub fn pulse(&mut self, c: &NeuronConsts, k: usize, iw: f64, t0: u64) {
         if iw <= 0.0 {
             return;
         }
-
         if self.live == 0 {
             self.wake(c);
         }
+        self.live |= 1 << k;
+        if t0 < self.t {
+            self.pulse_late(c, k, iw, t0);
+            return;
+        }
+        let end = t0 + c.pulse[k];
+        self.dpi[k].start_pulse(end, iw);
+        self.next_end = self.next_end.min(end);
+    }
+
+    /// [`Self::pulse`] for a pulse that started at `t0 < self.t`.
+    #[inline(never)]
+    fn pulse_late(&mut self, c: &NeuronConsts, k: usize, iw: f64, t0: u64) {
         let w = c.pulse[k];
         let end = t0 + w;
-        let el = self.t.saturating_sub(t0);
-        self.live |= 1 << k;
-        if el > 0 {
-            let inf = c.gain[k] * iw;
-            let a = el.min(w);
-            let ea = c.decay_pow(k, a);
-            let peak = inf * (1.0 - ea);
-            if let Some(sign) = self.catch_up_sign(c, k, t0) {
-                // Charge ∫ δI dt the synapse delivered during the lag [t0, t] (pulse phase,
-                // then decay phase), for the first-order soma correction.
-                let ts = c.tau_lin[k];
-                let mut q = inf * (a as f64 * DT - ts * (1.0 - ea));
-                if el > a {
-                    q += peak * ts * (1.0 - c.decay_pow(k, el - a));
-                }
-                self.soma_catch_up(c, sign, q);
+        let el = self.t - t0;
+        let inf = c.gain[k] * iw;
+        let a = el.min(w);
+        let ea = c.decay_pow(k, a);
+        let peak = inf * (1.0 - ea);
+        if let Some(sign) = self.catch_up_sign(c, k, t0) {
+            // Charge ∫ δI dt the synapse delivered during the lag [t0, t] (pulse phase,
+            // then decay phase), for the first-order soma correction.
+            let ts = c.tau_lin[k];
+            let mut q = inf * (a as f64 * DT - ts * (1.0 - ea));
+            if el > a {
+                q += peak * ts * (1.0 - c.decay_pow(k, el - a));
             }
-            let d = &mut self.dpi[k];
-            if el < w {
-                d.i += peak;
-            } else {
-                d.i += peak * c.decay_pow(k, el - w);
-                return;
-            }
+            self.soma_catch_up(c, sign, q);
+        }
+        let d = &mut self.dpi[k];
+        if el < w {
+            d.i += peak;
+        } else {
+            d.i += peak * c.decay_pow(k, el - w);
+            return;
         }
         self.dpi[k].start_pulse(end, iw);
         self.next_end = self.next_end.min(end);
@@ -178,8 +190,21 @@ impl NeuronState {
     ) {
         if count == 1 {
             self.pulse(c, k, iw, t0);
-            return;
+        } else {
+            self.pulse_run(c, k, iw, (t0, period, count));
         }
+    }
+
+    /// [`Self::pulse_train`] of several pulses (out of line, so that a single pulse, the
+    /// most frequent input, goes through `deliver` with few saved registers).
+    #[inline(never)]
+    fn pulse_run(
+        &mut self,
+        c: &NeuronConsts,
+        k: usize,
+        iw: f64,
+        (t0, period, count): (u64, u64, u16),
+    ) {
         // (A queued train of several inputs has a period ≥ 1.)
         if iw <= 0.0 || period == 0 || (t0 < self.t && self.catch_up_sign(c, k, t0).is_some()) {
             for j in 0..u64::from(count) {
