@@ -201,6 +201,34 @@ mod stp_bit {
     pub const W1: u8 = 8;
 }
 
+/// The bits of [`Chip`]'s per-neuron input flags (rebuilt with the fan-out).
+mod in_flag {
+    /// Any recurrent input (its soma steps are capped at the window).
+    pub const FAN: u8 = 1;
+    /// An excitatory (or plastic) recurrent input: only these need the window cap while
+    /// the soma is pinned at the floor (a late inhibitory spike changes nothing there but
+    /// the DPI, which gets it exactly).
+    pub const EXC: u8 = 2;
+    /// A recurrent plastic input (the fast integrator records the membrane).
+    pub const LTP: u8 = 4;
+}
+
+/// What one [`Chip::run_until`] reads once for all its windows and neurons (the run loop
+/// writes the neuron state through pointers the compiler cannot prove apart from the chip's
+/// configuration, so `advance` read the integrator again in every call: ≈ 10 instructions,
+/// nearly one per soma step, as the window caps a recurrent neuron's step).
+#[derive(Clone, Copy, Debug)]
+struct RunParams {
+    /// The run's end (tick).
+    end: u64,
+    /// The cap on a recurrent post's step (ticks: a power of two not above the window).
+    cap: u64,
+    /// The fast integrator's tolerances; `None`: the reference.
+    fast: Option<FastTol>,
+    /// The reference's substeps per tick.
+    substeps: u32,
+}
+
 /// The emulated chip.
 #[derive(Clone, Debug)]
 pub struct Chip {
@@ -218,13 +246,9 @@ pub struct Chip {
     plastic: PlasticArray,
     fan_stp: PerNeuron<Vec<u8>>,
     fan_ltp: PerNeuron<Vec<u8>>,
-    has_fan_in: PerNeuron<bool>,
-    /// Neurons with recurrent plastic inputs (the fast integrator records their membrane).
-    has_ltp_in: PerNeuron<bool>,
-    /// Neurons with an excitatory (or plastic) recurrent input: only these need the window
-    /// cap while their soma is pinned at the floor (a late inhibitory spike changes nothing
-    /// there but the DPI, which gets it exactly).
-    has_exc_in: PerNeuron<bool>,
+    /// Per neuron, which recurrent inputs it has ([`in_flag`]): one byte, so the run loop
+    /// reads them in one load per call.
+    inputs: PerNeuron<u8>,
     /// Per post neuron, for the robust floor step ([`NeuronState::step_robust`]): per DPI
     /// class the most current one spike of each excitatory (or plastic, taken as high) pre
     /// can add, summed over those pres (`g I_w (1 − e^{−w DT/τ})`: the pulse's rise, which
@@ -278,9 +302,7 @@ impl Chip {
             plastic: PlasticArray::new(),
             fan_stp: per_neuron(|_| Vec::new()),
             fan_ltp: per_neuron(|_| Vec::new()),
-            has_fan_in: per_neuron(|_| false),
-            has_ltp_in: per_neuron(|_| false),
-            has_exc_in: per_neuron(|_| false),
+            inputs: per_neuron(|_| 0),
             exc_bound: per_neuron(|_| ([0.0; 5], u64::MAX)),
             fan_dirty: false,
             pending: per_neuron(|_| Pending::default()),
@@ -816,24 +838,20 @@ impl Chip {
         for f in self.fan_stp.iter_mut().chain(self.fan_ltp.iter_mut()) {
             f.clear();
         }
-        self.has_fan_in.iter_mut().for_each(|x| *x = false);
-        self.has_ltp_in.iter_mut().for_each(|x| *x = false);
-        self.has_exc_in.iter_mut().for_each(|x| *x = false);
+        self.inputs.iter_mut().for_each(|x| *x = 0);
         for post in 0..NEURONS {
             for pre in 0..NEURONS {
                 let idx = post * 256 + pre;
                 if self.stp[idx] & stp_bit::CONNECT != 0 {
                     self.fan_stp[pre].push(post as u8);
-                    self.has_fan_in[post] = true;
+                    self.inputs[post] |= in_flag::FAN;
                     if self.stp[idx] & stp_bit::EXC != 0 {
-                        self.has_exc_in[post] = true;
+                        self.inputs[post] |= in_flag::EXC;
                     }
                 }
                 if self.ltp[idx] & 1 != 0 {
                     self.fan_ltp[pre].push(post as u8);
-                    self.has_fan_in[post] = true;
-                    self.has_ltp_in[post] = true;
-                    self.has_exc_in[post] = true;
+                    self.inputs[post] |= in_flag::FAN | in_flag::EXC | in_flag::LTP;
                 }
             }
         }
@@ -872,12 +890,23 @@ impl Chip {
             self.rebuild_fanout();
         }
         let end = t_us / TICK_US;
-        let win = match self.cfg.integrator {
-            Integrator::Reference | Integrator::ReferenceSub(_) => 1,
-            Integrator::Fast(_) => self.cfg.window_ticks.max(1),
+        let (fast, substeps) = match self.cfg.integrator {
+            Integrator::Fast(tol) => (Some(tol), 1),
+            Integrator::Reference => (None, 1),
+            Integrator::ReferenceSub(k) => (None, k),
+        };
+        let win = match fast {
+            None => 1,
+            Some(_) => self.cfg.window_ticks.max(1),
         };
         // The cap on a recurrent post's step (a power of two not above the window).
         let cap_level = (63 - win.leading_zeros() as usize).min(LEVELS - 1);
+        let run = RunParams {
+            end,
+            cap: 1 << cap_level,
+            fast,
+            substeps,
+        };
         let first = out.len();
         while self.now < end {
             let w_end = (self.now + win).min(end);
@@ -905,12 +934,15 @@ impl Chip {
                 // goes to the end of the run) has nothing to do: skip the call (exactly what
                 // `advance` would do; a recorded neuron still starts its window record).
                 let st = &self.state[n];
-                let idle =
-                    st.t >= w_end && !self.has_ltp_in[n] && self.pending[n].next_tick() > st.t;
+                let inputs = self.inputs[n];
+                let idle = st.t >= w_end
+                    && inputs & in_flag::LTP == 0
+                    && self.pending[n].next_tick() > st.t;
                 if !idle {
-                    self.advance(n, w_end, end, cap_level);
+                    self.advance(n, inputs, w_end, &run);
                 }
-                if self.state[n].t >= w_end && self.state[n].quiescent(&self.consts[n]) {
+                // Past the window either way (`advance` returns only there).
+                if self.state[n].quiescent(&self.consts[n]) {
                     self.awake[n] = false;
                     if let Some(tick) = self.pending[n].front_tick() {
                         self.wake.push(Reverse((tick, n as u8)));
@@ -930,26 +962,25 @@ impl Chip {
         out[first..].sort_unstable();
     }
 
-    /// Advance neuron `n` to `w_end` (possibly beyond it by less than one step), delivering
-    /// its queued stimuli on the way.
-    fn advance(&mut self, n: usize, w_end: u64, end: u64, cap_level: usize) {
+    /// Advance neuron `n` (its input flags `inputs`) to `w_end` (possibly beyond it by less
+    /// than one step), delivering its queued stimuli on the way.
+    fn advance(&mut self, n: usize, inputs: u8, w_end: u64, run: &RunParams) {
         let c = &self.consts[n];
         let st = &mut self.state[n];
         if st.t < self.now {
             st.t = self.now;
         }
-        // The neuron's flags and the integrator read once: the loop below writes the state
-        // through a pointer the compiler cannot prove apart from these tables, so it would
+        // The neuron's flags and the run's parameters read once: the loop below writes the
+        // state through a pointer the compiler cannot prove apart from these, so it would
         // load them again in every step.
-        let (fan_in, exc_in) = (self.has_fan_in[n], self.has_exc_in[n]);
-        // Two ways, as the loop had before the sub-stepped reference: with three enum arms
-        // in it, the fast path's loop ran ≈ 8 more instructions per soma step.
-        let (fast, substeps) = match self.cfg.integrator {
-            Integrator::Fast(tol) => (Some(tol), 1),
-            Integrator::Reference => (None, 1),
-            Integrator::ReferenceSub(k) => (None, k),
-        };
-        let record = self.has_ltp_in[n] && fast.is_some();
+        let (fan_in, exc_in) = (inputs & in_flag::FAN != 0, inputs & in_flag::EXC != 0);
+        let RunParams {
+            end,
+            cap: cap_ticks,
+            fast,
+            substeps,
+        } = *run;
+        let record = inputs & in_flag::LTP != 0 && fast.is_some();
         if record {
             st.hist_start(self.now);
         }
@@ -978,11 +1009,7 @@ impl Chip {
             let spike = match fast {
                 None => st.step_reference_sub(c, substeps).then_some(st.t),
                 Some(tol) => {
-                    let cap = if fan_in {
-                        st.t + (1u64 << cap_level)
-                    } else {
-                        u64::MAX
-                    };
+                    let cap = if fan_in { st.t + cap_ticks } else { u64::MAX };
                     let limit = next_ev.min(cap).min(end.max(st.t + 1));
                     // A soma at the floor may pass inhibitory inputs in one step.
                     let stop = cap.min(end.max(st.t + 1)).min(w_end.max(st.t + 1));
