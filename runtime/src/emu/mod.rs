@@ -984,24 +984,32 @@ impl Chip {
         if record {
             st.hist_start(self.now);
         }
+        // The tick of the queue's earliest input. The queue does not change in a step, so
+        // after a step that ends before it nothing is due, and the queue is not asked again
+        // (0 at the start: ask).
+        let mut next_ev = 0;
         loop {
-            while let Some((tick, row, period, count)) = self.pending[n].take_due(st.t) {
-                deliver(
-                    st,
-                    c,
-                    n,
-                    row,
-                    (tick, period, count),
-                    &self.stp,
-                    &self.mm,
-                    &self.params,
-                    &mut self.plastic,
-                );
+            if st.t >= next_ev {
+                next_ev = loop {
+                    match self.pending[n].take_due_or_next(st.t) {
+                        Ok((tick, row, period, count)) => deliver(
+                            st,
+                            c,
+                            n,
+                            row,
+                            (tick, period, count),
+                            &self.stp,
+                            &self.mm,
+                            &self.params,
+                            &mut self.plastic,
+                        ),
+                        Err(next) => break next,
+                    }
+                };
             }
             if st.t >= w_end {
                 return;
             }
-            let next_ev = self.pending[n].next_tick();
             if st.quiescent(c) {
                 st.t = next_ev.min(w_end);
                 continue;
@@ -1015,6 +1023,9 @@ impl Chip {
                     let stop = cap.min(end.max(st.t + 1)).min(w_end.max(st.t + 1));
                     // At the floor whatever recurrent spikes come: no window cap, one step
                     // to the end of the run or the next input that is not inhibitory.
+                    // (`long`, if asked, also gives the floor step's stop below: the first
+                    // such input before `stop <= end.max(st.t + 1)` is `long.min(stop)`.)
+                    let mut long_stop = None;
                     if st.x <= I_0 && st.t >= st.free && exc_in && st.t >= st.robust_retry {
                         let long = self.pending[n]
                             .next_stop(end.max(st.t + 1), |row| inhibitory(&self.stp, n, row));
@@ -1029,6 +1040,8 @@ impl Chip {
                             }
                             continue;
                         }
+                        // A failed proof changes nothing but the retry tick.
+                        long_stop = Some(long.min(stop));
                     }
                     let pinned = if st.t < st.free {
                         // Refractory: every input only moves the DPIs, and a late recurrent
@@ -1036,10 +1049,14 @@ impl Chip {
                         // cap either: one step to its end (not past this run).
                         st.free.min(end.max(st.t + 1)).max(limit)
                     } else if st.x <= I_0 {
-                        // Only inhibitory recurrent inputs: no window cap at the floor.
-                        let stop = if exc_in { stop } else { end.max(st.t + 1) };
-                        let next =
-                            self.pending[n].next_stop(stop, |row| inhibitory(&self.stp, n, row));
+                        let next = match long_stop {
+                            Some(next) => next,
+                            None => {
+                                // Only inhibitory recurrent inputs: no window cap at the floor.
+                                let stop = if exc_in { stop } else { end.max(st.t + 1) };
+                                self.pending[n].next_stop(stop, |row| inhibitory(&self.stp, n, row))
+                            }
+                        };
                         next.max(limit)
                     } else {
                         limit

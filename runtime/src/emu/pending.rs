@@ -267,16 +267,24 @@ impl Pending {
     /// count)`, the next `count ≥ 1` inputs of the front train (ticks `tick + k · period`),
     /// as many as are due and come before every other entry, so taking them in a row keeps
     /// the order of single entries.
+    #[cfg(test)]
+    fn take_due(&mut self, t: u64) -> Option<(u64, u16, u64, u16)> {
+        self.take_due_or_next(t).ok()
+    }
+
+    /// [`Self::take_due`], and if nothing is due, the tick of the earliest input instead
+    /// (`u64::MAX` if there is none; [`Self::next_tick`]): the run loop asks for both in a
+    /// row, and this reads the front once.
     #[inline]
-    pub(crate) fn take_due(&mut self, t: u64) -> Option<(u64, u16, u64, u16)> {
+    pub(crate) fn take_due_or_next(&mut self, t: u64) -> Result<(u64, u16, u64, u16), u64> {
         // The front is `back` if `q` is empty (an empty back's tick `u64::MAX` is never due).
         let f = self.q.front().unwrap_or(&self.back);
         if f.tick > t {
-            return None;
+            return Err(f.tick);
         }
         if f.count == 1 {
-            let f = self.pop_front()?;
-            return Some((f.tick, f.row, 0, 1));
+            let f = self.pop_front().ok_or(u64::MAX)?;
+            return Ok((f.tick, f.row, 0, 1));
         }
         let f = *f;
         // Inputs of the train at a tick equal to the next entry's come first (see the
@@ -293,7 +301,7 @@ impl Pending {
         } else {
             self.take_rest(k);
         }
-        Some((f.tick, f.row, period, k))
+        Ok((f.tick, f.row, period, k))
     }
 
     /// Drops the first `k` (< count) inputs of the front train and moves the rest behind
@@ -444,6 +452,9 @@ mod tests {
                             }
                         }
                         prop_assert!(s.pop_due(now).is_none());
+                        // Nothing due: the earliest input's tick instead.
+                        prop_assert_eq!(p.take_due_or_next(now),
+                            Err(s.0.front().map_or(u64::MAX, |e| e.0)));
                     }
                     // Take what is due a little later, one by one.
                     _ => {
