@@ -179,7 +179,7 @@ impl NeuronState {
     /// those still on or starting now. `drive` gets the same additions in the same order
     /// as from single pulses, bit for bit; the ends of one train increase, so after the
     /// first (queued in order like [`DpiState::start_pulse`]) they go to the back in one
-    /// `extend`.
+    /// run.
     #[inline]
     pub(crate) fn pulse_train(
         &mut self,
@@ -247,12 +247,15 @@ impl NeuronState {
         let end = first + w;
         if d.pulses.back().is_none_or(|&(e, _)| e <= end) {
             // One addition per pulse, as `start_pulse` does (not `(n − ended) · iw`: the
-            // same sum bit for bit).
+            // same sum bit for bit). Room reserved once, then `push_back`s: `extend` (its
+            // wrap-around copy) cost ≈ 110 instructions per train.
+            d.pulses.reserve((n - ended) as usize);
+            let mut e = end;
             for _ in ended..n {
                 d.drive += iw;
+                d.pulses.push_back((e, iw));
+                e += period;
             }
-            d.pulses
-                .extend((0..n - ended).map(|i| (end + i * period, iw)));
         } else {
             for i in 0..n - ended {
                 d.start_pulse(end + i * period, iw);
