@@ -483,11 +483,19 @@ impl NeuronState {
         self.ca * (-dt / c.tau_ca).exp()
     }
 
-    /// End pulses whose end tick is `<= t`.
+    /// End pulses whose end tick is `<= t`. The test inline, the work out of line
+    /// ([`Self::retire_ends`]): a soma step asks after every step, most often with no end
+    /// due.
+    #[inline]
     fn retire(&mut self, t: u64) {
-        if t < self.next_end {
-            return;
+        if t >= self.next_end {
+            self.retire_ends(t);
         }
+    }
+
+    /// [`Self::retire`] with at least one end due.
+    #[inline(never)]
+    fn retire_ends(&mut self, t: u64) {
         let mut next = u64::MAX;
         for d in self.dpi.iter_mut() {
             while let Some(&(e, iw)) = d.pulses.front() {
