@@ -46,9 +46,9 @@ pub const STIMULUS_END: u32 = 520 * 256;
 pub const READOUT_DC: f64 = 80e-12;
 /// Ticks per µs denominator: one tick is 10 µs.
 const TICK_US: u64 = 10;
-/// [`Chip::push_trains`] takes a slice train by train only if one of its trains has at
-/// least this many inputs (else it pushes the expanded events).
-const TRAIN_MIN: u32 = 8;
+/// [`Chip::push_trains`] merges the runs of at most this many (train, target) pairs into one
+/// neuron (the merge costs O(pairs) per run); beyond it sorts that neuron's inputs.
+const MERGE_MAX: usize = 8;
 
 /// Which integrator the chip uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -264,14 +264,12 @@ pub struct Chip {
     push_fast: PerNeuron<PushFast>,
     push_armed: Vec<u8>,
     /// [`Chip::push_trains`]' scratch: per neuron the number of (train, target) pairs that
-    /// reach it (0 outside that call) and the first such pair (train index, address); the
-    /// neurons reached; the expanded events of those it cannot give whole runs (and one
-    /// train's targets among them; the expansion's scratch).
+    /// reach it (0 outside that call); the pairs (neuron, train index, address) into
+    /// neurons reached more than once; the expanded events of a slice with a rejected input
+    /// and the expansion's (time, train) pairs (also a many-pair neuron's (time, pair)).
     train_hits: PerNeuron<u32>,
-    train_one: PerNeuron<(u32, u32)>,
-    train_touched: Vec<u8>,
+    train_multi: Vec<(u8, u32, u32)>,
     train_rest: Vec<(u64, u32)>,
-    train_rest_targets: Vec<u32>,
     train_spikes: Vec<(u64, usize)>,
     /// The awake neurons, in no particular order (each neuron's window is independent of
     /// the others': see `run_until`).
@@ -309,10 +307,8 @@ impl Chip {
             push_fast: per_neuron(PushFast::disarmed),
             push_armed: Vec::new(),
             train_hits: per_neuron(|_| 0),
-            train_one: per_neuron(|_| (0, 0)),
-            train_touched: Vec::new(),
+            train_multi: Vec::new(),
             train_rest: Vec::new(),
-            train_rest_targets: Vec::new(),
             train_spikes: Vec::new(),
             awake: per_neuron(|_| false),
             active: Vec::new(),
@@ -721,32 +717,38 @@ impl Chip {
 
     /// Queue a slice's stimuli given as regular trains: exactly what [`Self::push_events`]
     /// on their expanded form ([`StimulusTrains::expand`]) does (the same queues, wake-ups
-    /// and result), in O(targets) per train where it can.
+    /// and result), without expanding them where no input is rejected.
     ///
-    /// A neuron reached by exactly one (train, target) pair whose period is a whole number
-    /// of ticks (`10 p` µs: the ticks `⌈t/10⌉ + k p` are then regular too) gets the run in
-    /// one [`Pending::push_run`], equivalent to its single pushes. Every other neuron (two
-    /// trains, or two targets of one, into it: their interleaving matters; a period that is
-    /// not whole ticks) gets its events expanded, in the expanded form's order, through
-    /// [`Self::push_events`]. Neurons are independent here: a push reads and writes only its
-    /// neuron's queue and shortcut, and adds to the wake-up heap, whose pops depend only on
-    /// its contents (`(tick, neuron)` pairs), not on the order they came in. If any input
-    /// would be rejected (bad address, in the past) the whole slice goes the expanded way,
-    /// which stops at the first one in event order.
+    /// Neurons are independent here: a push reads and writes only its neuron's queue, and
+    /// adds to the wake-up heap, whose pops depend only on its contents (`(tick, neuron)`
+    /// pairs), not on the order they came in. So each neuron gets its own inputs in the
+    /// expanded form's order, neuron after neuron. A neuron reached by exactly one (train,
+    /// target) pair gets the train as one run (as [`Self::push_segment`] gives it). A neuron reached by
+    /// several (two trains, or two targets of one, into it: their interleaving matters) gets
+    /// their runs merged in the expanded order ([`Self::push_merged`]). If any input would be
+    /// rejected (bad address, in the past) the whole slice goes the expanded way, which
+    /// stops at the first one in event order.
     pub fn push_trains(&mut self, s: &StimulusTrains) -> Result<(), EmuError> {
         let lo = (self.now * TICK_US).saturating_sub(TICK_US - 1);
-        let checked = s.iter().all(|(t, targets)| {
+        // Count the (train, target) pairs per neuron, and check that no input is rejected
+        // (`first_us >= lo`: no tick in the past; times below 2^62 µs: no overflow below).
+        let mut checked = true;
+        for (t, targets) in s.iter() {
             let last = u64::from(t.count - 1)
                 .checked_mul(t.period_us)
                 .and_then(|d| d.checked_add(t.first_us));
-            t.first_us >= lo
-                && last.is_some_and(|l| l < 1 << 62)
-                && targets.iter().all(|&a| a < STIMULUS_END)
-        });
-        // A slice of short trains only (the sweep's: a few inputs per neuron) is cheaper
-        // pushed input by input than with the per-neuron bookkeeping below.
-        let long = s.iter().any(|(t, _)| t.count >= TRAIN_MIN);
-        if !checked || !long {
+            checked &= t.first_us >= lo && last.is_some_and(|l| l < 1 << 62);
+            for &a in targets {
+                checked &= a < STIMULUS_END;
+                self.train_hits[(a % 256) as usize] += 1;
+            }
+        }
+        if !checked {
+            for (_, targets) in s.iter() {
+                for &a in targets {
+                    self.train_hits[(a % 256) as usize] = 0;
+                }
+            }
             let (mut ev, mut spikes) = (
                 std::mem::take(&mut self.train_rest),
                 std::mem::take(&mut self.train_spikes),
@@ -757,64 +759,156 @@ impl Chip {
             (self.train_rest, self.train_spikes) = (ev, spikes);
             return r;
         }
-        for (i, (_, targets)) in s.iter().enumerate() {
-            for &addr in targets {
-                let n = (addr % 256) as usize;
-                if self.train_hits[n] == 0 {
-                    self.train_touched.push(n as u8);
-                    self.train_one[n] = (i as u32, addr);
-                }
-                self.train_hits[n] += 1;
-            }
-        }
-        let mut rest = false;
-        for j in 0..self.train_touched.len() {
-            let n = usize::from(self.train_touched[j]);
-            if self.train_hits[n] == 1 {
-                let (i, addr) = self.train_one[n];
-                let (t, _) = s.train(i as usize);
-                if t.count == 1 || (t.period_us > 0 && t.period_us.is_multiple_of(TICK_US)) {
-                    let tick = tick_of(t.first_us);
-                    let row = (addr / 256) as u16;
-                    let front = self.pending[n].push_run(tick, row, t.period_us / TICK_US, t.count);
-                    self.wake_for(n, tick, front);
+        // A neuron with one pair gets its run now (its count goes back to 0); the pairs of
+        // the others are kept, in the expanded form's order at equal times (train, then
+        // target), for the merge.
+        let mut multi = std::mem::take(&mut self.train_multi);
+        for (i, (t, targets)) in s.iter().enumerate() {
+            // [`Self::push_segment`] of the whole train, its tests once per train.
+            let whole = whole_ticks(t.period_us, t.count);
+            let (tick, period) = (tick_of(t.first_us), t.period_us / TICK_US);
+            for &a in targets {
+                let n = (a % 256) as usize;
+                if self.train_hits[n] == 1 {
                     self.train_hits[n] = 0;
-                    continue;
+                    let row = (a / 256) as u16;
+                    if whole {
+                        let front = self.pending[n].push_run(tick, row, period, t.count);
+                        self.wake_for(n, tick, front);
+                    } else {
+                        self.push_each(n, row, t.first_us, t.period_us, t.count);
+                    }
+                } else {
+                    multi.push((n as u8, i as u32, a));
                 }
             }
-            rest = true;
         }
-        let mut r = Ok(());
-        if rest {
-            let mut ev = std::mem::take(&mut self.train_rest);
-            let mut rest_targets = std::mem::take(&mut self.train_rest_targets);
-            ev.clear();
-            for (t, targets) in s.iter() {
-                rest_targets.clear();
-                rest_targets.extend(
-                    targets
-                        .iter()
-                        .filter(|&&a| self.train_hits[(a % 256) as usize] != 0),
-                );
-                if rest_targets.is_empty() {
-                    continue;
-                }
-                for k in 0..u64::from(t.count) {
-                    let at = t.first_us + k * t.period_us;
-                    ev.extend(rest_targets.iter().map(|&a| (at, a)));
+        if !multi.is_empty() {
+            // Stable: each neuron's pairs stay in the expanded form's order.
+            multi.sort_by_key(|e| e.0);
+            for group in multi.chunk_by(|a, b| a.0 == b.0) {
+                let n = usize::from(group[0].0);
+                self.train_hits[n] = 0;
+                self.push_merged(n, s, group);
+            }
+            multi.clear();
+        }
+        self.train_multi = multi;
+        Ok(())
+    }
+
+    /// `count` checked inputs into neuron `n`'s synapse row `row` at `t_us + k · period_us`,
+    /// as [`Self::enqueue`] one by one: one [`Pending::push_run`] if the µs period is whole
+    /// ticks (`10 p` µs: the ticks `⌈t/10⌉ + k p` are then regular too; the run's later
+    /// inputs never make a new front, so its wake-up is the first one's), else input by input.
+    #[inline(always)]
+    fn push_segment(&mut self, n: usize, row: u16, t_us: u64, period_us: u64, count: u32) {
+        if whole_ticks(period_us, count) {
+            let tick = tick_of(t_us);
+            let front = self.pending[n].push_run(tick, row, period_us / TICK_US, count);
+            self.wake_for(n, tick, front);
+        } else {
+            self.push_each(n, row, t_us, period_us, count);
+        }
+    }
+
+    /// [`Self::push_segment`] of a period that is not whole ticks: input by input.
+    #[inline(never)]
+    fn push_each(&mut self, n: usize, row: u16, t_us: u64, period_us: u64, count: u32) {
+        for k in 0..u64::from(count) {
+            let tick = tick_of(t_us + k * period_us);
+            let front = self.pending[n].push(tick, row);
+            self.wake_for(n, tick, front);
+        }
+    }
+
+    /// Neuron `n`'s inputs from the pairs `group` (neuron, train index, address; in the
+    /// expanded form's order at equal times: by train, then target) of slice `s`, in the
+    /// expanded order.
+    ///
+    /// Where every pair's times strictly increase (a period > 0, or one spike) the pairs'
+    /// runs are merged: each maximal stretch of one pair's inputs before every other pair's
+    /// next one is one [`Self::push_segment`]. Otherwise (a train of several spikes at one
+    /// time, whose targets interleave spike by spike), or beyond [`MERGE_MAX`] pairs (a train
+    /// split into many short ones), the neuron's part of the expansion is built and pushed
+    /// input by input.
+    fn push_merged(&mut self, n: usize, s: &StimulusTrains, group: &[(u8, u32, u32)]) {
+        let m = group.len();
+        let rising = group.iter().all(|&(_, i, _)| {
+            let (t, _) = s.train(i as usize);
+            t.count == 1 || t.period_us > 0
+        });
+        if m > MERGE_MAX || !rising {
+            self.push_expanded(n, s, group);
+            return;
+        }
+        // Per pair its next input's time and how many are left.
+        let mut next = [0u64; MERGE_MAX];
+        let mut left = [0u32; MERGE_MAX];
+        for (p, &(_, i, _)) in group.iter().enumerate() {
+            let (t, _) = s.train(i as usize);
+            (next[p], left[p]) = (t.first_us, t.count);
+        }
+        loop {
+            // The pair with the earliest next input (equal times: the first pair, i.e. the
+            // earlier train, or the earlier target of the same train).
+            let mut p = usize::MAX;
+            for q in 0..m {
+                if left[q] > 0 && (p == usize::MAX || next[q] < next[p]) {
+                    p = q;
                 }
             }
-            self.train_rest_targets = rest_targets;
-            // Stable: the expanded form's order, restricted to these neurons.
-            ev.sort_by_key(|e| e.0);
-            r = self.push_events(&ev);
-            self.train_rest = ev;
+            if p == usize::MAX {
+                return;
+            }
+            // Its inputs go first while they are before every other pair's next input (at
+            // the same time as an earlier pair's: none, that one would be first; as a later
+            // pair's: they come first).
+            let mut bound = u64::MAX;
+            for q in 0..m {
+                if q != p && left[q] > 0 {
+                    bound = bound.min(next[q] + u64::from(q > p));
+                }
+            }
+            let (t, _) = s.train(group[p].1 as usize);
+            let k = match t.period_us {
+                // One spike (its period is 0).
+                0 => 1,
+                d => left[p].min((bound - next[p]).div_ceil(d).min(u64::from(u32::MAX)) as u32),
+            };
+            let row = (group[p].2 / 256) as u16;
+            self.push_segment(n, row, next[p], t.period_us, k);
+            next[p] += u64::from(k) * t.period_us;
+            left[p] -= k;
         }
-        for &n in &self.train_touched {
-            self.train_hits[usize::from(n)] = 0;
+    }
+
+    /// [`Self::push_merged`]'s general case: neuron `n`'s part of the expanded form
+    /// ([`StimulusTrains::expand_with`] restricted to the pairs `group`), pushed input by
+    /// input.
+    #[cold]
+    fn push_expanded(&mut self, n: usize, s: &StimulusTrains, group: &[(u8, u32, u32)]) {
+        // (time, first pair of the spike's train): the trains' spikes sorted by (time,
+        // train), as the expansion sorts them (the first pairs are in train order).
+        let mut spikes = std::mem::take(&mut self.train_spikes);
+        spikes.clear();
+        for (p, &(_, i, _)) in group.iter().enumerate() {
+            if p > 0 && group[p - 1].1 == i {
+                continue;
+            }
+            let (t, _) = s.train(i as usize);
+            spikes.extend((0..u64::from(t.count)).map(|k| (t.first_us + k * t.period_us, p)));
         }
-        self.train_touched.clear();
-        r
+        spikes.sort_unstable();
+        for &(t_us, first) in &spikes {
+            let tick = tick_of(t_us);
+            let i = group[first].1;
+            for &(_, _, a) in group[first..].iter().take_while(|e| e.1 == i) {
+                let front = self.pending[n].push(tick, (a / 256) as u16);
+                self.wake_for(n, tick, front);
+            }
+        }
+        self.train_spikes = spikes;
     }
 
     /// Queue many stimuli (any order).
@@ -1125,6 +1219,13 @@ impl Chip {
 }
 
 /// The tick a stimulus at `t_us` is delivered at: the first at or after it, `⌈t_us / 10⌉`.
+/// Whether `count` inputs `period_us` apart fall on ticks `period_us / 10` apart (one input,
+/// or a period of whole ticks: `⌈(t + 10 p k)/10⌉ = ⌈t/10⌉ + p k`).
+#[inline]
+fn whole_ticks(period_us: u64, count: u32) -> bool {
+    count == 1 || (period_us > 0 && period_us.is_multiple_of(TICK_US))
+}
+
 /// The same value as `t_us.div_ceil(TICK_US)`, in fewer instructions (one add instead of
 /// the remainder test) where `t_us + 9` does not overflow.
 #[inline]
@@ -1261,7 +1362,7 @@ mod tests {
                 a.wake.clone().into_sorted_vec(),
                 b.wake.clone().into_sorted_vec()
             );
-            proptest::prop_assert!(a.train_touched.is_empty());
+            proptest::prop_assert!(a.train_multi.is_empty());
             proptest::prop_assert!(a.train_hits.iter().all(|&h| h == 0));
             a.run_until(k * 5000 + 4000, &mut oa);
             b.run_until(k * 5000 + 4000, &mut ob);
@@ -1318,6 +1419,30 @@ mod tests {
                 spec[0].0.push((1, 520));
             }
             trains_vs_events(&spec, batches, late, ChipConfig::default())?;
+        }
+    }
+
+    proptest::proptest! {
+        /// The merge of many pairs into few neurons (split trains as the interface's rounded
+        /// periods give them, single spikes, the same neuron twice in one train, periods of
+        /// 0 µs, more pairs into a neuron than the merge takes) gives the expanded order too.
+        #[test]
+        fn push_trains_merges_pairs_in_the_expanded_order(
+            spec in proptest::collection::vec(
+                (
+                    proptest::collection::vec(
+                        (0u32..2, proptest::sample::select(vec![300u32, 512, 516, 2])),
+                        1..3,
+                    ),
+                    0u64..2000,
+                    proptest::sample::select(vec![10u64, 200, 1250, 333, 7, 0]),
+                    1u32..6,
+                ),
+                1..20,
+            ),
+            batches in 1u64..3,
+        ) {
+            trains_vs_events(&spec, batches, false, ChipConfig::default())?;
         }
     }
 

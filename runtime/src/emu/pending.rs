@@ -106,10 +106,52 @@ impl Pending {
     /// later ones never make a new front: each is later than the one before). Whole runs of
     /// the back train's next inputs go in by [`Self::extend_back`], so a regular run costs a
     /// few calls, not `count`.
+    ///
+    /// Inline, the closed loop's cases: one input; a run into an empty queue, later than
+    /// every input queued so far; a run that goes on from the back train at its period.
+    #[inline]
     pub(crate) fn push_run(&mut self, tick: u64, row: u16, period: u64, count: u32) -> bool {
-        // An empty queue and a run later than every input queued so far: the single pushes
-        // make the first input the back, the second sets the period, the others extend it
-        // (up to the count's limit); that train directly.
+        if count == 1 {
+            return self.push(tick, row);
+        }
+        let b = &mut self.back;
+        if count <= u32::from(u16::MAX) && period > 0 {
+            let span = u64::from(count - 1) * period;
+            // The single pushes make the first input the back, the second sets the period,
+            // the others extend it: that train directly.
+            if b.count == 0 && tick > self.horizon && period <= u64::from(u32::MAX) {
+                *b = Train {
+                    tick,
+                    next: tick + span + period,
+                    period: period as u32,
+                    count: count as u16,
+                    row,
+                };
+                self.horizon = tick + span;
+                return true;
+            }
+            // The first push takes its common case, the others extend the back train by
+            // their count ([`Self::back_after`] gives the same period and room for them).
+            if tick == b.next
+                && b.row == row
+                && u64::from(b.period) == period
+                && u32::from(b.count) + count <= u32::from(u16::MAX)
+            {
+                debug_assert!(tick > self.horizon);
+                b.count += count as u16;
+                b.next = tick + span + period;
+                self.horizon = tick + span;
+                return false;
+            }
+        }
+        self.push_run_other(tick, row, period, count)
+    }
+
+    /// [`Self::push_run`] for every other case (the same single pushes).
+    #[inline(never)]
+    fn push_run_other(&mut self, tick: u64, row: u16, period: u64, count: u32) -> bool {
+        // An empty queue and a run later than every input queued so far, longer than a
+        // train holds: its first train directly, the rest by single pushes.
         if self.back.count == 0
             && tick > self.horizon
             && count >= 2
@@ -485,20 +527,26 @@ mod tests {
 
     proptest! {
         /// `push_run` leaves the queue and answer of its single pushes, on queues with
-        /// trains, singles and partly taken entries (runs that extend the back train, start
-        /// behind it, overlap it, on the same row or another; periods 1-4 ticks).
+        /// trains, singles and partly taken entries (runs that extend the back train, go on
+        /// from it at its next tick, start behind it, overlap it, on the same row or another;
+        /// periods 1-4 ticks).
         #[test]
         fn a_run_is_its_single_pushes(
             ops in prop::collection::vec(
-                (0u8..4, 0u64..60, 1u64..5, 1u32..70, 0u16..2), 1..60)
+                (0u8..6, 0u64..60, 1u64..5, 1u32..70, 0u16..2), 1..60)
         ) {
             let (mut p, mut s) = (Pending::default(), Pending::default());
             let mut now = 0u64;
             for (op, dt, period, count, r) in ops {
                 let row = 516 + r;
                 match op {
-                    0..=2 => {
-                        let tick = now + dt;
+                    0..=3 => {
+                        // Op 3: at the back train's next tick if it has one (a run that may go
+                        // on from it: the same row and period or not).
+                        let tick = match s.back.next {
+                            n if op == 3 && n != u64::MAX => n,
+                            _ => now + dt,
+                        };
                         let want = (0..u64::from(count))
                             .map(|k| s.push(tick + k * period, row))
                             .collect::<Vec<_>>();
@@ -528,6 +576,25 @@ mod tests {
         }
         assert_eq!(format!("{p:?}"), format!("{s:?}"));
         assert_eq!(p.len(), 70_000);
+    }
+
+    #[test]
+    fn a_run_that_fills_the_back_train_is_its_single_pushes() {
+        // A run that goes on from a back train its count can take only in part.
+        for more in [5u32, 6, 7, 100] {
+            let (mut p, mut s) = (Pending::default(), Pending::default());
+            assert!(p.push_run(5, 516, 2, 65_530));
+            assert!(s.push(5, 516));
+            for k in 1..65_530u64 {
+                assert!(!s.push(5 + 2 * k, 516));
+            }
+            let next = 5 + 2 * 65_530;
+            assert!(!p.push_run(next, 516, 2, more));
+            for k in 0..u64::from(more) {
+                assert!(!s.push(next + 2 * k, 516));
+            }
+            assert_eq!(format!("{p:?}"), format!("{s:?}"));
+        }
     }
 
     fn drain(p: &mut Pending) -> Vec<(u64, u16)> {
