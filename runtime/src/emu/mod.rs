@@ -229,6 +229,17 @@ struct RunParams {
     substeps: u32,
 }
 
+/// Where a neuron is in the run loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Awake {
+    /// Stationary until its next input (it has a wake-up entry at or before it).
+    Asleep,
+    /// In [`Chip::active`]: visited every window.
+    Active,
+    /// In [`Chip::parked`]: idle until the end of the current `run_until`.
+    Parked,
+}
+
 /// The emulated chip.
 #[derive(Clone, Debug)]
 pub struct Chip {
@@ -258,7 +269,8 @@ pub struct Chip {
     fan_dirty: bool,
     /// Per neuron, the inputs that lie ahead of it (regular runs as one train entry).
     pending: PerNeuron<Pending>,
-    awake: PerNeuron<bool>,
+    /// Per neuron, asleep, in `active` or in `parked`.
+    awake: PerNeuron<Awake>,
     /// [`Chip::push_events`]'s shortcut for the next input of a neuron's back train (all
     /// disarmed outside that call), and the neurons it armed.
     push_fast: PerNeuron<PushFast>,
@@ -274,6 +286,15 @@ pub struct Chip {
     /// The awake neurons, in no particular order (each neuron's window is independent of
     /// the others': see `run_until`).
     active: Vec<u8>,
+    /// Within `run_until`: awake neurons that are idle until the end of the run, out of
+    /// `active` (an entry whose neuron is no longer [`Awake::Parked`] is stale). Empty
+    /// outside it.
+    parked: Vec<u8>,
+    /// Test only: park no neuron (the plain loop), and how many were parked.
+    #[cfg(test)]
+    no_park: bool,
+    #[cfg(test)]
+    parks: u64,
     wake: BinaryHeap<Reverse<(u64, u8)>>,
     spikes: Vec<(u64, u8)>,
     now: u64,
@@ -310,8 +331,13 @@ impl Chip {
             train_multi: Vec::new(),
             train_rest: Vec::new(),
             train_spikes: Vec::new(),
-            awake: per_neuron(|_| false),
+            awake: per_neuron(|_| Awake::Asleep),
             active: Vec::new(),
+            parked: Vec::new(),
+            #[cfg(test)]
+            no_park: false,
+            #[cfg(test)]
+            parks: 0,
             wake: BinaryHeap::new(),
             spikes: Vec::new(),
             now: 0,
@@ -624,7 +650,7 @@ impl Chip {
     /// has one at or before its queue's front.)
     #[inline]
     fn wake_for(&mut self, n: usize, tick: u64, front: bool) {
-        if front && !self.awake[n] {
+        if front && self.awake[n] == Awake::Asleep {
             self.wake.push(Reverse((tick, n as u8)));
         }
     }
@@ -921,8 +947,8 @@ impl Chip {
 
     fn wake_now(&mut self, n: u8) {
         let i = usize::from(n);
-        if !self.awake[i] {
-            self.awake[i] = true;
+        if self.awake[i] == Awake::Asleep {
+            self.awake[i] = Awake::Active;
             self.state[i].t = self.state[i].t.max(self.now);
             self.active.push(n);
         }
@@ -1004,14 +1030,18 @@ impl Chip {
         let first = out.len();
         while self.now < end {
             let w_end = (self.now + win).min(end);
+            // In the last window every neuron ends past the end: nothing to skip after it.
+            let park = w_end < end;
+            #[cfg(test)]
+            let park = park && !self.no_park;
             while let Some(&Reverse((tick, n))) = self.wake.peek() {
                 if tick >= w_end {
                     break;
                 }
                 self.wake.pop();
                 let i = usize::from(n);
-                if !self.awake[i] {
-                    self.awake[i] = true;
+                if self.awake[i] == Awake::Asleep {
+                    self.awake[i] = Awake::Active;
                     self.state[i].t = self.state[i].t.max(self.now);
                     self.active.push(n);
                 }
@@ -1036,11 +1066,28 @@ impl Chip {
                     self.advance(n, inputs, w_end, &run);
                 }
                 // Past the window either way (`advance` returns only there).
-                if self.state[n].quiescent(&self.consts[n]) {
-                    self.awake[n] = false;
+                let st = &self.state[n];
+                if st.quiescent(&self.consts[n]) {
+                    self.awake[n] = Awake::Asleep;
                     if let Some(tick) = self.pending[n].front_tick() {
                         self.wake.push(Reverse((tick, n as u8)));
                     }
+                    self.active.swap_remove(k);
+                } else if park
+                    && st.t >= end
+                    && (idle || (inputs & in_flag::LTP == 0 && self.pending[n].next_tick() > st.t))
+                {
+                    // Idle in every later window of this run too, and not quiescent in
+                    // them: its state, time and queue front stay as they are (a recurrent
+                    // spike that reaches it takes it back into `active`, see `recurrent`;
+                    // one queued is later than its time), so each would skip it and find
+                    // it awake again. Out of the loop until the end of the run.
+                    #[cfg(test)]
+                    {
+                        self.parks += 1;
+                    }
+                    self.awake[n] = Awake::Parked;
+                    self.parked.push(n as u8);
                     self.active.swap_remove(k);
                 } else {
                     k += 1;
@@ -1051,6 +1098,14 @@ impl Chip {
                 self.deliver_spikes(out);
             }
         }
+        for &n in &self.parked {
+            let i = usize::from(n);
+            if self.awake[i] == Awake::Parked {
+                self.awake[i] = Awake::Active;
+                self.active.push(n);
+            }
+        }
+        self.parked.clear();
         // A neuron's last step in a window may end after the window, so its spike can come
         // out one window early; restore the global time order.
         out[first..].sort_unstable();
@@ -1191,11 +1246,19 @@ impl Chip {
 
     fn recurrent(&mut self, post: u8, row: u16, t: u64) {
         let n = usize::from(post);
-        if !self.awake[n] {
-            // A sleeping post is stationary: bring it to the present.
-            self.awake[n] = true;
-            self.state[n].t = self.state[n].t.max(self.now);
-            self.active.push(post);
+        match self.awake[n] {
+            Awake::Asleep => {
+                // A sleeping post is stationary: bring it to the present.
+                self.awake[n] = Awake::Active;
+                self.state[n].t = self.state[n].t.max(self.now);
+                self.active.push(post);
+            }
+            Awake::Parked => {
+                // Its state changes now: back to the per-window tests.
+                self.awake[n] = Awake::Active;
+                self.active.push(post);
+            }
+            Awake::Active => {}
         }
         if self.state[n].t < t {
             // The spike lies ahead of the post (the pre's last step ended past the window):
@@ -1374,6 +1437,46 @@ mod tests {
         proptest::prop_assert_eq!(&oa, &ob);
         proptest::prop_assert_eq!(format!("{:?}", a.state), format!("{:?}", b.state));
         Ok(oa.len())
+    }
+
+    #[test]
+    fn parked_neurons_run_as_in_the_plain_loop() {
+        // The test network, a 5 kHz inhibitory train into neurons 10-29 from 100 ms on (floor
+        // steps to the end of a run), and runs of 1-9 windows: parking on and off give the
+        // same spikes and the same neuron states, bit for bit.
+        let mut a = Chip::new(2, ChipConfig::default());
+        for w in testnet::words() {
+            a.apply(w).expect("valid testnet word");
+        }
+        let mut b = a.clone();
+        b.no_park = true;
+        let (mut oa, mut ob) = (Vec::new(), Vec::new());
+        let (mut t, mut k) = (0u64, 0u64);
+        while t < 400_000 {
+            let next = t + 1_280 * (1 + k % 9) + 7 * (k % 3);
+            let mut s = testnet::stimuli(t, next);
+            for n in 10..30u32 {
+                s.extend(regular_train(
+                    519 * 256 + n,
+                    5000.0,
+                    0.0,
+                    t.max(100_000),
+                    next,
+                ));
+            }
+            s.sort_by_key(|x| x.t_us);
+            a.push_stimuli(s.iter().copied()).expect("valid stimuli");
+            b.push_stimuli(s.iter().copied()).expect("valid stimuli");
+            a.run_until(next, &mut oa);
+            b.run_until(next, &mut ob);
+            assert_eq!(oa, ob, "run to {next} µs");
+            assert_eq!(format!("{:?}", a.state), format!("{:?}", b.state));
+            assert_eq!(a.awake, b.awake);
+            (t, k) = (next, k + 1);
+        }
+        assert!(oa.len() > 1000, "the network fires ({} spikes)", oa.len());
+        assert!(a.parks > 1000, "neurons were parked ({})", a.parks);
+        assert_eq!(b.parks, 0);
     }
 
     #[test]
