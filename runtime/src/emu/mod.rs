@@ -1051,9 +1051,13 @@ impl Chip {
             // neuron's window reads and writes only its own state, queue and plastic
             // synapses, and the window's spikes are sorted by (tick, neuron) before they go
             // out (`deliver_spikes`).
+            // The list out of `self` while the loop runs (nothing in it but the loop touches
+            // the list): its pointer and length stay in registers instead of being loaded
+            // again after every `advance`.
+            let mut active = std::mem::take(&mut self.active);
             let mut k = 0;
-            while k < self.active.len() {
-                let n = usize::from(self.active[k]);
+            while k < active.len() {
+                let n = usize::from(active[k]);
                 // A neuron already past this window with nothing due (a robust floor step
                 // goes to the end of the run) has nothing to do: skip the call (exactly what
                 // `advance` would do; a recorded neuron still starts its window record).
@@ -1072,7 +1076,7 @@ impl Chip {
                     if let Some(tick) = self.pending[n].front_tick() {
                         self.wake.push(Reverse((tick, n as u8)));
                     }
-                    self.active.swap_remove(k);
+                    active.swap_remove(k);
                 } else if park
                     && st.t >= end
                     && (idle || (inputs & in_flag::LTP == 0 && self.pending[n].next_tick() > st.t))
@@ -1088,11 +1092,12 @@ impl Chip {
                     }
                     self.awake[n] = Awake::Parked;
                     self.parked.push(n as u8);
-                    self.active.swap_remove(k);
+                    active.swap_remove(k);
                 } else {
                     k += 1;
                 }
             }
+            self.active = active;
             self.now = w_end;
             if !self.spikes.is_empty() {
                 self.deliver_spikes(out);
