@@ -227,6 +227,9 @@ struct RunParams {
     fast: Option<FastTol>,
     /// The reference's substeps per tick.
     substeps: u32,
+    /// The input flags whose neurons record their membrane ([`in_flag::LTP`] with the fast
+    /// integrator, none with the reference).
+    record: u8,
 }
 
 /// Where a neuron is in the run loop.
@@ -1026,6 +1029,7 @@ impl Chip {
             cap: 1 << cap_level,
             fast,
             substeps,
+            record: if fast.is_some() { in_flag::LTP } else { 0 },
         };
         let first = out.len();
         while self.now < end {
@@ -1133,8 +1137,9 @@ impl Chip {
             cap: cap_ticks,
             fast,
             substeps,
+            record,
         } = *run;
-        let record = inputs & in_flag::LTP != 0 && fast.is_some();
+        let record = inputs & record != 0;
         if record {
             st.hist_start(self.now);
         }
