@@ -216,7 +216,9 @@ mod in_flag {
 /// What one [`Chip::run_until`] reads once for all its windows and neurons (the run loop
 /// writes the neuron state through pointers the compiler cannot prove apart from the chip's
 /// configuration, so `advance` read the integrator again in every call: ≈ 10 instructions,
-/// nearly one per soma step, as the window caps a recurrent neuron's step).
+/// nearly one call per soma step, as the window caps a recurrent neuron's step). With the
+/// one-byte input flags: −0.28 M instructions per simulated s in the learning replay,
+/// −0.30 M in the sweep's; `record` as one flag test another −0.11 M in each.
 #[derive(Clone, Copy, Debug)]
 struct RunParams {
     /// The run's end (tick).
@@ -1057,7 +1059,8 @@ impl Chip {
             // out (`deliver_spikes`).
             // The list out of `self` while the loop runs (nothing in it but the loop touches
             // the list): its pointer and length stay in registers instead of being loaded
-            // again after every `advance`.
+            // again after every `advance` (−0.15 M instructions per simulated s, learning
+            // replay; −0.13 M, sweep).
             let mut active = std::mem::take(&mut self.active);
             let mut k = 0;
             while k < active.len() {
@@ -1089,7 +1092,9 @@ impl Chip {
                     // them: its state, time and queue front stay as they are (a recurrent
                     // spike that reaches it takes it back into `active`, see `recurrent`;
                     // one queued is later than its time), so each would skip it and find
-                    // it awake again. Out of the loop until the end of the run.
+                    // it awake again. Out of the loop until the end of the run (−0.09 M
+                    // instructions per simulated s, learning replay; −0.02 M, sweep; parking
+                    // in the last window too cost +0.02 M and +0.11 M).
                     #[cfg(test)]
                     {
                         self.parks += 1;
@@ -1145,7 +1150,10 @@ impl Chip {
         }
         // The tick of the queue's earliest input. The queue does not change in a step, so
         // after a step that ends before it nothing is due, and the queue is not asked again
-        // (0 at the start: ask).
+        // (0 at the start: ask). With `take_due_or_next` and the reused `next_stop` below:
+        // −0.12 M instructions per simulated s, learning replay; −0.22 M, sweep. (Borrowing
+        // the queue, `stp`, `exc_bound` and the time once here cost +0.24 M and +0.29 M, the
+        // queue alone −0.04 M and +0.01 M: not kept.)
         let mut next_ev = 0;
         loop {
             if st.t >= next_ev {
