@@ -324,8 +324,13 @@ impl NeuronState {
             let crossed = if ia == 0.0 { x_new > lo } else { x_new < hi };
             if crossed {
                 // Leaves the regime inside the step: end the step on the last tick before.
-                let ub = if ia == 0.0 { lo } else { hi } + I_0;
-                let fit = (time_to(ub).min(h) / DT).floor() as u64;
+                // A step already cut does not use the time to the boundary: two `ln` fewer.
+                let fit = if cut {
+                    0
+                } else {
+                    let ub = if ia == 0.0 { lo } else { hi } + I_0;
+                    (time_to(ub).min(h) / DT).floor() as u64
+                };
                 if cut || fit == 0 || fit >= m {
                     // Within the slack of the frozen mean, accept the state; else hand over.
                     let slack = if ia == 0.0 {
