@@ -59,6 +59,8 @@ const E: [f64; 7] = [
 const SIG_HALF: f64 = 32.0;
 /// Table points per unit of `s`.
 const SIG_RES: f64 = 128.0;
+/// Points of the sigmoid table.
+const SIG_N: usize = (2.0 * SIG_HALF * SIG_RES) as usize + 1;
 
 /// The logistic function `1/(1 + e^{−s})` for the transition solver: linear interpolation in
 /// a table of spacing 1/128 on [−32, 32] (interpolation error ≤ d²/8 · max|σ''| = 7.4e-7,
@@ -72,13 +74,16 @@ pub fn sigmoid(s: f64) -> f64 {
 }
 
 /// [`sigmoid`] with the table at hand (the transition solver fetches it once per step).
+/// The table is a fixed-size array, so the bound test is one compare with a constant (of a
+/// slice it loaded the length and tested both `k` and `k + 1`).
 #[inline]
-fn sigmoid_in(tab: &[f64], s: f64) -> f64 {
+fn sigmoid_in(tab: &[f64; SIG_N], s: f64) -> f64 {
     let pos = (s + SIG_HALF) * SIG_RES;
     if pos >= 0.0 {
         // Through i64: one truncating conversion (`as usize` of an f64 costs a range fix-up).
         let k = pos as i64 as usize;
-        if let (Some(&a), Some(&b)) = (tab.get(k), tab.get(k + 1)) {
+        if k < SIG_N - 1 {
+            let (a, b) = (tab[k], tab[k + 1]);
             return a + (pos - k as f64) * (b - a);
         }
     }
@@ -98,13 +103,14 @@ fn logistic_exact(s: f64) -> f64 {
     1.0 / (1.0 + (-s).exp())
 }
 
-fn sigmoid_table() -> &'static [f64] {
-    static TAB: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
+fn sigmoid_table() -> &'static [f64; SIG_N] {
+    static TAB: std::sync::OnceLock<[f64; SIG_N]> = std::sync::OnceLock::new();
     TAB.get_or_init(|| {
-        let n = (2.0 * SIG_HALF * SIG_RES) as usize;
-        (0..=n)
-            .map(|k| 1.0 / (1.0 + (SIG_HALF - k as f64 / SIG_RES).exp()))
-            .collect()
+        let mut tab = [0.0; SIG_N];
+        for (k, t) in tab.iter_mut().enumerate() {
+            *t = 1.0 / (1.0 + (SIG_HALF - k as f64 / SIG_RES).exp());
+        }
+        tab
     })
 }
 
