@@ -600,11 +600,8 @@ impl NeuronState {
         if pinned_limit > limit.min(self.next_end).max(t + 1)
             && self.x <= I_0
             && t >= self.free
-            && self.pinned_now(c, pinned_limit - t, true)
+            && self.step_pinned(c, pinned_limit)
         {
-            self.steps += 1;
-            self.linear_through(c, pinned_limit, I_0);
-            self.in_dp = false;
             return None;
         }
         let lim = limit.min(self.next_pulse_end()).max(t + 1);
@@ -616,7 +613,27 @@ impl NeuronState {
             self.linear_through(c, to, c.i_reset);
             return None;
         }
-        let room = lim - t;
+        self.step_solve(c, lim - t, tol)
+    }
+
+    /// The pinned floor step of [`Self::step_fast_pinned`] to `pinned_limit` if the floor
+    /// proof holds (else false, nothing changed). Out of line, as [`Self::step_solve`], so
+    /// that the dispatch saves few registers: the held and pinned steps (≈ 40 % of the
+    /// calls) no longer pay the solvers' prologue.
+    #[inline(never)]
+    fn step_pinned(&mut self, c: &NeuronConsts, pinned_limit: u64) -> bool {
+        if !self.pinned_now(c, pinned_limit - self.t, true) {
+            return false;
+        }
+        self.steps += 1;
+        self.linear_through(c, pinned_limit, I_0);
+        self.in_dp = false;
+        true
+    }
+
+    /// One soma step of at most `room` ticks: the exact solver, else the transition solver.
+    #[inline(never)]
+    fn step_solve(&mut self, c: &NeuronConsts, room: u64, tol: &FastTol) -> Option<u64> {
         if let Some(r) = self.step_exact(c, room) {
             return r;
         }
