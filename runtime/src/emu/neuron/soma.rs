@@ -219,11 +219,7 @@ impl NeuronState {
         };
         if self.floor_pinned(c, room) {
             // Held at the floor up to the next breakpoint, however far: one step.
-            self.steps += 1;
-            self.linear_to(c, room);
-            self.t += room;
-            self.retire(self.t);
-            self.in_dp = false;
+            self.hold_floor(c, room);
             return Some(None);
         }
         let sel = self.sel;
@@ -320,11 +316,7 @@ impl NeuronState {
                 let ts = time_to(c.i_spkthr + I_0).min(h);
                 self.steps += 1;
                 let spike = self.t + ((ts / DT - 1e-9).ceil().max(1.0) as u64).min(m);
-                self.linear_to(c, spike - self.t);
-                self.t = spike;
-                self.retire(spike);
-                self.on_spike(c, spike);
-                self.in_dp = false;
+                self.spike_at(c, spike);
                 return Some(Some(spike));
             }
             let crossed = if ia == 0.0 { x_new > lo } else { x_new < hi };
@@ -361,6 +353,29 @@ impl NeuronState {
             self.x = x_new;
             return Some(None);
         }
+    }
+
+    /// The floor step of [`Self::step_exact`]: the soma held at the floor for `room` ticks.
+    /// Out of line with [`Self::spike_at`]: the exact solver's frame then saves fewer
+    /// registers (the linear steps and the calcium `exp` of the spike need their own).
+    #[inline(never)]
+    fn hold_floor(&mut self, c: &NeuronConsts, room: u64) {
+        self.steps += 1;
+        self.linear_to(c, room);
+        self.t += room;
+        self.retire(self.t);
+        self.in_dp = false;
+    }
+
+    /// The spike step of [`Self::step_exact`]: the linear integrators to the spike tick
+    /// `spike`, then the spike.
+    #[inline(never)]
+    fn spike_at(&mut self, c: &NeuronConsts, spike: u64) {
+        self.linear_to(c, spike - self.t);
+        self.t = spike;
+        self.retire(spike);
+        self.on_spike(c, spike);
+        self.in_dp = false;
     }
 
     /// u and ln(u/u0) at `w − dw` from their values `up`, `lp` at `w`, by series instead of
