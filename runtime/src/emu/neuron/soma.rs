@@ -250,7 +250,7 @@ impl NeuronState {
                 self.steps += 1;
                 self.linear_by(c, &e);
                 self.t += m;
-                self.retire(self.t);
+                self.retire_due(self.t);
                 self.x = I_0;
                 self.in_dp = false;
                 return Some(None);
@@ -349,7 +349,7 @@ impl NeuronState {
             self.in_dp = false;
             self.linear_by(c, &e);
             self.t += m;
-            self.retire(self.t);
+            self.retire_due(self.t);
             self.x = x_new;
             return Some(None);
         }
@@ -363,7 +363,7 @@ impl NeuronState {
         self.steps += 1;
         self.linear_to(c, room);
         self.t += room;
-        self.retire(self.t);
+        self.retire_due(self.t);
         self.in_dp = false;
     }
 
@@ -373,9 +373,25 @@ impl NeuronState {
     fn spike_at(&mut self, c: &NeuronConsts, spike: u64) {
         self.linear_to(c, spike - self.t);
         self.t = spike;
-        self.retire(spike);
+        self.retire_due(spike);
         self.on_spike(c, spike);
         self.in_dp = false;
+    }
+
+    /// [`Self::retire`] behind its own first test, inline: most soma steps end before the
+    /// next pulse end, and then the call is skipped (same test, same result).
+    #[inline(always)]
+    fn retire_due(&mut self, t: u64) {
+        if t >= self.next_end {
+            self.retire(t);
+        }
+    }
+
+    /// [`Self::on_spike`] out of line for the transition solver (the calcium `exp` and the
+    /// refractory bookkeeping stay out of its frame).
+    #[inline(never)]
+    fn fire(&mut self, c: &NeuronConsts, t: u64) {
+        self.on_spike(c, t);
     }
 
     /// u and ln(u/u0) at `w − dw` from their values `up`, `lp` at `w`, by series instead of
@@ -557,9 +573,9 @@ impl NeuronState {
             self.in_dp = true;
             self.linear_by(c, &e);
             self.t += m;
-            self.retire(self.t);
+            self.retire_due(self.t);
             if x5 > c.i_spkthr {
-                self.on_spike(c, self.t);
+                self.fire(c, self.t);
                 return Some(self.t);
             }
             self.x = x5.max(I_0);
