@@ -75,7 +75,8 @@ pub fn sigmoid(s: f64) -> f64 {
 
 /// [`sigmoid`] with the table at hand (the transition solver fetches it once per step).
 /// The table is a fixed-size array, so the bound test is one compare with a constant (of a
-/// slice it loaded the length and tested both `k` and `k + 1`).
+/// slice it loaded the length and tested both `k` and `k + 1`): learning 38.99 -> 38.81 M
+/// instructions per simulated s, sweep 31.98 -> 31.77 M.
 #[inline]
 fn sigmoid_in(tab: &[f64; SIG_N], s: f64) -> f64 {
     let pos = (s + SIG_HALF) * SIG_RES;
@@ -322,7 +323,10 @@ impl NeuronState {
             let crossed = if ia == 0.0 { x_new > lo } else { x_new < hi };
             if crossed {
                 // Leaves the regime inside the step: end the step on the last tick before.
-                // A step already cut does not use the time to the boundary: two `ln` fewer.
+                // A step already cut does not use the time to the boundary: two `ln` fewer
+                // (learning 39.11 -> 38.99 M instructions per simulated s, sweep 32.12 -> 31.98).
+                // (A `move` closure for `time_to` cost 0.5 M more: its captures were stored
+                // on every step, used or not.)
                 let fit = if cut {
                     0
                 } else {
@@ -379,7 +383,8 @@ impl NeuronState {
     }
 
     /// [`Self::retire`] behind its own first test, inline: most soma steps end before the
-    /// next pulse end, and then the call is skipped (same test, same result).
+    /// next pulse end, and then the call is skipped (same test, same result). With
+    /// [`Self::fire`]: ≈ −0.12 M instructions per simulated s on both replays.
     #[inline(always)]
     fn retire_due(&mut self, t: u64) {
         if t >= self.next_end {
