@@ -251,7 +251,7 @@ impl NeuronState {
                 self.steps += 1;
                 self.linear_by(c, &e);
                 self.t += m;
-                self.retire_due(self.t);
+                self.retire(self.t);
                 self.x = I_0;
                 self.in_dp = false;
                 return Some(None);
@@ -353,7 +353,7 @@ impl NeuronState {
             self.in_dp = false;
             self.linear_by(c, &e);
             self.t += m;
-            self.retire_due(self.t);
+            self.retire(self.t);
             self.x = x_new;
             return Some(None);
         }
@@ -367,7 +367,7 @@ impl NeuronState {
         self.steps += 1;
         self.linear_to(c, room);
         self.t += room;
-        self.retire_due(self.t);
+        self.retire(self.t);
         self.in_dp = false;
     }
 
@@ -377,19 +377,9 @@ impl NeuronState {
     fn spike_at(&mut self, c: &NeuronConsts, spike: u64) {
         self.linear_to(c, spike - self.t);
         self.t = spike;
-        self.retire_due(spike);
+        self.retire(spike);
         self.on_spike(c, spike);
         self.in_dp = false;
-    }
-
-    /// [`Self::retire`] behind its own first test, inline: most soma steps end before the
-    /// next pulse end, and then the call is skipped (same test, same result). With
-    /// [`Self::fire`]: ≈ −0.12 M instructions per simulated s on both replays.
-    #[inline(always)]
-    fn retire_due(&mut self, t: u64) {
-        if t >= self.next_end {
-            self.retire(t);
-        }
     }
 
     /// [`Self::on_spike`] out of line for the transition solver (the calcium `exp` and the
@@ -578,7 +568,7 @@ impl NeuronState {
             self.in_dp = true;
             self.linear_by(c, &e);
             self.t += m;
-            self.retire_due(self.t);
+            self.retire(self.t);
             if x5 > c.i_spkthr {
                 self.fire(c, self.t);
                 return Some(self.t);
