@@ -548,13 +548,19 @@ impl NeuronState {
             let err =
                 (h * (E[0] * k1 + E[2] * k3 + E[3] * k4 + E[4] * k5 + E[5] * k6 + E[6] * k7)).abs();
             let scale = tol.rtol * x5.abs().max(x0) + tol.atol;
-            let fac = step_factor(scale, err);
+            // The step factor only where it is used: not for a step rejected only for
+            // crossing the spike threshold (halved instead).
             if m > 1 && (err > scale || x5 > c.i_spkthr) {
                 self.rejects += 1;
-                let shrink = if err > scale { fac } else { 0.5 };
+                let shrink = if err > scale {
+                    step_factor(scale, err)
+                } else {
+                    0.5
+                };
                 m = ((m as f64 * shrink) as u64).clamp(1, m - 1);
                 continue;
             }
+            let fac = step_factor(scale, err);
             self.level = ((m as f64 * fac) as u64).clamp(1, 1 << (LEVELS - 1)) as usize;
             if entry {
                 // Probe a slightly longer first step next time unless this one was cut.
