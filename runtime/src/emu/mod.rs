@@ -1299,7 +1299,6 @@ impl Chip {
     }
 }
 
-/// The tick a stimulus at `t_us` is delivered at: the first at or after it, `⌈t_us / 10⌉`.
 /// Whether `count` inputs `period_us` apart fall on ticks `period_us / 10` apart (one input,
 /// or a period of whole ticks: `⌈(t + 10 p k)/10⌉ = ⌈t/10⌉ + p k`).
 #[inline]
@@ -1307,6 +1306,7 @@ fn whole_ticks(period_us: u64, count: u32) -> bool {
     count == 1 || (period_us > 0 && period_us.is_multiple_of(TICK_US))
 }
 
+/// The tick a stimulus at `t_us` is delivered at: the first at or after it, `⌈t_us / 10⌉`.
 /// The same value as `t_us.div_ceil(TICK_US)`, in fewer instructions (one add instead of
 /// the remainder test) where `t_us + 9` does not overflow.
 #[inline]
