@@ -950,6 +950,9 @@ impl Chip {
         Ok(())
     }
 
+    /// Wake neuron `n` if it sleeps: a sleeping neuron is stationary, so it is brought to
+    /// the present and goes into `active`.
+    #[inline]
     fn wake_now(&mut self, n: u8) {
         let i = usize::from(n);
         if self.awake[i] == Awake::Asleep {
@@ -1045,12 +1048,7 @@ impl Chip {
                     break;
                 }
                 self.wake.pop();
-                let i = usize::from(n);
-                if self.awake[i] == Awake::Asleep {
-                    self.awake[i] = Awake::Active;
-                    self.state[i].t = self.state[i].t.max(self.now);
-                    self.active.push(n);
-                }
+                self.wake_now(n);
             }
             self.spikes.clear();
             // The order of the neurons does not matter (it need not be canonical): a
@@ -1068,11 +1066,8 @@ impl Chip {
                 // A neuron already past this window with nothing due (a robust floor step
                 // goes to the end of the run) has nothing to do: skip the call (exactly what
                 // `advance` would do; a recorded neuron still starts its window record).
-                let st = &self.state[n];
                 let inputs = self.inputs[n];
-                let idle = st.t >= w_end
-                    && inputs & in_flag::LTP == 0
-                    && self.pending[n].next_tick() > st.t;
+                let idle = self.idle(n, inputs, w_end);
                 if !idle {
                     self.advance(n, inputs, w_end, &run);
                 }
@@ -1084,10 +1079,7 @@ impl Chip {
                         self.wake.push(Reverse((tick, n as u8)));
                     }
                     active.swap_remove(k);
-                } else if park
-                    && st.t >= end
-                    && (idle || (inputs & in_flag::LTP == 0 && self.pending[n].next_tick() > st.t))
-                {
+                } else if park && st.t >= end && (idle || self.idle(n, inputs, w_end)) {
                     // Idle in every later window of this run too, and not quiescent in
                     // them: its state, time and queue front stay as they are (a recurrent
                     // spike that reaches it takes it back into `active`, see `recurrent`;
@@ -1123,6 +1115,15 @@ impl Chip {
         // A neuron's last step in a window may end after the window, so its spike can come
         // out one window early; restore the global time order.
         out[first..].sort_unstable();
+    }
+
+    /// Whether neuron `n` (its input flags `inputs`) has nothing to do in a window that ends
+    /// at `w_end`: already past it (a robust floor step goes to the end of the run), nothing
+    /// due, and no membrane record to start (`advance` would return at once).
+    #[inline]
+    fn idle(&self, n: usize, inputs: u8, w_end: u64) -> bool {
+        let t = self.state[n].t;
+        t >= w_end && inputs & in_flag::LTP == 0 && self.pending[n].next_tick() > t
     }
 
     /// Advance neuron `n` (its input flags `inputs`) to `w_end` (possibly beyond it by less
@@ -1265,12 +1266,7 @@ impl Chip {
     fn recurrent(&mut self, post: u8, row: u16, t: u64) {
         let n = usize::from(post);
         match self.awake[n] {
-            Awake::Asleep => {
-                // A sleeping post is stationary: bring it to the present.
-                self.awake[n] = Awake::Active;
-                self.state[n].t = self.state[n].t.max(self.now);
-                self.active.push(post);
-            }
+            Awake::Asleep => self.wake_now(post),
             Awake::Parked => {
                 // Its state changes now: back to the per-window tests.
                 self.awake[n] = Awake::Active;
