@@ -23,7 +23,7 @@ use std::ops::ControlFlow;
 use snn_rolls::image::ChipImage;
 use snn_rolls::program::{self, ProgramError};
 
-use crate::emu::{Chip, ChipConfig, EmuError, OutEvent};
+use crate::emu::{Chip, ChipConfig, EmuError};
 use crate::experiment::{
     Experiment, ExperimentErrors, ImageDescription, Progress, RunError, RunOutput, Runner,
 };
@@ -62,17 +62,12 @@ pub enum SessionError {
 #[derive(Clone, Debug)]
 pub struct EmuChip {
     chip: Chip,
-    /// Reused buffer of output events (avoids one allocation per loop tick).
-    events: Vec<OutEvent>,
 }
 
 impl EmuChip {
     /// Wraps a chip (already programmed, at any time).
     pub fn new(chip: Chip) -> EmuChip {
-        EmuChip {
-            chip,
-            events: Vec::new(),
-        }
+        EmuChip { chip }
     }
 
     /// The emulated chip.
@@ -89,15 +84,10 @@ impl EmuChip {
     pub fn into_inner(self) -> Chip {
         self.chip
     }
-
-    /// Runs the chip to `until_us` and appends its output spikes to `out`.
-    fn run_to(&mut self, until_us: u64, out: &mut Vec<(u64, u8)>) {
-        self.events.clear();
-        self.chip.run_until(until_us, &mut self.events);
-        out.extend(self.events.iter().map(|e| (e.t_us, e.neuron)));
-    }
 }
 
+/// The chip's own [`SpikingChip`] implementation (trains go in as trains,
+/// [`Chip::push_trains`]: the same queues as their expanded events).
 impl SpikingChip for EmuChip {
     fn advance(
         &mut self,
@@ -105,26 +95,16 @@ impl SpikingChip for EmuChip {
         stimuli: &[(u64, u32)],
         out: &mut Vec<(u64, u8)>,
     ) -> Result<(), ChipError> {
-        self.chip
-            .push_events(stimuli)
-            .map_err(|e| ChipError(e.to_string()))?;
-        self.run_to(until_us, out);
-        Ok(())
+        SpikingChip::advance(&mut self.chip, until_us, stimuli, out)
     }
 
-    /// The trains go in as trains ([`Chip::push_trains`]: the same queues as their
-    /// expanded events).
     fn advance_trains(
         &mut self,
         until_us: u64,
         stimuli: &StimulusTrains,
         out: &mut Vec<(u64, u8)>,
     ) -> Result<(), ChipError> {
-        self.chip
-            .push_trains(stimuli)
-            .map_err(|e| ChipError(e.to_string()))?;
-        self.run_to(until_us, out);
-        Ok(())
+        SpikingChip::advance_trains(&mut self.chip, until_us, stimuli, out)
     }
 
     fn set_learning(&mut self, enabled: bool) {

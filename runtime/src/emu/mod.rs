@@ -302,6 +302,8 @@ pub struct Chip {
     parks: u64,
     wake: BinaryHeap<Reverse<(u64, u8)>>,
     spikes: Vec<(u64, u8)>,
+    /// [`Self::run_to`]'s reused buffer of output events (no allocation per loop slice).
+    out_events: Vec<OutEvent>,
     now: u64,
 }
 
@@ -345,6 +347,7 @@ impl Chip {
             parks: 0,
             wake: BinaryHeap::new(),
             spikes: Vec::new(),
+            out_events: Vec::new(),
             now: 0,
         }
     }
@@ -1341,9 +1344,11 @@ impl Chip {
     /// Runs to `until_us` and appends the output spikes as `(t_us, neuron)` to `out` (the
     /// loop's form).
     fn run_to(&mut self, until_us: u64, out: &mut Vec<(u64, u8)>) {
-        let mut ev = Vec::new();
+        let mut ev = std::mem::take(&mut self.out_events);
+        ev.clear();
         self.run_until(until_us, &mut ev);
         out.extend(ev.iter().map(|e| (e.t_us, e.neuron)));
+        self.out_events = ev;
     }
 }
 
