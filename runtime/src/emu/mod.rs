@@ -1417,6 +1417,23 @@ mod tests {
         s
     }
 
+    /// Two chips after pushing the same inputs two ways: the same result, the same queues
+    /// and the same wake-up entries.
+    fn same_pushes(
+        a: &Chip,
+        b: &Chip,
+        ra: &Result<(), EmuError>,
+        rb: &Result<(), EmuError>,
+    ) -> Result<(), proptest::test_runner::TestCaseError> {
+        proptest::prop_assert_eq!(format!("{ra:?}"), format!("{rb:?}"));
+        proptest::prop_assert_eq!(format!("{:?}", a.pending), format!("{:?}", b.pending));
+        proptest::prop_assert_eq!(
+            a.wake.clone().into_sorted_vec(),
+            b.wake.clone().into_sorted_vec()
+        );
+        Ok(())
+    }
+
     /// Chips `a` (trains) and `b` (expanded events) after the same slices: the same
     /// results, queues, wake-ups, output spikes and neuron states.
     fn trains_vs_events(
@@ -1438,12 +1455,7 @@ mod tests {
             s.expand(&mut ev);
             let ra = a.push_trains(&s);
             let rb = b.push_events(&ev);
-            proptest::prop_assert_eq!(format!("{ra:?}"), format!("{rb:?}"));
-            proptest::prop_assert_eq!(format!("{:?}", a.pending), format!("{:?}", b.pending));
-            proptest::prop_assert_eq!(
-                a.wake.clone().into_sorted_vec(),
-                b.wake.clone().into_sorted_vec()
-            );
+            same_pushes(&a, &b, &ra, &rb)?;
             proptest::prop_assert!(a.train_multi.is_empty());
             proptest::prop_assert!(a.train_hits.iter().all(|&h| h == 0));
             a.run_until(k * 5000 + 4000, &mut oa);
@@ -1611,12 +1623,7 @@ mod tests {
                         break;
                     }
                 }
-                proptest::prop_assert_eq!(format!("{ra:?}"), format!("{rb:?}"));
-                proptest::prop_assert_eq!(format!("{:?}", a.pending), format!("{:?}", b.pending));
-                proptest::prop_assert_eq!(
-                    a.wake.clone().into_sorted_vec(),
-                    b.wake.clone().into_sorted_vec()
-                );
+                same_pushes(&a, &b, &ra, &rb)?;
                 proptest::prop_assert!(a.push_armed.is_empty());
                 // Run a little of the first batch, so the next one finds queues partly taken.
                 a.run_until(k * 5000 + 1000, &mut out);
