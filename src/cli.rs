@@ -1,9 +1,11 @@
 //! Argument parsing and dispatch of the `snn` subcommands.
 //!
 //! Exit codes: 0 success, 1 anything wrong: the input (diagnostics printed), the arguments
-//! (clap's message), a file that cannot be read or written, a failed run. Every subcommand is documented in `docs/cli.md`.
+//! (clap's message), a file that cannot be read or written, a failed run; 130 a run, demo or
+//! suite stopped by Ctrl-C. Every subcommand is documented in `docs/cli.md`.
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clap::{Parser, Subcommand};
 
@@ -180,6 +182,33 @@ pub enum Command {
     },
 }
 
+/// The exit code of a command stopped by Ctrl-C (128 + SIGINT, as shells report it).
+pub const EXIT_INTERRUPTED: i32 = 130;
+
+/// How many times Ctrl-C (SIGINT) was received since the handler was installed.
+static INTERRUPTS: AtomicUsize = AtomicUsize::new(0);
+
+/// Whether Ctrl-C was pressed: long simulations stop at their next slice and write what they
+/// simulated so far.
+pub fn interrupted() -> bool {
+    INTERRUPTS.load(Ordering::SeqCst) > 0
+}
+
+/// Ctrl-C for the commands that simulate for long (`run`, `demo`, `suite`): the first one asks
+/// the run to stop at its next slice and write what it has; a second one exits at once (the
+/// output folder is then untouched, only a staging folder is left for the next run to remove).
+fn install_interrupt_handler() {
+    let installed = ctrlc::set_handler(|| {
+        if INTERRUPTS.fetch_add(1, Ordering::SeqCst) > 0 {
+            std::process::exit(EXIT_INTERRUPTED);
+        }
+        eprintln!("\ninterrupted: stopping at the next slice (Ctrl-C again to quit at once)");
+    });
+    if let Err(e) = installed {
+        eprintln!("warning: Ctrl-C will not stop cleanly: {e}");
+    }
+}
+
 /// Parses the process arguments, runs the subcommand and returns the exit code.
 pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
@@ -190,6 +219,12 @@ pub fn main() -> i32 {
             return code;
         }
     };
+    if matches!(
+        cli.command,
+        Command::Run { .. } | Command::Demo { .. } | Command::Suite { .. }
+    ) {
+        install_interrupt_handler();
+    }
     match cli.command {
         Command::Version => {
             out!("{}", version_text());

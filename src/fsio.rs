@@ -1,11 +1,12 @@
 //! File input and output at the edge of the tool.
 //!
 //! Reading gives a clear message naming the file; UTF-8 decoding, with a located diagnostic,
-//! is `render::decode_source`. Writing is atomic: data goes to a temporary file in the
-//! destination folder, is flushed to disk and renamed over the destination, so a failed run never
-//! leaves a half-written output and never replaces a good file with a bad one. Missing parent
-//! folders of an output are created first (`snn compile -o build/x/out.rolls` works on a fresh
-//! checkout), as `mkdir -p` would.
+//! is `render::decode_source`. Writing a regular file is atomic: data goes to a temporary file in
+//! the destination folder, is flushed to disk and renamed over the destination, so a failed run
+//! never leaves a half-written output and never replaces a good file with a bad one. A device
+//! or FIFO is written through, never replaced; an output that is the command's input is
+//! refused. Missing parent folders of an output are created first (`snn compile -o
+//! build/x/out.rolls` works on a fresh checkout), as `mkdir -p` would.
 
 use std::fs;
 use std::io::Write;
@@ -45,21 +46,105 @@ pub fn create_dir_all(dir: &Path) -> Result<(), FileError> {
     fs::create_dir_all(dir).map_err(|e| err(dir, format!("cannot create folder: {e}")))
 }
 
-/// Writes `data` to `path` atomically (temporary file in the same folder, fsync, rename),
-/// creating missing parent folders first.
+/// Writes `data` to `path`, creating missing parent folders first.
+///
+/// A regular file (or a new name) is replaced atomically (temporary file in the same folder,
+/// fsync, rename). A character device or FIFO (`-o /dev/null`, `-o /dev/stdout`, a named pipe)
+/// is opened and written through: renaming over it would replace the node itself. A symbolic
+/// link is followed, as `snn fmt --write` does: the file it points to is written, the link
+/// stays. Anything else (a folder, a block device, a socket, a dangling link) is refused.
 pub fn write_atomic(path: &Path, data: &[u8]) -> Result<(), FileError> {
-    write_atomic_with(path, data, None)
+    match destination(path)? {
+        Destination::New => write_atomic_with(path, data, None),
+        Destination::Regular(real) => write_atomic_with(&real, data, None),
+        Destination::Stream => write_through(path, data),
+    }
 }
 
 /// Replaces the existing file `path` with `data` atomically, in place: a symbolic link is
 /// followed (the file it points to is replaced, the link stays) and the file keeps its
 /// permissions. For rewriting a user's source file (`snn fmt --write`).
 pub fn replace_atomic(path: &Path, data: &[u8]) -> Result<(), FileError> {
-    let real = fs::canonicalize(path).map_err(|e| err(path, format!("cannot write: {e}")))?;
-    let perms = fs::metadata(&real)
-        .map_err(|e| err(path, format!("cannot write: {e}")))?
-        .permissions();
-    write_atomic_with(&real, data, Some(perms)).map_err(|e| err(path, e.message))
+    match destination(path)? {
+        Destination::Stream => write_through(path, data),
+        Destination::New | Destination::Regular(_) => {
+            let real =
+                fs::canonicalize(path).map_err(|e| err(path, format!("cannot write: {e}")))?;
+            let perms = fs::metadata(&real)
+                .map_err(|e| err(path, format!("cannot write: {e}")))?
+                .permissions();
+            write_atomic_with(&real, data, Some(perms)).map_err(|e| err(path, e.message))
+        }
+    }
+}
+
+/// What an output path names, as far as writing it goes.
+enum Destination {
+    /// Nothing yet: create it.
+    New,
+    /// A regular file, at this path (a symbolic link resolved to its target).
+    Regular(PathBuf),
+    /// A character device or FIFO: written through, never replaced.
+    Stream,
+}
+
+fn destination(path: &Path) -> Result<Destination, FileError> {
+    let link = match fs::symlink_metadata(path) {
+        Ok(m) => m,
+        // A missing name, or a parent that is a file (reported when creating the folders).
+        Err(e)
+            if matches!(
+                e.kind(),
+                std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
+            ) =>
+        {
+            return Ok(Destination::New);
+        }
+        Err(e) => return Err(err(path, format!("cannot write: {e}"))),
+    };
+    // Follows a link (several, and /proc's magic links such as /dev/stdout's target).
+    let meta = fs::metadata(path).map_err(|e| {
+        if link.file_type().is_symlink() {
+            err(path, format!("is a symbolic link to a missing file: {e}"))
+        } else {
+            err(path, format!("cannot write: {e}"))
+        }
+    })?;
+    let ft = meta.file_type();
+    if ft.is_file() {
+        return if link.file_type().is_symlink() {
+            fs::canonicalize(path)
+                .map(Destination::Regular)
+                .map_err(|e| err(path, format!("cannot write: {e}")))
+        } else {
+            Ok(Destination::Regular(path.to_path_buf()))
+        };
+    }
+    if ft.is_dir() {
+        return Err(err(path, "cannot write: it is a folder"));
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if ft.is_char_device() || ft.is_fifo() {
+            return Ok(Destination::Stream);
+        }
+    }
+    Err(err(
+        path,
+        "is not a regular file, a character device or a FIFO; refusing to write it",
+    ))
+}
+
+/// Writes into an existing character device or FIFO as it is (no temporary, no rename).
+fn write_through(path: &Path, data: &[u8]) -> Result<(), FileError> {
+    let mut f = fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .map_err(|e| err(path, format!("cannot write: {e}")))?;
+    f.write_all(data)
+        .and_then(|()| f.flush())
+        .map_err(|e| err(path, format!("cannot write: {e}")))
 }
 
 fn write_atomic_with(
@@ -92,6 +177,46 @@ fn write_atomic_with(
         let _ = fs::remove_file(&tmp);
         err(path, format!("cannot write: {e}"))
     })
+}
+
+/// Whether `a` and `b` name the same existing file: the same device and inode (so `./x` and
+/// `x`, a symbolic link and its target, and two hard links match), or on other systems the
+/// same canonical path.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (fs::metadata(a), fs::metadata(b)) {
+            (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        match (fs::canonicalize(a), fs::canonicalize(b)) {
+            (Ok(x), Ok(y)) => x == y,
+            _ => false,
+        }
+    }
+}
+
+/// Refuses an output `out` that is one of the command's `inputs` (by file identity), so
+/// `snn compile s.snn -o ./s.snn` cannot replace the source with the image. A device or FIFO
+/// read and written (`/dev/null`) is left alone: writing it replaces nothing.
+pub fn refuse_input_as_output(out: &Path, inputs: &[&Path]) -> Result<(), FileError> {
+    if !fs::metadata(out).is_ok_and(|m| m.is_file()) {
+        return Ok(());
+    }
+    match inputs.iter().find(|i| same_file(out, i)) {
+        Some(input) => Err(err(
+            out,
+            format!(
+                "is the input {}; refusing to overwrite it (choose another output)",
+                input.display()
+            ),
+        )),
+        None => Ok(()),
+    }
 }
 
 #[cfg(test)]

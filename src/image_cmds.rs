@@ -106,6 +106,12 @@ fn operating_point_note(path: &Path, file: &Path, built: &pipeline::Built) -> St
 }
 
 fn compile_inner(a: &CompileArgs<'_>) -> Result<(), Failure> {
+    // Before anything is read or built: `-o` onto the source or the profile would replace it.
+    if let Some(out) = a.out {
+        let inputs: Vec<&Path> = std::iter::once(a.file).chain(a.profile).collect();
+        crate::fsio::refuse_input_as_output(out, &inputs)
+            .map_err(|e| Failure::msg(e.to_string()))?;
+    }
     let src = pipeline::read_source(a.file)?;
     let profile = pipeline::load_profile(a.profile)?;
     let built = pipeline::build(a.file, &src, profile, a.placement.into(), a.seed)?;

@@ -156,6 +156,13 @@ pub fn profile_json(p: &ChipProfile, out: Option<&Path>) -> serde_json::Value {
 
 /// Runs `snn profile`; returns the exit code.
 pub fn profile(a: &ProfileArgs<'_>) -> i32 {
+    // Before measuring: `--biases x.snn -o x.snn` would replace the program with its profile.
+    if let (Some(out), Some(b)) = (a.out, a.biases)
+        && let Err(e) = crate::fsio::refuse_input_as_output(out, &[b])
+    {
+        eprintln!("error: {e}");
+        return 1;
+    }
     let measured = match a.biases {
         None => measure_chip(a.chip),
         Some(path) => read_input(path).and_then(|input| match input {
@@ -169,7 +176,10 @@ pub fn profile(a: &ProfileArgs<'_>) -> i32 {
     };
     if let Some(out) = a.out {
         let text = p.to_mismatch_profile().to_toml();
-        if let Err(e) = crate::fsio::write_atomic(out, text.as_bytes()) {
+        let inputs: Vec<&Path> = a.biases.into_iter().collect();
+        let written = crate::fsio::refuse_input_as_output(out, &inputs)
+            .and_then(|()| crate::fsio::write_atomic(out, text.as_bytes()));
+        if let Err(e) = written {
             eprintln!("error: {e}");
             return 1;
         }
@@ -382,7 +392,12 @@ fn simulate(
     let out = session::run_experiment(image, chip, exp, |p| {
         bar.set_position(p.t_us / 100_000);
         bar.set_message(format!("{:.1} s", p.t_us as f64 / 1e6));
-        ControlFlow::Continue(())
+        // Ctrl-C: stop here; the runner returns the trace so far, marked interrupted.
+        if crate::cli::interrupted() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
     });
     bar.finish_and_clear();
     out.map_err(|e| match e {
@@ -470,9 +485,26 @@ pub struct RunArgs<'a> {
 /// Runs `snn run`; returns the exit code.
 pub fn run(a: &RunArgs<'_>) -> i32 {
     match run_inner(a) {
+        Ok(()) if crate::cli::interrupted() => crate::cli::EXIT_INTERRUPTED,
         Ok(()) => 0,
         Err(f) => fail(f),
     }
+}
+
+/// The failure of a command stopped by Ctrl-C before its runs started.
+fn interrupted_before(out: &Path) -> Failure {
+    Failure {
+        report: format!(
+            "interrupted before the run started; {} is unchanged\n",
+            out.display()
+        ),
+        code: crate::cli::EXIT_INTERRUPTED,
+    }
+}
+
+/// Stages a run's output folder, through [`crate::outdir::Staging::prepare`].
+fn stage(out: &Path, inputs: &[&Path]) -> Result<crate::outdir::Staging, Failure> {
+    crate::outdir::Staging::prepare(out, inputs).map_err(|e| Failure::msg(e.to_string()))
 }
 
 fn run_inner(a: &RunArgs<'_>) -> Result<(), Failure> {
@@ -480,6 +512,9 @@ fn run_inner(a: &RunArgs<'_>) -> Result<(), Failure> {
     let file = read_experiment(a.experiment)?.with_plant_seed(a.plant_seed);
     let chip = a.chip.unwrap_or(file.exp.chip_seed);
     let input = read_input(a.input)?;
+    // The output folder is built aside and moved into place at the end (`outdir`); whether
+    // `--out` can take it is known now, before anything is profiled or simulated.
+    let staging = stage(a.out, &[a.input, a.experiment])?;
     let (image, measured) = match input {
         Input::Image(img) => (*img, None),
         Input::Source(src) => {
@@ -505,18 +540,32 @@ fn run_inner(a: &RunArgs<'_>) -> Result<(), Failure> {
     let name = experiment_name(a.experiment);
     let title = format!("{name} on chip {chip}");
     let bar = progress_bar(file.exp.duration.us(), &name);
-    let summary = run_into(&image, chip, &file, a.out, &title, &bar)?;
+    if crate::cli::interrupted() {
+        return Err(interrupted_before(a.out));
+    }
+    let dir = staging.path();
+    let summary = run_into(&image, chip, &file, dir, &title, &bar)?;
     if let Some(p) = &measured {
         write_file(
-            &a.out.join("profile.toml"),
+            &dir.join("profile.toml"),
             p.to_mismatch_profile().to_toml().as_bytes(),
         )?;
         let bytes = snn_rolls::binary::encode(&image)
             .map_err(|e| Failure::msg(format!("cannot encode image: {e}")))?;
-        write_file(&a.out.join("image.rolls"), &bytes)?;
+        write_file(&dir.join("image.rolls"), &bytes)?;
     }
+    crate::outdir::add_manifest_to_summary(dir).map_err(|e| Failure::msg(e.to_string()))?;
+    staging.commit().map_err(|e| Failure::msg(e.to_string()))?;
     out!("{}", run_table(&title, &summary));
     outln!("outputs in {}", a.out.display());
+    if summary.interrupted {
+        eprintln!(
+            "interrupted at {:.1} s of {:.1} s: {} holds the run so far (\"interrupted\": true)",
+            summary.duration_s,
+            file.exp.duration.us() as f64 / 1e6,
+            a.out.display()
+        );
+    }
     Ok(())
 }
 
@@ -586,6 +635,10 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
         })
         .collect::<Result<Vec<_>, _>>()?;
     let src = pipeline::read_source(&source_path)?;
+    let mut inputs: Vec<&Path> = files.iter().map(|f| f.path.as_path()).collect();
+    inputs.push(&source_path);
+    // The whole demo folder is staged and moved into place at the end.
+    let staging = stage(a.out, &inputs)?;
     eprintln!(
         "profiling chip {} under {} ...",
         a.chip,
@@ -599,14 +652,17 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
         source_path.display(),
         measured.to_mismatch_profile().chip
     );
-    crate::fsio::create_dir_all(a.out).map_err(|e| Failure::msg(e.to_string()))?;
+    if crate::cli::interrupted() {
+        return Err(interrupted_before(a.out));
+    }
+    let root = staging.path();
     write_file(
-        &a.out.join("profile.toml"),
+        &root.join("profile.toml"),
         measured.to_mismatch_profile().to_toml().as_bytes(),
     )?;
     let bytes = snn_rolls::binary::encode(&image)
         .map_err(|e| Failure::msg(format!("cannot encode image: {e}")))?;
-    write_file(&a.out.join("controller.rolls"), &bytes)?;
+    write_file(&root.join("controller.rolls"), &bytes)?;
     let multi = indicatif::MultiProgress::new();
     let bars: Vec<ProgressBar> = files
         .iter()
@@ -622,7 +678,7 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
             .zip(DEMO_EXPERIMENTS)
             .zip(&bars)
             .map(|((f, n), bar)| {
-                let (image, out) = (&image, a.out.join(n));
+                let (image, out) = (&image, root.join(n));
                 let title = format!("{n} on chip {}", a.chip);
                 // An experiment that does not fit the image fails here, before simulating,
                 // with its located errors; the others still run.
@@ -646,7 +702,11 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
     let mut code = 0;
     for (r, n) in results.into_iter().zip(DEMO_EXPERIMENTS) {
         match r {
-            Ok(s) => summaries.push((n, Some(s))),
+            Ok(s) => {
+                crate::outdir::add_manifest_to_summary(&root.join(n))
+                    .map_err(|e| Failure::msg(e.to_string()))?;
+                summaries.push((n, Some(s)));
+            }
             Err(f) => {
                 eprint!("{n}: {}", f.report);
                 code = 1;
@@ -654,10 +714,14 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
             }
         }
     }
+    crate::outdir::write_manifest_json(root).map_err(|e| Failure::msg(e.to_string()))?;
+    staging.commit().map_err(|e| Failure::msg(e.to_string()))?;
+    let stopped = crate::cli::interrupted();
     // The paper's figure is measured at the default biases; the placement's profile may not be.
+    // Not after Ctrl-C: the table then shows the placement's profile.
     let paper = match a.profile_biases {
-        ProfileBiases::Default => None,
-        ProfileBiases::Program => Some(measure_chip(a.chip)?),
+        ProfileBiases::Program if !stopped => Some(measure_chip(a.chip)?),
+        _ => None,
     };
     let ctx = DemoContext {
         chip: a.chip,
@@ -693,5 +757,12 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
             )
         }
     );
+    if stopped {
+        eprintln!(
+            "interrupted: {} holds the runs so far (\"interrupted\": true)",
+            a.out.display()
+        );
+        return Ok(crate::cli::EXIT_INTERRUPTED);
+    }
     Ok(code)
 }

@@ -13,6 +13,7 @@
 //! Exit codes: 0 when the suite ran (criteria that fail are results, not errors), 1 for a bad
 //! argument, a wrong input file or a run that could not be done, 2 for an unreadable file.
 
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -234,14 +235,31 @@ fn run_summary(
     dir: &Path,
 ) -> Result<Summary, Failure> {
     let desc = run_cmds::check_against(file, image)?;
-    let out = session::run_experiment_quiet(image, chip, &file.exp)
-        .map_err(|e| Failure::msg(format!("{}: {e}", dir.display())))?;
+    let out = session::run_experiment(image, chip, &file.exp, |_| {
+        if crate::cli::interrupted() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    })
+    .map_err(|e| Failure::msg(format!("{}: {e}", dir.display())))?;
+    if out.interrupted {
+        return Err(stopped());
+    }
     let summary = out.summary(&file.exp, desc.neurons_used());
     crate::fsio::create_dir_all(dir).map_err(|e| Failure::msg(e.to_string()))?;
     summary
         .write(dir)
         .map_err(|e| Failure::msg(format!("{}: {e}", dir.display())))?;
     Ok(summary)
+}
+
+/// A job not done because of Ctrl-C: the suite then writes nothing.
+fn stopped() -> Failure {
+    Failure {
+        report: "interrupted\n".into(),
+        code: crate::cli::EXIT_INTERRUPTED,
+    }
 }
 
 /// Runs `snn suite`; returns the exit code.
@@ -286,6 +304,13 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
         .filter(|e| matches!(e.action, Action::Probe { .. }))
         .count();
     let src = pipeline::read_source(&source_path)?;
+    // The whole suite folder is staged and moved into place once every run is done; a suite
+    // that fails or is interrupted leaves `--out` as it was.
+    let mut inputs: Vec<&Path> = files[1..].iter().map(|f| f.path.as_path()).collect();
+    inputs.extend([single_sweep.path.as_path(), source_path.as_path()]);
+    let staging =
+        crate::outdir::Staging::prepare(a.out, &inputs).map_err(|e| Failure::msg(e.to_string()))?;
+    let root = staging.path();
     eprintln!(
         "suite: {} chip{} x {} placement{}, sweep x {}, on {jobs} thread{}; profiles under {}",
         chips.len(),
@@ -299,6 +324,9 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
 
     // Phase 1: profile each chip once and compile for every placement from that profile.
     let prepared = par_map(&chips, jobs, |&chip| -> Result<Prepared, Failure> {
+        if crate::cli::interrupted() {
+            return Err(stopped());
+        }
         let measured = run_cmds::measure_chip_for(&source_path, &src, chip, a.profile_biases)?;
         let images = placements
             .iter()
@@ -315,7 +343,7 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
                 for f in &files[1..] {
                     run_cmds::check_against(f, &built.image)?;
                 }
-                let d = chip_dir(a.out, p, chip);
+                let d = chip_dir(root, p, chip);
                 crate::fsio::create_dir_all(&d).map_err(|e| Failure::msg(e.to_string()))?;
                 write_file(
                     &d.join("profile.toml"),
@@ -354,9 +382,13 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
     let done = AtomicUsize::new(0);
     let sim_started = Instant::now();
     let results = par_map(&queue, jobs, |j| {
+        // After Ctrl-C no new run starts; running ones stop at their next slice.
+        if crate::cli::interrupted() {
+            return Err(stopped());
+        }
         let prep = &prepared[j.chip];
         let (p, name) = (placements[j.placement], DEMO_EXPERIMENTS[j.experiment]);
-        let d = chip_dir(a.out, p, prep.chip).join(name);
+        let d = chip_dir(root, p, prep.chip).join(name);
         let t = Instant::now();
         let r = run_summary(
             &prep.images[j.placement],
@@ -379,6 +411,15 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
         r
     });
     let sim_wall = sim_started.elapsed().as_secs_f64();
+    if crate::cli::interrupted() {
+        return Err(Failure {
+            report: format!(
+                "interrupted: no results; {} is unchanged\n",
+                a.out.display()
+            ),
+            code: crate::cli::EXIT_INTERRUPTED,
+        });
+    }
     let mut summaries: Vec<Summary> = Vec::with_capacity(results.len());
     let mut failed = 0;
     for (r, j) in results.into_iter().zip(&queue) {
@@ -455,7 +496,7 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
         text.push_str(&r);
         text.push('\n');
     }
-    let doc = json!({
+    let mut doc = json!({
         "chips": chips,
         "placements": placements.iter().map(|&p| placement_name(p)).collect::<Vec<_>>(),
         "sweeps": a.sweeps,
@@ -465,12 +506,15 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
         "table": tallies,
         "results": per_chip,
     });
+    doc["manifest"] =
+        crate::outdir::manifest(root, "suite.json").map_err(|e| Failure::msg(e.to_string()))?;
     let json_text = serde_json::to_string_pretty(&doc)
         .map_err(|e| Failure::msg(format!("cannot write JSON: {e}")))?;
     write_file(
-        &a.out.join("suite.json"),
+        &root.join("suite.json"),
         format!("{json_text}\n").as_bytes(),
     )?;
+    staging.commit().map_err(|e| Failure::msg(e.to_string()))?;
     out!("{text}");
     outln!();
     outln!(

@@ -347,6 +347,7 @@ fn demo_runs_three_experiments_and_prints_the_paper_next_to_ours() {
         [
             "controller.rolls",
             "learning",
+            "manifest.json",
             "profile.toml",
             "stop_and_go",
             "sweep"

@@ -310,7 +310,19 @@ fn results_do_not_depend_on_the_number_of_jobs() {
     let (one, json_one) = suite("1");
     let (three, json_three) = suite("3");
     assert_eq!(one, three);
-    assert_eq!(json_one, json_three);
+    // The manifest checksums the summaries, whose wall times differ: compare its paths only.
+    let without_manifest = |text: &str| {
+        let mut doc: Value = serde_json::from_str(text).expect("json");
+        let manifest = doc["manifest"].take();
+        let paths: Vec<Value> = manifest
+            .as_array()
+            .expect("a manifest")
+            .iter()
+            .map(|e| e["path"].clone())
+            .collect();
+        (doc, paths)
+    };
+    assert_eq!(without_manifest(&json_one), without_manifest(&json_three));
     let doc: Value = serde_json::from_str(&json_one).expect("json");
     let results = doc["results"].as_array().expect("results");
     // Placement first, chips in order.
