@@ -147,12 +147,13 @@ fn o_into_a_fifo_writes_through_it() {
     };
     let (code, _, err) = snn(&["compile", REFLEX, "-o", s(&fifo)]);
     assert_eq!(code, 0, "{err}");
-    let bytes = reader.join().expect("reader");
-    snn_rolls::binary::decode(&bytes).expect("the image came through the FIFO");
+    // Checked before joining: a FIFO renamed over leaves the reader waiting for ever.
     let ft = std::fs::symlink_metadata(&fifo)
         .expect("still there")
         .file_type();
     assert!(ft.is_fifo(), "still a FIFO: {ft:?}");
+    let bytes = reader.join().expect("reader");
+    snn_rolls::binary::decode(&bytes).expect("the image came through the FIFO");
 }
 
 #[cfg(unix)]
