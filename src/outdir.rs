@@ -190,10 +190,11 @@ fn listed(dir: &Path, file: &str) -> Option<Vec<String>> {
 /// manifest and hold no file the manifest does not list (a temporary of a killed run aside),
 /// so a user's file put into a run folder is never deleted with it.
 fn foreign_reason(dir: &Path) -> Result<Option<String>, FileError> {
-    let files = files_under(dir)?;
-    if files.is_empty() {
+    let mut entries = fs::read_dir(dir).map_err(|e| err(dir, format!("cannot read: {e}")))?;
+    if entries.next().is_none() {
         return Ok(None);
     }
+    // The manifest first: a large foreign folder (`--out ~`) is refused without walking it.
     let Some((file, list)) = MANIFEST_FILES
         .iter()
         .find_map(|f| listed(dir, f).map(|l| (*f, l)))
@@ -204,6 +205,7 @@ fn foreign_reason(dir: &Path) -> Result<Option<String>, FileError> {
                 .into(),
         ));
     };
+    let files = files_under(dir)?;
     let extra = files.iter().find(|rel| {
         let name = rel.rsplit('/').next().unwrap_or(rel);
         rel.as_str() != file && !list.contains(rel) && !is_temporary(name)
@@ -349,5 +351,56 @@ impl Drop for Staging {
         if !self.committed {
             let _ = fs::remove_dir_all(&self.staging);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_manifest_is_appended_to_the_summary_text() {
+        let dir = tempfile::tempdir().unwrap();
+        let summary = "{\n  \"duration_s\": 1.0,\n  \"interrupted\": false\n}";
+        fs::write(dir.path().join("summary.json"), summary).unwrap();
+        fs::write(dir.path().join("trace.csv"), "t\n").unwrap();
+        add_manifest_to_summary(dir.path()).unwrap();
+        let text = fs::read_to_string(dir.path().join("summary.json")).unwrap();
+        assert!(text.starts_with("{\n  \"duration_s\": 1.0,\n  \"interrupted\": false,\n"));
+        let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let m = doc["manifest"].as_array().unwrap();
+        assert_eq!(m.len(), 1);
+        assert_eq!(m[0]["path"], "trace.csv");
+        assert_eq!(m[0]["bytes"], 2);
+        assert_eq!(
+            m[0]["blake3"].as_str().unwrap(),
+            blake3::hash(b"t\n").to_hex().as_str()
+        );
+        assert_eq!(foreign_reason(dir.path()).unwrap(), None);
+        // A file the manifest does not list makes the folder foreign; a temporary does not.
+        fs::write(dir.path().join(".trace.csv.tmp-7"), "x").unwrap();
+        assert_eq!(foreign_reason(dir.path()).unwrap(), None);
+        fs::write(dir.path().join("notes.txt"), "x").unwrap();
+        assert!(
+            foreign_reason(dir.path())
+                .unwrap()
+                .unwrap()
+                .contains("notes.txt")
+        );
+    }
+
+    #[test]
+    fn a_failed_run_leaves_the_target_untouched() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let staging = Staging::prepare(&out, &[]).unwrap();
+        fs::write(staging.path().join("trace.csv"), "half").unwrap();
+        drop(staging);
+        assert!(!out.exists());
+        assert_eq!(
+            fs::read_dir(dir.path()).unwrap().count(),
+            0,
+            "staging removed"
+        );
     }
 }

@@ -746,7 +746,7 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
         .collect();
     outln!();
     outln!(
-        "outputs in {}/: profile.toml, controller.rolls{}",
+        "outputs in {}/: profile.toml, controller.rolls, manifest.json{}",
         a.out.display(),
         if ran.is_empty() {
             String::new()
