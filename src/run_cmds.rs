@@ -176,10 +176,7 @@ pub fn profile(a: &ProfileArgs<'_>) -> i32 {
     };
     if let Some(out) = a.out {
         let text = p.to_mismatch_profile().to_toml();
-        let inputs: Vec<&Path> = a.biases.into_iter().collect();
-        let written = crate::fsio::refuse_input_as_output(out, &inputs)
-            .and_then(|()| crate::fsio::write_atomic(out, text.as_bytes()));
-        if let Err(e) = written {
+        if let Err(e) = crate::fsio::write_atomic(out, text.as_bytes()) {
             eprintln!("error: {e}");
             return 1;
         }

@@ -11,7 +11,8 @@
 //! (chip seed, image, experiment), so the results do not depend on the number of jobs.
 //!
 //! Exit codes: 0 when the suite ran (criteria that fail are results, not errors), 1 for a bad
-//! argument, a wrong input file or a run that could not be done, 2 for an unreadable file.
+//! argument, a wrong input file or a run that could not be done, 2 for an unreadable file, 130
+//! after Ctrl-C (nothing written).
 
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -257,7 +258,7 @@ fn run_summary(
 /// A job not done because of Ctrl-C: the suite then writes nothing.
 fn stopped() -> Failure {
     Failure {
-        report: "interrupted\n".into(),
+        report: "interrupted: no results; the output folder is unchanged\n".into(),
         code: crate::cli::EXIT_INTERRUPTED,
     }
 }
