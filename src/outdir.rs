@@ -389,6 +389,43 @@ mod tests {
         );
     }
 
+    proptest::proptest! {
+        /// Whatever the summary holds, the manifest is appended without changing a field, and
+        /// the text before it is the summary's own, byte for byte.
+        #[test]
+        fn appending_keeps_every_field(
+            fields in proptest::collection::btree_map("[a-z_]{1,12}", -1_000_000i64..1_000_000, 0..8),
+            files in proptest::collection::btree_map("[a-z]{1,8}\\.csv", "[ -~]{0,40}", 0..4),
+        ) {
+            let dir = tempfile::tempdir().unwrap();
+            let mut doc = serde_json::Map::new();
+            for (k, v) in &fields {
+                doc.insert(k.clone(), serde_json::json!(v));
+            }
+            let summary = serde_json::to_string_pretty(&doc).unwrap();
+            fs::write(dir.path().join("summary.json"), &summary).unwrap();
+            for (name, text) in &files {
+                fs::write(dir.path().join(name), text).unwrap();
+            }
+            add_manifest_to_summary(dir.path()).unwrap();
+            let text = fs::read_to_string(dir.path().join("summary.json")).unwrap();
+            let body = summary.trim_end().strip_suffix('}').unwrap().trim_end();
+            proptest::prop_assert!(text.starts_with(body));
+            let mut back: serde_json::Map<String, serde_json::Value> =
+                serde_json::from_str(&text).unwrap();
+            let manifest = back.remove("manifest").unwrap();
+            proptest::prop_assert_eq!(back, doc);
+            let paths: Vec<&str> = manifest
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|e| e["path"].as_str().unwrap())
+                .collect();
+            let want: Vec<&str> = files.keys().map(String::as_str).collect();
+            proptest::prop_assert_eq!(paths, want);
+        }
+    }
+
     #[test]
     fn a_failed_run_leaves_the_target_untouched() {
         let dir = tempfile::tempdir().unwrap();
