@@ -484,3 +484,43 @@ fn ctrl_c_stops_a_demo_with_every_run_so_far() {
     }
     assert!(hidden_named(dir.path(), ".out.snn-").is_empty());
 }
+
+#[test]
+fn a_second_ctrl_c_exits_at_once_leaving_only_a_staging_folder() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let exp = "duration = \"3600 s\"\nchip_seed = 2\nplant_seed = 4\n\
+               [[event]]\nat = \"0 s\"\nset = \"goal\"\nvalue = 0\n\
+               [[event]]\nat = \"2 s\"\nset = \"goal\"\nvalue = 1\n";
+    let ex = common::two_goal_examples(dir.path(), exp, 2, "500 ms");
+    let out = dir.path().join("out");
+    // One thread profiling four chips: the first Ctrl-C waits for the chip being profiled.
+    let mut child = spawn(&[
+        "suite",
+        "--chips",
+        "1..=4",
+        "--jobs",
+        "1",
+        "--examples",
+        s(&ex),
+        "--out",
+        s(&out),
+    ]);
+    wait_for_staging(&mut child, dir.path(), "out");
+    signal(&child, "-INT");
+    signal(&child, "-INT");
+    let status = child.wait().expect("wait");
+    let mut err = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        let _ = std::io::Read::read_to_string(&mut e, &mut err);
+    }
+    assert_eq!(status.code(), Some(130), "{err}");
+    assert!(!err.contains("no results"), "exited at once: {err}");
+    assert!(!out.exists());
+    assert_eq!(hidden_named(dir.path(), ".out.snn-staging-").len(), 1);
+    // The next run into that folder removes it.
+    let img = image(dir.path());
+    let short = experiment(dir.path(), "short.toml", "1 s");
+    assert_eq!(run(&img, &short, &out, &[]).0, 0);
+    assert!(hidden_named(dir.path(), ".out.snn-").is_empty());
+    verify_manifest(&out, "summary.json");
+}
