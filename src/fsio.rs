@@ -282,6 +282,31 @@ mod tests {
         assert_eq!(mode, 0o640);
     }
 
+    #[cfg(unix)]
+    #[test]
+    fn a_link_is_written_through_and_the_input_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let real = dir.path().join("real.rolls");
+        fs::write(&real, b"old").unwrap();
+        let link = dir.path().join("link.rolls");
+        std::os::unix::fs::symlink(&real, &link).unwrap();
+        write_atomic(&link, b"new").unwrap();
+        assert!(fs::symlink_metadata(&link).unwrap().is_symlink());
+        assert_eq!(fs::read(&real).unwrap(), b"new");
+        // By identity: the link, a hard link and another spelling all name the input.
+        let hard = dir.path().join("hard.rolls");
+        fs::hard_link(&real, &hard).unwrap();
+        let dotted = dir.path().join(".").join("real.rolls");
+        for out in [&link, &hard, &dotted] {
+            let e = refuse_input_as_output(out, &[&real]).unwrap_err();
+            assert!(e.to_string().contains("refusing to overwrite"), "{e}");
+        }
+        let other = dir.path().join("other.rolls");
+        fs::write(&other, b"x").unwrap();
+        refuse_input_as_output(&other, &[&real]).unwrap();
+        refuse_input_as_output(&dir.path().join("new.rolls"), &[&real]).unwrap();
+    }
+
     #[test]
     fn failed_write_keeps_old_file() {
         let dir = tempfile::tempdir().unwrap();
