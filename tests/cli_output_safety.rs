@@ -506,8 +506,14 @@ fn a_second_ctrl_c_exits_at_once_leaving_only_a_staging_folder() {
         s(&out),
     ]);
     wait_for_staging(&mut child, dir.path(), "out");
-    signal(&child, "-INT");
-    signal(&child, "-INT");
+    // Both signals from one shell, microseconds apart: the second must land while the first
+    // chip is still being profiled, however loaded the machine is.
+    let ok = Command::new("sh")
+        .args(["-c", "kill -INT \"$0\"; kill -INT \"$0\"", &child.id().to_string()])
+        .status()
+        .expect("sh")
+        .success();
+    assert!(ok, "kill -INT twice");
     let status = child.wait().expect("wait");
     let mut err = String::new();
     if let Some(mut e) = child.stderr.take() {
