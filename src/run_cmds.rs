@@ -245,7 +245,8 @@ fn experiment_failure(
         .iter()
         .map(|e| {
             let span = Span::new(e.span.start, e.span.end.max(e.span.start));
-            Diagnostic::error(code, e.message.clone(), span, label)
+            let d = Diagnostic::error(code, e.message.clone(), span, label);
+            e.notes.iter().fold(d, |d, n| d.with_note(n.clone()))
         })
         .collect();
     let name = path.display().to_string();

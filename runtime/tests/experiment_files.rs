@@ -178,7 +178,7 @@ fn bad_files_give_located_errors() {
         ),
         (
             "unknown command",
-            "duration = 20\n[[event]]\nat = 1\nset = \"speed\"\nvalue = 1\n",
+            "duration = 20\ngoal = \"goal_cmd\"\n[[event]]\nat = 1\nset = \"speed\"\nvalue = 1\n",
         ),
         (
             "value out of range",
@@ -206,11 +206,208 @@ fn plant_errors_point_at_the_value() {
     let err = Experiment::parse(src).unwrap_err();
     assert_eq!(
         err.to_string(),
-        "5:8: plant.hold.drag: must be >= 0, got -2"
+        "5:8: plant.hold.drag: must be in 0..=1e6, got -2"
     );
     let src = "duration = 20\n[plant]\nsaturation = 300\n";
     assert_eq!(
         Experiment::parse(src).unwrap_err().to_string(),
         "3:14: plant.saturation: must be in 1..=100, got 300"
     );
+}
+
+fn parse_err(src: &str) -> String {
+    match Experiment::parse(src) {
+        Ok(_) => "ok".into(),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// TOML's `nan`, `inf` and huge literals are numbers to serde: each plant number must be finite
+/// and in its documented range, located at the value.
+#[test]
+fn non_finite_and_huge_plant_numbers_are_located_errors() {
+    let cases = [
+        (
+            "gyro_bias = nan",
+            "3:13: plant.gyro_bias: must be in -32768..=32767, got NaN",
+        ),
+        (
+            "gyro_bias = inf",
+            "3:13: plant.gyro_bias: must be in -32768..=32767, got inf",
+        ),
+        (
+            "gyro_bias = -inf",
+            "3:13: plant.gyro_bias: must be in -32768..=32767, got -inf",
+        ),
+        (
+            "noise_add = 1e300",
+            "3:13: plant.noise_add: must be in 0..=32767, got 1e300",
+        ),
+        (
+            "noise_speed = nan",
+            "3:15: plant.noise_speed: must be in 0..=10, got NaN",
+        ),
+        (
+            "motor_gain = 1e300",
+            "3:14: plant.motor_gain: must be > 0 and <= 1000, got 1e300",
+        ),
+        (
+            "track_separation = 1e-300",
+            "3:20: plant.track_separation: must be in 0.001..=10, got 1e-300",
+        ),
+        (
+            "gyro_scale = inf",
+            "3:14: plant.gyro_scale: must be > 0 and <= 1e6, got inf",
+        ),
+        (
+            "dead_zone = 1e300",
+            "3:13: plant.dead_zone: must be in 0..=100, got 1e300",
+        ),
+    ];
+    for (line, want) in cases {
+        let src = format!("duration = 20\n[plant]\n{line}\n");
+        assert_eq!(parse_err(&src), want, "{line}");
+    }
+    let src = "duration = 20\n[plant.hold]\nstall_drag = inf\n";
+    assert_eq!(
+        parse_err(src),
+        "3:14: plant.hold.stall_drag: must be in 0..=1e6, got inf"
+    );
+}
+
+/// Every time is below 1e9 s; the message says so instead of "negative or not finite".
+#[test]
+fn times_name_their_real_limit() {
+    let too_long = "is too long: times must be below 1e9 s (about 31.7 years)";
+    for (src, want) in [
+        (
+            "duration = 1e9\n",
+            format!("1:12: time 1000000000 s {too_long}"),
+        ),
+        (
+            "duration = 1000000000\n",
+            format!("1:12: time 1000000000 s {too_long}"),
+        ),
+        (
+            "duration = \"1e9 s\"\n",
+            format!("1:12: `1e9 s` {too_long}"),
+        ),
+        (
+            "duration = nan\n",
+            "1:12: time NaN s is not a finite time".into(),
+        ),
+        (
+            "duration = \"-2 s\"\n",
+            "1:12: `-2 s` is negative: times are >= 0".into(),
+        ),
+    ] {
+        assert_eq!(parse_err(src), want, "{src}");
+    }
+    // Just below the limit is a valid time.
+    let e = Experiment::parse("duration = 999999999\n").unwrap();
+    assert_eq!(e.duration, Time(999_999_999_000_000));
+}
+
+/// A run shorter than one gyro period takes no sample: an error, not an empty trace.
+#[test]
+fn a_sample_period_longer_than_the_run_is_an_error() {
+    assert_eq!(
+        parse_err("duration = \"5 ms\"\n[plant]\nsample_period = \"10 ms\"\n"),
+        "3:17: plant.sample_period (10 ms) is longer than the experiment (5 ms): the run would take no gyro sample"
+    );
+    // With the default period the error points at the duration.
+    assert_eq!(
+        parse_err("duration = \"2 ms\"\n"),
+        "1:12: plant.sample_period (5 ms) is longer than the experiment (2 ms): the run would take no gyro sample"
+    );
+    assert!(Experiment::parse("duration = \"5 ms\"\n").is_ok());
+}
+
+#[test]
+fn overlapping_holds_and_repeated_probe_names_are_errors() {
+    let holds = "duration = 30\n[[event]]\nat = 1\nhold = \"8 s\"\n\
+                 [[event]]\nat = 5\nhold = \"2 s\"\n[[event]]\nat = 9\nhold = \"1 s\"\n";
+    assert_eq!(
+        parse_err(holds),
+        "7:8: hold at 5 s overlaps the hold from 1 s to 9 s (line 2): holds must not overlap\n    \
+         help: write one longer hold, or start this one at or after the other's end"
+    );
+    let probes = "duration = 30\n[[event]]\nat = 1\nprobe = \"p\"\nlength = 2\n\
+                  [[event]]\nat = 5\nprobe = \"p\"\nlength = 2\n[[event]]\nat = 8\nprobe = \"q\"\nlength = 2\n";
+    assert_eq!(
+        parse_err(probes),
+        "8:9: probe `p` is already used at line 2: each probe needs its own name (summary.json reports probes by name)"
+    );
+}
+
+/// Every independent mistake is reported, in file order, not just the first one serde meets.
+#[test]
+fn a_file_with_several_mistakes_reports_each() {
+    let src = "speed = 3\nduration = \"3 hours\"\n[plant]\ntau = 1\nnoise_add = -1.0\n\
+               [[event]]\nat = \"x\"\nlearning = true\n[[event]]\nat = 1\nset = \"g\"\non = true\n";
+    let err = parse_err(src);
+    let places: Vec<String> = err
+        .lines()
+        .map(|l| l.split(':').take(2).collect::<Vec<_>>().join(":"))
+        .collect();
+    assert_eq!(
+        places,
+        ["1:1", "2:12", "4:1", "5:13", "7:6", "9:1", "12:6"],
+        "{err}"
+    );
+    assert!(err.contains("unknown field `speed`"), "{err}");
+    assert!(err.contains("unknown time unit `hours`"), "{err}");
+    assert!(err.contains("unknown field `tau`"), "{err}");
+    assert!(
+        err.contains("plant.noise_add: must be in 0..=32767, got -1"),
+        "{err}"
+    );
+    assert!(err.contains("`x` is not a time"), "{err}");
+    assert!(err.contains("`set` needs `value`"), "{err}");
+    assert!(err.contains("`on` only applies to `switch`"), "{err}");
+    // The bad duration is reported once, not again as missing.
+    assert!(!err.contains("missing `duration`"), "{err}");
+    // Two semantic mistakes after a clean TOML parse: both.
+    let src = "duration = 20\n[plant]\ntau_m = \"0 s\"\n[[event]]\nat = 25\nlearning = true\n";
+    assert_eq!(
+        parse_err(src),
+        "3:9: plant.tau_m: must be > 0, got 0\n5:6: event at 25 s is past the end of the experiment (20 s)"
+    );
+}
+
+/// A file without `goal` must still name a goal command the image has: the default `goal`.
+#[test]
+fn a_missing_default_goal_command_is_an_error_with_help() {
+    let src = "duration = 20\n[[event]]\nat = 1\nlearning = true\n";
+    let exp = Experiment::parse(src).unwrap();
+    assert_eq!(
+        exp.check(&image()).unwrap_err().to_string(),
+        "1:1: no goal command: the file has no `goal` key and the image has no command named `goal` \
+         (the image has `goal_cmd`, `freeze_feedback`)\n    \
+         help: `goal = \"NAME\"` at the top of the file selects the command whose value is the goal bin"
+    );
+    let mut img = image();
+    img.commands[0].name = "goal".into();
+    exp.check(&img).unwrap();
+}
+
+#[test]
+fn an_image_without_sensor_or_motor_gets_a_hint() {
+    let src = "duration = 20\ngoal = \"goal_cmd\"\n";
+    let exp = Experiment::parse(src).unwrap();
+    let mut img = image();
+    img.sensors.clear();
+    img.motors.clear();
+    let err = exp.check(&img).unwrap_err();
+    assert_eq!(err.0.len(), 2, "{err}");
+    assert!(err.0[0].message.contains("no sensor route"), "{err}");
+    assert_eq!(
+        err.0[0].notes,
+        [
+            "declare one in the .snn source, e.g. `sensor imu: gyro bins(5, 0 .. 2000) -> F at 800 Hz;` \
+          (channel `gyro` is the Pushbot's yaw rate)"
+        ]
+    );
+    assert!(err.0[1].message.contains("no motor tap"), "{err}");
+    assert!(err.0[1].notes[0].contains("motor wheel = count("), "{err}");
 }

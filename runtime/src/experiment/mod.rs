@@ -54,6 +54,9 @@ pub struct ExperimentError {
     pub col: usize,
     /// What is wrong.
     pub message: String,
+    /// Hints at the fix (rendered as `help:` lines).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 /// All problems found in an experiment file.
@@ -67,6 +70,9 @@ impl fmt::Display for ExperimentErrors {
                 writeln!(f)?;
             }
             write!(f, "{}:{}: {}", e.line, e.col, e.message)?;
+            for n in &e.notes {
+                write!(f, "\n    help: {n}")?;
+            }
         }
         Ok(())
     }
@@ -105,6 +111,15 @@ fn located(src: &str, span: Range<usize>, message: impl Into<String>) -> Experim
         line,
         col,
         message: message.into(),
+        notes: Vec::new(),
+    }
+}
+
+impl ExperimentError {
+    /// Adds a hint at the fix.
+    fn with_note(mut self, note: impl Into<String>) -> Self {
+        self.notes.push(note.into());
+        self
     }
 }
 
@@ -236,7 +251,8 @@ pub struct Experiment {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawExperiment {
-    duration: Spanned<Time>,
+    #[serde(default)]
+    duration: Option<Spanned<Time>>,
     #[serde(default)]
     chip_seed: u64,
     #[serde(default)]
@@ -254,7 +270,8 @@ struct RawExperiment {
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawEvent {
-    at: Spanned<Time>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    at: Option<Spanned<Time>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     set: Option<Spanned<String>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -278,7 +295,7 @@ struct RawEvent {
 impl RawEvent {
     fn at(at: Time) -> RawEvent {
         RawEvent {
-            at: Spanned::new(0..0, at),
+            at: Some(Spanned::new(0..0, at)),
             set: None,
             value: None,
             off: None,
@@ -291,123 +308,290 @@ impl RawEvent {
         }
     }
 
-    /// Turns the optional keys into one action; `Err((span, message))` otherwise.
-    fn action(self, whole: Range<usize>) -> Result<Action, (Range<usize>, String)> {
+    /// Turns the optional keys into one action, or every problem with them as `(span, message)`.
+    fn action(self, whole: Range<usize>) -> Result<Action, Vec<(Range<usize>, String)>> {
         let actions = [
-            self.set.is_some(),
-            self.off.is_some(),
-            self.switch.is_some(),
-            self.hold.is_some(),
-            self.learning.is_some(),
-            self.probe.is_some(),
+            ("set", self.set.is_some()),
+            ("off", self.off.is_some()),
+            ("switch", self.switch.is_some()),
+            ("hold", self.hold.is_some()),
+            ("learning", self.learning.is_some()),
+            ("probe", self.probe.is_some()),
         ];
-        let n = actions.iter().filter(|&&a| a).count();
-        if n != 1 {
-            let what = if n == 0 {
-                "has no action"
+        let given: Vec<&str> = actions.iter().filter(|a| a.1).map(|a| a.0).collect();
+        if given.len() != 1 {
+            let what = if given.is_empty() {
+                "has no action".to_string()
             } else {
-                "has more than one action"
+                format!("has more than one action ({})", given.join(", "))
             };
-            return Err((
+            return Err(vec![(
                 whole,
                 format!(
                     "event {what}: give exactly one of set, off, switch, hold, learning, probe"
                 ),
-            ));
+            )]);
         }
-        let need = |key: &str, for_: &str| (whole.clone(), format!("`{for_}` needs `{key}`"));
-        let forbid = |span: Range<usize>, key: &str, for_: &str| {
-            (span, format!("`{key}` does not apply to `{for_}`"))
-        };
-        if let Some(c) = self.set {
-            if let Some(on) = self.on {
-                return Err(forbid(on.span(), "on", "set"));
+        let action = given[0];
+        let mut problems = Vec::new();
+        // Each companion key belongs to one action: required there, an error anywhere else.
+        let companions = [
+            ("value", "set", self.value.as_ref().map(|v| v.span())),
+            ("on", "switch", self.on.as_ref().map(|v| v.span())),
+            ("length", "probe", self.length.as_ref().map(|v| v.span())),
+        ];
+        for (key, owner, span) in companions {
+            match span {
+                None if owner == action => {
+                    problems.push((whole.clone(), format!("`{owner}` needs `{key}`")));
+                }
+                Some(span) if owner != action => {
+                    problems.push((span, format!("`{key}` only applies to `{owner}`")));
+                }
+                _ => {}
             }
-            let v = self.value.ok_or_else(|| need("value", "set"))?;
-            let value = usize::try_from(*v.get_ref())
-                .map_err(|_| (v.span(), "value must be >= 0".to_string()))?;
-            return Ok(Action::Set {
-                command: c.into_inner(),
+        }
+        let mut value = 0;
+        if let Some(v) = &self.value
+            && action == "set"
+        {
+            match usize::try_from(*v.get_ref()) {
+                Ok(x) => value = x,
+                Err(_) => problems.push((v.span(), "value must be >= 0".to_string())),
+            }
+        }
+        if !problems.is_empty() {
+            return Err(problems);
+        }
+        let name = |n: Option<Spanned<String>>| n.map(Spanned::into_inner).unwrap_or_default();
+        Ok(match action {
+            "set" => Action::Set {
+                command: name(self.set),
                 value,
-            });
-        }
-        if let Some(v) = &self.value {
-            return Err((v.span(), "`value` only applies to `set`".into()));
-        }
-        if let Some(c) = self.switch {
-            let on = self.on.ok_or_else(|| need("on", "switch"))?;
-            return Ok(Action::Switch {
-                command: c.into_inner(),
-                on: on.into_inner(),
-            });
-        }
-        if let Some(on) = &self.on {
-            return Err((on.span(), "`on` only applies to `switch`".into()));
-        }
-        if let Some(p) = self.probe {
-            let length = self.length.ok_or_else(|| need("length", "probe"))?;
-            return Ok(Action::Probe {
-                name: p.into_inner(),
-                length: length.into_inner(),
-            });
-        }
-        if let Some(l) = &self.length {
-            return Err((l.span(), "`length` only applies to `probe`".into()));
-        }
-        if let Some(c) = self.off {
-            return Ok(Action::Off {
-                command: c.into_inner(),
-            });
-        }
-        if let Some(h) = self.hold {
-            return Ok(Action::Hold {
-                length: h.into_inner(),
-            });
-        }
-        match self.learning {
-            Some(l) => Ok(Action::Learning(l.into_inner())),
-            None => Err(need("an action", "event")),
-        }
+            },
+            "off" => Action::Off {
+                command: name(self.off),
+            },
+            "switch" => Action::Switch {
+                command: name(self.switch),
+                on: self.on.is_some_and(Spanned::into_inner),
+            },
+            "hold" => Action::Hold {
+                length: self.hold.map(Spanned::into_inner).unwrap_or_default(),
+            },
+            "learning" => Action::Learning(self.learning.is_some_and(Spanned::into_inner)),
+            _ => Action::Probe {
+                name: name(self.probe),
+                length: self.length.map(Spanned::into_inner).unwrap_or_default(),
+            },
+        })
     }
 }
 
-impl Experiment {
-    /// Parses and checks an experiment file's text on its own (no image needed).
-    pub fn parse(src: &str) -> Result<Experiment, ExperimentErrors> {
-        let raw: RawExperiment = toml::from_str(src).map_err(|e| {
-            let span = e.span().unwrap_or(0..0);
-            ExperimentErrors(vec![located(src, span, e.message().to_string())])
-        })?;
-        let mut errors = Vec::new();
-        let duration = *raw.duration.get_ref();
-        if duration.us() == 0 {
-            errors.push(located(src, raw.duration.span(), "duration must be > 0"));
+/// Deserialisation errors reported before giving up on a file (each costs one more pass).
+const MAX_DESERIALIZE_ERRORS: usize = 50;
+
+/// True if `pos` is inside `span` (an empty span at `pos` counts).
+fn within(span: &Range<usize>, pos: usize) -> bool {
+    span.start <= pos && pos < span.end.max(span.start + 1)
+}
+
+/// True if `pos` is inside `v` or any key or value nested in it.
+fn covers(v: &Spanned<toml::de::DeValue<'_>>, pos: usize) -> bool {
+    use toml::de::DeValue;
+    within(&v.span(), pos)
+        || match v.get_ref() {
+            DeValue::Table(t) => t
+                .iter()
+                .any(|(k, v)| within(&k.span(), pos) || covers(v, pos)),
+            DeValue::Array(a) => a.iter().any(|v| covers(v, pos)),
+            _ => false,
         }
-        for (field, problem) in raw.plant.problems() {
+}
+
+/// One step of a path into the document.
+#[derive(Debug, PartialEq)]
+enum Seg {
+    Key(String),
+    Index(usize),
+}
+
+/// Takes the innermost entry at `pos` out of `table` so that deserialising again finds the next
+/// mistake: a key is removed (its field takes its default), an array element that is not a
+/// table becomes an empty table (indices stay those of the file). Returns the entry's path.
+fn remove_at(table: &mut toml::de::DeTable<'_>, pos: usize) -> Option<Vec<Seg>> {
+    use toml::de::{DeTable, DeValue};
+    let name = table
+        .iter()
+        .find(|(k, v)| within(&k.span(), pos) || covers(v, pos))
+        .map(|(k, _)| k.get_ref().to_string())?;
+    let mut path = vec![Seg::Key(name.clone())];
+    let v = table.get_mut(name.as_str())?;
+    match v.get_mut() {
+        DeValue::Table(t) => {
+            if let Some(rest) = remove_at(t, pos) {
+                path.extend(rest);
+                return Some(path);
+            }
+        }
+        DeValue::Array(a) => {
+            if let Some(i) = a.iter().position(|e| covers(e, pos)) {
+                path.push(Seg::Index(i));
+                let e = &mut a.as_mut()[i];
+                if let DeValue::Table(t) = e.get_mut()
+                    && let Some(rest) = remove_at(t, pos)
+                {
+                    path.extend(rest);
+                    return Some(path);
+                }
+                *e = Spanned::new(e.span(), DeValue::Table(DeTable::new()));
+                return Some(path);
+            }
+        }
+        _ => {}
+    }
+    table.remove(name.as_str());
+    Some(path)
+}
+
+/// Deserialises the file, collecting every independent mistake: after each error the entry at
+/// fault is taken out and the rest is read again. Returns the raw experiment (if the TOML itself
+/// parsed) and the paths taken out.
+fn deserialize_all(
+    src: &str,
+    errors: &mut Vec<ExperimentError>,
+) -> Option<(RawExperiment, Vec<Vec<Seg>>)> {
+    use serde::de::IntoDeserializer;
+    let mut doc = match toml::de::DeTable::parse(src) {
+        Ok(doc) => doc,
+        Err(e) => {
+            let span = e.span().unwrap_or(0..0);
+            errors.push(located(src, span, e.message().trim().to_string()));
+            return None;
+        }
+    };
+    let mut removed = Vec::new();
+    for _ in 0..MAX_DESERIALIZE_ERRORS {
+        match RawExperiment::deserialize(doc.clone().into_deserializer()) {
+            Ok(raw) => return Some((raw, removed)),
+            Err(e) => {
+                let span = e.span();
+                // serde names the Rust type it expected; the file has tables.
+                let mut message = e.message().trim().to_string();
+                for (rust, toml) in [
+                    ("struct RawEvent", "an event table"),
+                    ("struct PlantConfig", "a table"),
+                    ("struct HoldConfig", "a table"),
+                    ("struct MetricsConfig", "a table"),
+                ] {
+                    message = message.replace(rust, toml);
+                }
+                errors.push(located(src, span.clone().unwrap_or(0..0), message));
+                // Without a place, or if nothing can be taken out, later errors would repeat it.
+                let path = span.and_then(|s| remove_at(doc.get_mut(), s.start))?;
+                removed.push(path);
+            }
+        }
+    }
+    None
+}
+
+impl Experiment {
+    /// Parses and checks an experiment file's text on its own (no image needed). Every
+    /// independent mistake is reported, in file order within each kind.
+    pub fn parse(src: &str) -> Result<Experiment, ExperimentErrors> {
+        let mut errors = Vec::new();
+        let Some((raw, removed)) = deserialize_all(src, &mut errors) else {
+            errors.sort_by_key(|e| e.span.start);
+            return Err(ExperimentErrors(errors));
+        };
+        let taken = |top: &str| {
+            removed
+                .iter()
+                .any(|p| p.first() == Some(&Seg::Key(top.into())) && p.len() == 1)
+        };
+        let broken_event = |i: usize| {
+            removed.iter().any(|p| {
+                p.first() == Some(&Seg::Key("event".into())) && p.get(1) == Some(&Seg::Index(i))
+            })
+        };
+        let duration = match &raw.duration {
+            Some(d) => {
+                if d.get_ref().us() == 0 {
+                    errors.push(located(src, d.span(), "duration must be > 0"));
+                }
+                Some(*d.get_ref())
+            }
+            None if taken("duration") => None,
+            None => {
+                errors.push(
+                    located(
+                        src,
+                        0..0,
+                        "missing `duration`: how long the experiment runs",
+                    )
+                    .with_note("add e.g. `duration = \"40 s\"` at the top of the file"),
+                );
+                None
+            }
+        };
+        let plant_problems = raw.plant.problems();
+        for (field, problem) in &plant_problems {
             let path: Vec<&str> = std::iter::once("plant").chain(field.split('.')).collect();
             let span = value_span(src, &path).unwrap_or(0..0);
             errors.push(located(src, span, format!("plant.{field}: {problem}")));
         }
+        let period = raw.plant.sample_period;
+        if let (Some(d), Some(dspan)) = (duration, raw.duration.as_ref().map(|d| d.span()))
+            && plant_problems.is_empty()
+            && period > d
+        {
+            let span = value_span(src, &["plant", "sample_period"]).unwrap_or(dspan);
+            errors.push(located(
+                src,
+                span,
+                format!(
+                    "plant.sample_period ({period}) is longer than the experiment ({d}): \
+                     the run would take no gyro sample"
+                ),
+            ));
+        }
         let mut events = Vec::new();
-        let mut last: Option<(Time, Range<usize>)> = None;
-        for ev in raw.events {
+        let mut last: Option<Time> = None;
+        // The latest-ending hold so far: (end, start, line).
+        let mut hold_end: Option<(Time, Time, usize)> = None;
+        let mut probes: Vec<(String, usize)> = Vec::new();
+        for (i, ev) in raw.events.into_iter().enumerate() {
+            if broken_event(i) {
+                continue;
+            }
             let whole = ev.span();
             let ev = ev.into_inner();
-            let at = *ev.at.get_ref();
-            let at_span = ev.at.span();
-            if let Some((prev, _)) = &last
-                && at < *prev
+            let Some(at_raw) = ev.at.clone() else {
+                errors.push(located(
+                    src,
+                    whole,
+                    "event needs `at`: the time it takes effect",
+                ));
+                continue;
+            };
+            let at = *at_raw.get_ref();
+            let at_span = at_raw.span();
+            if let Some(prev) = last
+                && at < prev
             {
                 errors.push(located(src, at_span.clone(), format!("event at {at} comes before the previous event at {prev}: events must be in time order")));
             }
-            if at >= duration {
+            if let Some(d) = duration
+                && at >= d
+            {
                 errors.push(located(
                     src,
                     at_span.clone(),
-                    format!("event at {at} is past the end of the experiment ({duration})"),
+                    format!("event at {at} is past the end of the experiment ({d})"),
                 ));
             }
-            let name_span = [&ev.set, &ev.off, &ev.switch]
+            let name_span = [&ev.set, &ev.off, &ev.switch, &ev.probe]
                 .into_iter()
                 .flatten()
                 .map(|n| n.span())
@@ -420,11 +604,48 @@ impl Experiment {
                 .map(|l| (*l.get_ref(), l.span()));
             match ev.action(whole.clone()) {
                 Ok(action) => {
-                    if let Some((len, span)) = window {
+                    if let Some((len, span)) = &window {
                         if len.us() == 0 {
-                            errors.push(located(src, span, "length must be > 0"));
-                        } else if at.us() + len.us() > duration.us() {
-                            errors.push(located(src, span, format!("window {at} + {len} ends past the end of the experiment ({duration})")));
+                            errors.push(located(src, span.clone(), "length must be > 0"));
+                        } else if let Some(d) = duration
+                            && at.us() + len.us() > d.us()
+                        {
+                            errors.push(located(
+                                src,
+                                span.clone(),
+                                format!(
+                                    "window {at} + {len} ends past the end of the experiment ({d})"
+                                ),
+                            ));
+                        }
+                    }
+                    let line = line_col(src, whole.start).0;
+                    if let (Action::Hold { .. }, Some((len, span))) = (&action, &window) {
+                        if let Some((end, start, l)) = hold_end
+                            && at < end
+                        {
+                            errors.push(located(
+                                src,
+                                span.clone(),
+                                format!(
+                                    "hold at {at} overlaps the hold from {start} to {end} (line {l}): holds must not overlap"
+                                ),
+                            ).with_note("write one longer hold, or start this one at or after the other's end"));
+                        }
+                        let end = Time(at.us() + len.us());
+                        if hold_end.is_none_or(|(e, _, _)| end > e) {
+                            hold_end = Some((end, at, line));
+                        }
+                    }
+                    if let Action::Probe { name, .. } = &action {
+                        if let Some((_, l)) = probes.iter().find(|(n, _)| n == name) {
+                            errors.push(located(
+                                src,
+                                name_span.clone().unwrap_or(whole.clone()),
+                                format!("probe `{name}` is already used at line {l}: each probe needs its own name (summary.json reports probes by name)"),
+                            ));
+                        } else {
+                            probes.push((name.clone(), line));
                         }
                     }
                     events.push(Event {
@@ -435,13 +656,18 @@ impl Experiment {
                         value_span,
                     });
                 }
-                Err((span, msg)) => errors.push(located(src, span, msg)),
+                Err(problems) => errors.extend(
+                    problems
+                        .into_iter()
+                        .map(|(span, msg)| located(src, span, msg)),
+                ),
             }
-            last = Some((at, at_span));
+            last = Some(at);
         }
-        if !errors.is_empty() {
+        let Some(duration) = duration.filter(|_| errors.is_empty()) else {
+            errors.sort_by_key(|e| e.span.start);
             return Err(ExperimentErrors(errors));
-        }
+        };
         let (goal, goal_span) = match raw.goal {
             Some(g) => (g.get_ref().clone(), Some(g.span())),
             None => ("goal".to_string(), None),
@@ -475,30 +701,53 @@ impl Experiment {
             format!("the image has {names}")
         };
         if image.sensors.is_empty() {
-            errors.push(located(
-                src,
-                0..0,
-                "the image has no sensor route: nothing feeds the gyro to the chip",
-            ));
+            errors.push(
+                located(
+                    src,
+                    0..0,
+                    "the image has no sensor route: nothing feeds the gyro to the chip",
+                )
+                .with_note(
+                    "declare one in the .snn source, e.g. \
+                     `sensor imu: gyro bins(5, 0 .. 2000) -> F at 800 Hz;` (channel `gyro` is the \
+                     Pushbot's yaw rate)",
+                ),
+            );
         }
         if image.motors.is_empty() {
-            errors.push(located(
-                src,
-                0..0,
-                "the image has no motor tap: nothing drives the robot",
-            ));
+            errors.push(
+                located(
+                    src,
+                    0..0,
+                    "the image has no motor tap: nothing drives the robot",
+                )
+                .with_note(
+                    "declare one in the .snn source, e.g. \
+                     `motor wheel = count(Mr, 100 ms) * 0.625 clamp 0 .. 100;`",
+                ),
+            );
         }
         let goal_cmd = image.command(&self.goal);
-        let uses_goal = self
-            .events
-            .iter()
-            .any(|e| matches!(&e.action, Action::Set { command, .. } if *command == self.goal));
-        if goal_cmd.is_none() && (uses_goal || self.goal_span.is_some()) {
-            let span = self.goal_span.clone().unwrap_or(0..0);
-            errors.push(located(
-                src,
-                span,
-                format!("goal command `{}` is not in the image ({known})", self.goal),
+        // Without its goal command a run has no goal: no steps and no metrics, so the default
+        // name must exist too.
+        if goal_cmd.is_none() {
+            let e = match &self.goal_span {
+                Some(span) => located(
+                    src,
+                    span.clone(),
+                    format!("goal command `{}` is not in the image ({known})", self.goal),
+                ),
+                None => located(
+                    src,
+                    0..0,
+                    format!(
+                        "no goal command: the file has no `goal` key and the image has no command \
+                         named `goal` ({known})"
+                    ),
+                ),
+            };
+            errors.push(e.with_note(
+                "`goal = \"NAME\"` at the top of the file selects the command whose value is the goal bin",
             ));
         }
         if let (Some(g), Some(s)) = (goal_cmd, image.sensors.first())

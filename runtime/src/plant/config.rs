@@ -67,12 +67,27 @@ impl Time {
                 ));
             }
         };
-        Time::checked_secs(value * scale)
-            .ok_or_else(|| format!("`{text}` is negative or not finite"))
+        Time::checked_secs(value * scale).map_err(|why| format!("`{text}` {why}"))
     }
 
-    fn checked_secs(s: f64) -> Option<Time> {
-        (s.is_finite() && (0.0..1e9).contains(&s)).then(|| Time::from_secs(s))
+    /// The bound of every time in an experiment file, in µs (exclusive): 10^9 s. Below it a time
+    /// in µs stays under 2^53, so times and sums of two times are exact as f64 and u64.
+    pub const MAX_US: u64 = 1_000_000_000_000_000;
+
+    /// `s` seconds as a time, or why it cannot be one (negative, not finite, too long).
+    fn checked_secs(s: f64) -> Result<Time, String> {
+        if s.is_nan() || s == f64::INFINITY || s == f64::NEG_INFINITY {
+            Err("is not a finite time".into())
+        } else if s < 0.0 {
+            Err("is negative: times are >= 0".into())
+        } else {
+            let t = Time::from_secs(s);
+            if t.0 >= Time::MAX_US {
+                Err("is too long: times must be below 1e9 s (about 31.7 years)".into())
+            } else {
+                Ok(t)
+            }
+        }
     }
 }
 
@@ -107,15 +122,13 @@ impl<'de> Deserialize<'de> for Time {
                 Time::parse(v).map_err(E::custom)
             }
             fn visit_i64<E: de::Error>(self, v: i64) -> Result<Time, E> {
-                Time::checked_secs(v as f64)
-                    .ok_or_else(|| E::custom(format!("time {v} s is negative")))
+                Time::checked_secs(v as f64).map_err(|why| E::custom(format!("time {v} s {why}")))
             }
             fn visit_u64<E: de::Error>(self, v: u64) -> Result<Time, E> {
-                self.visit_i64(i64::try_from(v).unwrap_or(i64::MAX))
+                Time::checked_secs(v as f64).map_err(|why| E::custom(format!("time {v} s {why}")))
             }
             fn visit_f64<E: de::Error>(self, v: f64) -> Result<Time, E> {
-                Time::checked_secs(v)
-                    .ok_or_else(|| E::custom(format!("time {v} s is negative or not finite")))
+                Time::checked_secs(v).map_err(|why| E::custom(format!("time {v} s {why}")))
             }
         }
         d.deserialize_any(V)
@@ -239,7 +252,10 @@ impl PlantConfig {
         (self.noise_add.powi(2) + (self.noise_speed * mean).powi(2)).sqrt()
     }
 
-    /// Checks ranges; returns `(field, problem)` pairs, empty when valid.
+    /// Checks ranges (the table in `docs/experiments.md` §1); returns `(field, problem)` pairs,
+    /// empty when valid. The bounds keep every product of the model finite (the largest yaw
+    /// reading they allow is about 10^17 units before the gyro's i16 saturation) and say what
+    /// the numbers mean: a bias or noise beyond the 16-bit register only saturates it.
     pub fn problems(&self) -> Vec<(&'static str, String)> {
         let mut p = Vec::new();
         let mut pos = |name: &'static str, v: f64| {
@@ -248,22 +264,39 @@ impl PlantConfig {
             }
         };
         pos("tau_m", self.tau_m.secs());
-        pos("motor_gain", self.motor_gain);
-        pos("wheel_radius", self.wheel_radius);
-        pos("track_separation", self.track_separation);
-        pos("gyro_scale", self.gyro_scale);
         pos("sample_period", self.sample_period.secs());
         pos("step", self.step.secs());
-        let mut nonneg = |name: &'static str, v: f64| {
-            if !(v.is_finite() && v >= 0.0) {
-                p.push((name, format!("must be >= 0, got {v}")));
+        // (field, value, lowest, highest, lowest excluded)
+        let ranges: [(&'static str, f64, f64, f64, bool); 10] = [
+            ("dead_zone", self.dead_zone, 0.0, 100.0, false),
+            ("motor_gain", self.motor_gain, 0.0, 1000.0, true),
+            ("wheel_radius", self.wheel_radius, 0.0, 1.0, true),
+            (
+                "track_separation",
+                self.track_separation,
+                0.001,
+                10.0,
+                false,
+            ),
+            ("gyro_scale", self.gyro_scale, 0.0, 1e6, true),
+            ("gyro_bias", self.gyro_bias, -32768.0, 32767.0, false),
+            ("noise_add", self.noise_add, 0.0, 32767.0, false),
+            ("noise_speed", self.noise_speed, 0.0, 10.0, false),
+            ("hold.drag", self.hold.drag, 0.0, 1e6, false),
+            ("hold.stall_drag", self.hold.stall_drag, 0.0, 1e6, false),
+        ];
+        for (name, v, lo, hi, open) in ranges {
+            let above = if open { v > lo } else { v >= lo };
+            if !(v.is_finite() && above && v <= hi) {
+                let (lo_, hi_, v_) = (short(lo), short(hi), short(v));
+                let want = if open {
+                    format!("> {lo_} and <= {hi_}")
+                } else {
+                    format!("in {lo_}..={hi_}")
+                };
+                p.push((name, format!("must be {want}, got {v_}")));
             }
-        };
-        nonneg("dead_zone", self.dead_zone);
-        nonneg("noise_add", self.noise_add);
-        nonneg("noise_speed", self.noise_speed);
-        nonneg("hold.drag", self.hold.drag);
-        nonneg("hold.stall_drag", self.hold.stall_drag);
+        }
         if !(1..=100).contains(&self.saturation) {
             p.push((
                 "saturation",
@@ -281,5 +314,14 @@ impl PlantConfig {
             ));
         }
         p
+    }
+}
+
+/// A number for a message: plain when short, else in exponent form (`1e300`, not 301 digits).
+fn short(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
