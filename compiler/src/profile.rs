@@ -19,8 +19,9 @@
 //! ```
 //!
 //! Loading reports every problem at once with its byte span in the TOML text (syntax errors,
-//! unknown or missing keys, wrong types, non-finite or negative rates, duplicate or missing ids,
-//! and, with [`MismatchProfile::from_toml_for`], an entry count different from the target's).
+//! unknown or missing keys, wrong types, non-finite, negative or impossibly high rates, a synapse
+//! that is not a virtual excitatory row, all usable rates 0 Hz, duplicate or missing ids, and, with
+//! [`MismatchProfile::from_toml_for`], an entry count or a synapse row the target does not have).
 //! [`MismatchProfile::to_toml`] writes the canonical form, which loads back to an equal profile.
 
 use rand::Rng;
@@ -30,10 +31,26 @@ use snn_lang::{Diagnostic, Span};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
-use crate::target::Target;
+use crate::target::{Target, TargetSpec};
 
 /// The only format version this compiler reads and writes.
 pub const FORMAT_VERSION: i64 = 1;
+
+/// Highest rate a profile may record, Hz: one spike per microsecond, the resolution of the
+/// chip's event times (a rate above it cannot have been measured).
+pub const MAX_RATE_HZ: f64 = 1e6;
+
+/// Longest measurement window per neuron, s.
+pub const MAX_DURATION_S: f64 = 1e9;
+
+/// A number for a message: plain when short, else in exponent form (`1e300`, not 301 digits).
+fn short(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
 
 /// How the rates were measured.
 #[derive(Clone, Debug, PartialEq)]
@@ -169,18 +186,21 @@ impl<'a, 'i> Fields<'a, 'i> {
         }
     }
 
-    /// A finite number ≥ 0 (`positive`: > 0).
-    fn rate(&mut self, key: &str, positive: bool) -> Option<f64> {
+    /// A finite number ≥ 0 (`positive`: > 0) and at most `max` (`unit` names it in messages).
+    fn rate(&mut self, key: &str, positive: bool, max: f64, unit: &str) -> Option<f64> {
         let v = self.get(key, true)?;
         let Some(x) = number(v) else {
             self.wrong_type(key, v, "a number");
             return None;
         };
-        if !x.is_finite() || x < 0.0 || (positive && x == 0.0) {
+        if !x.is_finite() || x < 0.0 || (positive && x == 0.0) || x > max {
             let want = if positive { "positive" } else { "non-negative" };
             self.errs.push(err(
                 "E1054",
-                format!("`{key}` must be finite and {want}, found {x}"),
+                format!(
+                    "`{key}` must be finite, {want} and at most {max:e} {unit}, found {}",
+                    short(x)
+                ),
                 v.span(),
                 "invalid value",
             ));
@@ -211,13 +231,10 @@ impl MismatchProfile {
 
     /// Loads a profile for `target`: also checks that it has exactly one entry per neuron.
     pub fn from_toml_for(src: &str, target: &dyn Target) -> Result<Self, Vec<Diagnostic>> {
-        Self::load(
-            src,
-            Some((target.spec().neurons, target.spec().name.as_str())),
-        )
+        Self::load(src, Some(target.spec()))
     }
 
-    fn load(src: &str, target: Option<(u32, &str)>) -> Result<Self, Vec<Diagnostic>> {
+    fn load(src: &str, target: Option<&TargetSpec>) -> Result<Self, Vec<Diagnostic>> {
         let (doc, syntax) = DeTable::parse_recoverable(src);
         let mut errs: Vec<Diagnostic> = syntax
             .iter()
@@ -260,7 +277,7 @@ impl MismatchProfile {
         let chip = f.string("chip");
         let protocol = match f.get("protocol", true) {
             Some(v) => match v.get_ref().as_table() {
-                Some(t) => protocol(t, v.span(), &mut *f.errs),
+                Some(t) => protocol(t, v.span(), target, &mut *f.errs),
                 None => {
                     f.wrong_type("protocol", v, "a table");
                     None
@@ -276,7 +293,12 @@ impl MismatchProfile {
         };
         let neurons = match f.get("neurons", true) {
             Some(v) => match v.get_ref().as_array() {
-                Some(a) => neurons(a, v.span(), target, &mut *f.errs),
+                Some(a) => neurons(
+                    a,
+                    v.span(),
+                    target.map(|t| (t.neurons, t.name.as_str())),
+                    &mut *f.errs,
+                ),
                 None => {
                     f.wrong_type("neurons", v, "an array of tables");
                     None
@@ -426,6 +448,7 @@ fn float(x: f64) -> String {
 fn protocol(
     t: &DeTable<'_>,
     span: std::ops::Range<usize>,
+    target: Option<&TargetSpec>,
     errs: &mut Vec<Diagnostic>,
 ) -> Option<Protocol> {
     let mut f = Fields {
@@ -435,10 +458,48 @@ fn protocol(
         errs,
     };
     f.check_keys(&["input_rate_hz", "synapse", "duration_s", "bias_hash"]);
-    let input_rate_hz = f.rate("input_rate_hz", true);
+    let input_rate_hz = f.rate("input_rate_hz", true, MAX_RATE_HZ, "Hz");
     let synapse = f.string("synapse");
-    let duration_s = f.rate("duration_s", true);
+    let duration_s = f.rate("duration_s", true, MAX_DURATION_S, "s");
     let bias_hash = f.string("bias_hash");
+    if let (Some(name), Some(v)) = (&synapse, t.get("synapse")) {
+        // The test input goes to a virtual (external-input) excitatory row: an inhibitory or
+        // unknown synapse cannot make a neuron fire, so its rates would mean nothing.
+        let row = name
+            .strip_prefix("virtual-exc-")
+            .filter(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
+            .and_then(|k| k.parse::<u32>().ok());
+        let rows = target.map(|t| u32::from(t.virtual_exc_rows));
+        let fits = match (row, rows) {
+            (Some(k), Some(n)) => k < n,
+            (Some(_), None) => true,
+            (None, _) => false,
+        };
+        if !fits {
+            let names = match rows {
+                Some(n) if n > 0 => format!(
+                    "`virtual-exc-0` .. `virtual-exc-{}` on {}",
+                    n - 1,
+                    target.map_or("", |t| t.name.as_str())
+                ),
+                Some(_) => "none on this target".into(),
+                None => "`virtual-exc-<row>`".into(),
+            };
+            errs.push(
+                err(
+                    "E1060",
+                    format!(
+                        "`synapse` must name the virtual excitatory synapse the test input used \
+                         ({names}), found `{name}`"
+                    ),
+                    v.span(),
+                    "unknown synapse",
+                )
+                .with_note("`snn profile` writes the row it stimulated, e.g. `virtual-exc-3`"),
+            );
+            return None;
+        }
+    }
     if let (Some(h), Some(v)) = (&bias_hash, t.get("bias_hash"))
         && !(h.len() == 64
             && h.bytes()
@@ -509,7 +570,7 @@ fn neurons(
             },
             None => None,
         };
-        let rate = f.rate("rate_hz", false);
+        let rate = f.rate("rate_hz", false, MAX_RATE_HZ, "Hz");
         let (hot, dead) = (f.flag("hot"), f.flag("dead"));
         let Some((id, id_span)) = id else {
             ok = false;
@@ -567,5 +628,20 @@ fn neurons(
     if !ok {
         return None;
     }
-    Some(out.into_iter().flatten().map(|(p, _)| p).collect())
+    let out: Vec<NeuronProfile> = out.into_iter().flatten().map(|(p, _)| p).collect();
+    let mut usable = out.iter().filter(|p| p.usable()).peekable();
+    if usable.peek().is_some() && usable.all(|p| p.rate_hz == 0.0) {
+        // Placement orders neurons by rate: with every rate 0 it cannot tell them apart.
+        errs.push(
+            err(
+                "E1061",
+                "every usable neuron's rate is 0 Hz: the measurement saw no spikes",
+                span,
+                "entries",
+            )
+            .with_note("a neuron that does not fire under the test input is `dead = true`; measure the chip again (`snn profile`)"),
+        );
+        return None;
+    }
+    Some(out)
 }
