@@ -272,11 +272,12 @@ fn pairs(text: &str) -> Vec<(std::ops::Range<usize>, std::ops::Range<usize>)> {
 fn mutate(text: &str, op: u8, at: usize, value: usize) -> String {
     let ps = pairs(text);
     let lines: Vec<&str> = text.split_inclusive('\n').collect();
-    match op % 4 {
-        0 | 1 if !ps.is_empty() => {
+    // Mostly replacements: a duplicated line is nearly always refused.
+    match op % 8 {
+        0..=6 if !ps.is_empty() => {
             let (pair, val) = ps[at % ps.len()].clone();
             let mut t = text.to_string();
-            if op.is_multiple_of(4) {
+            if op % 8 < 6 {
                 // One choice more than the list: a very long string.
                 let v = EXTREMES
                     .get(value % (EXTREMES.len() + 1))
@@ -307,7 +308,7 @@ fn mutate(text: &str, op: u8, at: usize, value: usize) -> String {
 
 proptest! {
     #![proptest_config(ProptestConfig {
-        cases: 96,
+        cases: 128,
         rng_seed: proptest::test_runner::RngSeed::Fixed(20),
         ..ProptestConfig::default()
     })]
@@ -315,7 +316,7 @@ proptest! {
     /// Random mutations of a valid profile never panic; an accepted one is in range.
     #[test]
     fn mutated_profiles_are_refused_or_in_range(
-        ops in prop::collection::vec((any::<u8>(), any::<usize>(), any::<usize>()), 1..4),
+        ops in prop::collection::vec((any::<u8>(), any::<usize>(), any::<usize>()), 1..3),
     ) {
         let mut text = MismatchProfile::synthetic("m", 8, 94.7, 0.126, 1, 1, 3).to_toml();
         for (op, at, value) in ops {
@@ -345,7 +346,7 @@ fn the_mutator_finds_every_value() {
     let vals: Vec<&str> = pairs(text).into_iter().map(|(_, v)| &text[v]).collect();
     assert_eq!(vals, ["1", "\"x, y\"", "[", "0", "9.5"]);
     assert_eq!(
-        mutate(text, 1, 3, 0),
+        mutate(text, 6, 3, 0),
         "a = 1\nb = \"x, y\" # c\nn = [\n  {rate_hz = 9.5 },\n]\n"
     );
 }
