@@ -253,9 +253,9 @@ impl PlantConfig {
     }
 
     /// Checks ranges (the table in `docs/experiments.md` §1); returns `(field, problem)` pairs,
-    /// empty when valid. The bounds keep every product of the model finite (the largest yaw
-    /// reading they allow is about 10^17 units before the gyro's i16 saturation) and say what
-    /// the numbers mean: a bias or noise beyond the 16-bit register only saturates it.
+    /// empty when valid. The bounds keep every product of the model finite (the largest reading
+    /// they allow is about 10^15 units, noise included, before the gyro's i16 saturation) and say
+    /// what the numbers mean: a bias or noise beyond the 16-bit register only saturates it.
     pub fn problems(&self) -> Vec<(&'static str, String)> {
         let mut p = Vec::new();
         let mut pos = |name: &'static str, v: f64| {
