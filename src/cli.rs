@@ -27,7 +27,8 @@ pub enum Command {
     /// Print the version, the file formats it reads and writes and the target it knows
     /// (`--version` prints only the version).
     Version,
-    /// Check `.snn` files: parse, resolve names, check sizes, weights and units.
+    /// Check that `.snn` files compile: every check of `snn compile` (default target, no
+    /// `--profile`), no image written.
     Check {
         /// The files to check.
         #[arg(required = true)]

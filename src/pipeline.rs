@@ -10,6 +10,7 @@ use snn_compiler::Compiled;
 use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::place::PlaceConfig;
 use snn_compiler::profile::MismatchProfile;
+use snn_lang::Diagnostic;
 use snn_rolls::emit::{EmitMeta, emit};
 use snn_rolls::image::ChipImage;
 use snn_rolls::spec::Rolls;
@@ -54,11 +55,7 @@ pub fn read_source(path: &Path) -> Result<String, Failure> {
 /// `None`.
 pub fn load_profile(path: Option<&Path>) -> Result<MismatchProfile, Failure> {
     let Some(path) = path else {
-        return Ok(MismatchProfile::ideal(
-            "ideal",
-            snn_rolls::spec::NEURONS as u32,
-            100.0,
-        ));
+        return Ok(ideal_profile());
     };
     let src = read_source(path)?;
     MismatchProfile::from_toml_for(&src, &Rolls::new()).map_err(|diags| Failure {
@@ -89,27 +86,68 @@ pub fn build(
     seed: u64,
 ) -> Result<Built, Failure> {
     let name = path.display().to_string();
-    let located = |diags: Vec<snn_lang::Diagnostic>| Failure {
-        report: render_diagnostics(&name, src, &diags),
-        code: 1,
-    };
-    let file = snn_lang::parse(src).map_err(located)?;
-    let diags = snn_lang::check(&file);
-    if diags.iter().any(|d| d.is_error()) {
-        return Err(located(diags));
-    }
-    let cfg = PlaceConfig { seed, strategy };
-    let compiled = snn_compiler::compile(&file, &Rolls::new(), &profile, &cfg).map_err(located)?;
-    let rounded = snn_compiler::quant::rounding_warnings(
-        &compiled.network,
-        &compiled.quantized,
-        snn_compiler::quant::ROUNDING_WARN_REL,
-    );
+    let (compiled, image, rounded) =
+        build_diags(src, &profile, strategy, seed).map_err(|diags| Failure {
+            report: render_diagnostics(&name, src, &diags),
+            code: 1,
+        })?;
     let warnings = if rounded.is_empty() {
         String::new()
     } else {
         render_diagnostics(&name, src, &rounded)
     };
+    Ok(Built {
+        compiled,
+        image,
+        profile,
+        warnings,
+    })
+}
+
+/// What `snn check` learns from compiling a file for the default target.
+pub struct Checked {
+    /// The image's used neurons, auxiliary ones (gate inverters) included.
+    pub neurons: usize,
+    /// The compiler's warnings (`W1032`).
+    pub warnings: Vec<Diagnostic>,
+}
+
+/// Runs every check `snn compile` runs without `--profile` (ROLLS, the ideal profile,
+/// mismatch-aware placement, seed 0) up to the emitted image, which is validated but not
+/// encoded: `Ok` exactly when `snn compile` would write an image.
+pub fn check(src: &str) -> Result<Checked, Vec<Diagnostic>> {
+    let (_, image, warnings) = build_diags(src, &ideal_profile(), PlaceStrategy::Mismatch, 0)?;
+    Ok(Checked {
+        neurons: image.neurons.iter().filter(|n| n.used).count(),
+        warnings,
+    })
+}
+
+/// The ideal ROLLS chip (every neuron alike), the profile of `snn compile` without `--profile`.
+fn ideal_profile() -> MismatchProfile {
+    MismatchProfile::ideal("ideal", snn_rolls::spec::NEURONS as u32, 100.0)
+}
+
+/// The pipeline on diagnostics: the compiled network, its image and the rounding warnings,
+/// or the errors of the first failing stage.
+fn build_diags(
+    src: &str,
+    profile: &MismatchProfile,
+    strategy: PlaceStrategy,
+    seed: u64,
+) -> Result<(Compiled, ChipImage, Vec<Diagnostic>), Vec<Diagnostic>> {
+    let file = snn_lang::parse(src)?;
+    let diags = snn_lang::check(&file);
+    if diags.iter().any(|d| d.is_error()) {
+        return Err(diags);
+    }
+    let cfg = PlaceConfig { seed, strategy };
+    let compiled = snn_compiler::compile(&file, &Rolls::new(), profile, &cfg)?;
+    let rounded = snn_compiler::quant::rounding_warnings(
+        &compiled.network,
+        &compiled.quantized,
+        snn_compiler::quant::ROUNDING_WARN_REL,
+    );
     let meta = EmitMeta {
         source: src.to_string(),
         profile_chip_id: profile.chip.clone(),
@@ -120,14 +158,8 @@ pub fn build(
         &compiled.placement,
         &compiled.quantized,
         &meta,
-    )
-    .map_err(located)?;
-    Ok(Built {
-        compiled,
-        image,
-        profile,
-        warnings,
-    })
+    )?;
+    Ok((compiled, image, rounded))
 }
 
 /// Reads a `.rolls` image, naming the file and byte offset of any defect.

@@ -1,4 +1,4 @@
-//! `snn check` and `snn fmt`: the commands that read `.snn` source and never compile it.
+//! `snn check` and `snn fmt`: the commands that read `.snn` source and write no image.
 //!
 //! `snn fmt` has three modes, like rustfmt and black: print the canonical form of one file
 //! (the default), `--check` (list the files that are not canonical, write nothing) and
@@ -30,7 +30,9 @@ fn read_source(path: &Path) -> Result<String, i32> {
     })
 }
 
-/// `snn check FILE...`: 0 if every file is clean, 1 if any has diagnostics, 2 if unreadable.
+/// `snn check FILE...`: every check `snn compile` runs without `--profile`, no image written.
+/// 0 if every file compiles, 1 if any has errors or cannot be read. Warnings (`W1032`) are
+/// printed as `snn compile` prints them and leave the exit code alone.
 pub fn check(files: &[PathBuf]) -> i32 {
     let mut worst = 0;
     for path in files {
@@ -42,21 +44,19 @@ pub fn check(files: &[PathBuf]) -> i32 {
                 continue;
             }
         };
-        let diags = match snn_lang::parse(&src) {
-            Ok(file) => {
-                let (res, diags) = snn_lang::analyse(&file);
-                if diags.is_empty() {
-                    outln!("{name}: ok ({} neurons)", res.neuron_count());
+        match pipeline::check(&src) {
+            Ok(c) => {
+                if !c.warnings.is_empty() {
+                    eprint!("{}", render_diagnostics(&name, &src, &c.warnings));
                 }
-                diags
+                outln!("{name}: ok ({} neurons)", c.neurons);
             }
-            Err(diags) => diags,
-        };
-        if !diags.is_empty() {
-            eprint!("{}", render_diagnostics(&name, &src, &diags));
-            let n = diags.len();
-            eprintln!("{name}: {n} error{}", if n == 1 { "" } else { "s" });
-            worst = worst.max(1);
+            Err(diags) => {
+                eprint!("{}", render_diagnostics(&name, &src, &diags));
+                let n = diags.iter().filter(|d| d.is_error()).count();
+                eprintln!("{name}: {n} error{}", if n == 1 { "" } else { "s" });
+                worst = worst.max(1);
+            }
         }
     }
     worst

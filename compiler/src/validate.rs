@@ -21,7 +21,9 @@ use std::collections::BTreeMap;
 use snn_lang::{Diagnostic, Span};
 
 use crate::arena::Handle;
-use crate::ir::{ArrayKind, InputId, Network, NeuronId, Polarity, SynapseId, TauSelect, Weight};
+use crate::ir::{
+    ArrayKind, InputId, Network, NeuronId, Polarity, PopId, SynapseId, TauSelect, Weight,
+};
 use crate::target::Target;
 
 /// Facts about a valid network that placement, quantisation and the back ends use.
@@ -221,22 +223,45 @@ fn check_size(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) {
         largest.span,
         format!("`{}`: {} neurons (largest)", largest.name, largest.len()),
     );
-    for (_, pop) in net.populations.iter() {
+    // Name at most the SIZE_NAMED largest populations (in file order): a label per population
+    // of a file with thousands of them would bury the message and take seconds to render.
+    let mut named: Vec<PopId> = net.populations.iter().map(|(h, _)| h).collect();
+    let all = named.len();
+    if all > SIZE_NAMED {
+        named.sort_by_key(|&h| (std::cmp::Reverse(net.populations[h].len()), h));
+        named.truncate(SIZE_NAMED);
+        named.sort();
+    }
+    for &h in &named {
+        let pop = &net.populations[h];
         if !std::ptr::eq(pop, largest) {
             d = d.with_secondary(pop.span, format!("`{}`: {} neurons", pop.name, pop.len()));
         }
     }
-    let list: Vec<String> = net
-        .populations
+    let mut list: Vec<String> = named
         .iter()
-        .map(|(_, p)| format!("{} {}", p.name, p.len()))
+        .map(|&h| format!("{} {}", net.populations[h].name, net.populations[h].len()))
         .collect();
+    if all > SIZE_NAMED {
+        let shown: u64 = named
+            .iter()
+            .map(|&h| u64::from(net.populations[h].len()))
+            .sum();
+        list.push(format!(
+            "{} more populations of {} neurons",
+            all - SIZE_NAMED,
+            total.saturating_sub(shown)
+        ));
+    }
     errs.push(d.with_note(format!(
         "populations: {} = {total} > {}",
         list.join(" + "),
         spec.neurons
     )));
 }
+
+/// How many populations the too-many-neurons error (E1001) names.
+const SIZE_NAMED: usize = 8;
 
 fn check_pins(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) {
     let spec = target.spec();
