@@ -65,6 +65,10 @@ pub enum Command {
         /// What to produce.
         #[arg(long, value_enum, default_value = "image")]
         emit: image_cmds::Emit,
+        /// With `--emit aer`: the words as text, one `index  0xWORD  meaning` line each
+        /// (stdout, or `-o`), instead of the binary stream.
+        #[arg(long)]
+        listing: bool,
     },
     /// Print a readable summary of a `.rolls` image (or its JSON form).
     Inspect {
@@ -251,6 +255,7 @@ pub fn main() -> i32 {
             seed,
             out,
             emit,
+            listing,
         } => image_cmds::compile(&image_cmds::CompileArgs {
             file: &file,
             profile: profile.as_deref(),
@@ -258,6 +263,7 @@ pub fn main() -> i32 {
             seed,
             out: out.as_deref(),
             emit,
+            listing,
         }),
         Command::Inspect { image, json } => image_cmds::inspect(&image, json),
         Command::Diff { a, b } => image_cmds::diff(&a, &b),

@@ -42,7 +42,7 @@ pub enum Emit {
     Quant,
     /// The chip image in its readable text form (stdout, or `-o`).
     Text,
-    /// The AER programming word stream (binary, needs `-o`; `--listing` to print it).
+    /// The AER programming word stream (binary, needs `-o`; `--listing` prints it as text).
     Aer,
 }
 
@@ -60,6 +60,8 @@ pub struct CompileArgs<'a> {
     pub out: Option<&'a Path>,
     /// What to produce.
     pub emit: Emit,
+    /// With [`Emit::Aer`]: the readable listing instead of the binary words.
+    pub listing: bool,
 }
 
 /// Runs `snn compile`; returns the exit code.
@@ -106,6 +108,9 @@ fn operating_point_note(path: &Path, file: &Path, built: &pipeline::Built) -> St
 }
 
 fn compile_inner(a: &CompileArgs<'_>) -> Result<(), Failure> {
+    if a.listing && a.emit != Emit::Aer {
+        return Err(Failure::msg("`--listing` applies to `--emit aer` only"));
+    }
     // Before anything is read or built: `-o` onto the source or the profile would replace it.
     if let Some(out) = a.out {
         let inputs: Vec<&Path> = std::iter::once(a.file).chain(a.profile).collect();
@@ -126,6 +131,10 @@ fn compile_inner(a: &CompileArgs<'_>) -> Result<(), Failure> {
         Emit::Placement => Some(dump::placement(&c.network, &c.placement, &built.profile)),
         Emit::Quant => Some(dump::quantized(&c.network, &c.quantized)),
         Emit::Text => Some(snn_rolls::text::to_text(&built.image)),
+        Emit::Aer if a.listing => Some(snn_rolls::program::listing(
+            &snn_rolls::program::encode(&built.image)
+                .map_err(|e| Failure::msg(format!("cannot encode AER words: {e}")))?,
+        )),
         Emit::Image | Emit::Aer => None,
     };
     if let Some(text) = text {

@@ -108,3 +108,52 @@ fn a_profile_from_another_operating_point_gets_a_note() {
         assert!(!err.contains("note:"), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn listing_prints_the_aer_words_the_help_offers() {
+    let (code, help, _) = snn(&["compile", "--help"]);
+    assert_eq!(code, 0);
+    assert!(help.contains("--listing"), "{help}");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let bin = dir.path().join("reflex.aer");
+    let (code, _, err) = snn(&[
+        "compile",
+        "examples/reflex.snn",
+        "--emit",
+        "aer",
+        "-o",
+        s(&bin),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let words = std::fs::read(&bin).expect("aer words").len() / 4;
+    let (code, out, err) = snn(&[
+        "compile",
+        "examples/reflex.snn",
+        "--emit",
+        "aer",
+        "--listing",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // One `index  0xWORD  meaning` line per word of the binary stream, in order.
+    assert_eq!(out.lines().count(), words, "{out}");
+    let first = out.lines().next().expect("a line");
+    assert!(first.starts_with("     0  0x"), "{first}");
+    let last = format!("{:6}  0x", words - 1);
+    assert!(
+        out.lines().last().expect("a line").starts_with(&last),
+        "{out}"
+    );
+    // `--listing` means nothing for the other outputs: say so rather than ignore it.
+    let (code, _, err) = snn(&[
+        "compile",
+        "examples/reflex.snn",
+        "--emit",
+        "ir",
+        "--listing",
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("`--listing` applies to `--emit aer` only"),
+        "{err}"
+    );
+}
