@@ -98,17 +98,21 @@ pub(crate) fn assign(
     // Solutions are index lists into `cands`, one per population (same order as `unpinned`).
     let mut best = seed_windows(&cands, &sizes);
     let mut best_cost = objective(&cands, &best);
-    let (refined, cost) = if cands.len() <= HUNGARIAN_MAX {
-        refine(&cands, best.clone(), best_cost)
-    } else {
-        reblock(&cands, best.clone(), best_cost)
-    };
-    if cost < best_cost {
-        (best, best_cost) = (refined, cost);
-    }
-    let in_order = in_physical_order(&cands, &sizes);
-    if objective(&cands, &in_order) < best_cost {
-        best = in_order;
+    // The objective is a sum of squares: at zero (equal rates in every window, e.g. on the
+    // ideal profile) no solution is strictly better, so the refinements could change nothing.
+    if best_cost > 0.0 {
+        let (refined, cost) = if cands.len() <= HUNGARIAN_MAX {
+            refine(&cands, best.clone(), best_cost)
+        } else {
+            reblock(&cands, best.clone(), best_cost)
+        };
+        if cost < best_cost {
+            (best, best_cost) = (refined, cost);
+        }
+        let in_order = in_physical_order(&cands, &sizes);
+        if objective(&cands, &in_order) < best_cost {
+            best = in_order;
+        }
     }
     unpinned
         .iter()
