@@ -12,9 +12,11 @@ use miette::{GraphicalReportHandler, GraphicalTheme};
 use snn_lang::Diagnostic;
 use snn_lang::report::Report;
 
-/// Renders `diags` (byte spans into `src`, the contents of `path`), colour only on a terminal.
+/// Renders `diags` (byte spans into `src`, the contents of `path`), colour only on a terminal
+/// and when `NO_COLOR` is unset or empty (no-color.org, as clap's own messages).
 pub fn render_diagnostics(path: &str, src: &str, diags: &[Diagnostic]) -> String {
-    render_diagnostics_with(path, src, diags, std::io::stderr().is_terminal())
+    let no_colour = std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty());
+    render_diagnostics_with(path, src, diags, std::io::stderr().is_terminal() && !no_colour)
 }
 
 /// Renders `diags` with or without colour (80 columns, Unicode box drawing).

@@ -213,3 +213,33 @@ fn too_many_populations_name_only_the_largest() {
     assert_eq!(err.matches("`: 1 neurons").count(), 8, "{err}");
     assert!(err.lines().count() < 60, "{err}");
 }
+
+/// `snn check` on a file with errors, run by `script` (util-linux) on a pseudo-terminal, where
+/// diagnostics are coloured; `no_color` is the value of `NO_COLOR`, if set.
+fn check_on_a_terminal(no_color: Option<&str>) -> String {
+    let command = format!(
+        "'{}' check tests/corpus/check/three_mistakes.snn",
+        env!("CARGO_BIN_EXE_snn")
+    );
+    let mut c = std::process::Command::new("script");
+    c.args(["-qec", &command, "/dev/null"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env_remove("NO_COLOR");
+    if let Some(v) = no_color {
+        c.env("NO_COLOR", v);
+    }
+    let out = c.output().expect("run `script` (util-linux)");
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn no_color_turns_the_diagnostics_colour_off() {
+    let coloured = check_on_a_terminal(None);
+    assert!(coloured.contains("E0200"), "{coloured}");
+    assert!(coloured.contains('\u{1b}'), "a terminal gets colour:\n{coloured}");
+    let plain = check_on_a_terminal(Some("1"));
+    assert!(plain.contains("E0200"), "{plain}");
+    assert!(!plain.contains('\u{1b}'), "NO_COLOR=1 still coloured:\n{plain}");
+    // no-color.org: an empty NO_COLOR is as if unset.
+    assert!(check_on_a_terminal(Some("")).contains('\u{1b}'));
+}
