@@ -16,7 +16,12 @@ use snn_lang::report::Report;
 /// and when `NO_COLOR` is unset or empty (no-color.org, as clap's own messages).
 pub fn render_diagnostics(path: &str, src: &str, diags: &[Diagnostic]) -> String {
     let no_colour = std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty());
-    render_diagnostics_with(path, src, diags, std::io::stderr().is_terminal() && !no_colour)
+    render_diagnostics_with(
+        path,
+        src,
+        diags,
+        std::io::stderr().is_terminal() && !no_colour,
+    )
 }
 
 /// Renders `diags` with or without colour (80 columns, Unicode box drawing).

@@ -236,10 +236,16 @@ fn check_on_a_terminal(no_color: Option<&str>) -> String {
 fn no_color_turns_the_diagnostics_colour_off() {
     let coloured = check_on_a_terminal(None);
     assert!(coloured.contains("E0200"), "{coloured}");
-    assert!(coloured.contains('\u{1b}'), "a terminal gets colour:\n{coloured}");
+    assert!(
+        coloured.contains('\u{1b}'),
+        "a terminal gets colour:\n{coloured}"
+    );
     let plain = check_on_a_terminal(Some("1"));
     assert!(plain.contains("E0200"), "{plain}");
-    assert!(!plain.contains('\u{1b}'), "NO_COLOR=1 still coloured:\n{plain}");
+    assert!(
+        !plain.contains('\u{1b}'),
+        "NO_COLOR=1 still coloured:\n{plain}"
+    );
     // no-color.org: an empty NO_COLOR is as if unset.
     assert!(check_on_a_terminal(Some("")).contains('\u{1b}'));
 }

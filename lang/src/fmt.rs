@@ -295,14 +295,18 @@ impl Printer<'_> {
         self.trailing(end);
     }
 
-    /// Appends a comment that follows `end` on the same source line.
+    /// Appends a comment that follows `end` on the same source line with no code in between
+    /// (so `pop x[3] { leak tau1; } // c` keeps `// c` after the `}`, not after `leak tau1;`).
     fn trailing(&mut self, end: u32) {
         if let Some(c) = self.comments.get(self.next) {
             let between = self
                 .src
                 .get(end as usize..c.span.start as usize)
                 .unwrap_or("\n");
-            if c.span.start >= end && !between.contains('\n') && !c.text.contains('\n') {
+            let separators_only = between
+                .chars()
+                .all(|ch| ch == ' ' || ch == '\t' || ch == ';' || ch == ',');
+            if c.span.start >= end && separators_only && !c.text.contains('\n') {
                 self.out.pop();
                 self.out.push(' ');
                 self.out.push_str(&c.text);

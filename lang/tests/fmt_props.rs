@@ -65,3 +65,31 @@ fn precedence_examples() {
         assert_eq!(out, format!("const X = {want};\n"), "{input}");
     }
 }
+
+#[test]
+fn a_trailing_comment_stays_after_the_code_it_follows() {
+    let cases = [
+        (
+            "pop x[3] { leak tau1; } // tail\n",
+            "pop x[3] {\n    leak tau1;\n} // tail\n",
+        ),
+        (
+            "params { tau_mem = 20 ms; refractory = 2 ms; } // p\n",
+            "params {\n    tau_mem = 20 ms;\n    refractory = 2 ms;\n} // p\n",
+        ),
+        ("pop a[2]; pop b[2]; // b\n", "pop a[2];\npop b[2]; // b\n"),
+        (
+            "pop x[3] {\n    leak tau1; // inside\n} // tail\n",
+            "pop x[3] {\n    leak tau1; // inside\n} // tail\n",
+        ),
+    ];
+    for (input, want) in cases {
+        let out = snn_lang::format_source(input).unwrap();
+        assert_eq!(out, want, "{input}");
+        assert_eq!(
+            snn_lang::format_source(&out).unwrap(),
+            out,
+            "idempotent: {input}"
+        );
+    }
+}
