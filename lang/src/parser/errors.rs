@@ -127,6 +127,11 @@ pub(super) fn syntax_error(src: &str, e: pest::error::Error<Rule>) -> Box<Diagno
             .with_note("reserved words: const params pop relation wta connect plastic sensor command motor excite inhibit"),
         );
     }
+    if let Some(d) =
+        unknown_item(src, pos, &expected).or_else(|| non_ascii_name(src, pos, &expected))
+    {
+        return Box::new(d);
+    }
     // At the end of the file, point just after the last token rather than past the text.
     let at_eof = pos >= src.trim_end().len();
     let pos = if at_eof { src.trim_end().len() } else { pos };
@@ -234,4 +239,113 @@ fn describe_found(src: &str, pos: usize) -> String {
         Some(t) if t.trim().is_empty() => "whitespace".to_string(),
         Some(t) => format!("`{t}`"),
     }
+}
+
+/// The statements a file is made of, in the grammar's order.
+const ITEMS: &[&str] = &[
+    "const", "params", "pop", "relation", "wta", "connect", "plastic", "sensor", "command", "motor",
+];
+
+/// The word (letters of any script, digits, `_`) around `pos`: its start and end.
+fn word_at(src: &str, pos: usize) -> Option<(usize, usize)> {
+    let is_word = |c: char| c.is_alphanumeric() || c == '_';
+    let head = src.get(..pos)?;
+    let start = head
+        .char_indices()
+        .rev()
+        .take_while(|(_, c)| is_word(*c))
+        .last()
+        .map_or(pos, |(k, _)| k);
+    let rest = src.get(pos..)?;
+    let end = pos
+        + rest
+            .char_indices()
+            .find(|(_, c)| !is_word(*c))
+            .map_or(rest.len(), |(k, _)| k);
+    (end > start).then_some((start, end))
+}
+
+/// True if `start` is where a statement may begin: outside every `{}` block, after the file's
+/// start, a `;` or a `}` (comments skipped).
+fn at_item_start(src: &str, start: usize) -> bool {
+    let mut head = src.get(..start).unwrap_or("");
+    loop {
+        let t = head.trim_end();
+        if let Some(open) = t.strip_suffix("*/").and_then(|t| t.rfind("/*")) {
+            head = &t[..open];
+        } else if let Some(line_start) = t.rfind('\n').map_or(Some(0), |k| Some(k + 1))
+            && let Some(c) = t[line_start..].find("//")
+        {
+            head = &t[..line_start + c];
+        } else {
+            head = t;
+            break;
+        }
+    }
+    let depth = head.matches('{').count() as i64 - head.matches('}').count() as i64;
+    depth == 0 && (head.is_empty() || head.ends_with(';') || head.ends_with('}'))
+}
+
+/// `popp b[N];`: a word where a statement begins that is none of the statement keywords. The
+/// parser stops inside it (`pop` matched, then a name character), which alone reads as
+/// "unexpected `p`".
+fn unknown_item(src: &str, pos: usize, expected: &[String]) -> Option<Diagnostic> {
+    let (start, end) = word_at(src, pos)?;
+    let word = &src[start..end];
+    if ITEMS.contains(&word) || !at_item_start(src, start) {
+        return None;
+    }
+    // At a statement's start the parser either expected the statement keywords or stopped
+    // inside the word after one of them.
+    let keyword_expected = expected.iter().any(|e| e == "`pop`");
+    if !keyword_expected && pos == start {
+        return None;
+    }
+    let limit = word.chars().count().div_ceil(3).max(1);
+    let closest = ITEMS
+        .iter()
+        .map(|k| (crate::check::distance(word, k), *k))
+        .filter(|(d, k)| *d <= limit || word.starts_with(k))
+        .min();
+    let message = match closest {
+        Some((_, k)) => format!("unknown item `{word}`, did you mean `{k}`?"),
+        None => format!("unknown item `{word}`"),
+    };
+    Some(
+        Diagnostic::error(
+            "E0100",
+            message,
+            Span::new(start, end),
+            "not a statement keyword",
+        )
+        .with_note(format!(
+            "a statement starts with {}",
+            join_or(&quoted(ITEMS))
+        )),
+    )
+}
+
+/// `pop ône[3];`: a name with a non-ASCII letter, where the parser expected a name (or
+/// stopped inside one, after its ASCII prefix).
+fn non_ascii_name(src: &str, pos: usize, expected: &[String]) -> Option<Diagnostic> {
+    let (start, end) = word_at(src, pos)?;
+    let word = &src[start..end];
+    let bad = word.chars().find(|c| !c.is_ascii())?;
+    let name_expected = expected.iter().any(|e| e == "a name");
+    if !name_expected && pos == start {
+        return None;
+    }
+    Some(
+        Diagnostic::error(
+            "E0100",
+            format!("`{word}` is not a valid name: names are ASCII (letters, digits, `_`)"),
+            Span::new(start, end),
+            format!("`{bad}` is not ASCII"),
+        )
+        .with_note("a name starts with a letter or `_`, then letters, digits or `_`, all ASCII"),
+    )
+}
+
+fn quoted(words: &[&str]) -> Vec<String> {
+    words.iter().map(|w| format!("`{w}`")).collect()
 }
