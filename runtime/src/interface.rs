@@ -16,6 +16,7 @@
 //! does not restart the train; a train that was silent restarts at the time it is switched on.
 
 use serde::{Deserialize, Serialize};
+use snn_rolls::image::limits;
 
 use crate::plant::Time;
 
@@ -310,11 +311,22 @@ impl SensorSpec {
                 self.channel
             )));
         }
-        if !(self.lo.is_finite() && self.hi.is_finite() && self.hi > self.lo) {
-            return Err(err(format!("need lo < hi, got {}..{}", self.lo, self.hi)));
+        // The image's bounds: finite ends and a finite width, so every bin edge is a number.
+        let within = |x: f64| x.abs() <= limits::SENSOR_RANGE_LIMIT;
+        if !(within(self.lo) && within(self.hi) && self.hi > self.lo) {
+            return Err(err(format!(
+                "need lo < hi within ±{:e}, got {}..{}",
+                limits::SENSOR_RANGE_LIMIT,
+                self.lo,
+                self.hi
+            )));
         }
-        if self.targets.is_empty() {
-            return Err(err("needs at least one bin".into()));
+        if !(1..=limits::MAX_BINS as usize).contains(&self.targets.len()) {
+            return Err(err(format!(
+                "needs 1..={} bins, has {}",
+                limits::MAX_BINS,
+                self.targets.len()
+            )));
         }
         check_rate("sensor", &self.name, self.rate_hz)?;
         check_addresses("sensor", &self.name, &self.targets)
@@ -402,11 +414,15 @@ pub struct CommandSpec {
 impl CommandSpec {
     /// Checks the description.
     pub fn validate(&self) -> Result<(), InterfaceError> {
-        if self.values.is_empty() {
+        if !(1..=limits::MAX_VALUES as usize).contains(&self.values.len()) {
             return Err(InterfaceError {
                 what: "command",
                 name: self.name.clone(),
-                problem: "needs at least one value".into(),
+                problem: format!(
+                    "needs 1..={} values, has {}",
+                    limits::MAX_VALUES,
+                    self.values.len()
+                ),
             });
         }
         if let Some(v) = self.initial.filter(|&v| v >= self.values.len()) {
@@ -556,11 +572,20 @@ impl MotorDecoder {
             name: spec.name.clone(),
             problem: p.to_string(),
         };
-        if spec.window.us() == 0 {
-            return Err(err("window must be > 0"));
+        // The image's window bounds: one update per window, so a µs window would flood the
+        // run with updates and a huge one overflow the window's end.
+        let (lo, hi) = limits::WINDOW_RANGE_S;
+        if !(Time::from_secs(lo)..=Time::from_secs(hi)).contains(&spec.window) {
+            return Err(err(&format!(
+                "window must be within {lo} ..= {hi} s, got {} µs",
+                spec.window.us()
+            )));
         }
         if !spec.gain.is_finite() || !spec.offset.is_finite() || spec.min > spec.max {
             return Err(err("need a finite gain and offset and min <= max"));
+        }
+        if spec.neurons.is_empty() {
+            return Err(err("counts no neuron"));
         }
         let mut counted = vec![false; 256];
         for &n in &spec.neurons {

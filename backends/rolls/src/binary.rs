@@ -80,6 +80,13 @@ fn payloads(img: &ChipImage) -> Result<Vec<Vec<u8>>, postcard::Error> {
 /// The `.rolls` bytes of a valid image (the image is validated first).
 pub fn encode(img: &ChipImage) -> Result<Vec<u8>, ImageError> {
     img.validate()?;
+    encode_unchecked(img)
+}
+
+/// The `.rolls` bytes of any image, valid or not, with correct lengths and checksums: how tests
+/// build a corrupt file that only the semantic validation can refuse. [`decode`] rejects the
+/// bytes of an invalid image.
+pub fn encode_unchecked(img: &ChipImage) -> Result<Vec<u8>, ImageError> {
     let parts = payloads(img).map_err(|e| ImageError {
         path: "image".into(),
         message: format!("postcard: {e}"),

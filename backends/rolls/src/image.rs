@@ -449,6 +449,31 @@ pub struct Tap {
     pub clamp: Option<(f64, f64)>,
 }
 
+/// The bounds a valid image stays within beyond the chip's own sizes, so that nothing a reader
+/// builds from an image (bins, command values, trains, motor windows) is unbounded. They are
+/// the `.snn` checker's bounds where it has them, so every compiled image is within them.
+pub mod limits {
+    /// Most bins of a sensor: the compiler gives bin `b` to neuron `b` of its target
+    /// population, and the chip has 256 neurons.
+    pub const MAX_BINS: u32 = crate::spec::NEURONS as u32;
+    /// Most values of a select command (value `v` drives neuron `v` of its target).
+    pub const MAX_VALUES: u32 = crate::spec::NEURONS as u32;
+    /// Most sensors, commands or taps: the chip has 2048 virtual-row inputs (256 neurons × 8
+    /// rows), and each sensor and command drives at least one of them.
+    pub const MAX_INTERFACES: usize = crate::spec::NEURONS * 8;
+    /// Most routes (32 per virtual-row input).
+    pub const MAX_ROUTES: usize = 32 * MAX_INTERFACES;
+    /// Highest route rate, Hz (the `.snn` bound, `snn_lang::check::MAX_RATE_HZ`).
+    pub const MAX_RATE_HZ: f64 = snn_lang::check::MAX_RATE_HZ;
+    /// Shortest and longest tap counting window, s (`snn_lang::check::WINDOW_RANGE_S`).
+    pub const WINDOW_RANGE_S: (f64, f64) = snn_lang::check::WINDOW_RANGE_S;
+    /// Largest magnitude of a sensor range end (`snn_lang::check::SENSOR_RANGE_LIMIT`).
+    pub const SENSOR_RANGE_LIMIT: f64 = snn_lang::check::SENSOR_RANGE_LIMIT;
+    /// Largest magnitude of a tap's gain, offset and clamp ends: a motor command is a 32-bit
+    /// integer (`snn_lang::check::MOTOR_LIMIT`).
+    pub const MOTOR_LIMIT: f64 = snn_lang::check::MOTOR_LIMIT;
+}
+
 /// A violated image invariant: where (a readable path such as `routes[3]`) and what.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("{path}: {message}")]
@@ -580,7 +605,7 @@ impl ChipImage {
         validate_matrix("stp", &self.stp, STP_MASK)?;
         validate_matrix("ltp", &self.ltp, LTP_MASK)?;
         self.validate_map()?;
-        self.validate_io()
+        self.validate_interface()
     }
 
     fn validate_biases(&self) -> Result<(), ImageError> {
@@ -636,6 +661,10 @@ impl ChipImage {
                     ),
                 ));
             }
+            // Every population holds a neuron, so there are at most 256 of them.
+            if pop.phys.is_empty() {
+                return Err(err(path, "a population needs at least one neuron"));
+            }
             for &n in &pop.phys {
                 if let Some(other) = owner[usize::from(n)] {
                     return Err(err(path, format!("neuron {n} already holds {other}")));
@@ -652,23 +681,39 @@ impl ChipImage {
         Ok(())
     }
 
-    fn validate_io(&self) -> Result<(), ImageError> {
+    /// The part of [`Self::validate`] that checks the host-side interface (sensors, commands,
+    /// routes, taps): what a reader that builds encoders from an image relies on.
+    pub fn validate_interface(&self) -> Result<(), ImageError> {
+        use limits::*;
+        for (what, n, max) in [
+            ("sensors", self.sensors.len(), MAX_INTERFACES),
+            ("commands", self.commands.len(), MAX_INTERFACES),
+            ("taps", self.taps.len(), MAX_INTERFACES),
+            ("routes", self.routes.len(), MAX_ROUTES),
+        ] {
+            if n > max {
+                return Err(err(what, format!("{n} items, at most {max}")));
+            }
+        }
         for (i, s) in self.sensors.iter().enumerate() {
             let path = format!("sensors[{i}] ({})", s.name);
             if self.sensors[..i].iter().any(|o| o.name == s.name) {
                 return Err(err(path, "duplicate sensor name"));
             }
-            if !(s.lo.is_finite() && s.hi.is_finite() && s.lo < s.hi) || s.bins == 0 {
-                return Err(err(path, "needs finite lo < hi and at least one bin"));
-            }
+            validate_sensor(s).map_err(|m| err(path, m))?;
         }
         for (i, c) in self.commands.iter().enumerate() {
             let path = format!("commands[{i}] ({})", c.name);
             if self.commands[..i].iter().any(|o| o.name == c.name) {
                 return Err(err(path, "duplicate command name"));
             }
-            if c.kind == CommandKind::Select(0) {
-                return Err(err(path, "a select command needs at least one value"));
+            if let CommandKind::Select(n) = c.kind
+                && !(1..=MAX_VALUES).contains(&n)
+            {
+                return Err(err(
+                    path,
+                    format!("select {n}: a select command has 1..={MAX_VALUES} values"),
+                ));
             }
         }
         for (i, r) in self.routes.iter().enumerate() {
@@ -676,22 +721,7 @@ impl ChipImage {
                 .map_err(|m| err(format!("routes[{i}]"), m))?;
         }
         for (i, t) in self.taps.iter().enumerate() {
-            let path = format!("taps[{i}] ({})", t.motor);
-            if !(t.window_s.is_finite()
-                && t.window_s > 0.0
-                && t.gain.is_finite()
-                && t.offset.is_finite())
-            {
-                return Err(err(
-                    path,
-                    "needs a finite window > 0 s, a finite gain and a finite offset",
-                ));
-            }
-            if let Some((lo, hi)) = t.clamp
-                && !(lo.is_finite() && hi.is_finite() && lo <= hi)
-            {
-                return Err(err(path, "clamp needs finite lo <= hi"));
-            }
+            validate_tap(t).map_err(|m| err(format!("taps[{i}] ({})", t.motor), m))?;
         }
         Ok(())
     }
@@ -700,10 +730,11 @@ impl ChipImage {
         if !spec::VIRTUAL_ROWS.contains(&r.row) {
             return Err(format!("row {} is not a virtual row (512..520)", r.row));
         }
-        if !(r.rate_hz.is_finite() && r.rate_hz >= 0.0) {
+        if !(r.rate_hz > 0.0 && r.rate_hz <= limits::MAX_RATE_HZ) {
             return Err(format!(
-                "rate {} Hz is not a finite non-negative rate",
-                r.rate_hz
+                "rate {} Hz is outside (0, {}] Hz",
+                r.rate_hz,
+                limits::MAX_RATE_HZ
             ));
         }
         match &r.source {
@@ -738,6 +769,61 @@ impl ChipImage {
             }
         }
     }
+}
+
+fn validate_sensor(s: &SensorSpec) -> Result<(), String> {
+    use limits::{MAX_BINS, SENSOR_RANGE_LIMIT};
+    let within = |x: f64| x.abs() <= SENSOR_RANGE_LIMIT;
+    if !(within(s.lo) && within(s.hi)) {
+        return Err(format!(
+            "range {} .. {} is not within ±{SENSOR_RANGE_LIMIT:e}",
+            s.lo, s.hi
+        ));
+    }
+    if s.lo >= s.hi {
+        return Err(format!(
+            "range {} .. {} is empty (needs lo < hi)",
+            s.lo, s.hi
+        ));
+    }
+    if !(1..=MAX_BINS).contains(&s.bins) {
+        return Err(format!("{} bins, a sensor has 1..={MAX_BINS}", s.bins));
+    }
+    Ok(())
+}
+
+fn validate_tap(t: &Tap) -> Result<(), String> {
+    use limits::{MOTOR_LIMIT, WINDOW_RANGE_S};
+    let (wmin, wmax) = WINDOW_RANGE_S;
+    if !(wmin..=wmax).contains(&t.window_s) {
+        return Err(format!(
+            "window {} s is outside {wmin} ..= {wmax} s",
+            t.window_s
+        ));
+    }
+    let within = |x: f64| x.abs() <= MOTOR_LIMIT;
+    for (what, x) in [("gain", t.gain), ("offset", t.offset)] {
+        if !within(x) {
+            return Err(format!("{what} {x} is not within ±{MOTOR_LIMIT:e}"));
+        }
+    }
+    if let Some((lo, hi)) = t.clamp
+        && !(within(lo) && within(hi) && lo <= hi)
+    {
+        return Err(format!(
+            "clamp {lo} .. {hi} needs lo <= hi within ±{MOTOR_LIMIT:e}"
+        ));
+    }
+    if t.neurons.is_empty() {
+        return Err("counts no neuron".into());
+    }
+    let mut seen = [false; NEURONS];
+    for &n in &t.neurons {
+        if std::mem::replace(&mut seen[usize::from(n)], true) {
+            return Err(format!("neuron {n} is counted twice"));
+        }
+    }
+    Ok(())
 }
 
 fn validate_matrix(name: &str, m: &LatchMatrix, mask: u8) -> Result<(), ImageError> {

@@ -4,7 +4,9 @@
 
 use std::collections::BTreeMap;
 
-use super::{Checker, Sign, WINDOW_RANGE_S, declare_name, unknown_unit};
+use super::{
+    Checker, MOTOR_LIMIT, SENSOR_RANGE_LIMIT, Sign, WINDOW_RANGE_S, declare_name, unknown_unit,
+};
 use crate::ast::*;
 use crate::eval::{MAX_ELABORATION, PopInfo, PopKind, check_within};
 use crate::{Diagnostic, Span};
@@ -490,7 +492,24 @@ impl Checker {
     pub(super) fn sensor(&mut self, s: &Sensor) {
         self.iface_name(&s.name);
         let count = self.size(&s.bins.count, "the bins");
-        if s.bins.lo.value >= s.bins.hi.value || s.bins.lo.value.is_nan() {
+        let (lo, hi) = (s.bins.lo.value, s.bins.hi.value);
+        if let Some(end) = [&s.bins.lo, &s.bins.hi]
+            .into_iter()
+            .find(|n| n.value.is_nan() || n.value.abs() > SENSOR_RANGE_LIMIT)
+        {
+            self.push(
+                Diagnostic::error(
+                    "E0707",
+                    "sensor value range out of bounds",
+                    end.span,
+                    format!("{:e}", end.value),
+                )
+                .with_note(format!(
+                    "sensor ranges must lie within ±{SENSOR_RANGE_LIMIT:e} \
+                     (the gyro reads 16-bit values, -32768 ..= 32767)"
+                )),
+            );
+        } else if lo >= hi {
             self.push(Diagnostic::error(
                 "E0702",
                 "empty sensor value range",
@@ -590,7 +609,26 @@ impl Checker {
                 .with_note("counting windows must be between 1 ms and 10 s"),
             );
         }
+        let numbers = m.gain.iter().chain(&m.offset);
+        let numbers = numbers.chain(m.clamp.iter().flat_map(|(lo, hi)| [lo, hi]));
+        let mut bounded = true;
+        for n in numbers.filter(|n| n.value.is_nan() || n.value.abs() > MOTOR_LIMIT) {
+            bounded = false;
+            self.push(
+                Diagnostic::error(
+                    "E0708",
+                    "motor number out of bounds",
+                    n.span,
+                    format!("{:e}", n.value),
+                )
+                .with_note(format!(
+                    "gains, offsets and clamps must lie within ±{MOTOR_LIMIT} \
+                     (a motor command is a 32-bit integer)"
+                )),
+            );
+        }
         if let Some((lo, hi)) = &m.clamp
+            && bounded
             && lo.value >= hi.value
         {
             self.push(Diagnostic::error(

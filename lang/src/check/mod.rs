@@ -22,6 +22,13 @@ mod items;
 pub const MAX_RATE_HZ: f64 = 10_000.0;
 /// Shortest and longest motor counting window (s).
 pub const WINDOW_RANGE_S: (f64, f64) = (1e-3, 10.0);
+/// Largest magnitude of a sensor range end, in raw sensor units. Sensor readings are 16-bit
+/// words (the gyro saturates at −32768 ..= 32767), so a larger end can only be a mistake; the
+/// bound also keeps the range's width and its bins finite.
+pub const SENSOR_RANGE_LIMIT: f64 = 1e6;
+/// Largest magnitude of a motor's gain, offset and clamp ends: a motor command is a 32-bit
+/// integer.
+pub const MOTOR_LIMIT: f64 = 2_147_483_648.0;
 /// Largest weight level magnitude of the chip family (levels are ±1..±4).
 pub const MAX_LEVEL: i8 = 4;
 

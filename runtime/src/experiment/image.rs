@@ -15,6 +15,8 @@
 //! of a sensor (or command) must have the same rate; an image mixing rates there is reported.
 //! Sensor channels: `gyro` and `gyro_z` are the yaw axis (2), `gyro_x` 0, `gyro_y` 1.
 
+use std::collections::HashMap;
+
 use snn_rolls::image::{ChipImage, CommandKind, RouteSource};
 
 use super::{ImageDescription, PopulationDesc};
@@ -64,6 +66,10 @@ fn channel_index(name: &str, channel: &str) -> Result<usize, InterfaceError> {
 impl ImageDescription {
     /// Builds the description of a compiled image (populations, sensors, commands, taps).
     pub fn from_chip_image(img: &ChipImage) -> Result<ImageDescription, InterfaceError> {
+        // Every count below (bins, values, targets) is bounded by the image's interface rules,
+        // so they are checked before anything is allocated from them.
+        img.validate_interface()
+            .map_err(|e| err("image", &e.path, e.message))?;
         let populations = img
             .meta
             .populations
@@ -73,22 +79,67 @@ impl ImageDescription {
                 neurons: p.phys.clone(),
             })
             .collect();
-        let mut sensors = Vec::new();
-        for s in &img.sensors {
-            let bins = s.bins as usize;
-            let mut targets = vec![Vec::new(); bins];
-            let mut rates = Vec::new();
-            for r in &img.routes {
-                if let RouteSource::Sensor { sensor, bin } = &r.source
-                    && *sensor == s.name
-                {
-                    let slot = targets.get_mut(*bin as usize).ok_or_else(|| {
-                        err("sensor", &s.name, format!("route to bin {bin} of {bins}"))
+        // Names are unique (validated); one pass over the routes keeps each sensor's and
+        // command's targets in route order.
+        let sensor_at: HashMap<&str, usize> = (0..)
+            .zip(&img.sensors)
+            .map(|(i, s)| (s.name.as_str(), i))
+            .collect();
+        let command_at: HashMap<&str, usize> = (0..)
+            .zip(&img.commands)
+            .map(|(i, c)| (c.name.as_str(), i))
+            .collect();
+        let mut sensor_targets: Vec<Vec<Vec<u32>>> = img
+            .sensors
+            .iter()
+            .map(|s| vec![Vec::new(); s.bins as usize])
+            .collect();
+        let mut command_values: Vec<Vec<Vec<u32>>> = img
+            .commands
+            .iter()
+            .map(|c| match c.kind {
+                CommandKind::Select(n) => vec![Vec::new(); n as usize],
+                CommandKind::Switch => vec![Vec::new()],
+            })
+            .collect();
+        let mut sensor_rates = vec![Vec::new(); img.sensors.len()];
+        let mut command_rates = vec![Vec::new(); img.commands.len()];
+        for r in &img.routes {
+            let a = stimulus_address(r.row, r.neuron);
+            match &r.source {
+                RouteSource::Tonic => {}
+                RouteSource::Sensor { sensor, bin } => {
+                    let Some(&k) = sensor_at.get(sensor.as_str()) else {
+                        continue;
+                    };
+                    let bins = sensor_targets[k].len();
+                    let slot = sensor_targets[k].get_mut(*bin as usize).ok_or_else(|| {
+                        err("sensor", sensor, format!("route to bin {bin} of {bins}"))
                     })?;
-                    slot.push(stimulus_address(r.row, r.neuron));
-                    rates.push(r.rate_hz);
+                    slot.push(a);
+                    sensor_rates[k].push(r.rate_hz);
+                }
+                RouteSource::Command { command, value } => {
+                    let Some(&k) = command_at.get(command.as_str()) else {
+                        continue;
+                    };
+                    let values = &mut command_values[k];
+                    let n = values.len();
+                    match value {
+                        Some(v) => values
+                            .get_mut(*v as usize)
+                            .ok_or_else(|| {
+                                err("command", command, format!("route for value {v} of {n}"))
+                            })?
+                            .push(a),
+                        None => values.iter_mut().for_each(|vs| vs.push(a)),
+                    }
+                    command_rates[k].push(r.rate_hz);
                 }
             }
+        }
+        let mut sensors = Vec::new();
+        for ((s, targets), rates) in img.sensors.iter().zip(sensor_targets).zip(sensor_rates) {
             sensors.push(SensorSpec {
                 name: s.name.clone(),
                 channel: channel_index(&s.name, &s.channel)?,
@@ -99,32 +150,7 @@ impl ImageDescription {
             });
         }
         let mut commands = Vec::new();
-        for c in &img.commands {
-            let n = match c.kind {
-                CommandKind::Select(n) => n as usize,
-                CommandKind::Switch => 1,
-            };
-            let mut values = vec![Vec::new(); n];
-            let mut rates = Vec::new();
-            for r in &img.routes {
-                let RouteSource::Command { command, value } = &r.source else {
-                    continue;
-                };
-                if *command != c.name {
-                    continue;
-                }
-                let a = stimulus_address(r.row, r.neuron);
-                match value {
-                    Some(v) => values
-                        .get_mut(*v as usize)
-                        .ok_or_else(|| {
-                            err("command", &c.name, format!("route for value {v} of {n}"))
-                        })?
-                        .push(a),
-                    None => values.iter_mut().for_each(|vs| vs.push(a)),
-                }
-                rates.push(r.rate_hz);
-            }
+        for ((c, values), rates) in img.commands.iter().zip(command_values).zip(command_rates) {
             commands.push(CommandSpec {
                 name: c.name.clone(),
                 values,
