@@ -451,3 +451,57 @@ fn huge_bins_and_command_sizes_are_refused_before_allocation() {
     );
     assert!(session::load(&img, 3, ChipConfig::default()).is_err());
 }
+
+/// The encoders and the decoder apply the image's bounds to descriptions from anywhere.
+#[test]
+fn encoders_and_decoders_refuse_what_an_image_may_not_hold() {
+    use snn_runtime::interface::{
+        CommandEncoder, CommandSpec, MotorDecoder, MotorSpec, SensorEncoder, SensorSpec,
+    };
+    use snn_runtime::plant::Time;
+    let sensor = |lo: f64, hi: f64, bins: usize| SensorSpec {
+        name: "imu".into(),
+        channel: 2,
+        lo,
+        hi,
+        targets: vec![vec![512 * 256]; bins],
+        rate_hz: 800.0,
+    };
+    assert!(SensorEncoder::new(sensor(0.0, 2000.0, 5)).is_ok());
+    for (lo, hi, bins) in [
+        (-1e308, 1e308, 1),
+        (0.0, 2e6, 1),
+        (0.0, 1.0, 0),
+        (0.0, 1.0, 257),
+    ] {
+        let e = SensorEncoder::new(sensor(lo, hi, bins)).err();
+        assert!(e.is_some(), "{lo} .. {hi}, {bins} bins accepted");
+    }
+    let command = |values: usize| CommandSpec {
+        name: "goal".into(),
+        values: vec![vec![516 * 256]; values],
+        rate_hz: 200.0,
+        initial: None,
+    };
+    assert!(CommandEncoder::new(vec![command(256)]).is_ok());
+    assert!(CommandEncoder::new(vec![command(257)]).is_err());
+    let motor = |window: Time, neurons: Vec<u8>| MotorSpec {
+        name: "m".into(),
+        neurons,
+        window,
+        gain: 1.0,
+        offset: 0.0,
+        min: -100,
+        max: 100,
+    };
+    assert!(MotorDecoder::new(motor(Time::from_ms(100), vec![1])).is_ok());
+    for w in [0.0, 1e-9, 1e-6, 10.5, 1e300, f64::NAN] {
+        let e = MotorDecoder::new(motor(Time::from_secs(w), vec![1])).err();
+        assert!(e.is_some(), "window {w} s accepted");
+    }
+    let e = MotorDecoder::new(motor(Time::from_ms(100), vec![])).map(|_| ());
+    assert_eq!(
+        e.map_err(|e| e.to_string()),
+        Err("motor `m`: counts no neuron".into())
+    );
+}

@@ -605,7 +605,30 @@ impl ChipImage {
         validate_matrix("stp", &self.stp, STP_MASK)?;
         validate_matrix("ltp", &self.ltp, LTP_MASK)?;
         self.validate_map()?;
-        self.validate_interface()
+        self.validate_interface()?;
+        self.validate_targets()
+    }
+
+    /// Every route and tap names a neuron a population is placed on.
+    fn validate_targets(&self) -> Result<(), ImageError> {
+        let unused = |n: u8| !self.neurons[usize::from(n)].used;
+        for (i, r) in self.routes.iter().enumerate() {
+            if unused(r.neuron) {
+                return Err(err(
+                    format!("routes[{i}]"),
+                    format!("neuron {} holds no population", r.neuron),
+                ));
+            }
+        }
+        for (i, t) in self.taps.iter().enumerate() {
+            if let Some(&n) = t.neurons.iter().find(|&&n| unused(n)) {
+                return Err(err(
+                    format!("taps[{i}] ({})", t.motor),
+                    format!("neuron {n} holds no population"),
+                ));
+            }
+        }
+        Ok(())
     }
 
     fn validate_biases(&self) -> Result<(), ImageError> {

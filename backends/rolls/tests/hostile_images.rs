@@ -185,3 +185,15 @@ fn too_many_items_and_empty_populations_are_refused() {
         Err("meta.populations[0] (goal): a population needs at least one neuron".into())
     );
 }
+
+#[test]
+fn routes_and_taps_on_neurons_without_a_population_are_refused() {
+    let mut img = common::sample();
+    img.routes[0].neuron = 200;
+    let (bin, _) = refused(&img, "routes[0]");
+    assert!(bin.ends_with("neuron 200 holds no population"), "{bin}");
+    let mut img = common::sample();
+    img.taps[0].neurons.push(201);
+    let (bin, _) = refused(&img, "taps[0] (speed)");
+    assert!(bin.ends_with("neuron 201 holds no population"), "{bin}");
+}
