@@ -744,7 +744,12 @@ impl ChipImage {
                 .map_err(|m| err(format!("routes[{i}]"), m))?;
         }
         for (i, t) in self.taps.iter().enumerate() {
-            validate_tap(t).map_err(|m| err(format!("taps[{i}] ({})", t.motor), m))?;
+            let path = format!("taps[{i}] ({})", t.motor);
+            // The robot has one command per motor: a second tap of it would never be heard.
+            if self.taps[..i].iter().any(|o| o.motor == t.motor) {
+                return Err(err(path, "duplicate motor name"));
+            }
+            validate_tap(t).map_err(|m| err(path, m))?;
         }
         Ok(())
     }

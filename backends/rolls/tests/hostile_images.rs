@@ -136,6 +136,16 @@ fn a_tap_counting_no_neuron_or_one_twice_is_refused() {
 }
 
 #[test]
+fn two_taps_of_one_motor_are_refused() {
+    let mut img = common::sample();
+    let mut second = img.taps[0].clone();
+    second.neurons.truncate(1);
+    img.taps.push(second);
+    let (bin, _) = refused(&img, "taps[1] (speed)");
+    assert!(bin.ends_with("duplicate motor name"), "{bin}");
+}
+
+#[test]
 fn a_sensor_range_of_plus_minus_1e308_is_refused() {
     // Both ends are finite, but the width overflows to infinity.
     let mut img = common::sample();
