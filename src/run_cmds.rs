@@ -16,16 +16,13 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use snn_compiler::ir::PlaceStrategy;
 use snn_lang::{Diagnostic, Span};
-use snn_rolls::image::{ChipImage, PopShape};
+use snn_rolls::image::ChipImage;
 use snn_runtime::emu::ChipConfig;
-use snn_runtime::experiment::{
-    Experiment, ExperimentErrors, ImageDescription, RunOutput, write_outputs,
-};
+use snn_runtime::experiment::{Experiment, ExperimentErrors, ImageDescription, Progress};
 use snn_runtime::metrics::Summary;
 use snn_runtime::plot::{FigureSpec, PanelGroup};
 use snn_runtime::profile::{ChipProfile, ProfileProtocol, profile_chip, profile_chip_under};
 use snn_runtime::session::{self, SessionError};
-use snn_runtime::trace::{PopulationMap, Trace};
 
 use crate::image_cmds::Placement;
 use crate::pipeline::{self, Failure};
@@ -380,31 +377,22 @@ fn progress_bar(duration_us: u64, label: &str) -> ProgressBar {
     bar
 }
 
-/// Runs a checked experiment on chip `chip`, updating `bar`.
-fn simulate(
-    image: &ChipImage,
-    chip: u64,
-    exp: &Experiment,
-    bar: &ProgressBar,
-) -> Result<RunOutput, Failure> {
-    let out = session::run_experiment(image, chip, exp, |p| {
+/// The progress callback of a run: moves `bar` along the simulated time.
+fn simulate(bar: &ProgressBar) -> impl FnMut(&Progress) -> ControlFlow<()> + '_ {
+    move |p| {
         bar.set_position(p.t_us / 100_000);
         bar.set_message(format!("{:.1} s", p.t_us as f64 / 1e6));
-        // Ctrl-C: stop here; the runner returns the trace so far, marked interrupted.
+        // Ctrl-C: stop here; the runner writes what was simulated so far, marked interrupted.
         if crate::cli::interrupted() {
             ControlFlow::Break(())
         } else {
             ControlFlow::Continue(())
         }
-    });
-    bar.finish_and_clear();
-    out.map_err(|e| match e {
-        SessionError::Experiment(errs) => Failure::msg(errs.to_string()),
-        other => Failure::msg(other.to_string()),
-    })
+    }
 }
 
-/// Runs `exp` on `image` and writes every output into `dir`; returns the summary.
+/// Runs `exp` on `image` and writes every output into `dir` as the run goes (memory bounded
+/// whatever the duration; 2-D populations' spikes indexed `"row,col"`); returns the summary.
 pub fn run_into(
     image: &ChipImage,
     chip: u64,
@@ -413,32 +401,15 @@ pub fn run_into(
     title: &str,
     bar: &ProgressBar,
 ) -> Result<Summary, Failure> {
-    let desc = check_against(file, image)?;
-    let out = simulate(image, chip, &file.exp, bar)?;
-    let summary = write_outputs(dir, &out, &file.exp, &desc, &figure_spec(image, title))
-        .map_err(|e| Failure::msg(format!("{}: {e}", dir.display())))?;
-    write_spikes_with_coordinates(image, &out.trace, dir)?;
-    Ok(summary)
-}
-
-/// Rewrites `spikes.csv` so that neurons of 2-D populations (relation arrays) are indexed by
-/// `"row,col"` instead of the flat index. `write_outputs` only knows the populations' neurons
-/// (`ImageDescription` carries no shapes), the image knows their shapes; nothing to do for
-/// an image without a 2-D population.
-fn write_spikes_with_coordinates(
-    image: &ChipImage,
-    trace: &Trace,
-    dir: &Path,
-) -> Result<(), Failure> {
-    let pops = &image.meta.populations;
-    if !pops.iter().any(|p| matches!(p.shape, PopShape::D2(..))) {
-        return Ok(());
-    }
-    let map = PopulationMap::with_shapes(
-        pops.iter()
-            .map(|p| (p.name.as_str(), p.phys.as_slice(), Some(p.shape))),
-    );
-    write_file(&dir.join("spikes.csv"), trace.spikes_csv(&map).as_bytes())
+    check_against(file, image)?;
+    let spec = figure_spec(image, title);
+    let out = session::run_experiment_to(dir, image, chip, &file.exp, &spec, simulate(bar));
+    bar.finish_and_clear();
+    out.map_err(|e| match e {
+        SessionError::Experiment(errs) => Failure::msg(errs.to_string()),
+        SessionError::Output(e) => Failure::msg(format!("{}: {e}", dir.display())),
+        other => Failure::msg(other.to_string()),
+    })
 }
 
 /// Profiles chip `chip` (under `biases`) and compiles `src` with its profile (as a user would

@@ -235,8 +235,8 @@ fn run_summary(
     file: &ExperimentFile,
     dir: &Path,
 ) -> Result<Summary, Failure> {
-    let desc = run_cmds::check_against(file, image)?;
-    let out = session::run_experiment(image, chip, &file.exp, |_| {
+    run_cmds::check_against(file, image)?;
+    let summary = session::run_experiment_summary(image, chip, &file.exp, |_| {
         if crate::cli::interrupted() {
             ControlFlow::Break(())
         } else {
@@ -244,10 +244,9 @@ fn run_summary(
         }
     })
     .map_err(|e| Failure::msg(format!("{}: {e}", dir.display())))?;
-    if out.interrupted {
+    if summary.interrupted {
         return Err(stopped());
     }
-    let summary = out.summary(&file.exp, desc.neurons_used());
     crate::fsio::create_dir_all(dir).map_err(|e| Failure::msg(e.to_string()))?;
     summary
         .write(dir)

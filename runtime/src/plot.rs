@@ -22,8 +22,9 @@ use plotters::style::FontStyle;
 use serde::{Deserialize, Serialize};
 
 use crate::experiment::ImageDescription;
+use crate::interface::MotorUpdate;
 use crate::metrics::Summary;
-use crate::trace::{Trace, write_atomic, write_atomic_with};
+use crate::trace::{ProbeWindow, Recorder, Trace, TraceRow, write_atomic, write_atomic_with};
 
 /// A raster panel: populations stacked top to bottom, each with its colour.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -139,52 +140,391 @@ fn secs(us: u64) -> f64 {
     us as f64 * 1e-6
 }
 
-/// Time segments `(t0, t1, goal)` of constant goal.
-fn goal_segments(trace: &Trace) -> Vec<(f64, f64, Option<usize>)> {
-    let mut out: Vec<(f64, f64, Option<usize>)> = Vec::new();
-    let mut prev_t = 0.0;
-    for r in &trace.rows {
-        let t = secs(r.t_us);
-        match out.last_mut() {
-            Some(last) if last.2 == r.goal => last.1 = t,
-            _ => out.push((prev_t, t, r.goal)),
-        }
-        prev_t = t;
-    }
-    out
+/// Points a series keeps exactly; beyond, it is min/max-decimated ([`Series`]).
+const SERIES_POINTS: usize = 1 << 16;
+/// Points a settling curve keeps exactly.
+const CURVE_POINTS: usize = 512;
+/// Goal steps whose settling curves are kept (later steps are not drawn).
+const MAX_CURVES: usize = 1024;
+/// Spikes kept exactly for the rasters; beyond, an occupancy grid ([`Raster`]).
+const RASTER_SPIKES: usize = 1 << 20;
+/// Columns of the raster occupancy grid (several per pixel column of any usual width).
+const RASTER_COLUMNS: usize = 8192;
+/// The largest gyro axis drawn: beyond, axes and values are clamped.
+const Y_LIMIT: f64 = 1e12;
+
+/// A drawn line's points `(x, y)`, x non-decreasing: exact up to a capacity, then decimated by
+/// x buckets keeping each bucket's first, lowest, highest and last point (the shape a pixel
+/// column shows), the bucket width doubling as the series grows.
+#[derive(Clone, Debug, Default)]
+struct Series {
+    pts: Vec<(f64, f64)>,
+    cap: usize,
+    width: f64,
 }
 
-/// 100 ms means of the gyro: `(window centre s, mean)`.
-fn smoothed(trace: &Trace, window_us: u64) -> Vec<(f64, f64)> {
-    let mut out = Vec::new();
-    let (mut k0, mut sum, mut n) = (u64::MAX, 0.0, 0usize);
-    for r in &trace.rows {
-        let k = r.t_us.saturating_sub(1) / window_us;
-        if k != k0 && n > 0 {
-            out.push((secs(k0 * window_us + window_us / 2), sum / n as f64));
-            sum = 0.0;
-            n = 0;
+impl Series {
+    fn new(cap: usize) -> Series {
+        Series {
+            pts: Vec::new(),
+            cap: cap.max(16),
+            width: 0.0,
         }
-        k0 = k;
-        sum += f64::from(r.gyro);
-        n += 1;
     }
-    if n > 0 {
-        out.push((secs(k0 * window_us + window_us / 2), sum / n as f64));
+
+    fn push(&mut self, p: (f64, f64)) {
+        self.pts.push(p);
+        if self.pts.len() >= self.cap {
+            self.compact();
+        }
     }
-    out
+
+    fn compact(&mut self) {
+        let (Some(first), Some(last)) = (self.pts.first(), self.pts.last()) else {
+            return;
+        };
+        let span = last.0 - first.0;
+        if self.width.is_nan() || self.width <= 0.0 {
+            self.width = (span / (self.cap / 8) as f64).max(1e-9);
+        }
+        loop {
+            self.decimate();
+            if self.pts.len() <= self.cap / 2 || !self.width.is_finite() {
+                return;
+            }
+            self.width *= 2.0;
+        }
+    }
+
+    fn decimate(&mut self) {
+        let width = self.width;
+        let bucket = |x: f64| (x / width).floor();
+        let mut out = Vec::with_capacity(self.pts.len() / 2);
+        let mut i = 0;
+        while i < self.pts.len() {
+            let b = bucket(self.pts[i].0);
+            let mut j = i;
+            let (mut lo, mut hi) = (i, i);
+            while j < self.pts.len() && bucket(self.pts[j].0) == b {
+                if self.pts[j].1.total_cmp(&self.pts[lo].1).is_lt() {
+                    lo = j;
+                }
+                if self.pts[j].1.total_cmp(&self.pts[hi].1).is_gt() {
+                    hi = j;
+                }
+                j += 1;
+            }
+            let mut keep = [i, lo, hi, j - 1];
+            keep.sort_unstable();
+            let mut prev = usize::MAX;
+            for k in keep {
+                if k != prev {
+                    out.push(self.pts[k]);
+                    prev = k;
+                }
+            }
+            i = j;
+        }
+        self.pts = out;
+    }
+}
+
+/// Output spikes for the rasters: every spike `(t_us << 8) | neuron` up to a capacity, then
+/// per neuron a bitmap of time columns whose width doubles as the run grows.
+#[derive(Clone, Debug)]
+enum Raster {
+    Exact(Vec<u64>),
+    Grid { col_us: u64, bits: Vec<Vec<u64>> },
+}
+
+impl Raster {
+    fn push(&mut self, t: u64, n: u8) {
+        match self {
+            Raster::Exact(v) => {
+                v.push((t << 8) | u64::from(n));
+                if v.len() >= RASTER_SPIKES {
+                    let span = (v.last().map_or(0, |x| x >> 8) + 1).max(1);
+                    let col_us = span.div_ceil(RASTER_COLUMNS as u64 / 2).max(1);
+                    let mut grid = Raster::Grid {
+                        col_us,
+                        bits: vec![vec![0; RASTER_COLUMNS / 64]; 256],
+                    };
+                    for &x in v.iter() {
+                        grid.push(x >> 8, (x & 0xff) as u8);
+                    }
+                    *self = grid;
+                }
+            }
+            Raster::Grid { col_us, bits } => {
+                let mut c = t / *col_us;
+                while c >= RASTER_COLUMNS as u64 {
+                    for row in bits.iter_mut() {
+                        let mut merged = vec![0u64; RASTER_COLUMNS / 64];
+                        for j in 0..RASTER_COLUMNS {
+                            if row[j / 64] >> (j % 64) & 1 == 1 {
+                                merged[j / 128] |= 1 << ((j / 2) % 64);
+                            }
+                        }
+                        *row = merged;
+                    }
+                    *col_us *= 2;
+                    c = t / *col_us;
+                }
+                bits[usize::from(n)][c as usize / 64] |= 1 << (c % 64);
+            }
+        }
+    }
+
+    /// Calls `f(t_us, neuron)` per spike (per occupied column: its start), in time order per
+    /// neuron.
+    fn for_each(&self, mut f: impl FnMut(u64, u8)) {
+        match self {
+            Raster::Exact(v) => v.iter().for_each(|&x| f(x >> 8, (x & 0xff) as u8)),
+            Raster::Grid { col_us, bits } => {
+                for (n, row) in bits.iter().enumerate() {
+                    for j in 0..RASTER_COLUMNS {
+                        if row[j / 64] >> (j % 64) & 1 == 1 {
+                            f(j as u64 * col_us, n as u8);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// One goal step's 100 ms means, for the settling plot.
+#[derive(Clone, Debug)]
+struct Curve {
+    /// Start, s (the step's `t_s`).
+    a: f64,
+    t0_us: u64,
+    /// End, s, once known (`t_s + length_s`).
+    b: Option<f64>,
+    pts: Series,
+}
+
+/// What the figures draw, gathered as the run goes in bounded memory: every event of the
+/// schedule, the goal segments, and the gyro, its 100 ms means, the motor command, the spikes
+/// and the steps' curves, each exact up to a capacity above the shipped experiments' sizes and
+/// decimated beyond (see [`Series`] and [`Raster`]), so that a run of any length draws in the
+/// same memory.
+#[derive(Clone, Debug)]
+pub struct FigureData {
+    duration_us: u64,
+    bins: Vec<(f64, f64)>,
+    holds: Vec<(u64, u64)>,
+    probes: Vec<ProbeWindow>,
+    learning: Vec<(u64, bool)>,
+    segments: Vec<(f64, f64, Option<usize>)>,
+    seg_prev_t: f64,
+    raw: Series,
+    smooth: Series,
+    smooth_cur: (u64, f64, usize),
+    motor: Series,
+    motor_prev: f64,
+    u_max: Option<i32>,
+    spikes: Raster,
+    last_row_us: Option<u64>,
+    prev_goal: Option<Option<usize>>,
+    curves: Vec<Curve>,
+    /// Curves that may still take points.
+    open: Vec<usize>,
+}
+
+const SMOOTH_US: u64 = 100_000;
+
+impl Default for FigureData {
+    fn default() -> Self {
+        let mut motor = Series::new(SERIES_POINTS);
+        motor.push((0.0, 0.0));
+        FigureData {
+            duration_us: 0,
+            bins: Vec::new(),
+            holds: Vec::new(),
+            probes: Vec::new(),
+            learning: Vec::new(),
+            segments: Vec::new(),
+            seg_prev_t: 0.0,
+            raw: Series::new(SERIES_POINTS),
+            smooth: Series::new(SERIES_POINTS),
+            smooth_cur: (u64::MAX, 0.0, 0),
+            motor,
+            motor_prev: 0.0,
+            u_max: None,
+            spikes: Raster::Exact(Vec::new()),
+            last_row_us: None,
+            prev_goal: None,
+            curves: Vec::new(),
+            open: Vec::new(),
+        }
+    }
+}
+
+impl FigureData {
+    /// Nothing recorded yet.
+    pub fn new() -> FigureData {
+        FigureData::default()
+    }
+
+    /// The figure data of a recorded trace.
+    pub fn from_trace(trace: &Trace) -> FigureData {
+        let mut d = FigureData::new();
+        // Recording into memory cannot fail.
+        let _ = trace.replay(&mut d);
+        d.finish();
+        d
+    }
+
+    fn smooth_point(&mut self, p: (f64, f64)) {
+        self.smooth.push(p);
+        self.open.retain(|&i| {
+            let c = &mut self.curves[i];
+            if c.b.is_some_and(|b| p.0 > b) {
+                return false;
+            }
+            if p.0 >= c.a {
+                c.pts.push(p);
+            }
+            true
+        });
+    }
+
+    /// Closes the last 100 ms mean and the last step (call once, at the end).
+    pub fn finish(&mut self) {
+        let (k0, sum, n) = self.smooth_cur;
+        if n > 0 {
+            self.close_curves(self.duration_us);
+            self.smooth_point((secs(k0 * SMOOTH_US + SMOOTH_US / 2), sum / n as f64));
+            self.smooth_cur = (u64::MAX, 0.0, 0);
+        }
+        self.close_curves(self.duration_us);
+    }
+
+    fn close_curves(&mut self, t1: u64) {
+        for &i in &self.open {
+            let c = &mut self.curves[i];
+            if c.b.is_none() {
+                c.b = Some(c.a + secs(t1 - c.t0_us));
+            }
+        }
+    }
+
+    fn record_row(&mut self, r: &TraceRow) {
+        let t = secs(r.t_us);
+        match self.segments.last_mut() {
+            Some(last) if last.2 == r.goal => last.1 = t,
+            _ => self.segments.push((self.seg_prev_t, t, r.goal)),
+        }
+        self.seg_prev_t = t;
+        if self.prev_goal != Some(r.goal) {
+            let t0 = self.last_row_us.unwrap_or(0);
+            self.close_curves(t0);
+            if r.goal.is_some() && self.curves.len() < MAX_CURVES {
+                self.open.push(self.curves.len());
+                self.curves.push(Curve {
+                    a: secs(t0),
+                    t0_us: t0,
+                    b: None,
+                    pts: Series::new(CURVE_POINTS),
+                });
+            }
+            self.prev_goal = Some(r.goal);
+        }
+        self.last_row_us = Some(r.t_us);
+        self.raw.push((t, f64::from(r.gyro)));
+        let k = r.t_us.saturating_sub(1) / SMOOTH_US;
+        let (k0, sum, n) = self.smooth_cur;
+        if k != k0 && n > 0 {
+            self.smooth_point((secs(k0 * SMOOTH_US + SMOOTH_US / 2), sum / n as f64));
+            self.smooth_cur = (k, f64::from(r.gyro), 1);
+        } else {
+            self.smooth_cur = (k, sum + f64::from(r.gyro), n + 1);
+        }
+    }
+}
+
+impl Recorder for FigureData {
+    fn start(&mut self, bins: &[(f64, f64)]) -> std::io::Result<()> {
+        self.bins = bins.to_vec();
+        Ok(())
+    }
+    fn hold(&mut self, start_us: u64, end_us: u64) -> std::io::Result<()> {
+        self.holds.push((start_us, end_us));
+        Ok(())
+    }
+    fn probe(&mut self, probe: &ProbeWindow) -> std::io::Result<()> {
+        self.probes.push(probe.clone());
+        Ok(())
+    }
+    fn learning(&mut self, t_us: u64, on: bool) -> std::io::Result<()> {
+        self.learning.push((t_us, on));
+        Ok(())
+    }
+    fn spikes(&mut self, spikes: &[(u64, u8)]) -> std::io::Result<()> {
+        for &(t, n) in spikes {
+            self.spikes.push(t, n);
+        }
+        Ok(())
+    }
+    fn row(&mut self, row: &TraceRow) -> std::io::Result<()> {
+        self.record_row(row);
+        Ok(())
+    }
+    fn motor(&mut self, updates: &[MotorUpdate]) -> std::io::Result<()> {
+        for m in updates {
+            let t = secs(m.t_us);
+            self.motor.push((t, self.motor_prev));
+            self.motor_prev = f64::from(m.command);
+            self.motor.push((t, self.motor_prev));
+            self.u_max = Some(self.u_max.map_or(m.command, |u| u.max(m.command)));
+        }
+        Ok(())
+    }
+    fn reached(&mut self, t_us: u64) -> std::io::Result<()> {
+        self.duration_us = t_us;
+        Ok(())
+    }
+}
+
+/// The top of a gyro axis for the sensor's bins: 10 % above the last bin's upper edge, within
+/// `1..=Y_LIMIT` (2000 if the edges say nothing usable), so that any range draws.
+fn y_top(bins: &[(f64, f64)]) -> f64 {
+    let v = bins.last().map_or(2000.0, |b| b.1) * 1.1;
+    if v.is_nan() || v < 1.0 {
+        2000.0
+    } else {
+        v.min(Y_LIMIT)
+    }
+}
+
+/// A value clamped into what an axis `0..top` draws (far outside: pinned; NaN: none).
+fn clip(v: f64, top: f64) -> Option<f64> {
+    (!v.is_nan()).then(|| v.clamp(-10.0 * top, 11.0 * top))
+}
+
+/// A band's `lo..hi` with its far-out edges pinned like [`clip`]; none if empty or not a number.
+fn band_range(lo: f64, hi: f64, top: f64) -> Option<(f64, f64)> {
+    if lo.is_nan() || hi.is_nan() {
+        return None;
+    }
+    let (lo, hi) = (
+        lo.clamp(-10.0 * top, 11.0 * top),
+        hi.clamp(-10.0 * top, 11.0 * top),
+    );
+    (lo <= hi).then_some((lo, hi))
 }
 
 /// Draws the run figure on any backend.
 pub fn draw_run<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    trace: &Trace,
+    data: &FigureData,
     image: &ImageDescription,
     spec: &FigureSpec,
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let groups = resolve(spec, image);
-    let t_end = secs(trace.duration_us).max(0.1);
+    let t_end = secs(data.duration_us).max(0.1);
     let (title_area, mut rest) = root.split_vertically(40);
     title_area.titled(&spec.title, (FONT, 22))?;
     let raster_h = |g: &[RasterPop]| {
@@ -209,9 +549,9 @@ pub fn draw_run<DB: DrawingBackend>(
         let (area, below) = rest.split_vertically(h);
         rest = below;
         match kind {
-            usize::MAX => draw_motor(&area, trace, t_end)?,
-            k if k == usize::MAX - 1 => draw_gyro(&area, trace, t_end, last)?,
-            k => draw_raster(&area, trace, &groups[k].0, &groups[k].1, t_end, last)?,
+            usize::MAX => draw_motor(&area, data, t_end)?,
+            k if k == usize::MAX - 1 => draw_gyro(&area, data, t_end, last)?,
+            k => draw_raster(&area, data, &groups[k].0, &groups[k].1, t_end, last)?,
         }
     }
     root.present()
@@ -231,7 +571,7 @@ fn int_label(v: &f64) -> String {
 
 fn draw_raster<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    trace: &Trace,
+    data: &FigureData,
     title: &str,
     pops: &[RasterPop],
     t_end: f64,
@@ -272,16 +612,16 @@ fn draw_raster<DB: DrawingBackend>(
     // bar: identical at this resolution, and a neuron firing all the time costs one SVG element.
     let bucket = (t_end / f64::from(area.dim_in_pixel().0.max(1))).max(1e-6);
     let mut runs: Vec<Vec<(i64, i64)>> = vec![Vec::new(); rows];
-    for &(t, n) in &trace.spikes {
+    data.spikes.for_each(|t, n| {
         let Some(row) = row_of[usize::from(n)] else {
-            continue;
+            return;
         };
         let col = (secs(t) / bucket) as i64;
         match runs[row].last_mut() {
             Some(last) if col <= last.1 + 1 => last.1 = last.1.max(col),
             _ => runs[row].push((col, col)),
         }
-    }
+    });
     for (row, row_runs) in runs.iter().enumerate() {
         let Some(color) = row_color[row] else {
             continue;
@@ -318,11 +658,11 @@ fn draw_raster<DB: DrawingBackend>(
 
 fn draw_gyro<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    trace: &Trace,
+    data: &FigureData,
     t_end: f64,
     last: bool,
 ) -> DrawResult<DB> {
-    let y_max = trace.bins.last().map_or(2000.0, |b| b.1) * 1.1;
+    let y_max = y_top(&data.bins);
     let mut chart = ChartBuilder::on(area)
         .margin_left(10)
         .margin_right(70)
@@ -349,29 +689,29 @@ fn draw_gyro<DB: DrawingBackend>(
     let red = RGBColor(214, 39, 40).mix(0.15);
     let orange = RGBColor(255, 127, 14).mix(0.18);
     let holds = chart.draw_series(
-        trace
-            .holds
+        data.holds
             .iter()
             .map(|&(a, b)| band(secs(a), secs(b), 0.0, y_max, red)),
     )?;
-    if !trace.holds.is_empty() {
+    if !data.holds.is_empty() {
         holds
             .label("hold")
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], red.filled()));
     }
-    let probes = chart.draw_series(trace.probes.iter().map(|p| {
+    let probes = chart.draw_series(data.probes.iter().map(|p| {
         let a = secs(p.start_us);
         band(a, a + secs(p.length_us), 0.0, y_max, orange)
     }))?;
-    if !trace.probes.is_empty() {
+    if !data.probes.is_empty() {
         probes
             .label("probe")
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], orange.filled()));
     }
     let green = RGBColor(44, 160, 44).mix(0.22);
     chart
-        .draw_series(goal_segments(trace).into_iter().filter_map(|(a, b, g)| {
-            let (lo, hi) = *trace.bins.get(g?)?;
+        .draw_series(data.segments.iter().filter_map(|&(a, b, g)| {
+            let (lo, hi) = *data.bins.get(g?)?;
+            let (lo, hi) = band_range(lo, hi, y_max)?;
             Some(band(a, b, lo, hi, green))
         }))?
         .label("goal bin")
@@ -380,7 +720,7 @@ fn draw_gyro<DB: DrawingBackend>(
     let blue = RGBColor(23, 190, 207).mix(0.5);
     let mut on_since: Option<f64> = None;
     let mut strips = Vec::new();
-    for &(t, on) in &trace.learning {
+    for &(t, on) in &data.learning {
         match (on, on_since) {
             (true, None) => on_since = Some(secs(t)),
             (false, Some(a)) => {
@@ -404,14 +744,21 @@ fn draw_gyro<DB: DrawingBackend>(
             .label("learning on")
             .legend(move |(x, y)| Rectangle::new([(x, y - 3), (x + 14, y + 3)], blue.filled()));
     }
-    let raw = trace.rows.iter().map(|r| (secs(r.t_us), f64::from(r.gyro)));
+    let raw = data
+        .raw
+        .pts
+        .iter()
+        .filter_map(|&(t, v)| Some((t, clip(v, y_max)?)));
     chart
         .draw_series(LineSeries::new(raw, RGBColor(120, 120, 120).mix(0.45)))?
         .label("gyro (200 Hz)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], RGBColor(120, 120, 120)));
     chart
         .draw_series(LineSeries::new(
-            smoothed(trace, 100_000),
+            data.smooth
+                .pts
+                .iter()
+                .filter_map(|&(t, v)| Some((t, clip(v, y_max)?))),
             BLACK.stroke_width(2),
         ))?
         .label("100 ms mean")
@@ -427,10 +774,10 @@ fn draw_gyro<DB: DrawingBackend>(
 
 fn draw_motor<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    trace: &Trace,
+    data: &FigureData,
     t_end: f64,
 ) -> DrawResult<DB> {
-    let u_max = trace.motor.iter().map(|m| m.command).max().unwrap_or(0);
+    let u_max = data.u_max.unwrap_or(0);
     let y_max = (f64::from(u_max) * 1.15).max(10.0);
     let mut chart = ChartBuilder::on(area)
         .margin_left(10)
@@ -453,15 +800,7 @@ fn draw_motor<DB: DrawingBackend>(
         .light_line_style(BLACK.mix(0.06))
         .draw()?;
     // Step line: each command holds until the next window closes.
-    let mut pts = Vec::with_capacity(trace.motor.len() * 2 + 1);
-    let mut prev = 0.0;
-    pts.push((0.0, 0.0));
-    for m in &trace.motor {
-        let t = secs(m.t_us);
-        pts.push((t, prev));
-        prev = f64::from(m.command);
-        pts.push((t, prev));
-    }
+    let pts = data.motor.pts.iter().copied();
     let brown = RGBColor(140, 86, 75);
     chart
         .draw_series(LineSeries::new(pts, brown.stroke_width(2)))?
@@ -479,18 +818,25 @@ fn draw_motor<DB: DrawingBackend>(
 /// Per-step gyro curves aligned at the goal change: `(rising, goal, curve, settling)`.
 type StepCurve = (bool, usize, Vec<(f64, f64)>, Option<f64>);
 
-fn step_curves(trace: &Trace, summary: &Summary) -> Vec<StepCurve> {
-    let sm = smoothed(trace, 100_000);
+fn step_curves(data: &FigureData, summary: &Summary) -> Vec<StepCurve> {
     summary
         .steps
         .iter()
         .map(|s| {
             let (a, b) = (s.t_s, s.t_s + s.length_s);
-            let curve = sm
+            let curve = data
+                .curves
                 .iter()
-                .filter(|p| p.0 >= a && p.0 <= b)
-                .map(|p| (p.0 - a, p.1))
-                .collect();
+                .find(|c| c.a == a)
+                .map(|c| {
+                    c.pts
+                        .pts
+                        .iter()
+                        .filter(|p| p.0 >= a && p.0 <= b)
+                        .map(|p| (p.0 - a, p.1))
+                        .collect()
+                })
+                .unwrap_or_default();
             (s.rising, s.goal, curve, s.settling_s)
         })
         .collect()
@@ -515,14 +861,14 @@ fn goal_color(g: usize) -> RGBColor {
 /// Draws the settling plot on any backend.
 pub fn draw_settling<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    trace: &Trace,
+    data: &FigureData,
     summary: &Summary,
     title: &str,
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let (title_area, body) = root.split_vertically(40);
     title_area.titled(title, (FONT, 22))?;
-    let curves = step_curves(trace, summary);
+    let curves = step_curves(data, summary);
     let mut lengths: Vec<f64> = summary.steps.iter().map(|s| s.length_s).collect();
     lengths.sort_by(f64::total_cmp);
     let len = lengths
@@ -530,7 +876,7 @@ pub fn draw_settling<DB: DrawingBackend>(
         .copied()
         .unwrap_or(1.0)
         .max(1.0);
-    let y_max = trace.bins.last().map_or(2000.0, |b| b.1) * 1.1;
+    let y_max = y_top(&data.bins);
     let halves = body.split_evenly((1, 2));
     for (half, rising) in halves.iter().zip([true, false]) {
         let mut chart = ChartBuilder::on(half)
@@ -557,7 +903,10 @@ pub fn draw_settling<DB: DrawingBackend>(
             .label_style((FONT, 13))
             .light_line_style(BLACK.mix(0.05))
             .draw()?;
-        for (b, &(lo, hi)) in trace.bins.iter().enumerate() {
+        for (b, &(lo, hi)) in data.bins.iter().enumerate() {
+            let Some((lo, hi)) = band_range(lo, hi, y_max) else {
+                continue;
+            };
             let c = goal_color(b).mix(0.10);
             chart.draw_series(std::iter::once(Rectangle::new(
                 [(0.0, lo), (len, hi)],
@@ -567,7 +916,10 @@ pub fn draw_settling<DB: DrawingBackend>(
         let mut labelled = [false; 64];
         for (_, goal, curve, settle) in curves.iter().filter(|c| c.0 == rising) {
             let c = goal_color(*goal);
-            let shown = curve.iter().copied().filter(|p| p.0 <= len);
+            let shown = curve
+                .iter()
+                .filter(|p| p.0 <= len)
+                .filter_map(|&(t, v)| Some((t, clip(v, y_max)?)));
             let s = chart.draw_series(LineSeries::new(shown, c.stroke_width(2)))?;
             if !labelled[goal % 64] {
                 labelled[goal % 64] = true;
@@ -582,7 +934,8 @@ pub fn draw_settling<DB: DrawingBackend>(
                 let y = curve
                     .iter()
                     .min_by(|a, b| (a.0 - ts).abs().total_cmp(&(b.0 - ts).abs()))
-                    .map_or(0.0, |p| p.1);
+                    .map_or(0.0, |p| p.1)
+                    .clamp(-y_max, 2.0 * y_max);
                 chart.draw_series(std::iter::once(Circle::new((ts, y), 5, c.filled())))?;
             }
         }
@@ -642,10 +995,20 @@ fn run_height(spec: &FigureSpec, image: &ImageDescription) -> u32 {
     (40 + rasters + 220 + 150 + 45) as u32
 }
 
-/// Writes `figure.png` and `figure.svg` (the run figure) into `dir`.
+/// Writes `figure.png` and `figure.svg` (the run figure) of a recorded trace into `dir`.
 pub fn write_run_figure(
     dir: &Path,
     trace: &Trace,
+    image: &ImageDescription,
+    spec: &FigureSpec,
+) -> Result<(), PlotError> {
+    write_run_figure_data(dir, &FigureData::from_trace(trace), image, spec)
+}
+
+/// Writes `figure.png` and `figure.svg` (the run figure) into `dir`.
+pub fn write_run_figure_data(
+    dir: &Path,
+    data: &FigureData,
     image: &ImageDescription,
     spec: &FigureSpec,
 ) -> Result<(), PlotError> {
@@ -654,15 +1017,25 @@ pub fn write_run_figure(
         dir,
         "figure",
         size,
-        |root| draw_run(root, trace, image, spec).map_err(|e| format!("{e:?}")),
-        |root| draw_run(root, trace, image, spec).map_err(|e| format!("{e:?}")),
+        |root| draw_run(root, data, image, spec).map_err(|e| format!("{e:?}")),
+        |root| draw_run(root, data, image, spec).map_err(|e| format!("{e:?}")),
     )
 }
 
-/// Writes `settling.png` and `settling.svg` into `dir`.
+/// Writes `settling.png` and `settling.svg` of a recorded trace into `dir`.
 pub fn write_settling_figure(
     dir: &Path,
     trace: &Trace,
+    summary: &Summary,
+    title: &str,
+) -> Result<(), PlotError> {
+    write_settling_figure_data(dir, &FigureData::from_trace(trace), summary, title)
+}
+
+/// Writes `settling.png` and `settling.svg` into `dir`.
+pub fn write_settling_figure_data(
+    dir: &Path,
+    data: &FigureData,
     summary: &Summary,
     title: &str,
 ) -> Result<(), PlotError> {
@@ -670,7 +1043,7 @@ pub fn write_settling_figure(
         dir,
         "settling",
         (1400, 560),
-        |root| draw_settling(root, trace, summary, title).map_err(|e| format!("{e:?}")),
-        |root| draw_settling(root, trace, summary, title).map_err(|e| format!("{e:?}")),
+        |root| draw_settling(root, data, summary, title).map_err(|e| format!("{e:?}")),
+        |root| draw_settling(root, data, summary, title).map_err(|e| format!("{e:?}")),
     )
 }

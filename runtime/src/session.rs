@@ -25,10 +25,14 @@ use snn_rolls::program::{self, ProgramError};
 
 use crate::emu::{Chip, ChipConfig, EmuError};
 use crate::experiment::{
-    Experiment, ExperimentErrors, ImageDescription, Progress, RunError, RunOutput, Runner,
+    Experiment, ExperimentErrors, ImageDescription, OutputError, Progress, RunError, RunFiles,
+    RunOutput, Runner,
 };
 use crate::interface::{ChipError, InterfaceError, SpikingChip, StimulusTrains};
+use crate::metrics::Summary;
+use crate::plot::FigureSpec;
 use crate::robot::{RobotError, SimPushbot};
+use crate::trace::PopulationMap;
 
 /// Why a session could not be set up or run.
 #[derive(Debug, thiserror::Error)]
@@ -56,6 +60,9 @@ pub enum SessionError {
     /// The run failed after it started.
     #[error("the run failed: {0}")]
     Run(#[from] RunError),
+    /// The run's output files could not be written.
+    #[error("{0}")]
+    Output(#[from] OutputError),
 }
 
 /// The emulated chip behind the loop's [`SpikingChip`] trait.
@@ -145,6 +152,71 @@ pub fn run_experiment(
     Ok(Runner::new(exp, &desc)
         .on_progress(progress)
         .run(&mut chip, &mut robot)?)
+}
+
+/// Runs `exp` like [`run_experiment`] and writes its outputs into `dir` (created if missing)
+/// as the run goes: `trace.csv`, `spikes.csv` (2-D populations indexed `"row,col"`, from the
+/// image's shapes), then `summary.json`, `figure.png/.svg` and `settling.png/.svg` drawn with
+/// `figure`. Memory stays bounded whatever the duration ([`RunFiles`]); the files are those
+/// [`write_outputs`](crate::experiment::write_outputs) writes from the whole trace. A run
+/// stopped by `progress` writes everything simulated so far, marked `"interrupted": true`. On
+/// an error the CSV files are removed (files already written stay). Returns the summary.
+pub fn run_experiment_to(
+    dir: &std::path::Path,
+    image: &ChipImage,
+    chip_seed: u64,
+    exp: &Experiment,
+    figure: &FigureSpec,
+    progress: impl FnMut(&Progress) -> ControlFlow<()>,
+) -> Result<Summary, SessionError> {
+    run_recorded(Some(dir), image, chip_seed, exp, figure, progress)
+}
+
+/// Runs `exp` like [`run_experiment`] keeping only its metrics (bounded memory) and returns
+/// its summary; nothing is written.
+pub fn run_experiment_summary(
+    image: &ChipImage,
+    chip_seed: u64,
+    exp: &Experiment,
+    progress: impl FnMut(&Progress) -> ControlFlow<()>,
+) -> Result<Summary, SessionError> {
+    run_recorded(
+        None,
+        image,
+        chip_seed,
+        exp,
+        &FigureSpec::paper(""),
+        progress,
+    )
+}
+
+fn run_recorded(
+    dir: Option<&std::path::Path>,
+    image: &ChipImage,
+    chip_seed: u64,
+    exp: &Experiment,
+    figure: &FigureSpec,
+    progress: impl FnMut(&Progress) -> ControlFlow<()>,
+) -> Result<Summary, SessionError> {
+    let desc = ImageDescription::from_chip_image(image)?;
+    exp.check(&desc)?;
+    let mut chip = load(image, chip_seed, ChipConfig::default())?;
+    let mut robot = SimPushbot::new(&exp.plant, exp.plant_seed)?;
+    let pops = PopulationMap::with_shapes(
+        image
+            .meta
+            .populations
+            .iter()
+            .map(|p| (p.name.as_str(), p.phys.as_slice(), Some(p.shape))),
+    );
+    let mut files = match dir {
+        Some(d) => RunFiles::create(Some(d), exp, pops, true).map_err(OutputError::from)?,
+        None => RunFiles::summary_only(exp),
+    };
+    let end = Runner::new(exp, &desc)
+        .on_progress(progress)
+        .run_recording(&mut chip, &mut robot, &mut files)?;
+    Ok(files.finish(dir, end, exp, &desc, figure)?)
 }
 
 /// [`run_experiment`] without a progress callback.

@@ -74,37 +74,66 @@ pub struct Trace {
 impl Trace {
     /// The `trace.csv` text.
     pub fn trace_csv(&self) -> String {
-        let mut s = String::from("time_s,gyro,bin,goal,command,perturbation\n");
+        let mut s = String::from(TRACE_HEADER);
         for r in &self.rows {
-            let goal = r.goal.map(|g| g.to_string()).unwrap_or_default();
-            // Writing into a String cannot fail.
-            let _ = writeln!(
-                s,
-                "{:.3},{},{},{},{},{:.3}",
-                r.t_us as f64 * 1e-6,
-                r.gyro,
-                r.bin,
-                goal,
-                r.command,
-                r.perturbation
-            );
+            push_trace_row(&mut s, r);
         }
         s
     }
 
     /// The `spikes.csv` text, with population names from `pops`.
     pub fn spikes_csv(&self, pops: &PopulationMap) -> String {
-        let mut s = String::from("time_s,neuron,population,index\n");
+        let mut s = String::from(SPIKES_HEADER);
         for &(t, n) in &self.spikes {
-            let (name, idx) = match pops.label(n) {
-                // A 2-D index `r,c` holds the separator: quote it (RFC 4180).
-                Some((name, i)) if i.contains(',') => (name, format!("\"{i}\"")),
-                Some((name, i)) => (name, i),
-                None => ("", String::new()),
-            };
-            let _ = writeln!(s, "{:.6},{},{},{}", t as f64 * 1e-6, n, name, idx);
+            push_spike_row(&mut s, pops, t, n);
         }
         s
+    }
+
+    /// Feeds this trace to `rec` in the order a run records it: spikes and motor updates first
+    /// (their order relative to rows matters to no recorder), then the rows, each hold, probe
+    /// and learning switch at `t` given after the rows up to `t` and before the later ones.
+    pub fn replay(&self, rec: &mut impl Recorder) -> std::io::Result<()> {
+        rec.start(&self.bins)?;
+        rec.spikes(&self.spikes)?;
+        rec.motor(&self.motor)?;
+        let (mut h, mut p, mut l) = (0, 0, 0);
+        let mut events = |rec: &mut dyn Recorder, until: u64| -> std::io::Result<()> {
+            loop {
+                let th = self.holds.get(h).map(|x| x.0).filter(|&t| t <= until);
+                let tp = self
+                    .probes
+                    .get(p)
+                    .map(|x| x.start_us)
+                    .filter(|&t| t <= until);
+                let tl = self.learning.get(l).map(|x| x.0).filter(|&t| t <= until);
+                let next = [th, tp, tl].into_iter().flatten().min();
+                match next {
+                    None => return Ok(()),
+                    Some(t) if th == Some(t) => {
+                        rec.hold(self.holds[h].0, self.holds[h].1)?;
+                        h += 1;
+                    }
+                    Some(t) if tp == Some(t) => {
+                        rec.probe(&self.probes[p])?;
+                        p += 1;
+                    }
+                    Some(_) => {
+                        rec.learning(self.learning[l].0, self.learning[l].1)?;
+                        l += 1;
+                    }
+                }
+            }
+        };
+        for r in &self.rows {
+            // As in a run: events at t come after the rows up to t.
+            let before = r.t_us.saturating_sub(1);
+            events(rec, before)?;
+            rec.events_given(before)?;
+            rec.row(r)?;
+        }
+        events(rec, u64::MAX)?;
+        rec.reached(self.duration_us)
     }
 
     /// Writes `trace.csv` and `spikes.csv` into `dir` (created if missing), atomically.
@@ -112,6 +141,184 @@ impl Trace {
         std::fs::create_dir_all(dir)?;
         write_atomic(&dir.join("trace.csv"), self.trace_csv().as_bytes())?;
         write_atomic(&dir.join("spikes.csv"), self.spikes_csv(pops).as_bytes())
+    }
+}
+
+const TRACE_HEADER: &str = "time_s,gyro,bin,goal,command,perturbation\n";
+const SPIKES_HEADER: &str = "time_s,neuron,population,index\n";
+
+/// Appends one `trace.csv` line.
+fn push_trace_row(s: &mut String, r: &TraceRow) {
+    // Writing into a String cannot fail.
+    let _ = write!(s, "{:.3},{},{},", r.t_us as f64 * 1e-6, r.gyro, r.bin);
+    if let Some(g) = r.goal {
+        let _ = write!(s, "{g}");
+    }
+    let _ = writeln!(s, ",{},{:.3}", r.command, r.perturbation);
+}
+
+/// Appends one `spikes.csv` line.
+fn push_spike_row(s: &mut String, pops: &PopulationMap, t: u64, n: u8) {
+    let (name, idx) = match pops.label(n) {
+        // A 2-D index `r,c` holds the separator: quote it (RFC 4180).
+        Some((name, i)) if i.contains(',') => (name, format!("\"{i}\"")),
+        Some((name, i)) => (name, i),
+        None => ("", String::new()),
+    };
+    let _ = writeln!(s, "{:.6},{},{},{}", t as f64 * 1e-6, n, name, idx);
+}
+
+/// What a run records, given as the run goes ([`Trace`] keeps it all; the streaming outputs
+/// keep a bounded state). The runner calls, per tick `[t, t+T)`: the events due (`hold`,
+/// `probe`, `learning`), then `events_given(t)`, then `spikes`, `row` per sample, `motor`, and
+/// `reached(t+T)`.
+pub trait Recorder {
+    /// The sensor's bin ranges, before anything else.
+    fn start(&mut self, bins: &[(f64, f64)]) -> std::io::Result<()>;
+    /// A hold window `[start_us, end_us)`.
+    fn hold(&mut self, start_us: u64, end_us: u64) -> std::io::Result<()>;
+    /// A probe window.
+    fn probe(&mut self, probe: &ProbeWindow) -> std::io::Result<()>;
+    /// Learning switched at `t_us`.
+    fn learning(&mut self, t_us: u64, on: bool) -> std::io::Result<()>;
+    /// Every hold and probe at or before `t_us` has been given: rows up to `t_us` are final.
+    fn events_given(&mut self, _t_us: u64) -> std::io::Result<()> {
+        Ok(())
+    }
+    /// Output spikes `(t_us, neuron)`, in time order.
+    fn spikes(&mut self, spikes: &[(u64, u8)]) -> std::io::Result<()>;
+    /// One gyro sample (rows come in increasing time).
+    fn row(&mut self, row: &TraceRow) -> std::io::Result<()>;
+    /// Motor decoder outputs.
+    fn motor(&mut self, updates: &[MotorUpdate]) -> std::io::Result<()>;
+    /// Simulated time covered so far.
+    fn reached(&mut self, t_us: u64) -> std::io::Result<()>;
+}
+
+impl Recorder for Trace {
+    fn start(&mut self, bins: &[(f64, f64)]) -> std::io::Result<()> {
+        self.bins = bins.to_vec();
+        Ok(())
+    }
+    fn hold(&mut self, start_us: u64, end_us: u64) -> std::io::Result<()> {
+        self.holds.push((start_us, end_us));
+        Ok(())
+    }
+    fn probe(&mut self, probe: &ProbeWindow) -> std::io::Result<()> {
+        self.probes.push(probe.clone());
+        Ok(())
+    }
+    fn learning(&mut self, t_us: u64, on: bool) -> std::io::Result<()> {
+        self.learning.push((t_us, on));
+        Ok(())
+    }
+    fn spikes(&mut self, spikes: &[(u64, u8)]) -> std::io::Result<()> {
+        self.spikes.extend_from_slice(spikes);
+        Ok(())
+    }
+    fn row(&mut self, row: &TraceRow) -> std::io::Result<()> {
+        self.rows.push(*row);
+        Ok(())
+    }
+    fn motor(&mut self, updates: &[MotorUpdate]) -> std::io::Result<()> {
+        self.motor.extend_from_slice(updates);
+        Ok(())
+    }
+    fn reached(&mut self, t_us: u64) -> std::io::Result<()> {
+        self.duration_us = t_us;
+        Ok(())
+    }
+}
+
+/// `trace.csv` and `spikes.csv` written as the run goes, through buffers, into temporary files
+/// that [`CsvStream::finish`] renames into place; dropped unfinished, it removes them, so each
+/// file is complete or absent.
+pub struct CsvStream {
+    trace: Option<(std::io::BufWriter<std::fs::File>, PathBuf, PathBuf)>,
+    spikes: Option<(std::io::BufWriter<std::fs::File>, PathBuf, PathBuf)>,
+    pops: PopulationMap,
+    line: String,
+}
+
+fn open_stream(
+    path: PathBuf,
+    header: &str,
+) -> std::io::Result<(std::io::BufWriter<std::fs::File>, PathBuf, PathBuf)> {
+    let tmp = temp_path(&path);
+    let mut f = std::io::BufWriter::with_capacity(1 << 16, std::fs::File::create(&tmp)?);
+    f.write_all(header.as_bytes())?;
+    Ok((f, tmp, path))
+}
+
+fn close_stream(
+    s: Option<(std::io::BufWriter<std::fs::File>, PathBuf, PathBuf)>,
+) -> std::io::Result<()> {
+    let Some((f, tmp, path)) = s else {
+        return Ok(());
+    };
+    let result = (|| {
+        let f = f.into_inner().map_err(|e| e.into_error())?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, &path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+impl CsvStream {
+    /// Starts both files in `dir` (created if missing); spikes are labelled with `pops`.
+    pub fn create(dir: &Path, pops: PopulationMap) -> std::io::Result<CsvStream> {
+        std::fs::create_dir_all(dir)?;
+        let mut s = CsvStream {
+            trace: None,
+            spikes: None,
+            pops,
+            line: String::new(),
+        };
+        s.trace = Some(open_stream(dir.join("trace.csv"), TRACE_HEADER)?);
+        s.spikes = Some(open_stream(dir.join("spikes.csv"), SPIKES_HEADER)?);
+        Ok(s)
+    }
+
+    /// Writes one trace row.
+    pub fn row(&mut self, r: &TraceRow) -> std::io::Result<()> {
+        self.line.clear();
+        push_trace_row(&mut self.line, r);
+        match &mut self.trace {
+            Some((f, ..)) => f.write_all(self.line.as_bytes()),
+            None => Ok(()),
+        }
+    }
+
+    /// Writes spike rows.
+    pub fn spikes(&mut self, spikes: &[(u64, u8)]) -> std::io::Result<()> {
+        self.line.clear();
+        for &(t, n) in spikes {
+            push_spike_row(&mut self.line, &self.pops, t, n);
+        }
+        match &mut self.spikes {
+            Some((f, ..)) => f.write_all(self.line.as_bytes()),
+            None => Ok(()),
+        }
+    }
+
+    /// Flushes, syncs and renames both files into place.
+    pub fn finish(mut self) -> std::io::Result<()> {
+        close_stream(self.trace.take())?;
+        close_stream(self.spikes.take())
+    }
+}
+
+impl Drop for CsvStream {
+    fn drop(&mut self) {
+        for (_, tmp, _) in [self.trace.take(), self.spikes.take()]
+            .into_iter()
+            .flatten()
+        {
+            let _ = std::fs::remove_file(tmp);
+        }
     }
 }
 

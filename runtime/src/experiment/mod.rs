@@ -41,7 +41,9 @@ use crate::interface::{CommandSpec, MotorSpec, SensorSpec};
 use crate::metrics::MetricsConfig;
 use crate::plant::{PlantConfig, Time};
 
-pub use runner::{HoldBack, OutputError, Progress, RunError, RunOutput, Runner, write_outputs};
+pub use runner::{
+    HoldBack, OutputError, Progress, RunEnd, RunError, RunFiles, RunOutput, Runner, write_outputs,
+};
 
 /// One located problem in an experiment file.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]

@@ -21,7 +21,7 @@ use crate::interface::{
     StimulusTrains,
 };
 use crate::robot::{Robot, RobotError, RobotReply, SimPushbot, parse_reply};
-use crate::trace::{ProbeWindow, Trace, TraceRow};
+use crate::trace::{ProbeWindow, Recorder, Trace, TraceRow};
 
 /// A robot that can be held back on a schedule (the simulated one; a real robot's operator).
 pub trait HoldBack {
@@ -92,6 +92,18 @@ pub enum RunError {
     /// The robot sent something unreadable or refused a command.
     #[error(transparent)]
     Robot(#[from] RobotError),
+    /// An output file could not be written while the run went on.
+    #[error("writing outputs: {0}")]
+    Output(#[from] std::io::Error),
+}
+
+/// How a recorded run ended ([`Runner::run_recording`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunEnd {
+    /// True if the progress callback stopped the run early.
+    pub interrupted: bool,
+    /// Wall-clock time, s.
+    pub wall_s: f64,
 }
 
 type ProgressFn<'a> = Box<dyn FnMut(&Progress) -> ControlFlow<()> + 'a>;
@@ -120,11 +132,34 @@ impl<'a> Runner<'a> {
         self
     }
 
-    /// Runs the experiment on `chip` and `robot`, both fresh at t = 0.
+    /// Runs the experiment on `chip` and `robot`, both fresh at t = 0, keeping the whole
+    /// [`Trace`] in memory.
     pub fn run<C, R>(&mut self, chip: &mut C, robot: &mut R) -> Result<RunOutput, RunError>
     where
         C: SpikingChip,
         R: Robot + HoldBack,
+    {
+        let mut trace = Trace::default();
+        let end = self.run_recording(chip, robot, &mut trace)?;
+        Ok(RunOutput {
+            trace,
+            interrupted: end.interrupted,
+            wall_s: end.wall_s,
+        })
+    }
+
+    /// Runs the experiment on `chip` and `robot`, both fresh at t = 0, giving everything it
+    /// records to `rec` as it goes (see [`Recorder`] for the order).
+    pub fn run_recording<C, R, Rec>(
+        &mut self,
+        chip: &mut C,
+        robot: &mut R,
+        rec: &mut Rec,
+    ) -> Result<RunEnd, RunError>
+    where
+        C: SpikingChip,
+        R: Robot + HoldBack,
+        Rec: Recorder + ?Sized,
     {
         self.exp.check(self.image)?;
         let (exp, image) = (self.exp, self.image);
@@ -136,12 +171,10 @@ impl<'a> Runner<'a> {
         let mut motor = MotorDecoder::new(image.motors[0].clone())?;
         let goal_idx = commands.index_of(&exp.goal);
         let tick = exp.plant.sample_period.us();
-        let mut trace = Trace {
-            bins: (0..sensor.spec().bins())
-                .map(|b| sensor.spec().bin_range(b))
-                .collect(),
-            ..Trace::default()
-        };
+        let bins: Vec<(f64, f64)> = (0..sensor.spec().bins())
+            .map(|b| sensor.spec().bin_range(b))
+            .collect();
+        rec.start(&bins)?;
         robot.send("!M+")?;
         robot.send("!MV0=0")?;
         robot.send(&format!("!S+128,{}", (tick / 1000).max(1)))?;
@@ -174,19 +207,20 @@ impl<'a> Runner<'a> {
                     }
                     Action::Hold { length } => {
                         robot.hold(e.at.us(), length.us());
-                        trace.holds.push((e.at.us(), e.at.us() + length.us()));
+                        rec.hold(e.at.us(), e.at.us() + length.us())?;
                     }
                     Action::Learning(on) => {
                         chip.set_learning(*on);
-                        trace.learning.push((e.at.us(), *on));
+                        rec.learning(e.at.us(), *on)?;
                     }
-                    Action::Probe { name, length } => trace.probes.push(ProbeWindow {
+                    Action::Probe { name, length } => rec.probe(&ProbeWindow {
                         name: name.clone(),
                         start_us: e.at.us(),
                         length_us: length.us(),
-                    }),
+                    })?,
                 }
             }
+            rec.events_given(t)?;
             // The slice's stimuli as trains, the sensor's first: expanded, the sensor's
             // stimuli and the commands' stably merged by time (equal times: the sensor's
             // first, then command order).
@@ -195,7 +229,7 @@ impl<'a> Runner<'a> {
             commands.trains(t, to, &mut stimuli);
             spikes.clear();
             chip.advance_trains(to, &stimuli, &mut spikes)?;
-            trace.spikes.extend_from_slice(&spikes);
+            rec.spikes(&spikes)?;
             for (ts, line) in robot.poll(to)? {
                 // A real robot also sends other lines (echoes, other sensors): only gyro lines
                 // matter here, and a malformed gyro line is an error.
@@ -204,14 +238,14 @@ impl<'a> Runner<'a> {
                 }
                 let RobotReply::Gyro(xyz) = parse_reply(&line)?;
                 let bin = sensor.sample(xyz);
-                trace.rows.push(TraceRow {
+                rec.row(&TraceRow {
                     t_us: ts,
                     gyro: xyz[channel],
                     bin,
                     goal: goal_idx.and_then(|g| commands.value(g)),
                     command: last_command,
                     perturbation: robot.perturbation(ts),
-                });
+                })?;
             }
             updates.clear();
             motor.feed(&spikes, to, &mut updates);
@@ -219,9 +253,9 @@ impl<'a> Runner<'a> {
                 robot.send(&format!("!MV0={}", u.command))?;
                 last_command = u.command;
             }
-            trace.motor.extend_from_slice(&updates);
+            rec.motor(&updates)?;
             t = to;
-            trace.duration_us = t;
+            rec.reached(t)?;
             if t.is_multiple_of(100_000)
                 && let Some(f) = self.progress.as_mut()
             {
@@ -236,8 +270,7 @@ impl<'a> Runner<'a> {
                 }
             }
         }
-        Ok(RunOutput {
-            trace,
+        Ok(RunEnd {
             interrupted,
             wall_s: started.elapsed().as_secs_f64(),
         })
@@ -255,8 +288,10 @@ pub enum OutputError {
     Plot(#[from] crate::plot::PlotError),
 }
 
-/// Writes everything a run produces into `dir`: `trace.csv`, `spikes.csv`, `summary.json`,
-/// `figure.png/.svg` and `settling.png/.svg`, each atomically. Returns the summary.
+/// Writes everything a recorded run produced into `dir`: `trace.csv`, `spikes.csv`,
+/// `summary.json`, `figure.png/.svg` and `settling.png/.svg`, each atomically. Returns the
+/// summary. This is the in-memory reference of [`RunFiles`], which writes the same files as
+/// the run goes.
 pub fn write_outputs(
     dir: &std::path::Path,
     out: &RunOutput,
@@ -280,4 +315,148 @@ pub fn write_outputs(
     );
     crate::plot::write_settling_figure(dir, &out.trace, &summary, &title)?;
     Ok(summary)
+}
+
+/// The outputs of a run written as it goes ([`Recorder`]): `trace.csv` and `spikes.csv`
+/// streamed to disk, the metrics computed incrementally ([`MetricsStream`]) and the figures'
+/// data kept bounded ([`FigureData`]), so memory does not grow with the run's length.
+/// [`RunFiles::finish`] then writes `summary.json` and the figures; the files are the same,
+/// byte for byte (figures: pixel for pixel while the run is under the figure data's
+/// capacities), as [`write_outputs`] writes from the whole trace.
+///
+/// [`MetricsStream`]: crate::metrics::MetricsStream
+/// [`FigureData`]: crate::plot::FigureData
+pub struct RunFiles {
+    csv: Option<crate::trace::CsvStream>,
+    metrics: crate::metrics::MetricsStream,
+    figure: Option<crate::plot::FigureData>,
+}
+
+impl RunFiles {
+    /// Outputs into `dir` (created if missing): spikes labelled by `pops`; with `figures`
+    /// false, only the metrics are kept (no files until [`RunFiles::finish`]).
+    pub fn create(
+        dir: Option<&std::path::Path>,
+        exp: &Experiment,
+        pops: crate::trace::PopulationMap,
+        figures: bool,
+    ) -> std::io::Result<RunFiles> {
+        Ok(RunFiles {
+            csv: dir
+                .map(|d| crate::trace::CsvStream::create(d, pops))
+                .transpose()?,
+            metrics: crate::metrics::MetricsStream::new(&exp.metrics, &[]),
+            figure: figures.then(crate::plot::FigureData::new),
+        })
+    }
+
+    /// Only the metrics (`snn suite`): nothing is written.
+    pub fn summary_only(exp: &Experiment) -> RunFiles {
+        RunFiles {
+            csv: None,
+            metrics: crate::metrics::MetricsStream::new(&exp.metrics, &[]),
+            figure: None,
+        }
+    }
+
+    /// Closes the CSV files and computes the summary (with the plant's noise, as
+    /// [`RunOutput::summary`]); with a `dir`, writes `summary.json` and (with figures) the
+    /// figures there. Returns the summary.
+    pub fn finish(
+        mut self,
+        dir: Option<&std::path::Path>,
+        end: RunEnd,
+        exp: &Experiment,
+        image: &ImageDescription,
+        figure: &crate::plot::FigureSpec,
+    ) -> Result<crate::metrics::Summary, OutputError> {
+        if let Some(csv) = self.csv.take() {
+            csv.finish()?;
+        }
+        let summary = self
+            .metrics
+            .finish(image.neurons_used(), end.wall_s, end.interrupted)
+            .with_plant_noise(&exp.plant);
+        let Some(dir) = dir else {
+            return Ok(summary);
+        };
+        summary.write(dir)?;
+        if let Some(mut data) = self.figure.take() {
+            data.finish();
+            crate::plot::write_run_figure_data(dir, &data, image, figure)?;
+            let title = format!(
+                "{}: gyro per goal step, aligned at the goal change",
+                figure.title
+            );
+            crate::plot::write_settling_figure_data(dir, &data, &summary, &title)?;
+        }
+        Ok(summary)
+    }
+}
+
+impl Recorder for RunFiles {
+    fn start(&mut self, bins: &[(f64, f64)]) -> std::io::Result<()> {
+        self.metrics.set_bins(bins);
+        if let Some(f) = &mut self.figure {
+            f.start(bins)?;
+        }
+        Ok(())
+    }
+    fn hold(&mut self, start_us: u64, end_us: u64) -> std::io::Result<()> {
+        self.metrics.hold(start_us, end_us);
+        if let Some(f) = &mut self.figure {
+            f.hold(start_us, end_us)?;
+        }
+        Ok(())
+    }
+    fn probe(&mut self, probe: &ProbeWindow) -> std::io::Result<()> {
+        self.metrics.probe(probe);
+        if let Some(f) = &mut self.figure {
+            f.probe(probe)?;
+        }
+        Ok(())
+    }
+    fn learning(&mut self, t_us: u64, on: bool) -> std::io::Result<()> {
+        if let Some(f) = &mut self.figure {
+            f.learning(t_us, on)?;
+        }
+        Ok(())
+    }
+    fn events_given(&mut self, t_us: u64) -> std::io::Result<()> {
+        self.metrics.events_given(t_us);
+        Ok(())
+    }
+    fn spikes(&mut self, spikes: &[(u64, u8)]) -> std::io::Result<()> {
+        self.metrics.spikes(spikes.len());
+        if let Some(c) = &mut self.csv {
+            c.spikes(spikes)?;
+        }
+        if let Some(f) = &mut self.figure {
+            f.spikes(spikes)?;
+        }
+        Ok(())
+    }
+    fn row(&mut self, row: &TraceRow) -> std::io::Result<()> {
+        self.metrics.row(row);
+        if let Some(c) = &mut self.csv {
+            c.row(row)?;
+        }
+        if let Some(f) = &mut self.figure {
+            f.row(row)?;
+        }
+        Ok(())
+    }
+    fn motor(&mut self, updates: &[MotorUpdate]) -> std::io::Result<()> {
+        if let Some(f) = &mut self.figure {
+            f.motor(updates)?;
+        }
+        Ok(())
+    }
+    fn reached(&mut self, t_us: u64) -> std::io::Result<()> {
+        self.metrics.reached(t_us);
+        if let Some(f) = &mut self.figure {
+            f.reached(t_us)?;
+        }
+        Ok(())
+    }
 }
