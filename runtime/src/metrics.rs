@@ -1182,3 +1182,73 @@ impl crate::trace::Recorder for MetricsStream {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trace::TraceRow;
+
+    fn trace(rows: u64, gyro: impl Fn(u64) -> i32) -> Trace {
+        Trace {
+            duration_us: rows * 5_000,
+            rows: (0..rows)
+                .map(|i| TraceRow {
+                    t_us: (i + 1) * 5_000,
+                    gyro: gyro(i),
+                    bin: 0,
+                    goal: Some(1),
+                    command: 0,
+                    perturbation: 0.0,
+                })
+                .collect(),
+            bins: vec![(0.0, 800.0), (800.0, 1200.0), (1200.0, 2000.0)],
+            ..Trace::default()
+        }
+    }
+
+    /// A run that is one goal step (no goal change for 30 min) keeps at most `STEADY_ROWS`
+    /// samples, then bounded buckets, and gives the steady mean and std of every sample
+    /// after the settling point to within rounding.
+    #[test]
+    fn a_long_single_step_stays_bounded() {
+        let t = trace(360_000, |i| 1000 + (i % 7) as i32 - 3);
+        let cfg = MetricsConfig::default();
+        let mut m = MetricsStream::new(&cfg, &t.bins);
+        let mut peak = 0;
+        for r in &t.rows {
+            m.row(r);
+            m.events_given(r.t_us);
+            if let Some(Steady::Rows(rows)) = m.steps.first().map(|s| &s.steady) {
+                peak = peak.max(rows.len());
+            }
+            assert!(m.queue.len() <= 1);
+        }
+        m.reached(t.duration_us);
+        assert!(peak <= STEADY_ROWS);
+        let Some(Steady::Buckets { buckets, .. }) = m.steps.first().map(|s| &s.steady) else {
+            panic!("a 30 min step goes to buckets");
+        };
+        assert!(buckets.len() <= STEADY_BUCKETS);
+        let streamed = m.finish(0, 1.0, false);
+        let reference = summarize(&t, &cfg, 0, 1.0, false);
+        let (a, b) = (&streamed.steps[0], &reference.steps[0]);
+        assert_eq!(
+            (a.reached, a.settling_s, a.length_s),
+            (b.reached, b.settling_s, b.length_s)
+        );
+        assert!((a.mean - b.mean).abs() < 1e-3, "{} vs {}", a.mean, b.mean);
+        assert!((a.std - b.std).abs() < 1e-3, "{} vs {}", a.std, b.std);
+    }
+
+    #[test]
+    fn integer_moments_give_the_two_pass_mean_and_std() {
+        let xs = [1000, 1003, 997, 1200, 850, 1001, 999];
+        let mut m = Moments::default();
+        xs.iter().for_each(|&x| m.add(x));
+        let (mean, std) = m.mean_std();
+        let (m2, s2) = mean_std(&xs.map(f64::from));
+        assert_eq!(mean, m2);
+        assert!((std - s2).abs() <= 1e-12 * s2);
+        assert_eq!(Moments::default().mean_std(), (0.0, 0.0));
+    }
+}

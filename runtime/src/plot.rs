@@ -1047,3 +1047,165 @@ pub fn write_settling_figure_data(
         |root| draw_settling(root, data, summary, title).map_err(|e| format!("{e:?}")),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::PopulationDesc;
+    use crate::metrics::{MetricsConfig, MetricsStream};
+
+    fn image() -> ImageDescription {
+        ImageDescription {
+            populations: vec![
+                PopulationDesc {
+                    name: "G".into(),
+                    neurons: vec![1, 2, 3],
+                },
+                PopulationDesc {
+                    name: "Mr".into(),
+                    neurons: vec![7, 8],
+                },
+            ],
+            ..ImageDescription::default()
+        }
+    }
+
+    /// Records `rows` samples (gyro from `gyro(i)`) with goal steps every 10 s and a spike per
+    /// sample, and returns the figure data and the summary.
+    fn record(bins: &[(f64, f64)], rows: u64, gyro: impl Fn(u64) -> i32) -> (FigureData, Summary) {
+        let mut d = FigureData::new();
+        let mut m = MetricsStream::new(&MetricsConfig::default(), bins);
+        d.start(bins).unwrap();
+        d.hold(2_000_000, 3_000_000).unwrap();
+        d.learning(0, true).unwrap();
+        for i in 0..rows {
+            let t = (i + 1) * 5_000;
+            let r = TraceRow {
+                t_us: t,
+                gyro: gyro(i),
+                bin: 0,
+                goal: Some((t / 10_000_000) as usize % 3),
+                command: 3,
+                perturbation: 0.0,
+            };
+            d.row(&r).unwrap();
+            m.row(&r);
+            d.spikes(&[(t, (i % 9) as u8)]).unwrap();
+            if i % 20 == 0 {
+                d.motor(&[MotorUpdate {
+                    t_us: t,
+                    count: 0,
+                    command: (i % 50) as i32,
+                }])
+                .unwrap();
+            }
+        }
+        let end = rows * 5_000;
+        d.reached(end).unwrap();
+        m.reached(end);
+        d.finish();
+        (d, m.finish(5, 1.0, false))
+    }
+
+    fn draw_both(d: &FigureData, s: &Summary) -> (String, String) {
+        register_font();
+        let spec = FigureSpec::paper("test");
+        let img = image();
+        let mut run = String::new();
+        {
+            let root = SVGBackend::with_string(&mut run, (1400, run_height(&spec, &img)))
+                .into_drawing_area();
+            draw_run(&root, d, &img, &spec).unwrap();
+        }
+        let mut settling = String::new();
+        {
+            let root = SVGBackend::with_string(&mut settling, (1400, 560)).into_drawing_area();
+            draw_settling(&root, d, s, "settling").unwrap();
+        }
+        // The bitmap backend too (it fills what the SVG only describes).
+        let size = (1400, run_height(&spec, &img));
+        let mut px = vec![0u8; size.0 as usize * size.1 as usize * 3];
+        {
+            let root = BitMapBackend::with_buffer(&mut px, size).into_drawing_area();
+            draw_run(&root, d, &img, &spec).unwrap();
+        }
+        let mut px = vec![0u8; 1400 * 560 * 3];
+        {
+            let root = BitMapBackend::with_buffer(&mut px, (1400, 560)).into_drawing_area();
+            draw_settling(&root, d, s, "settling").unwrap();
+        }
+        (run, settling)
+    }
+
+    /// Bins of ±1e308, infinite and NaN edges, and gyro values at i32's ends draw (a range of
+    /// ±1e308 once made the axis infinite and drawing never ended).
+    #[test]
+    fn huge_and_non_finite_values_draw() {
+        let wild = [
+            vec![(-1e308, 0.0), (0.0, 1e308)],
+            vec![(f64::NEG_INFINITY, 400.0), (400.0, f64::INFINITY)],
+            vec![(f64::NAN, f64::NAN), (1.0, f64::NAN)],
+            vec![(-5.0, -1.0)],
+            vec![],
+        ];
+        for bins in wild {
+            let (d, s) = record(&bins, 5_000, |i| match i % 3 {
+                0 => i32::MAX,
+                1 => i32::MIN,
+                _ => 0,
+            });
+            let (run, settling) = draw_both(&d, &s);
+            assert!(run.contains("gyro (units)") && settling.contains("rising goals"));
+        }
+    }
+
+    /// A long run keeps bounded figure data and still draws.
+    #[test]
+    fn figure_data_stays_bounded() {
+        let rows = 1_500_000; // 2 h 5 min of 5 ms samples
+        let (d, s) = record(
+            &[(0.0, 400.0), (400.0, 800.0), (800.0, 1200.0)],
+            rows,
+            |i| (600 + (i % 400)) as i32,
+        );
+        assert!(d.raw.pts.len() < SERIES_POINTS);
+        assert!(d.smooth.pts.len() < SERIES_POINTS);
+        assert!(d.motor.pts.len() < SERIES_POINTS);
+        assert!(matches!(d.spikes, Raster::Grid { .. }));
+        assert!(d.curves.len() <= MAX_CURVES);
+        assert!(d.curves.iter().all(|c| c.pts.pts.len() < CURVE_POINTS));
+        // The decimated gyro keeps its extremes.
+        let (lo, hi) = d
+            .raw
+            .pts
+            .iter()
+            .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p.1), a.1.max(p.1)));
+        assert_eq!((lo, hi), (600.0, 999.0));
+        // Every neuron's spikes still reach the raster's last columns.
+        let mut last = [0u64; 9];
+        d.spikes
+            .for_each(|t, n| last[usize::from(n)] = last[usize::from(n)].max(t));
+        assert!(last.iter().all(|&t| t > (rows - 2_000) * 5_000));
+        let (run, _) = draw_both(&d, &s);
+        assert!(run.len() < 4_000_000, "{} bytes of SVG", run.len());
+    }
+
+    #[test]
+    fn a_short_series_is_exact_and_a_long_one_keeps_its_shape() {
+        let mut s = Series::new(64);
+        for i in 0..40 {
+            s.push((f64::from(i), f64::from(i % 5)));
+        }
+        assert_eq!(s.pts.len(), 40);
+        for i in 40..10_000 {
+            s.push((
+                f64::from(i),
+                if i == 5_000 { 1e6 } else { f64::from(i % 5) },
+            ));
+        }
+        assert!(s.pts.len() < 64);
+        assert!(s.pts.windows(2).all(|w| w[0].0 <= w[1].0));
+        assert!(s.pts.iter().any(|p| p.1 == 1e6));
+        assert_eq!(s.pts.first().map(|p| p.0), Some(0.0));
+    }
+}
