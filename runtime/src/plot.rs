@@ -172,6 +172,12 @@ impl Series {
         }
     }
 
+    /// The stroke width to draw with: `exact` while exact; 1 once decimated, since a wide
+    /// stroke's mitred joins turn the min/max reversals into long spikes.
+    fn stroke(&self, exact: u32) -> u32 {
+        if self.width > 0.0 { 1 } else { exact }
+    }
+
     fn push(&mut self, p: (f64, f64)) {
         self.pts.push(p);
         if self.pts.len() >= self.cap {
@@ -759,7 +765,7 @@ fn draw_gyro<DB: DrawingBackend>(
                 .pts
                 .iter()
                 .filter_map(|&(t, v)| Some((t, clip(v, y_max)?))),
-            BLACK.stroke_width(2),
+            BLACK.stroke_width(data.smooth.stroke(2)),
         ))?
         .label("100 ms mean")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], BLACK.stroke_width(2)));
@@ -803,7 +809,10 @@ fn draw_motor<DB: DrawingBackend>(
     let pts = data.motor.pts.iter().copied();
     let brown = RGBColor(140, 86, 75);
     chart
-        .draw_series(LineSeries::new(pts, brown.stroke_width(2)))?
+        .draw_series(LineSeries::new(
+            pts,
+            brown.stroke_width(data.motor.stroke(2)),
+        ))?
         .label("u = gain × Mr spikes / window")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], brown.stroke_width(2)));
     chart
@@ -815,8 +824,8 @@ fn draw_motor<DB: DrawingBackend>(
         .draw()
 }
 
-/// Per-step gyro curves aligned at the goal change: `(rising, goal, curve, settling)`.
-type StepCurve = (bool, usize, Vec<(f64, f64)>, Option<f64>);
+/// Per-step gyro curves aligned at the goal change: `(rising, goal, curve, settling, stroke)`.
+type StepCurve = (bool, usize, Vec<(f64, f64)>, Option<f64>, u32);
 
 fn step_curves(data: &FigureData, summary: &Summary) -> Vec<StepCurve> {
     summary
@@ -824,10 +833,8 @@ fn step_curves(data: &FigureData, summary: &Summary) -> Vec<StepCurve> {
         .iter()
         .map(|s| {
             let (a, b) = (s.t_s, s.t_s + s.length_s);
-            let curve = data
-                .curves
-                .iter()
-                .find(|c| c.a == a)
+            let found = data.curves.iter().find(|c| c.a == a);
+            let curve = found
                 .map(|c| {
                     c.pts
                         .pts
@@ -837,7 +844,8 @@ fn step_curves(data: &FigureData, summary: &Summary) -> Vec<StepCurve> {
                         .collect()
                 })
                 .unwrap_or_default();
-            (s.rising, s.goal, curve, s.settling_s)
+            let stroke = found.map_or(2, |c| c.pts.stroke(2));
+            (s.rising, s.goal, curve, s.settling_s, stroke)
         })
         .collect()
 }
@@ -914,13 +922,13 @@ pub fn draw_settling<DB: DrawingBackend>(
             )))?;
         }
         let mut labelled = [false; 64];
-        for (_, goal, curve, settle) in curves.iter().filter(|c| c.0 == rising) {
+        for (_, goal, curve, settle, stroke) in curves.iter().filter(|c| c.0 == rising) {
             let c = goal_color(*goal);
             let shown = curve
                 .iter()
                 .filter(|p| p.0 <= len)
                 .filter_map(|&(t, v)| Some((t, clip(v, y_max)?)));
-            let s = chart.draw_series(LineSeries::new(shown, c.stroke_width(2)))?;
+            let s = chart.draw_series(LineSeries::new(shown, c.stroke_width(*stroke)))?;
             if !labelled[goal % 64] {
                 labelled[goal % 64] = true;
                 // Keyed by the goal's value, as in the experiment file, trace.csv,
