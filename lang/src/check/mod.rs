@@ -109,12 +109,18 @@ pub(crate) fn distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
+/// Names longer than this get no "did you mean" hint: the edit distance costs the product of
+/// the two lengths, and a hostile file could hold names of megabytes.
+const SUGGEST_MAX_LEN: usize = 256;
+
 fn suggest<'a>(name: &str, candidates: impl Iterator<Item = &'a String>) -> Option<String> {
-    if name.chars().count() < 3 {
+    let n = name.chars().count();
+    if !(3..=SUGGEST_MAX_LEN).contains(&n) {
         return None;
     }
-    let limit = name.chars().count().div_ceil(3);
+    let limit = n.div_ceil(3);
     candidates
+        .filter(|c| c.chars().count().abs_diff(n) <= limit)
         .map(|c| (distance(name, c), c))
         .filter(|(d, _)| *d <= limit)
         .min()
