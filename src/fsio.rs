@@ -36,9 +36,10 @@ fn err(path: &Path, message: impl Into<String>) -> FileError {
     }
 }
 
-/// Reads a whole file as bytes.
+/// Reads a whole file as bytes, within the larger input limit ([`crate::limits::IMAGE_LIMIT`]):
+/// no input is read without a limit.
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>, FileError> {
-    fs::read(path).map_err(|e| err(path, format!("cannot read: {e}")))
+    crate::limits::read_limited(path, crate::limits::IMAGE_LIMIT, "image")
 }
 
 /// Creates `dir` and its missing parents (nothing to do if it exists).

@@ -42,6 +42,7 @@ pub fn stdout_write(args: std::fmt::Arguments<'_>, newline: bool) {
 pub mod cli;
 pub mod fsio;
 pub mod image_cmds;
+pub mod limits;
 pub mod outdir;
 pub mod pipeline;
 pub mod render;

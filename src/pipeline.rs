@@ -36,9 +36,10 @@ impl Failure {
     }
 }
 
-/// Reads a UTF-8 text file; invalid UTF-8 is a located diagnostic.
+/// Reads a UTF-8 text file (within [`crate::limits::TEXT_LIMIT`]); invalid UTF-8 is a located
+/// diagnostic.
 pub fn read_source(path: &Path) -> Result<String, Failure> {
-    let bytes = crate::fsio::read_bytes(path).map_err(|e| Failure {
+    let bytes = crate::limits::read_text(path).map_err(|e| Failure {
         report: format!("error: {e}\n"),
         code: 1,
     })?;
@@ -162,9 +163,10 @@ fn build_diags(
     Ok((compiled, image, rounded))
 }
 
-/// Reads a `.rolls` image, naming the file and byte offset of any defect.
+/// Reads a `.rolls` image (within [`crate::limits::IMAGE_LIMIT`]), naming the file and byte
+/// offset of any defect.
 pub fn read_image(path: &Path) -> Result<ChipImage, Failure> {
-    let bytes = crate::fsio::read_bytes(path).map_err(|e| Failure {
+    let bytes = crate::limits::read_image(path).map_err(|e| Failure {
         report: format!("error: {e}\n"),
         code: 1,
     })?;

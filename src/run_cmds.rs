@@ -295,12 +295,13 @@ pub enum Input {
 /// Reads `path` as a `.rolls` image if it starts with the image magic (or is named `.rolls`),
 /// otherwise as `.snn` source.
 pub fn read_input(path: &Path) -> Result<Input, Failure> {
-    let bytes = crate::fsio::read_bytes(path).map_err(|e| Failure {
+    let named_rolls = path.extension().is_some_and(|e| e == "rolls");
+    let is_image = |b: &[u8]| b.starts_with(&snn_rolls::binary::MAGIC) || named_rolls;
+    let bytes = crate::limits::read_image_or_text(path, is_image).map_err(|e| Failure {
         report: format!("error: {e}\n"),
         code: 1,
     })?;
-    let named_rolls = path.extension().is_some_and(|e| e == "rolls");
-    if bytes.starts_with(&snn_rolls::binary::MAGIC) || named_rolls {
+    if is_image(&bytes) {
         return snn_rolls::binary::decode(&bytes)
             .map(|i| Input::Image(Box::new(i)))
             .map_err(|e| {
