@@ -12,6 +12,10 @@ use miette::{GraphicalReportHandler, GraphicalTheme};
 use snn_lang::Diagnostic;
 use snn_lang::report::Report;
 
+/// Diagnostics shown per file; the rest are counted. Each costs a pass over the file, and a
+/// mangled file can carry thousands.
+pub const MAX_RENDERED: usize = 50;
+
 /// Renders `diags` (byte spans into `src`, the contents of `path`), colour only on a terminal
 /// and when `NO_COLOR` is unset or empty (no-color.org, as clap's own messages).
 pub fn render_diagnostics(path: &str, src: &str, diags: &[Diagnostic]) -> String {
@@ -38,13 +42,17 @@ pub fn render_diagnostics_with(
     };
     let handler = GraphicalReportHandler::new_themed(theme).with_width(80);
     let mut out = String::new();
-    for d in diags {
+    for d in diags.iter().take(MAX_RENDERED) {
         let report = Report::new(path, src, d);
         if handler.render_report(&mut out, &report).is_err() {
             // Rendering into a String cannot fail for I/O reasons; keep the facts anyway.
             let (line, col) = snn_lang::diag::line_col(src, d.primary.span.start as usize);
             out.push_str(&format!("{path}:{line}:{col}: {}: {}\n", d.code, d.message));
         }
+    }
+    if diags.len() > MAX_RENDERED {
+        let more = diags.len() - MAX_RENDERED;
+        out.push_str(&format!("{path}: {more} more diagnostics not shown\n"));
     }
     out
 }

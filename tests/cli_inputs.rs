@@ -151,3 +151,18 @@ fn a_folder_as_input_is_an_error() {
         assert!(err.contains("is a folder"), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn thousands_of_errors_show_the_first_fifty_and_a_count() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let src: String = (0..2000).map(|k| format!("const A{k} = X;\n")).collect();
+    let path = write_file(dir.path().join("many.snn"), src);
+    let (code, _, err) = snn(&["check", s(&path)]);
+    assert_eq!(code, 1);
+    assert!(err.contains("many.snn:50:"), "{err:.2000}");
+    assert!(!err.contains("many.snn:51:"), "{err:.2000}");
+    assert!(
+        err.contains("many.snn: 1950 more diagnostics not shown"),
+        "{err:.2000}"
+    );
+}
