@@ -509,7 +509,11 @@ fn a_second_ctrl_c_exits_at_once_leaving_only_a_staging_folder() {
     // Both signals from one shell, microseconds apart: the second must land while the first
     // chip is still being profiled, however loaded the machine is.
     let ok = Command::new("sh")
-        .args(["-c", "kill -INT \"$0\"; kill -INT \"$0\"", &child.id().to_string()])
+        .args([
+            "-c",
+            "kill -INT \"$0\"; kill -INT \"$0\"",
+            &child.id().to_string(),
+        ])
         .status()
         .expect("sh")
         .success();
