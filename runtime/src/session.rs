@@ -145,10 +145,7 @@ pub fn run_experiment(
     exp: &Experiment,
     progress: impl FnMut(&Progress) -> ControlFlow<()>,
 ) -> Result<RunOutput, SessionError> {
-    let desc = ImageDescription::from_chip_image(image)?;
-    exp.check(&desc)?;
-    let mut chip = load(image, chip_seed, ChipConfig::default())?;
-    let mut robot = SimPushbot::new(&exp.plant, exp.plant_seed)?;
+    let (desc, mut chip, mut robot) = prepare(image, chip_seed, exp)?;
     Ok(Runner::new(exp, &desc)
         .on_progress(progress)
         .run(&mut chip, &mut robot)?)
@@ -198,10 +195,7 @@ fn run_recorded(
     figure: &FigureSpec,
     progress: impl FnMut(&Progress) -> ControlFlow<()>,
 ) -> Result<Summary, SessionError> {
-    let desc = ImageDescription::from_chip_image(image)?;
-    exp.check(&desc)?;
-    let mut chip = load(image, chip_seed, ChipConfig::default())?;
-    let mut robot = SimPushbot::new(&exp.plant, exp.plant_seed)?;
+    let (desc, mut chip, mut robot) = prepare(image, chip_seed, exp)?;
     let pops = PopulationMap::with_shapes(
         image
             .meta
@@ -217,6 +211,20 @@ fn run_recorded(
         .on_progress(progress)
         .run_recording(&mut chip, &mut robot, &mut files)?;
     Ok(files.finish(dir, end, exp, &desc, figure)?)
+}
+
+/// What every run starts from: the image's interface with `exp` checked against it (before
+/// anything is built), then the programmed chip and the robot.
+fn prepare(
+    image: &ChipImage,
+    chip_seed: u64,
+    exp: &Experiment,
+) -> Result<(ImageDescription, EmuChip, SimPushbot), SessionError> {
+    let desc = ImageDescription::from_chip_image(image)?;
+    exp.check(&desc)?;
+    let chip = load(image, chip_seed, ChipConfig::default())?;
+    let robot = SimPushbot::new(&exp.plant, exp.plant_seed)?;
+    Ok((desc, chip, robot))
 }
 
 /// [`run_experiment`] without a progress callback.

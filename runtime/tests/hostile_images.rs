@@ -62,9 +62,16 @@ fn bases() -> &'static [(ChipImage, Vec<u8>)] {
 }
 
 /// A few simulated milliseconds: enough to build every encoder and decoder and step the chip.
-fn short_run() -> &'static Experiment {
-    static EXP: OnceLock<Experiment> = OnceLock::new();
-    EXP.get_or_init(|| Experiment::parse("duration = \"5 ms\"\n").expect("valid experiment"))
+/// A 5 ms experiment for `desc`: its goal is the first of the image's commands the experiment
+/// accepts as one (a file without `goal` needs a command named `goal`, which few images have).
+fn short_run(desc: &ImageDescription) -> Experiment {
+    let plain = "duration = \"5 ms\"\n";
+    desc.commands
+        .iter()
+        .map(|c| format!("{plain}goal = \"{}\"\n", c.name))
+        .filter_map(|src| Experiment::parse(&src).ok())
+        .find(|e| e.check(desc).is_ok())
+        .unwrap_or_else(|| Experiment::parse(plain).expect("valid experiment"))
 }
 
 /// CRC-32 (ISO-HDLC), the checksum of the `.rolls` format, so that changed payloads get
@@ -327,12 +334,12 @@ fn feed(bytes: &[u8]) -> bool {
         panic!("a valid image loads");
     };
     // An error (the example has no sensor, an unknown channel) or a run: both are fine.
-    let exp = short_run();
-    if let Ok(desc) = desc
-        && exp.check(&desc).is_ok()
-    {
-        let mut robot = SimPushbot::new(&exp.plant, exp.plant_seed).expect("default plant");
-        let _ = Runner::new(exp, &desc).run(&mut chip, &mut robot);
+    if let Ok(desc) = desc {
+        let exp = short_run(&desc);
+        if exp.check(&desc).is_ok() {
+            let mut robot = SimPushbot::new(&exp.plant, exp.plant_seed).expect("default plant");
+            let _ = Runner::new(&exp, &desc).run(&mut chip, &mut robot);
+        }
     }
     true
 }
@@ -344,7 +351,9 @@ fn every_base_image_is_accepted_and_runs_briefly() {
         assert!(feed(bytes));
     }
     // The controller has a sensor and a motor: its short run succeeds.
-    let out = session::run_experiment_quiet(&bases()[0].0, 3, short_run());
+    let controller = &bases()[0].0;
+    let desc = ImageDescription::from_chip_image(controller).expect("the controller's interface");
+    let out = session::run_experiment_quiet(controller, 3, &short_run(&desc));
     assert!(out.is_ok(), "{:?}", out.err().map(|e| e.to_string()));
 }
 
