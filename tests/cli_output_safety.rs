@@ -487,6 +487,7 @@ fn ctrl_c_stops_a_demo_with_every_run_so_far() {
 
 #[test]
 fn a_second_ctrl_c_exits_at_once_leaving_only_a_staging_folder() {
+    use std::io::BufRead;
     let dir = tempfile::tempdir().expect("tempdir");
     let exp = "duration = \"3600 s\"\nchip_seed = 2\nplant_seed = 4\n\
                [[event]]\nat = \"0 s\"\nset = \"goal\"\nvalue = 0\n\
@@ -506,23 +507,25 @@ fn a_second_ctrl_c_exits_at_once_leaving_only_a_staging_folder() {
         s(&out),
     ]);
     wait_for_staging(&mut child, dir.path(), "out");
-    // Both signals from one shell, microseconds apart: the second must land while the first
-    // chip is still being profiled, however loaded the machine is.
-    let ok = Command::new("sh")
-        .args([
-            "-c",
-            "kill -INT \"$0\"; kill -INT \"$0\"",
-            &child.id().to_string(),
-        ])
-        .status()
-        .expect("sh")
-        .success();
-    assert!(ok, "kill -INT twice");
-    let status = child.wait().expect("wait");
+    signal(&child, "-INT");
+    // The second Ctrl-C only once the first was handled (two pending SIGINTs are one), while
+    // the first chip is still being profiled.
+    let mut lines = std::io::BufReader::new(child.stderr.take().expect("stderr")).lines();
     let mut err = String::new();
-    if let Some(mut e) = child.stderr.take() {
-        let _ = std::io::Read::read_to_string(&mut e, &mut err);
+    for line in lines.by_ref() {
+        let line = line.expect("stderr line");
+        err.push_str(&line);
+        err.push('\n');
+        if line.contains("stopping at the next slice") {
+            break;
+        }
     }
+    signal(&child, "-INT");
+    for line in lines.map_while(Result::ok) {
+        err.push_str(&line);
+        err.push('\n');
+    }
+    let status = child.wait().expect("wait");
     assert_eq!(status.code(), Some(130), "{err}");
     assert!(!err.contains("no results"), "exited at once: {err}");
     assert!(!out.exists());
