@@ -380,23 +380,58 @@ fn step_metrics(
         .map(|r| f64::from(r.gyro))
         .collect();
     let (mean, std) = mean_std(&xs);
-    StepMetrics {
-        t_s: secs(t0),
+    StepFacts {
+        t0,
+        t1,
         from,
         goal,
         rising,
-        reached: run.is_some(),
-        settling_s: run.map(|s| secs(s - t0)),
-        overshoot: if overshoot.is_finite() {
-            overshoot
-        } else {
-            0.0
-        },
+        run,
+        overshoot,
         overshoot_bins,
         mean,
         std,
-        length_s: secs(t1 - t0),
-        plant_std: None,
+    }
+    .into()
+}
+
+/// What a step's metrics are derived from, gathered by [`summarize`] from the whole trace and
+/// by [`MetricsStream`] as the run goes; the derivation is written once, here.
+struct StepFacts {
+    t0: u64,
+    t1: u64,
+    from: Option<usize>,
+    goal: usize,
+    rising: bool,
+    /// Start of the settled run, if any.
+    run: Option<u64>,
+    /// Largest excursion past the goal bin (−∞ or +∞ when the step has no whole window).
+    overshoot: f64,
+    overshoot_bins: usize,
+    mean: f64,
+    std: f64,
+}
+
+impl From<StepFacts> for StepMetrics {
+    fn from(f: StepFacts) -> StepMetrics {
+        StepMetrics {
+            t_s: secs(f.t0),
+            from: f.from,
+            goal: f.goal,
+            rising: f.rising,
+            reached: f.run.is_some(),
+            settling_s: f.run.map(|s| secs(s - f.t0)),
+            overshoot: if f.overshoot.is_finite() {
+                f.overshoot
+            } else {
+                0.0
+            },
+            overshoot_bins: f.overshoot_bins,
+            mean: f.mean,
+            std: f.std,
+            length_s: secs(f.t1 - f.t0),
+            plant_std: None,
+        }
     }
 }
 

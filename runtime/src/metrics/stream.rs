@@ -267,24 +267,19 @@ impl StepTrack {
                 m.mean_std()
             }
         };
-        StepMetrics {
-            t_s: secs(t0),
+        StepFacts {
+            t0,
+            t1,
             from: self.from,
             goal: self.goal,
             rising: self.rising,
-            reached: run.is_some(),
-            settling_s: run.map(|s| secs(s - t0)),
-            overshoot: if overshoot.is_finite() {
-                overshoot
-            } else {
-                0.0
-            },
+            run,
+            overshoot,
             overshoot_bins,
             mean,
             std,
-            length_s: secs(t1 - t0),
-            plant_std: None,
         }
+        .into()
     }
 }
 
