@@ -116,6 +116,15 @@ fn wait_for_staging(child: &mut Child, parent: &Path, out: &str) {
     }
 }
 
+/// An examples folder (controller and the demo's three experiments) whose runs last an hour,
+/// so a signal always finds them running.
+fn hour_long_examples(dir: &Path) -> PathBuf {
+    let exp = "duration = \"3600 s\"\nchip_seed = 2\nplant_seed = 4\n\
+               [[event]]\nat = \"0 s\"\nset = \"goal\"\nvalue = 0\n\
+               [[event]]\nat = \"2 s\"\nset = \"goal\"\nvalue = 1\n";
+    common::two_goal_examples(dir, exp, 2, "500 ms")
+}
+
 /// Sends signal `sig` (`-INT`, `-KILL`) to `child` with kill(1).
 fn signal(child: &Child, sig: &str) {
     let ok = Command::new("kill")
@@ -418,10 +427,7 @@ fn ctrl_c_writes_the_run_so_far_and_exits_130() {
 #[test]
 fn ctrl_c_stops_a_suite_without_writing() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let exp = "duration = \"3600 s\"\nchip_seed = 2\nplant_seed = 4\n\
-               [[event]]\nat = \"0 s\"\nset = \"goal\"\nvalue = 0\n\
-               [[event]]\nat = \"2 s\"\nset = \"goal\"\nvalue = 1\n";
-    let ex = common::two_goal_examples(dir.path(), exp, 2, "500 ms");
+    let ex = hour_long_examples(dir.path());
     let out = dir.path().join("out");
     let mut child = spawn(&[
         "suite",
@@ -446,10 +452,7 @@ fn ctrl_c_stops_a_suite_without_writing() {
 fn ctrl_c_stops_a_demo_with_every_run_so_far() {
     use std::io::BufRead;
     let dir = tempfile::tempdir().expect("tempdir");
-    let exp = "duration = \"3600 s\"\nchip_seed = 2\nplant_seed = 4\n\
-               [[event]]\nat = \"0 s\"\nset = \"goal\"\nvalue = 0\n\
-               [[event]]\nat = \"2 s\"\nset = \"goal\"\nvalue = 1\n";
-    let ex = common::two_goal_examples(dir.path(), exp, 2, "500 ms");
+    let ex = hour_long_examples(dir.path());
     let out = dir.path().join("out");
     let mut child = spawn(&[
         "demo",
@@ -489,10 +492,7 @@ fn ctrl_c_stops_a_demo_with_every_run_so_far() {
 fn a_second_ctrl_c_exits_at_once_leaving_only_a_staging_folder() {
     use std::io::BufRead;
     let dir = tempfile::tempdir().expect("tempdir");
-    let exp = "duration = \"3600 s\"\nchip_seed = 2\nplant_seed = 4\n\
-               [[event]]\nat = \"0 s\"\nset = \"goal\"\nvalue = 0\n\
-               [[event]]\nat = \"2 s\"\nset = \"goal\"\nvalue = 1\n";
-    let ex = common::two_goal_examples(dir.path(), exp, 2, "500 ms");
+    let ex = hour_long_examples(dir.path());
     let out = dir.path().join("out");
     // One thread profiling four chips: the first Ctrl-C waits for the chip being profiled.
     let mut child = spawn(&[
