@@ -7,7 +7,7 @@ weight current; the input trains; the emulator's own spike counts), builds the s
 Brian2 and runs it in one of Brian2's modes, then compares the mean firing rate of the active
 neurons with the emulator's reference (Euler, 10 us) and fast integrators.
 
-Model (shared/docs/rolls-chip.md sections 3.1-3.5, as implemented by snn_runtime::emu):
+Model (docs/reference/rolls-chip.md sections 3.1-3.5, as implemented by snn_runtime::emu):
 * soma: teili DPI adaptive exponential I&F, current mode,
     tau (1 + Ith/(Imem+I0)) dImem/dt = (Ith/Itau)(Iin + I0 + Ia - Iahp) - Ith - (1 + (Iahp-Ia)/Itau) Imem
     Ia = Iagain / (1 + exp(-(Imem - Iath)/Ianorm)),  spike at Imem > Ispkthr, reset to Ireset,

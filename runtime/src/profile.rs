@@ -1,4 +1,4 @@
-//! The paper's mismatch-measurement protocol (Glatz et al. 2018, METHODS; `shared/docs/
+//! The paper's mismatch-measurement protocol (Glatz et al. 2018, METHODS; `docs/reference/
 //! rolls-chip.md` §4): every neuron is stimulated with a regular 200 Hz train on one virtual
 //! excitatory row, all with identical biases, and its output rate is measured over 2 s. Each
 //! neuron's train has its own random phase, drawn from a ChaCha8 stream of a phase seed (by

@@ -1,7 +1,7 @@
 //! The AER programming words of ROLLS: stimuli, latch writes, monitor routes, τ selects and bias
 //! words, as a typed [`AerWord`] with an exact encoder to and decoder from the 32-bit word.
 //!
-//! Source: `shared/docs/rolls-chip.md` §2.1 (the 22-bit linear input address map, from NRL
+//! Source: `docs/reference/rolls-chip.md` §2.1 (the 22-bit linear input address map, from NRL
 //! `aerctl.cpp` and MN `AERmn256r1.py`) and §2.3 (the bias word, MN `convertBias` and the USB/AEX
 //! 32-bit form `2^31 | (bits[15:0] << 7) | bits[22:16]`). Words without bit 31 are addresses of
 //! the map; words with bit 31 are bias words. Every address outside the map, every reserved bit

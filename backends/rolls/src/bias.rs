@@ -1,6 +1,6 @@
 //! The 67 global biases of ROLLS: ids, names, groups and polarity.
 //!
-//! Source: `shared/docs/rolls-chip.md` §3.6 (MN `_utils/MN256R1Configurator.py`, SND `_biaslist.json`).
+//! Source: `docs/reference/rolls-chip.md` §3.6 (MN `_utils/MN256R1Configurator.py`, SND `_biaslist.json`).
 //! Every analog parameter of the chip is one of these biases and is shared by all 256 neurons.
 //! The suffix of a name says whether the bias transistor is n-type (`_N`) or p-type (`_P`).
 

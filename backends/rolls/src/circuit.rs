@@ -2,7 +2,7 @@
 //! and learning circuits, and the mapping between bias currents and physical model parameters
 //! in both directions.
 //!
-//! Models and default values follow `shared/docs/rolls-chip.md` §3 (teili / Rockpool DPI forms,
+//! Models and default values follow `docs/reference/rolls-chip.md` §3 (teili / Rockpool DPI forms,
 //! Chicca et al. 2014; Brader, Senn & Fusi 2007 and Mitra, Fusi & Indiveri 2009 for the learning
 //! block). Tags as in that document: **[S]** sourced, **[M]** calibrated with the numpy reference,
 //! **[A]** an assumption of this model.

@@ -2,7 +2,7 @@
 //! sizes, synapse rows, weight levels, the per-neuron τ select, default biases, and
 //! [`Rolls`], the chip as a compilation [`Target`].
 //!
-//! Source: `shared/docs/rolls-chip.md` §1 (sizes and rows, MN `chipfiles/mn256r1.nhml`), §2.1 (the
+//! Source: `docs/reference/rolls-chip.md` §1 (sizes and rows, MN `chipfiles/mn256r1.nhml`), §2.1 (the
 //! address map [`addr`], used by [`crate::aer`]), §3.1 (neuron biases and their lab
 //! defaults), §3.3 (the 4+4 levels of the non-plastic array and NCSRobotLib's level convention),
 //! §3.4 (virtual rows), §3.6 (the 67 biases, all chip-global).

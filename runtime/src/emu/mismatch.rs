@@ -1,4 +1,4 @@
-//! Device mismatch, frozen per chip seed (`shared/docs/rolls-chip.md` §4).
+//! Device mismatch, frozen per chip seed (`docs/reference/rolls-chip.md` §4).
 //!
 //! Every current a circuit copy receives is multiplied by a log-normal factor `exp(σ_I z)`,
 //! every capacitance by a Gaussian `1 + σ_C z`, with z ~ N(0, 1). Each mismatch class draws from

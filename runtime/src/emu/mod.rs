@@ -1,4 +1,4 @@
-//! The emulated ROLLS chip (`shared/docs/rolls-chip.md` §1-4; method and measured errors in
+//! The emulated ROLLS chip (`docs/reference/rolls-chip.md` §1-4; method and measured errors in
 //! `docs/emulator.md`).
 //!
 //! A [`Chip`] is created from a seed (its frozen mismatch) and programmed only by AER words

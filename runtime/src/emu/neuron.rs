@@ -1,10 +1,10 @@
 //! One emulated neuron: the DPI adaptive exponential I&F soma (teili `i_model_template` form,
-//! Chicca et al. 2014; `shared/docs/rolls-chip.md` §3.1), its five linear DPI integrators
+//! Chicca et al. 2014; `docs/reference/rolls-chip.md` §3.1), its five linear DPI integrators
 //! (§3.2), the adaptation integrator and the calcium variable of its stop-learning block.
 //!
 //! Two integrators share this state:
 //! * **reference**: forward Euler at the 10 µs tick for soma and synapses, in exactly the order of
-//!   `shared/reference/rolls_dpi_calibration.py`;
+//!   `bench/reference/rolls_dpi_calibration.py`;
 //! * **fast**: synapses and adaptation integrated exactly (exponential decay with constant drive
 //!   between breakpoints), the soma exactly where its equation is separable and by an adaptive
 //!   Dormand–Prince 5(4) step around the positive-feedback threshold (`neuron/soma.rs`). All

@@ -1,5 +1,5 @@
 //! The bistable plastic synapses of the LTP array with the calcium-gated stop-learning rule
-//! (Brader, Senn & Fusi 2007; Mitra, Fusi & Indiveri 2009; `shared/docs/rolls-chip.md` §3.5).
+//! (Brader, Senn & Fusi 2007; Mitra, Fusi & Indiveri 2009; `docs/reference/rolls-chip.md` §3.5).
 //!
 //! Per synapse (post i, pre j) an analog state w ∈ [0, 1]. On every pre-synaptic spike, with the
 //! post neuron's membrane current I_mem and calcium Ca at that moment:

@@ -1,4 +1,4 @@
-//! A ~96-neuron network resembling the paper's controller (`shared/docs/controller.md`), for
+//! A ~96-neuron network resembling the paper's controller (`docs/reference/controller.md`), for
 //! benchmarks and integration tests of the emulator: populations of N = 5, two 5 × 5 arrays,
 //! cross inhibition, a winner-take-all motor layer, ≈480 static synapses and 20 plastic ones,
 //! driven by tonic goal input, 800 Hz feedback on one bin at a time and an inhibitory goal

@@ -1,4 +1,4 @@
-//! Input spikes into one neuron (`shared/docs/rolls-chip.md` §3.2-3.3): the synapse row
+//! Input spikes into one neuron (`docs/reference/rolls-chip.md` §3.2-3.3): the synapse row
 //! selects the DPI and the weight current (plastic row: the bistable synapse's state after
 //! the learning rule ran at the spike's time; non-plastic row: base + W0 + W1 by its latches;
 //! virtual row: its row strength), then a pulse starts on that DPI. A spike that reaches a
