@@ -1,7 +1,8 @@
 //! The source-to-image pipeline shared by `snn compile`, `snn run FILE.snn` and `snn demo`:
 //! read and parse the `.snn` file, load the mismatch profile, compile for ROLLS and emit the
 //! chip image. Every failure is returned as rendered text naming the file, line and column;
-//! warnings (a weight the quantiser had to round far, `W1032`) come back rendered the same way
+//! warnings (a weight the quantiser had to round far, `W1032`; a drive predicted to leave its
+//! neurons silent or saturated, `W1040`/`W1041`) come back rendered the same way
 //! beside the result.
 
 use std::path::Path;
@@ -144,11 +145,12 @@ fn build_diags(
     }
     let cfg = PlaceConfig { seed, strategy };
     let compiled = snn_compiler::compile(&file, &Rolls::new(), profile, &cfg)?;
-    let rounded = snn_compiler::quant::rounding_warnings(
+    let mut rounded = snn_compiler::quant::rounding_warnings(
         &compiled.network,
         &compiled.quantized,
         snn_compiler::quant::ROUNDING_WARN_REL,
     );
+    rounded.extend(compiled.warnings.iter().cloned());
     let meta = EmitMeta {
         source: src.to_string(),
         profile_chip_id: profile.chip.clone(),

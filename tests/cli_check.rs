@@ -154,10 +154,11 @@ fn check_rejects_what_only_the_compiler_knows() {
 #[test]
 fn check_counts_the_gate_inverter_as_compile_does() {
     // `gate active(ok)` adds one auxiliary tonic neuron: 3 + 1 + 3 + 5 declared, 13 on the chip.
+    // (Level currents strong enough for the inverter to obey `ok`, else E1110.)
     let dir = tempfile::tempdir().expect("tempdir");
     let src = write_file(
         dir.path().join("gate.snn"),
-        "pop cue[3];\npop ok[1];\npop out[3];\npop x[5];\n\
+        "params { weight_unit = 200 nA; }\npop cue[3];\npop ok[1];\npop out[3];\npop x[5];\n\
          plastic cue -> out one_to_one +2 init high gate active(ok) -2;\n",
     );
     let (code, out, err) = snn(&["check", s(&src)]);

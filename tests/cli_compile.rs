@@ -32,7 +32,18 @@ fn the_examples_compile_without_rounding_warnings() {
         let (code, out, err) = snn(&["compile", f, "--emit", "quant"]);
         assert_eq!(code, 0, "{f}: {err}");
         assert!(out.starts_with("exc: "), "{f}: {out}");
-        assert!(err.is_empty(), "{f} warns:\n{err}");
+        // Two examples drive row 0 within the mismatch margin of threshold (a true W1040:
+        // docs/rates.md); nothing else warns.
+        let expected = match f.as_str() {
+            "examples/adder.snn" => 2,
+            "examples/reflex.snn" => 1,
+            _ => 0,
+        };
+        assert_eq!(err.matches("W1040").count(), expected, "{f} warns:\n{err}");
+        if expected == 0 {
+            assert!(err.is_empty(), "{f} warns:\n{err}");
+        }
+        assert!(!err.contains("W1032"), "{f} warns:\n{err}");
     }
 }
 

@@ -1,5 +1,5 @@
 //! The whole pipeline from a parsed file to placed, quantised neurons, driven top to bottom
-//! (Cranelift `context.rs` style): lower -> validate -> place -> quantise. Each stage's errors
+//! (Cranelift `context.rs` style): lower -> validate -> place -> quantise -> rates. Each stage's errors
 //! stop the pipeline; within a stage every error is reported.
 
 use snn_lang::Diagnostic;
@@ -23,6 +23,9 @@ pub struct Compiled {
     pub placement: Placement,
     /// Level per synapse and level currents.
     pub quantized: Quantized,
+    /// The rate checks' warnings (predicted silent or saturated drives), empty if the target
+    /// has no rate model.
+    pub warnings: Vec<Diagnostic>,
 }
 
 /// Compiles `file` for `target` using the chip's measured `profile`.
@@ -32,14 +35,26 @@ pub fn compile(
     profile: &MismatchProfile,
     cfg: &PlaceConfig,
 ) -> Result<Compiled, Vec<Diagnostic>> {
-    let network = crate::lower::lower(file)?;
-    let info = validate(&network, target)?;
+    let mut network = crate::lower::lower(file)?;
+    let mut info = validate(&network, target)?;
     let placement = place(&network, &info, target, profile, cfg)?;
     let quantized = quantise(&network, &info, target)?;
+    // Placement does not read input rates or rows, so the rate stage may set them last.
+    let warnings = match target.rate_model(&network, &quantized) {
+        Some(model) => crate::rates::apply(
+            &mut network,
+            &mut info,
+            &quantized,
+            &*model,
+            target.spec().virtual_exc_rows,
+        )?,
+        None => Vec::new(),
+    };
     Ok(Compiled {
         network,
         info,
         placement,
         quantized,
+        warnings,
     })
 }

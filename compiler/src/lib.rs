@@ -10,6 +10,7 @@
 //! - `profile`: the measured mismatch profile (TOML) of one chip.
 //! - `place/`: mismatch-aware placement and the naive baseline.
 //! - `quant`: weight quantisation to the target's levels.
+//! - `rates`: the target's rate model: gate-inverter drives, predicted silent/saturated drives.
 //! - `dump`: stable text dumps of IR, placement and quantisation.
 
 pub mod arena;
@@ -21,6 +22,7 @@ pub mod lower;
 pub mod place;
 pub mod profile;
 pub mod quant;
+pub mod rates;
 pub mod target;
 pub mod validate;
 

@@ -7,10 +7,19 @@
 
 use std::ops::Range;
 
+use crate::ir::{Network, Quantized};
+use crate::rates::RateModel;
+
 /// A compilation target (implemented by each back end, e.g. `snn_rolls::Rolls`).
 pub trait Target {
     /// The facts the compiler needs about this target.
     fn spec(&self) -> &TargetSpec;
+
+    /// The target's rate model at the program's parameters and quantised levels, if it has
+    /// one; `None` (the default, or parameters the back end will reject) skips the rate checks.
+    fn rate_model(&self, _net: &Network, _q: &Quantized) -> Option<Box<dyn RateModel>> {
+        None
+    }
 }
 
 /// The resources of one target.

@@ -177,7 +177,7 @@ pub fn emit(
     let phys = map_neurons(net, placement, &mut img)?;
     synapses(net, info, quantized, &phys, &mut img)?;
     interface(net, info, &phys, &mut img)?;
-    biases(net, quantized, &mut img)?;
+    program_biases(net, quantized, &mut img)?;
     img.meta.compiler_version = env!("CARGO_PKG_VERSION").into();
     img.meta.source_hash = *blake3::hash(meta.source.as_bytes()).as_bytes();
     img.meta.profile_chip_id = meta.profile_chip_id.clone();
@@ -518,8 +518,13 @@ fn interface(
     if errs.is_empty() { Ok(()) } else { Err(errs) }
 }
 
-/// Step 4: level currents from quantisation, then the params block.
-fn biases(net: &Network, q: &Quantized, img: &mut ChipImage) -> Result<(), Vec<Diagnostic>> {
+/// Step 4: level currents from quantisation, then the params block (also the biases the rate
+/// model reads, [`crate::rates::RollsRates::for_program`]).
+pub(crate) fn program_biases(
+    net: &Network,
+    q: &Quantized,
+    img: &mut ChipImage,
+) -> Result<(), Vec<Diagnostic>> {
     let mut errs = Vec::new();
     let mut unit = WEIGHT_UNIT_CURRENT;
     let mut requested: Vec<(u8, f64, &ChipParam)> = Vec::new();

@@ -9,6 +9,7 @@
 //! - [`image`]: [`image::ChipImage`], plain data, with its invariants.
 //! - [`emit`]: from the compiler's outputs to a checked image (design rules, params -> biases).
 //! - [`binary`], [`text`]: the `.rolls` file and the readable text form, both read and write.
+//! - [`rates`]: the rate model the compiler's rate checks use (`Target::rate_model`).
 //! - [`program`]: the AER programming stream of an image and its decoder (the load path).
 //! - [`inspect`]: summary, JSON and diff for `snn inspect` / `snn diff`.
 //!
@@ -23,5 +24,6 @@ pub mod emit;
 pub mod image;
 pub mod inspect;
 pub mod program;
+pub mod rates;
 pub mod spec;
 pub mod text;

@@ -331,6 +331,15 @@ impl Target for Rolls {
     fn spec(&self) -> &TargetSpec {
         &self.spec
     }
+
+    fn rate_model(
+        &self,
+        net: &snn_compiler::ir::Network,
+        q: &snn_compiler::ir::Quantized,
+    ) -> Option<Box<dyn snn_compiler::rates::RateModel>> {
+        crate::rates::RollsRates::for_program(net, q)
+            .map(|m| Box::new(m) as Box<dyn snn_compiler::rates::RateModel>)
+    }
 }
 
 /// The bias's name (`?` for an id above 66).
