@@ -32,8 +32,8 @@ use snn_lang::{Diagnostic, Span};
 
 use crate::ir::{Network, NeuronId, PopId, ProjectionKind, Weight};
 
-/// Rate of the tonic drive of a gate inverter neuron (Hz): high enough to fire it reliably
-/// while no gate neuron inhibits it.
+/// Rate (Hz) lowering gives a gate inverter's tonic drive; a target with a rate model
+/// replaces it (and picks the row) in the rate stage ([`crate::rates`]).
 pub const INVERTER_TONIC_HZ: f64 = 300.0;
 
 /// Most neurons lowering builds: 2^20, sixteen times the largest target benchmarked (64K). A
