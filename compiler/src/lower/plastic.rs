@@ -8,8 +8,7 @@
 //!    - `silent(g...)`: every gate neuron inhibits every pre neuron (weight default level −4):
 //!      while any gate neuron fires, the pre population is silent and nothing is learned;
 //!    - `active(g...)`: an auxiliary inverter neuron `<pre>.inverter` with a tonic drive
-//!      ([`super::INVERTER_TONIC_HZ`]; the rate stage, [`crate::rates`], sets its row and rate
-//!      from the target's rate model) inhibits every pre neuron; every gate neuron inhibits
+//!      ([`super::INVERTER_TONIC_HZ`]) inhibits every pre neuron; every gate neuron inhibits
 //!      the inverter (same weight), so the pre population is released only while a gate
 //!      neuron fires;
 //!    - `always`: no gate wiring.
