@@ -624,3 +624,131 @@ fn warning(
         ..Diagnostic::error(code, message, span, label)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::quant::quantise;
+    use crate::target::test_spec;
+    use crate::validate::validate;
+
+    /// A threshold-linear neuron: input = Σ row gain · rate (virtual) + level · rate (static),
+    /// rate = input − 100 above 100, capped at 500 Hz.
+    struct Linear;
+
+    impl RateModel for Linear {
+        fn rate_hz(&self, _tau: TauSelect, drives: &[Drive]) -> f64 {
+            let gain = [0.125, 0.25, 0.5, 1.0];
+            let input: f64 = drives
+                .iter()
+                .map(|d| match *d {
+                    Drive::Virtual {
+                        polarity,
+                        row,
+                        rate_hz,
+                    } => {
+                        let s = if polarity == Polarity::Exc { 1.0 } else { -1.0 };
+                        s * gain[usize::from(row)] * rate_hz
+                    }
+                    Drive::Static { level, rate_hz } => f64::from(level) * rate_hz,
+                    Drive::Plastic { high, rate_hz } => f64::from(u8::from(high)) * rate_hz,
+                })
+                .sum();
+            (input - 100.0).clamp(0.0, 500.0)
+        }
+
+        fn max_rate_hz(&self) -> f64 {
+            500.0
+        }
+    }
+
+    fn run(
+        src: &str,
+    ) -> (
+        Network,
+        NetworkInfo,
+        Result<Vec<Diagnostic>, Vec<Diagnostic>>,
+    ) {
+        let file = snn_lang::parse(src).expect("parses");
+        let mut net = crate::lower::lower(&file).expect("lowers");
+        let spec = test_spec(256);
+        let mut info = validate(&net, &spec).expect("valid");
+        let q = quantise(&net, &info, &spec).expect("quantises");
+        let r = apply(&mut net, &mut info, &q, &Linear, 4);
+        (net, info, r)
+    }
+
+    #[test]
+    fn the_inverter_gets_a_drive_that_meets_every_margin() {
+        let src = "pop cue[1];\npop t[1];\npop out[1];\n\
+                   command t_on: excite t at 400 Hz row 3;\n\
+                   command cue_on: excite cue at 150 Hz row 3;\n\
+                   plastic cue -> out all gate active(t) -4;\n";
+        let (net, info, r) = run(src);
+        assert!(r.is_ok(), "{r:?}");
+        let (h, route) = net
+            .inputs
+            .iter()
+            .find(|(_, r)| r.source == InputSource::Tonic)
+            .expect("the inverter's drive");
+        let drive = Drive::Virtual {
+            polarity: Polarity::Exc,
+            row: info.input_rows[h.index()],
+            rate_hz: route.rate_hz,
+        };
+        assert_eq!(route.row, Some(info.input_rows[h.index()]));
+        let m = Linear;
+        let tau = TauSelect::Default;
+        assert!(m.rate_hz(tau, &[drive.scaled_exc(1.0 - MISMATCH_MARGIN)]) >= MIN_FIRING_HZ);
+        // `t` at its weakest: 400 Hz on row 3 scaled by the margin.
+        let t = m.rate_hz(
+            tau,
+            &[Drive::Virtual {
+                polarity: Polarity::Exc,
+                row: 3,
+                rate_hz: 400.0 * (1.0 - MISMATCH_MARGIN),
+            }],
+        );
+        let gate = Drive::Static {
+            level: -4,
+            rate_hz: t,
+        };
+        assert_eq!(
+            m.rate_hz(tau, &[drive.scaled_exc(1.0 + MISMATCH_MARGIN), gate]),
+            0.0
+        );
+    }
+
+    #[test]
+    fn a_gate_too_weak_for_any_drive_is_e1110_at_the_gate() {
+        let src = "pop cue[1];\npop t[1];\npop out[1];\n\
+                   command t_on: excite t at 150 Hz row 3;\n\
+                   plastic cue -> out all gate active(t) -1;\n";
+        let (_, _, r) = run(src);
+        let errs = r.expect_err("E1110");
+        assert_eq!(errs.len(), 1);
+        assert_eq!(errs[0].code, E_INVERTER);
+        let at = src.find("gate active").expect("gate") as u32;
+        assert_eq!(errs[0].primary.span.start, at);
+    }
+
+    #[test]
+    fn warnings_come_one_per_drive_and_never_for_pure_inhibition() {
+        let src = "pop a[3];\npop b[2] {\n    tonic 400 Hz row 3;\n}\npop c[2] {\n    tonic 300 Hz;\n}\n\
+                   command weak[3]: excite a at 500 Hz;\n\
+                   command hush[2]: inhibit b at 400 Hz row 3;\n\
+                   command hot: excite b at 600 Hz row 2;\n";
+        let (_, _, r) = run(src);
+        let w = r.expect("no errors");
+        let codes: Vec<&str> = w.iter().map(|d| d.code).collect();
+        // `weak` (62.5 Hz of input), the tonic 300 Hz on row 0 (37.5 Hz): silent; `hot`:
+        // 400 Hz on row 3 and 600 Hz on row 2 saturate. `hush` only inhibits.
+        assert_eq!(codes, vec![W_SILENT, W_SILENT, W_SATURATED], "{w:?}");
+        assert!(
+            w[1].message.contains("3 of its 3 values"),
+            "{}",
+            w[1].message
+        );
+        assert!(w.iter().all(|d| !d.message.contains("hush")), "{w:?}");
+    }
+}
