@@ -2,14 +2,16 @@
 //! item per line, in handle order, ids printed as the dumps name them (`pop3`, `n17`, `s4`,
 //! `phys204`), numbers rounded to fixed decimals so snapshots do not churn on float noise.
 
+use std::collections::BTreeMap;
 use std::fmt::Write;
 
 use crate::arena::Handle;
 use crate::ir::{
-    CommandKind, GateMode, LevelCurrents, Network, PlaceStrategy, Placement, PopRole, Quantized,
-    RateStats,
+    ArrayKind, CommandKind, GateMode, LevelCurrents, Network, PlaceStrategy, Placement, PopRole,
+    ProjectionId, Quantized, RateStats, Weight,
 };
 use crate::profile::MismatchProfile;
+use crate::quant::plastic_units;
 use crate::validate::{NetworkInfo, neuron_name};
 
 /// Rounds to `d` decimals, printing `-0` as `0`.
@@ -263,7 +265,11 @@ pub fn quantized(net: &Network, q: &Quantized) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "{}", currents("exc", &q.exc));
     let _ = writeln!(o, "{}", currents("inh", &q.inh));
+    // Each projection's lines, so that plastic projections (no levels: their potentiated
+    // weight instead) come in handle order among the static ones.
+    let mut lines: BTreeMap<ProjectionId, String> = BTreeMap::new();
     for rep in &q.reports {
+        let o = lines.entry(rep.projection).or_default();
         let used: Vec<String> = rep.levels_used.iter().map(|l| format!("{l:+}")).collect();
         let _ = writeln!(
             o,
@@ -286,5 +292,22 @@ pub fn quantized(net: &Network, q: &Quantized) -> String {
             let _ = writeln!(o, "  {}", chunk.join(" "));
         }
     }
+    let mut plastic: BTreeMap<ProjectionId, (u32, Weight)> = BTreeMap::new();
+    for (_, s) in net
+        .synapses
+        .iter()
+        .filter(|(_, s)| s.array == ArrayKind::Plastic)
+    {
+        plastic.entry(s.projection).or_insert((0, s.weight)).0 += 1;
+    }
+    for (h, (n, w)) in plastic {
+        let units = plastic_units(w, &q.exc).map_or_else(|| "none".into(), |u| r(u, 4));
+        let _ = writeln!(
+            lines.entry(h).or_default(),
+            "{h} \"{}\": {n} plastic synapses, potentiated weight {units} units",
+            net.projections[h].name
+        );
+    }
+    o.extend(lines.into_values());
     o
 }

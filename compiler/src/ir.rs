@@ -19,6 +19,7 @@
 //! Units: rates in Hz, times in seconds, real weights in multiples of the target's unit weight
 //! (see `quant`). Chip-global parameters are passed through untouched in SI units.
 
+use std::collections::BTreeMap;
 use std::fmt;
 
 use snn_lang::Span;
@@ -99,6 +100,10 @@ pub struct Network {
     pub params: Arena<ParamId, ChipParam>,
     /// Learning gates of plastic projections.
     pub gates: Arena<GateId, PlasticGate>,
+    /// Where each plastic projection's line writes its weight; a projection without an entry
+    /// has the default weight. The back end refuses a program that sets the potentiated
+    /// current both by a written weight and by a chip parameter.
+    pub plastic_weights: BTreeMap<ProjectionId, Span>,
 }
 
 /// The shape of a population: its neurons are indexed row-major.
@@ -625,12 +630,13 @@ pub struct QuantReport {
 /// Weight quantisation result.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Quantized {
-    /// Signed level of every synapse (`levels[s.index()]`, `±1..=±levels`).
+    /// Signed level of every static synapse (`levels[s.index()]`, `±1..=±levels`); 0 for a
+    /// plastic synapse, whose potentiated weight is `quant::plastic_units`.
     pub levels: Vec<i8>,
     /// Excitatory level currents.
     pub exc: LevelCurrents,
     /// Inhibitory level currents (magnitudes).
     pub inh: LevelCurrents,
-    /// One report per projection that has synapses, in handle order.
+    /// One report per projection that has static synapses, in handle order.
     pub reports: Vec<QuantReport>,
 }

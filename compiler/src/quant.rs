@@ -11,7 +11,10 @@
 //! (I1 = base, I2 = base + w0, I3 = base + w1, I4 = base + w0 + w1), all currents ≥ 0 and the
 //! largest at most `TargetSpec::max_level_current`.
 //!
-//! Per sign (excitatory synapses, including plastic ones, and inhibitory synapses separately):
+//! Plastic synapses take no part: they have no level, their potentiated current is one
+//! chip-wide value of its own ([`plastic_units`] gives it in unit weights).
+//!
+//! Per sign (excitatory and inhibitory static synapses separately):
 //! - weights given as levels keep their level exactly;
 //! - if no real weight has this sign, the currents are the defaults;
 //! - otherwise minimise Σ (|w| − I_level)² over the real weights (level weights take part with
@@ -36,7 +39,7 @@ use std::collections::BTreeMap;
 use snn_lang::{Diagnostic, Label, Severity};
 
 use crate::arena::Handle;
-use crate::ir::{LevelCurrents, Network, ProjectionId, QuantReport, Quantized, Weight};
+use crate::ir::{ArrayKind, LevelCurrents, Network, ProjectionId, QuantReport, Quantized, Weight};
 use crate::target::Target;
 use crate::validate::NetworkInfo;
 
@@ -247,7 +250,20 @@ fn fit_sign(points: &[Point], b: usize, max: f64) -> Vec<f64> {
     best.map_or_else(|| default_params(b), |(p, _)| p)
 }
 
-/// Quantises every synapse of `net` for `target`.
+/// The potentiated weight of a plastic synapse of weight `w`, in unit weights: what the same
+/// weight means on a static synapse, so a level `k` is the current of excitatory level `k` in
+/// `exc` and a real weight is its magnitude. `None` for a level `exc` does not have.
+pub fn plastic_units(w: Weight, exc: &LevelCurrents) -> Option<f64> {
+    match w {
+        Weight::Level(l) => exc
+            .levels()
+            .get(usize::from(l.unsigned_abs()).checked_sub(1)?)
+            .copied(),
+        Weight::Real(r) => Some(r.abs()),
+    }
+}
+
+/// Quantises every static synapse of `net` for `target` (plastic synapses keep level 0).
 pub fn quantise(
     net: &Network,
     info: &NetworkInfo,
@@ -279,7 +295,7 @@ pub fn quantise(
         let mut forced: BTreeMap<usize, f64> = BTreeMap::new();
         let mut too_big: BTreeMap<ProjectionId, f64> = BTreeMap::new();
         for (_, s) in net.synapses.iter() {
-            if s.weight.is_inhibitory() != inh {
+            if s.weight.is_inhibitory() != inh || s.array == ArrayKind::Plastic {
                 continue;
             }
             match s.weight {
@@ -334,6 +350,9 @@ pub fn quantise(
     let mut levels = vec![0i8; net.synapses.len()];
     let mut per: BTreeMap<ProjectionId, Acc> = BTreeMap::new();
     for (h, s) in net.synapses.iter() {
+        if s.array == ArrayKind::Plastic {
+            continue;
+        }
         let inh = s.weight.is_inhibitory();
         let (p, b) = if inh {
             (pi, pi.len() - 1)
@@ -409,7 +428,11 @@ pub fn rounding_warnings(net: &Network, q: &Quantized, threshold: f64) -> Vec<Di
     let (exc, inh) = (q.exc.levels(), q.inh.levels());
     let mut per: BTreeMap<ProjectionId, Worst> = BTreeMap::new();
     for (h, s) in net.synapses.iter() {
-        let Some(&level) = q.levels.get(h.index()) else {
+        let Some(&level) = q
+            .levels
+            .get(h.index())
+            .filter(|_| s.array != ArrayKind::Plastic)
+        else {
             continue;
         };
         let w = per.entry(s.projection).or_insert(Worst {

@@ -109,6 +109,16 @@ pub struct DpiParams {
     pub t_pulse: f64,
 }
 
+impl DpiParams {
+    /// Charge a spike delivers through this DPI per ampere of weight current: gain × pulse
+    /// width (the leak floored at `I_0`, as the emulator does). The time constant spreads the
+    /// charge over time without changing it, so two DPIs with equal values drive a neuron to
+    /// the same mean current at the same spike rate.
+    pub fn charge_per_ampere(&self) -> f64 {
+        self.i_th / self.i_tau.max(I_0) * self.t_pulse
+    }
+}
+
 /// Soma parameters (one set for all neurons).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SomaParams {

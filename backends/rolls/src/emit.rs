@@ -12,9 +12,11 @@
 //!    (`Quantized::exc/inh` × [`WEIGHT_UNIT_CURRENT`] or the `weight_unit` param), then the
 //!    program's `params` block ([`PARAMS`]): unknown names, wrong units, unphysical values and
 //!    params that would overwrite the quantised level currents are errors at the param's span;
+//!    last the potentiated current `PA_WHIDN_N` from the plastic weight, in the same unit
+//!    weights (E2012 if `params` sets it too while a plastic line writes a weight);
 //! 5. the image is validated as a whole.
 //!
-//! Errors are [`Diagnostic`]s with codes `E2001`..`E2011` (the back-end range; snn-lang uses
+//! Errors are [`Diagnostic`]s with codes `E2001`..`E2012` (the back-end range; snn-lang uses
 //! E0xxx, snn-compiler E1xxx; listed in docs/image-format.md).
 
 use std::collections::BTreeMap;
@@ -22,13 +24,14 @@ use std::collections::BTreeMap;
 use snn_compiler::arena::Handle;
 use snn_compiler::ir::{
     ArrayKind, ChipParam, CommandKind as IrCommandKind, InputSource, Network, PlaceStrategy,
-    Placement, PlasticState, Polarity, Quantized, TauSelect as IrTau,
+    Placement, PlasticState, Polarity, ProjectionId, Quantized, TauSelect as IrTau,
 };
+use snn_compiler::quant::plastic_units;
 use snn_compiler::validate::{NetworkInfo, neuron_name};
 use snn_lang::{Diagnostic, Span};
 
-use crate::bias::{BIAS_COUNT, id};
-use crate::circuit::{self, C_CA, C_MEM, C_SYN, Q_REF};
+use crate::bias::{self, BIAS_COUNT, id};
+use crate::circuit::{self, C_CA, C_MEM, C_SYN, PhysicalParams, Q_REF};
 use crate::image::{
     BiasOrigin, BiasSetting, ChipImage, CommandKind, CommandSpec, LTP_CONNECT, LTP_HIGH, PopShape,
     PopulationMap, Route, RouteSource, SensorSpec, Strategy, Tap, stp_bits,
@@ -265,7 +268,7 @@ fn synapses(
     phys: &[u8],
     img: &mut ChipImage,
 ) -> Result<(), Vec<Diagnostic>> {
-    let mut errs = one_plastic_weight(net);
+    let (_, mut errs) = plastic_weight(net, q);
     // Which synapse wrote each cell first, to name both in a conflict.
     let mut writer: Vec<Option<usize>> = vec![None; 2 * spec::ARRAY_CELLS];
     for (s, syn) in net.synapses.iter() {
@@ -360,34 +363,42 @@ fn synapses(
     if errs.is_empty() { Ok(()) } else { Err(errs) }
 }
 
-/// ROLLS has one potentiated weight for every plastic synapse (the chip-wide `PA_WHIDN_N`):
-/// plastic projections asking for different weights cannot all be honoured, so that is an error
-/// (E2010) rather than a silent loss. The weight itself is set by the `PA_WHIDN_N` param.
-fn one_plastic_weight(net: &Network) -> Vec<Diagnostic> {
-    let mut first: Option<(snn_compiler::ir::Weight, Span)> = None;
+/// The one potentiated weight of the program's plastic synapses, in unit weights
+/// ([`snn_compiler::quant::plastic_units`]), with the projection that first gives it; `None`
+/// without plastic synapses. ROLLS has one potentiated current for every plastic synapse (the
+/// chip-wide `PA_WHIDN_N`), so plastic projections asking for different weights cannot all be
+/// honoured: that is an error (E2010) rather than a silent loss.
+fn plastic_weight(net: &Network, q: &Quantized) -> (Option<(f64, ProjectionId)>, Vec<Diagnostic>) {
+    let mut first: Option<(f64, ProjectionId)> = None;
     let mut errs = Vec::new();
+    let span_of = |p: ProjectionId| net.projections.get(p).map_or(Span::default(), |j| j.span);
     for (_, syn) in net.synapses.iter() {
         if syn.array != ArrayKind::Plastic {
             continue;
         }
-        let span = net
-            .projections
-            .get(syn.projection)
-            .map_or(Span::default(), |p| p.span);
+        let Some(units) = plastic_units(syn.weight, &q.exc) else {
+            errs.push(diag(
+                "E2002",
+                format!("plastic weight {} has no excitatory level", syn.weight),
+                span_of(syn.projection),
+                "plastic projection",
+            ));
+            break;
+        };
         match first {
-            None => first = Some((syn.weight, span)),
-            Some((w, first_span)) if w != syn.weight && span != first_span => {
+            None => first = Some((units, syn.projection)),
+            Some((w, p)) if (w - units).abs() > 1e-9 * w.abs().max(units.abs()) => {
                 errs.push(
                     diag(
                         "E2010",
                         "plastic projections with different weights",
-                        span,
+                        span_of(syn.projection),
                         "this plastic weight differs",
                     )
-                    .with_secondary(first_span, "from this one")
+                    .with_secondary(span_of(p), "from this one")
                     .with_note(
-                        "ROLLS has one potentiated weight for all plastic synapses \
-                         (bias PA_WHIDN_N, set it in `params`); give every plastic projection \
+                        "ROLLS has one potentiated current for all plastic synapses (bias \
+                         PA_WHIDN_N, set by the plastic weight); give every plastic projection \
                          the same weight",
                     ),
                 );
@@ -397,7 +408,76 @@ fn one_plastic_weight(net: &Network) -> Vec<Diagnostic> {
             Some(_) => {}
         }
     }
-    errs
+    (first, errs)
+}
+
+/// Charge one spike delivers through a static excitatory synapse over the charge through a
+/// plastic one, per ampere of weight current, at the image's biases (as the chip gets them:
+/// the codes). A DPI integrates `gain × I_w` over the pulse, so its time constant spreads
+/// that charge without changing it; at the default biases both DPIs have gain 1 and a 10 µs
+/// pulse and the ratio is 1. `None` if the plastic DPI delivers no charge.
+fn static_to_plastic_charge(img: &ChipImage) -> Option<f64> {
+    let mut b = [0.0; BIAS_COUNT];
+    for (o, s) in b.iter_mut().zip(&img.biases) {
+        *o = s.code_current();
+    }
+    let p = PhysicalParams::from_biases(&b).ok()?;
+    let r = p.dpi[0].charge_per_ampere() / p.dpi[2].charge_per_ampere();
+    (r.is_finite() && r > 0.0).then_some(r)
+}
+
+/// The potentiated current `PA_WHIDN_N` of a plastic weight of `units` unit weights (current
+/// `unit`): what a static synapse of that weight gets, times [`static_to_plastic_charge`], so
+/// that a potentiated plastic synapse drives its target like the static one.
+fn plastic_bias(
+    net: &Network,
+    (units, proj): (f64, ProjectionId),
+    unit: f64,
+    img: &mut ChipImage,
+    errs: &mut Vec<Diagnostic>,
+) {
+    let span = net.plastic_weights.get(&proj).copied().unwrap_or_else(|| {
+        net.projections
+            .get(proj)
+            .map_or(Span::default(), |j| j.span)
+    });
+    let Some(ratio) = static_to_plastic_charge(img) else {
+        errs.push(
+            diag(
+                "E2007",
+                "the plastic synapses' DPI delivers no charge at these biases",
+                span,
+                "plastic weight",
+            )
+            .with_note("PDPI_THR_P and PA_PWLK_P must be above zero for a plastic synapse to act"),
+        );
+        return;
+    };
+    let current = units * unit * ratio;
+    let max = bias::code_current(0, u8::MAX).unwrap_or(0.0);
+    if current > max {
+        errs.push(
+            diag(
+                "E2007",
+                format!(
+                    "plastic weight {units} needs PA_WHIDN_N = {current:.3e} A, beyond the largest \
+                     bias current {max:.3e} A"
+                ),
+                span,
+                "plastic weight",
+            )
+            .with_note("write a smaller plastic weight, or a smaller `weight_unit`"),
+        );
+        return;
+    }
+    set_bias(
+        img,
+        id::PA_WHIDN_N,
+        current,
+        BiasOrigin::Weights,
+        span,
+        errs,
+    );
 }
 
 /// Step 3: sensors, commands, routes and taps.
@@ -576,7 +656,33 @@ pub(crate) fn program_biases(
             &mut errs,
         );
     }
+    let (plastic, _) = plastic_weight(net, q);
+    let written = net.plastic_weights.values().next().copied();
+    let mut whidn_param = false;
     for (b, v, p) in requested {
+        if b == id::PA_WHIDN_N && plastic.is_some() {
+            whidn_param = true;
+            if let Some(weight) = written {
+                errs.push(
+                    diag(
+                        "E2012",
+                        format!(
+                            "param `{}` sets PA_WHIDN_N, which the weight on the plastic line sets",
+                            p.name
+                        ),
+                        p.span,
+                        "param set here",
+                    )
+                    .with_secondary(weight, "the plastic weight sets PA_WHIDN_N")
+                    .with_note(
+                        "a plastic weight is in unit weights like a static one and sets the \
+                         potentiated current; remove the param, or the weight to set the current \
+                         directly",
+                    ),
+                );
+                continue;
+            }
+        }
         if LEVEL_BIASES.contains(&b) {
             errs.push(diag(
                 "E2008",
@@ -587,6 +693,10 @@ pub(crate) fn program_biases(
             continue;
         }
         set_bias(img, b, v, BiasOrigin::Param, p.span, &mut errs);
+    }
+    // After the params: the conversion reads the DPI biases they may set.
+    if let Some(plastic) = plastic.filter(|_| !whidn_param) {
+        plastic_bias(net, plastic, unit, img, &mut errs);
     }
     if errs.is_empty() { Ok(()) } else { Err(errs) }
 }

@@ -2,8 +2,9 @@
 //!
 //! Steps:
 //! 1. expand the pattern between source (pre) and destination (post) and add one plastic
-//!    synapse per pair, weight = the potentiated weight (default level +1), initial state from
-//!    `init` (default low);
+//!    synapse per pair, weight = the potentiated weight (default level +1, in unit weights like
+//!    a static weight; where it was written is kept in `Network::plastic_weights`), initial
+//!    state from `init` (default low);
 //! 2. the gate: learning needs pre-synaptic spikes, so a gate switches the *pre* population:
 //!    - `silent(g...)`: every gate neuron inhibits every pre neuron (weight default level −4):
 //!      while any gate neuron fires, the pre population is silent and nothing is learned;
@@ -48,6 +49,9 @@ pub(crate) fn lower(cx: &mut Cx<'_>, p: &Plastic) {
         describe(&p.pattern)
     );
     let proj = cx.net.add_projection(name, p.span, ProjectionKind::Plastic);
+    if let Some(written) = &p.weight {
+        cx.net.plastic_weights.insert(proj, written.span);
+    }
     for (a, b) in pairs {
         cx.net.connect_plastic(a, b, w, init, proj);
     }
