@@ -219,7 +219,7 @@ impl ExperimentFile {
     /// The same file with its plant seed replaced by `seed`, if given (`--plant-seed`).
     pub fn with_plant_seed(mut self, seed: Option<u64>) -> ExperimentFile {
         if let Some(s) = seed {
-            self.exp.plant_seed = s;
+            self.exp.set_plant_seed(s);
         }
         self
     }

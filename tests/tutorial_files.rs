@@ -301,8 +301,10 @@ fn step_6_an_experiment_that_does_not_fit_the_image_runs_nothing() {
         &err,
         &[
             "E4002",
-            "the image has no sensor route",
-            "steps.toml:8:8",
+            "`plant_seed` seeds the robot's noise, but the image has no sensor route",
+            "steps.toml:7:1",
+            "steps.toml:31:8",
+            "unknown command `goal_cmd` (the image has `tonic`)",
             "examples/tutorial/steps.toml: 7 errors",
         ],
     );

@@ -7,6 +7,9 @@
 //! `trace.csv` has one row per gyro sample:
 //! `time_s,gyro,bin,goal,command,perturbation` (goal empty when no goal is set; command is the
 //! last speed command sent; perturbation is the hold-back strength 0..1).
+//! An open-loop run (no plant: [`OpenColumns`]) writes instead one row per 5 ms tick:
+//! `time_s,<command>...,<motor.NAME>...`: the tick's start, each command's active value (empty
+//! when off) and each motor tap's latest output.
 //! `spikes.csv` has one row per output spike: `time_s,neuron,population,index` (population and
 //! index empty for neurons outside every population). The index is the logical one: `3` in a
 //! 1-D population, `"2,3"` (row, column; quoted, as CSV requires) in a 2-D relation array when
@@ -39,6 +42,52 @@ pub struct TraceRow {
     pub perturbation: f64,
 }
 
+/// The columns of an open-loop `trace.csv`: the image's commands, then its motor taps.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct OpenColumns {
+    /// Command names, in the image's order.
+    pub commands: Vec<String>,
+    /// Motor tap names, in the image's order.
+    pub motors: Vec<String>,
+}
+
+impl OpenColumns {
+    /// The `trace.csv` header line.
+    pub fn header(&self) -> String {
+        let mut s = String::from("time_s");
+        for c in &self.commands {
+            s.push(',');
+            s.push_str(c);
+        }
+        for m in &self.motors {
+            s.push_str(",motor.");
+            s.push_str(m);
+        }
+        s.push('\n');
+        s
+    }
+}
+
+/// One tick of an open-loop run: the state in force from `t_us` for one tick.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct OpenRow {
+    /// Tick start, µs.
+    pub t_us: u64,
+    /// Each command's active value (none: off), in [`OpenColumns::commands`] order.
+    pub commands: Vec<Option<usize>>,
+    /// Each motor tap's latest output (0 before its first window closes).
+    pub motors: Vec<i32>,
+}
+
+/// What an open-loop run recorded besides spikes and schedule.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct OpenTrace {
+    /// The columns.
+    pub columns: OpenColumns,
+    /// One row per tick.
+    pub rows: Vec<OpenRow>,
+}
+
 /// A named probe window of the schedule.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ProbeWindow {
@@ -69,11 +118,21 @@ pub struct Trace {
     pub learning: Vec<(u64, bool)>,
     /// The sensor's bin ranges `[lo, hi)` (the goal value v means bin v).
     pub bins: Vec<(f64, f64)>,
+    /// An open-loop run's rows (then `rows` and `bins` are empty).
+    #[serde(default)]
+    pub open: Option<OpenTrace>,
 }
 
 impl Trace {
     /// The `trace.csv` text.
     pub fn trace_csv(&self) -> String {
+        if let Some(open) = &self.open {
+            let mut s = open.columns.header();
+            for r in &open.rows {
+                push_open_row(&mut s, r);
+            }
+            return s;
+        }
         let mut s = String::from(TRACE_HEADER);
         for r in &self.rows {
             push_trace_row(&mut s, r);
@@ -95,6 +154,9 @@ impl Trace {
     /// and learning switch at `t` given after the rows up to `t` and before the later ones.
     pub fn replay(&self, rec: &mut impl Recorder) -> std::io::Result<()> {
         rec.start(&self.bins)?;
+        if let Some(open) = &self.open {
+            rec.open_start(&open.columns)?;
+        }
         rec.spikes(&self.spikes)?;
         rec.motor(&self.motor)?;
         let (mut h, mut p, mut l) = (0, 0, 0);
@@ -132,6 +194,12 @@ impl Trace {
             rec.events_given(before)?;
             rec.row(r)?;
         }
+        for r in self.open.iter().flat_map(|o| &o.rows) {
+            // An open-loop row at t shows the state after the events at t.
+            events(rec, r.t_us)?;
+            rec.events_given(r.t_us)?;
+            rec.open_row(r)?;
+        }
         events(rec, u64::MAX)?;
         rec.reached(self.duration_us)
     }
@@ -155,6 +223,21 @@ fn push_trace_row(s: &mut String, r: &TraceRow) {
         let _ = write!(s, "{g}");
     }
     let _ = writeln!(s, ",{},{:.3}", r.command, r.perturbation);
+}
+
+/// Appends one open-loop `trace.csv` line.
+fn push_open_row(s: &mut String, r: &OpenRow) {
+    let _ = write!(s, "{:.3}", r.t_us as f64 * 1e-6);
+    for c in &r.commands {
+        s.push(',');
+        if let Some(v) = c {
+            let _ = write!(s, "{v}");
+        }
+    }
+    for m in &r.motors {
+        let _ = write!(s, ",{m}");
+    }
+    s.push('\n');
 }
 
 /// Appends one `spikes.csv` line.
@@ -191,6 +274,14 @@ pub trait Recorder {
     fn row(&mut self, row: &TraceRow) -> std::io::Result<()>;
     /// Motor decoder outputs.
     fn motor(&mut self, updates: &[MotorUpdate]) -> std::io::Result<()>;
+    /// An open-loop run's columns, right after `start` (a closed-loop run never calls it).
+    fn open_start(&mut self, _columns: &OpenColumns) -> std::io::Result<()> {
+        Ok(())
+    }
+    /// One open-loop tick, after the events due at its start (instead of `row`).
+    fn open_row(&mut self, _row: &OpenRow) -> std::io::Result<()> {
+        Ok(())
+    }
     /// Simulated time covered so far.
     fn reached(&mut self, t_us: u64) -> std::io::Result<()>;
 }
@@ -226,6 +317,19 @@ impl Recorder for Trace {
     }
     fn reached(&mut self, t_us: u64) -> std::io::Result<()> {
         self.duration_us = t_us;
+        Ok(())
+    }
+    fn open_start(&mut self, columns: &OpenColumns) -> std::io::Result<()> {
+        self.open = Some(OpenTrace {
+            columns: columns.clone(),
+            rows: Vec::new(),
+        });
+        Ok(())
+    }
+    fn open_row(&mut self, row: &OpenRow) -> std::io::Result<()> {
+        if let Some(o) = &mut self.open {
+            o.rows.push(row.clone());
+        }
         Ok(())
     }
 }
@@ -292,6 +396,29 @@ impl CsvStream {
         }
     }
 
+    /// Replaces `trace.csv`'s header with an open-loop run's columns (before any row).
+    pub fn set_open_columns(&mut self, columns: &OpenColumns) -> std::io::Result<()> {
+        use std::io::Seek as _;
+        if let Some((f, ..)) = &mut self.trace {
+            f.flush()?;
+            let file = f.get_mut();
+            file.set_len(0)?;
+            file.seek(std::io::SeekFrom::Start(0))?;
+            f.write_all(columns.header().as_bytes())?;
+        }
+        Ok(())
+    }
+
+    /// Writes one open-loop row.
+    pub fn open_row(&mut self, r: &OpenRow) -> std::io::Result<()> {
+        self.line.clear();
+        push_open_row(&mut self.line, r);
+        match &mut self.trace {
+            Some((f, ..)) => f.write_all(self.line.as_bytes()),
+            None => Ok(()),
+        }
+    }
+
     /// Writes spike rows.
     pub fn spikes(&mut self, spikes: &[(u64, u8)]) -> std::io::Result<()> {
         self.line.clear();
@@ -326,6 +453,8 @@ impl Drop for CsvStream {
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct PopulationMap {
     names: Vec<String>,
+    /// Per population, its physical neurons in index order.
+    members: Vec<Vec<u8>>,
     by_neuron: Vec<Option<(usize, usize)>>,
     /// Per population, its shape if known ([`PopulationMap::with_shapes`]).
     shapes: Vec<Option<PopShape>>,
@@ -348,12 +477,14 @@ impl PopulationMap {
     ) -> PopulationMap {
         let mut m = PopulationMap {
             names: Vec::new(),
+            members: Vec::new(),
             by_neuron: vec![None; 256],
             shapes: Vec::new(),
         };
         for (name, neurons, shape) in pops {
             let p = m.names.len();
             m.names.push(name.to_string());
+            m.members.push(neurons.to_vec());
             m.shapes.push(shape);
             for (i, &n) in neurons.iter().enumerate() {
                 m.by_neuron[usize::from(n)].get_or_insert((p, i));
@@ -376,6 +507,14 @@ impl PopulationMap {
     /// The population and index of a physical neuron.
     pub fn lookup(&self, neuron: u8) -> Option<(&str, usize)> {
         self.by_neuron[usize::from(neuron)].map(|(p, i)| (self.names[p].as_str(), i))
+    }
+
+    /// Every population as `(name, physical neurons in index order)`, in the map's order.
+    pub fn populations(&self) -> impl Iterator<Item = (&str, &[u8])> {
+        self.names
+            .iter()
+            .zip(&self.members)
+            .map(|(n, m)| (n.as_str(), m.as_slice()))
     }
 
     /// Number of neurons that belong to some population.

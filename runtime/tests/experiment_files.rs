@@ -392,22 +392,64 @@ fn a_missing_default_goal_command_is_an_error_with_help() {
 }
 
 #[test]
-fn an_image_without_sensor_or_motor_gets_a_hint() {
-    let src = "duration = 20\ngoal = \"goal_cmd\"\n";
-    let exp = Experiment::parse(src).unwrap();
+fn an_image_with_a_sensor_but_no_motor_gets_both_ways_out() {
+    let exp = Experiment::parse("duration = 20\ngoal = \"goal_cmd\"\n").unwrap();
+    let mut img = image();
+    img.motors.clear();
+    let err = exp.check(&img).unwrap_err();
+    assert_eq!(err.0.len(), 1, "{err}");
+    assert!(
+        err.0[0]
+            .message
+            .contains("has sensor route `F` but no motor tap"),
+        "{err}"
+    );
+    assert!(err.0[0].notes[0].contains("motor wheel = count("), "{err}");
+    assert!(
+        err.0[0].notes[1].contains("open-loop run (no robot) remove the sensor route `F`"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_image_without_a_sensor_runs_open_loop_and_refuses_robot_keys() {
     let mut img = image();
     img.sensors.clear();
     img.motors.clear();
-    let err = exp.check(&img).unwrap_err();
-    assert_eq!(err.0.len(), 2, "{err}");
-    assert!(err.0[0].message.contains("no sensor route"), "{err}");
-    assert_eq!(
-        err.0[0].notes,
-        [
-            "declare one in the .snn source, e.g. `sensor imu: gyro bins(5, 0 .. 2000) -> F at 800 Hz;` \
-          (channel `gyro` is the Pushbot's yaw rate)"
-        ]
+    // Only a duration, a chip and events that drive commands: fine.
+    let ok = "duration = 2\nchip_seed = 4\n[[event]]\nat = 0\nswitch = \"freeze_feedback\"\non = true\n\
+              [[event]]\nat = 1\nprobe = \"p\"\nlength = 0.5\n[[event]]\nat = 1\nlearning = false\n";
+    Experiment::parse(ok).unwrap().check(&img).unwrap();
+    // Every robot key is a located error, in file order.
+    let src = "duration = 2\nplant_seed = 3\ngoal = \"goal_cmd\"\n[plant]\ntau_m = \"100 ms\"\n\
+               [metrics]\nsettle_hold = \"1 s\"\n[[event]]\nat = 1\nhold = \"500 ms\"\n";
+    let err = Experiment::parse(src).unwrap().check(&img).unwrap_err();
+    let at: Vec<(usize, usize)> = err.0.iter().map(|e| (e.line, e.col)).collect();
+    assert_eq!(at, [(2, 1), (3, 1), (4, 2), (6, 2), (10, 8)], "{err}");
+    for e in &err.0 {
+        assert!(
+            e.message.contains(
+                "the image has no sensor route, so the run is open loop: there is no robot"
+            ),
+            "{err}"
+        );
+    }
+    assert!(err.0[0].message.starts_with("`plant_seed` seeds"), "{err}");
+    assert!(err.0[2].message.starts_with("`[plant]` sets"), "{err}");
+    assert!(
+        err.0[4].message.starts_with("`hold` holds the robot back"),
+        "{err}"
     );
-    assert!(err.0[1].message.contains("no motor tap"), "{err}");
-    assert!(err.0[1].notes[0].contains("motor wheel = count("), "{err}");
+    // A motor tap without a sensor is open loop too (the tap's output is recorded).
+    let mut tap_only = image();
+    tap_only.sensors.clear();
+    Experiment::parse(ok).unwrap().check(&tap_only).unwrap();
+    // `--plant-seed` is a robot key as well.
+    let mut seeded = Experiment::parse(ok).unwrap();
+    seeded.set_plant_seed(9);
+    let err = seeded.check(&img).unwrap_err();
+    assert!(
+        err.0[0].message.starts_with("`--plant-seed` seeds"),
+        "{err}"
+    );
 }

@@ -83,6 +83,29 @@ pub fn run_table(title: &str, s: &Summary) -> String {
             h.command_peak
         ));
     }
+    if let Some(open) = &s.open_loop {
+        out.push_str("  open loop (no robot)\n  population  neurons   spikes  rate (Hz)\n");
+        for p in &open.populations {
+            out.push_str(&format!(
+                "  {:<10}  {:>7}  {:>7}  {:>9.1}\n",
+                p.name, p.neurons, p.spikes, p.rate_hz
+            ));
+        }
+        for w in &open.probes {
+            let rates: Vec<String> = w
+                .populations
+                .iter()
+                .map(|p| format!("{} {:.1} Hz", p.name, p.rate_hz))
+                .collect();
+            out.push_str(&format!(
+                "  probe {} at {:.1} s for {:.1} s: {}\n",
+                w.name,
+                w.start_s,
+                w.length_s,
+                rates.join(", ")
+            ));
+        }
+    }
     for p in &s.probes {
         let result = match p.time_s {
             Some(t) if p.reached => format!("reached in {t:.2} s"),
@@ -328,6 +351,7 @@ mod tests {
             wall_s: 1.0,
             real_time_factor: 30.0,
             interrupted: false,
+            open_loop: None,
         }
     }
 

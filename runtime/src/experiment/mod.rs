@@ -167,6 +167,30 @@ impl ImageDescription {
     pub fn command(&self, name: &str) -> Option<&CommandSpec> {
         self.commands.iter().find(|c| c.name == name)
     }
+
+    /// True if a run of this image is open loop: it has no sensor route, so there is no plant;
+    /// the schedule's events drive the commands and any motor tap's output is only recorded.
+    pub fn open_loop(&self) -> bool {
+        self.sensors.is_empty()
+    }
+}
+
+/// Top-level keys that describe the robot, so that an open-loop run (no plant) refuses them.
+const ROBOT_KEYS: [&str; 4] = ["plant_seed", "goal", "plant", "metrics"];
+
+/// The spans of the top-level keys of `src` among `keys`, in file order.
+fn top_key_spans(src: &str, keys: &[&str]) -> Vec<(String, Range<usize>)> {
+    let Ok(root) = toml::de::DeTable::parse(src) else {
+        return Vec::new();
+    };
+    let mut found: Vec<(String, Range<usize>)> = root
+        .get_ref()
+        .iter()
+        .filter(|(k, _)| keys.contains(&k.get_ref().as_ref()))
+        .map(|(k, _)| (k.get_ref().to_string(), k.span()))
+        .collect();
+    found.sort_by_key(|(_, span)| span.start);
+    found
 }
 
 /// What an event does.
@@ -217,7 +241,7 @@ pub struct Event {
     /// Where in the file (the event's table).
     #[serde(skip)]
     pub span: Range<usize>,
-    /// Where the command name is (for `set`, `off`, `switch`).
+    /// Where the command name is (for `set`, `off`, `switch`, `probe`; the length of `hold`).
     #[serde(skip)]
     pub name_span: Option<Range<usize>>,
     /// Where the value is (for `set`).
@@ -245,6 +269,9 @@ pub struct Experiment {
     /// Span of the `goal` key's value, if given (for [`Experiment::check`]).
     #[serde(skip)]
     goal_span: Option<Range<usize>>,
+    /// The robot's keys written in the file, with their spans (an open-loop run refuses them).
+    #[serde(skip)]
+    robot_keys: Vec<(String, Range<usize>)>,
     /// The source text the spans refer to.
     #[serde(skip)]
     source: String,
@@ -597,7 +624,8 @@ impl Experiment {
                 .into_iter()
                 .flatten()
                 .map(|n| n.span())
-                .next();
+                .next()
+                .or(ev.hold.as_ref().map(|h| h.span()));
             let value_span = ev.value.as_ref().map(|v| v.span());
             let window = ev
                 .hold
@@ -683,8 +711,48 @@ impl Experiment {
             metrics: raw.metrics,
             events,
             goal_span,
+            robot_keys: top_key_spans(src, &ROBOT_KEYS),
             source: src.to_string(),
         })
+    }
+
+    /// The plant seed with another value (`--plant-seed`), as if the file had said so.
+    pub fn set_plant_seed(&mut self, seed: u64) {
+        self.plant_seed = seed;
+        if !self.robot_keys.iter().any(|(k, _)| k == "plant_seed") {
+            self.robot_keys.push(("plant_seed".into(), 0..0));
+        }
+    }
+
+    /// The problems of running this experiment open loop: every robot key or hold it has.
+    fn open_loop_errors(&self, errors: &mut Vec<ExperimentError>) {
+        let src = &self.source;
+        let why = "the image has no sensor route, so the run is open loop: there is no robot";
+        let fix = "remove it, or add a sensor route and a motor tap to the .snn source to run \
+                   in closed loop";
+        for (key, span) in &self.robot_keys {
+            let what = match key.as_str() {
+                "plant" => "`[plant]` sets the simulated robot".to_string(),
+                "metrics" => "`[metrics]` sets how the gyro is scored".to_string(),
+                "goal" => "`goal` names the command the gyro is scored against".to_string(),
+                "plant_seed" if span.is_empty() => {
+                    "`--plant-seed` seeds the robot's noise".to_string()
+                }
+                _ => "`plant_seed` seeds the robot's noise".to_string(),
+            };
+            errors.push(located(src, span.clone(), format!("{what}, but {why}")).with_note(fix));
+        }
+        for e in &self.events {
+            if matches!(e.action, Action::Hold { .. }) {
+                let span = e.name_span.clone().unwrap_or(e.span.clone());
+                errors.push(
+                    located(src, span, format!("`hold` holds the robot back, but {why}"))
+                        .with_note(
+                            "remove the event, or run an image with a sensor route and a motor tap",
+                        ),
+                );
+            }
+        }
     }
 
     /// Checks every name and value against the image, before anything runs.
@@ -702,31 +770,78 @@ impl Experiment {
         } else {
             format!("the image has {names}")
         };
-        if image.sensors.is_empty() {
-            errors.push(
-                located(
-                    src,
-                    0..0,
-                    "the image has no sensor route: nothing feeds the gyro to the chip",
-                )
-                .with_note(
-                    "declare one in the .snn source, e.g. \
-                     `sensor imu: gyro bins(5, 0 .. 2000) -> F at 800 Hz;` (channel `gyro` is the \
-                     Pushbot's yaw rate)",
-                ),
-            );
+        if image.open_loop() {
+            self.open_loop_errors(&mut errors);
+        } else {
+            self.closed_loop_errors(image, &known, &mut errors);
         }
+        for e in &self.events {
+            let (name, value) = match &e.action {
+                Action::Set { command, value } => (command, Some(*value)),
+                Action::Off { command } => (command, None),
+                Action::Switch { command, .. } => (command, Some(0)),
+                _ => continue,
+            };
+            match image.command(name) {
+                None => errors.push(located(
+                    src,
+                    e.name_span.clone().unwrap_or(e.span.clone()),
+                    format!("unknown command `{name}` ({known})"),
+                )),
+                Some(c) => {
+                    if let Some(v) = value.filter(|&v| v >= c.values.len()) {
+                        errors.push(located(
+                            src,
+                            e.value_span.clone().unwrap_or(e.span.clone()),
+                            format!(
+                                "command `{name}` has values 0..={}, got {v}",
+                                c.values.len() - 1
+                            ),
+                        ));
+                    }
+                    if matches!(e.action, Action::Switch { .. }) && c.values.len() != 1 {
+                        errors.push(located(src, e.name_span.clone().unwrap_or(e.span.clone()), format!("`switch` needs a one-valued command; `{name}` has {} values (use `set`)", c.values.len())));
+                    }
+                }
+            }
+        }
+        if image.open_loop() {
+            // Nothing at 0..0 comes first here: report in file order.
+            errors.sort_by_key(|e| e.span.start);
+        }
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            Err(ExperimentErrors(errors))
+        }
+    }
+
+    /// The problems of running this experiment in closed loop on `image` (it has a sensor).
+    fn closed_loop_errors(
+        &self,
+        image: &ImageDescription,
+        known: &str,
+        errors: &mut Vec<ExperimentError>,
+    ) {
+        let src = &self.source;
         if image.motors.is_empty() {
+            let sensor = &image.sensors[0].name;
             errors.push(
                 located(
                     src,
                     0..0,
-                    "the image has no motor tap: nothing drives the robot",
+                    format!(
+                        "the image has sensor route `{sensor}` but no motor tap: nothing drives \
+                         the robot, and without a robot nothing feeds the sensor"
+                    ),
                 )
                 .with_note(
-                    "declare one in the .snn source, e.g. \
+                    "for a closed-loop run declare a motor tap in the .snn source, e.g. \
                      `motor wheel = count(Mr, 100 ms) * 0.625 clamp 0 .. 100;`",
-                ),
+                )
+                .with_note(format!(
+                    "for an open-loop run (no robot) remove the sensor route `{sensor}`"
+                )),
             );
         }
         let goal_cmd = image.command(&self.goal);
@@ -768,41 +883,6 @@ impl Experiment {
                 ),
             ));
         }
-        for e in &self.events {
-            let (name, value) = match &e.action {
-                Action::Set { command, value } => (command, Some(*value)),
-                Action::Off { command } => (command, None),
-                Action::Switch { command, .. } => (command, Some(0)),
-                _ => continue,
-            };
-            match image.command(name) {
-                None => errors.push(located(
-                    src,
-                    e.name_span.clone().unwrap_or(e.span.clone()),
-                    format!("unknown command `{name}` ({known})"),
-                )),
-                Some(c) => {
-                    if let Some(v) = value.filter(|&v| v >= c.values.len()) {
-                        errors.push(located(
-                            src,
-                            e.value_span.clone().unwrap_or(e.span.clone()),
-                            format!(
-                                "command `{name}` has values 0..={}, got {v}",
-                                c.values.len() - 1
-                            ),
-                        ));
-                    }
-                    if matches!(e.action, Action::Switch { .. }) && c.values.len() != 1 {
-                        errors.push(located(src, e.name_span.clone().unwrap_or(e.span.clone()), format!("`switch` needs a one-valued command; `{name}` has {} values (use `set`)", c.values.len())));
-                    }
-                }
-            }
-        }
-        if errors.is_empty() {
-            Ok(())
-        } else {
-            Err(ExperimentErrors(errors))
-        }
     }
 
     /// The experiment as TOML text that [`Experiment::parse`] reads back to the same experiment.
@@ -811,12 +891,18 @@ impl Experiment {
         struct Out<'a> {
             duration: Time,
             chip_seed: u64,
-            plant_seed: u64,
-            goal: &'a str,
-            plant: &'a PlantConfig,
-            metrics: &'a MetricsConfig,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            plant_seed: Option<u64>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            goal: Option<&'a str>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            plant: Option<&'a PlantConfig>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            metrics: Option<&'a MetricsConfig>,
             event: Vec<RawEvent>,
         }
+        // A file without robot keys (an open-loop one) stays without them.
+        let robot = !self.robot_keys.is_empty();
         let sp = |v| Spanned::new(0..0, v);
         let event = self
             .events
@@ -846,10 +932,10 @@ impl Experiment {
         let out = Out {
             duration: self.duration,
             chip_seed: self.chip_seed,
-            plant_seed: self.plant_seed,
-            goal: &self.goal,
-            plant: &self.plant,
-            metrics: &self.metrics,
+            plant_seed: robot.then_some(self.plant_seed),
+            goal: robot.then_some(self.goal.as_str()),
+            plant: robot.then_some(&self.plant),
+            metrics: robot.then_some(&self.metrics),
             event,
         };
         // Serialising plain structs of strings, numbers and tables cannot fail.

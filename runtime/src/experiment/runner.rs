@@ -21,7 +21,7 @@ use crate::interface::{
     StimulusTrains,
 };
 use crate::robot::{Robot, RobotError, RobotReply, SimPushbot, parse_reply};
-use crate::trace::{ProbeWindow, Recorder, Trace, TraceRow};
+use crate::trace::{OpenColumns, OpenRow, ProbeWindow, Recorder, Trace, TraceRow};
 
 /// A robot that can be held back on a schedule (the simulated one; a real robot's operator).
 pub trait HoldBack {
@@ -162,6 +162,9 @@ impl<'a> Runner<'a> {
         Rec: Recorder + ?Sized,
     {
         self.exp.check(self.image)?;
+        if self.image.open_loop() {
+            return self.open_loop(chip, rec);
+        }
         let (exp, image) = (self.exp, self.image);
         // check() guarantees one sensor and one motor exist.
         let sensor_spec = image.sensors[0].clone();
@@ -277,6 +280,135 @@ impl<'a> Runner<'a> {
     }
 }
 
+impl Runner<'_> {
+    /// Runs the experiment on `chip` alone, fresh at t = 0 (an image without sensor routes):
+    /// no plant, the schedule's events drive the commands (see the module docs for the
+    /// closed loop).
+    ///
+    /// One tick is [`OPEN_LOOP_TICK_US`]. Tick `[t, t+T)`: apply the events due at or before
+    /// `t`, record an [`OpenRow`] (the commands' values and the motor taps' latest outputs),
+    /// advance the chip to `t+T` under the commands' stimuli, and feed its spikes to every
+    /// motor tap (the first one's outputs also go to [`Recorder::motor`]).
+    pub fn run_open_loop<C>(&mut self, chip: &mut C) -> Result<RunOutput, RunError>
+    where
+        C: SpikingChip,
+    {
+        self.exp.check(self.image)?;
+        let mut trace = Trace::default();
+        let end = self.open_loop(chip, &mut trace)?;
+        Ok(RunOutput {
+            trace,
+            interrupted: end.interrupted,
+            wall_s: end.wall_s,
+        })
+    }
+
+    /// The open loop, on an experiment already checked against an open-loop image.
+    fn open_loop<C, Rec>(&mut self, chip: &mut C, rec: &mut Rec) -> Result<RunEnd, RunError>
+    where
+        C: SpikingChip,
+        Rec: Recorder + ?Sized,
+    {
+        let (exp, image) = (self.exp, self.image);
+        let mut commands = CommandEncoder::new(image.commands.clone())?;
+        let mut motors = image
+            .motors
+            .iter()
+            .map(|m| MotorDecoder::new(m.clone()))
+            .collect::<Result<Vec<_>, _>>()?;
+        let columns = OpenColumns {
+            commands: image.commands.iter().map(|c| c.name.clone()).collect(),
+            motors: image.motors.iter().map(|m| m.name.clone()).collect(),
+        };
+        rec.start(&[])?;
+        rec.open_start(&columns)?;
+        let started = Instant::now();
+        let mut next_event = 0;
+        let mut row = OpenRow {
+            t_us: 0,
+            commands: vec![None; image.commands.len()],
+            motors: vec![0; image.motors.len()],
+        };
+        let mut stimuli = StimulusTrains::new();
+        let mut spikes = Vec::new();
+        let mut updates: Vec<MotorUpdate> = Vec::new();
+        let mut interrupted = false;
+        let mut t = 0;
+        while t < exp.duration.us() {
+            let to = (t + OPEN_LOOP_TICK_US).min(exp.duration.us());
+            for e in exp.due(&mut next_event, t) {
+                let (command, value) = match &e.action {
+                    Action::Set { command, value } => (command, Some(*value)),
+                    Action::Off { command } => (command, None),
+                    Action::Switch { command, on } => (command, on.then_some(0)),
+                    Action::Learning(on) => {
+                        chip.set_learning(*on);
+                        rec.learning(e.at.us(), *on)?;
+                        continue;
+                    }
+                    Action::Probe { name, length } => {
+                        rec.probe(&ProbeWindow {
+                            name: name.clone(),
+                            start_us: e.at.us(),
+                            length_us: length.us(),
+                        })?;
+                        continue;
+                    }
+                    // check() refuses holds in open loop: there is no robot to hold.
+                    Action::Hold { .. } => continue,
+                };
+                if let Some(i) = commands.index_of(command) {
+                    commands.set(i, value);
+                }
+            }
+            rec.events_given(t)?;
+            row.t_us = t;
+            for (i, v) in row.commands.iter_mut().enumerate() {
+                *v = commands.value(i);
+            }
+            rec.open_row(&row)?;
+            stimuli.clear();
+            commands.trains(t, to, &mut stimuli);
+            spikes.clear();
+            chip.advance_trains(to, &stimuli, &mut spikes)?;
+            rec.spikes(&spikes)?;
+            for (k, m) in motors.iter_mut().enumerate() {
+                updates.clear();
+                m.feed(&spikes, to, &mut updates);
+                if let Some(u) = updates.last() {
+                    row.motors[k] = u.command;
+                }
+                if k == 0 {
+                    rec.motor(&updates)?;
+                }
+            }
+            t = to;
+            rec.reached(t)?;
+            if t.is_multiple_of(100_000)
+                && let Some(f) = self.progress.as_mut()
+            {
+                let p = Progress {
+                    t_us: t,
+                    duration_us: exp.duration.us(),
+                    wall_s: started.elapsed().as_secs_f64(),
+                };
+                if f(&p).is_break() {
+                    interrupted = t < exp.duration.us();
+                    break;
+                }
+            }
+        }
+        Ok(RunEnd {
+            interrupted,
+            wall_s: started.elapsed().as_secs_f64(),
+        })
+    }
+}
+
+/// The tick of an open-loop run, µs: the closed loop's default gyro sample period, so that the
+/// commands' stimuli are built in the same slices.
+pub const OPEN_LOOP_TICK_US: u64 = 5_000;
+
 /// Where a finished (or interrupted) run's files could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
@@ -299,16 +431,27 @@ pub fn write_outputs(
     image: &ImageDescription,
     figure: &crate::plot::FigureSpec,
 ) -> Result<crate::metrics::Summary, OutputError> {
-    let summary = out.summary(exp, image.neurons_used());
+    let mut summary = out.summary(exp, image.neurons_used());
     let pops = crate::trace::PopulationMap::new(
         image
             .populations
             .iter()
             .map(|p| (p.name.as_str(), p.neurons.as_slice())),
     );
+    if out.trace.open.is_some() {
+        // Open loop: no goal, so probes report spike counts instead of settling.
+        summary.probes.clear();
+        summary.open_loop = Some(crate::metrics::OpenStats::of_trace(
+            &out.trace,
+            pops.populations(),
+        ));
+    }
     out.trace.write_csvs(dir, &pops)?;
     summary.write(dir)?;
     crate::plot::write_run_figure(dir, &out.trace, image, figure)?;
+    if out.trace.open.is_some() {
+        return Ok(summary);
+    }
     let title = format!(
         "{}: gyro per goal step, aligned at the goal change",
         figure.title
@@ -330,6 +473,10 @@ pub struct RunFiles {
     csv: Option<crate::trace::CsvStream>,
     metrics: crate::metrics::MetricsStream,
     figure: Option<crate::plot::FigureData>,
+    /// The populations, for an open-loop run's counts.
+    populations: Vec<(String, Vec<u8>)>,
+    /// An open-loop run's counts (set by [`Recorder::open_start`]).
+    open: Option<crate::metrics::OpenStats>,
 }
 
 impl RunFiles {
@@ -341,12 +488,18 @@ impl RunFiles {
         pops: crate::trace::PopulationMap,
         figures: bool,
     ) -> std::io::Result<RunFiles> {
+        let populations = pops
+            .populations()
+            .map(|(n, m)| (n.to_string(), m.to_vec()))
+            .collect();
         Ok(RunFiles {
             csv: dir
                 .map(|d| crate::trace::CsvStream::create(d, pops))
                 .transpose()?,
             metrics: crate::metrics::MetricsStream::new(&exp.metrics, &[]),
             figure: figures.then(crate::plot::FigureData::new),
+            populations,
+            open: None,
         })
     }
 
@@ -356,6 +509,8 @@ impl RunFiles {
             csv: None,
             metrics: crate::metrics::MetricsStream::new(&exp.metrics, &[]),
             figure: None,
+            populations: Vec::new(),
+            open: None,
         }
     }
 
@@ -373,10 +528,12 @@ impl RunFiles {
         if let Some(csv) = self.csv.take() {
             csv.finish()?;
         }
-        let summary = self
+        let mut summary = self
             .metrics
             .finish(image.neurons_used(), end.wall_s, end.interrupted)
             .with_plant_noise(&exp.plant);
+        let open_loop = self.open.is_some();
+        summary.open_loop = self.open.as_ref().map(crate::metrics::OpenStats::finish);
         let Some(dir) = dir else {
             return Ok(summary);
         };
@@ -384,6 +541,10 @@ impl RunFiles {
         if let Some(mut data) = self.figure.take() {
             data.finish();
             crate::plot::write_run_figure_data(dir, &data, image, figure)?;
+            // Without a plant there is no gyro to align at goal changes: no settling plot.
+            if open_loop {
+                return Ok(summary);
+            }
             let title = format!(
                 "{}: gyro per goal step, aligned at the goal change",
                 figure.title
@@ -410,7 +571,10 @@ impl Recorder for RunFiles {
         Ok(())
     }
     fn probe(&mut self, probe: &ProbeWindow) -> std::io::Result<()> {
-        self.metrics.probe(probe);
+        match &mut self.open {
+            Some(o) => o.probe(probe),
+            None => self.metrics.probe(probe),
+        }
         if let Some(f) = &mut self.figure {
             f.probe(probe)?;
         }
@@ -428,6 +592,9 @@ impl Recorder for RunFiles {
     }
     fn spikes(&mut self, spikes: &[(u64, u8)]) -> std::io::Result<()> {
         self.metrics.spikes(spikes.len());
+        if let Some(o) = &mut self.open {
+            o.spikes(spikes);
+        }
         if let Some(c) = &mut self.csv {
             c.spikes(spikes)?;
         }
@@ -454,8 +621,34 @@ impl Recorder for RunFiles {
     }
     fn reached(&mut self, t_us: u64) -> std::io::Result<()> {
         self.metrics.reached(t_us);
+        if let Some(o) = &mut self.open {
+            o.reached(t_us);
+        }
         if let Some(f) = &mut self.figure {
             f.reached(t_us)?;
+        }
+        Ok(())
+    }
+    fn open_start(&mut self, columns: &OpenColumns) -> std::io::Result<()> {
+        self.open = Some(crate::metrics::OpenStats::new(
+            self.populations
+                .iter()
+                .map(|(n, m)| (n.as_str(), m.as_slice())),
+        ));
+        if let Some(c) = &mut self.csv {
+            c.set_open_columns(columns)?;
+        }
+        if let Some(f) = &mut self.figure {
+            f.open_start(columns)?;
+        }
+        Ok(())
+    }
+    fn open_row(&mut self, row: &OpenRow) -> std::io::Result<()> {
+        if let Some(c) = &mut self.csv {
+            c.open_row(row)?;
+        }
+        if let Some(f) = &mut self.figure {
+            f.open_row(row)?;
         }
         Ok(())
     }

@@ -27,8 +27,10 @@ use crate::interface::MotorUpdate;
 use crate::plant::Time;
 use crate::trace::Trace;
 
+mod open;
 mod stream;
 
+pub use open::{OpenLoopSummary, OpenProbe, OpenStats, PopulationSpikes};
 pub use stream::MetricsStream;
 
 /// Metric parameters (`[metrics]` in an experiment file).
@@ -153,6 +155,9 @@ pub struct Summary {
     pub real_time_factor: f64,
     /// Whether the run was stopped before its end.
     pub interrupted: bool,
+    /// An open-loop run's spike counts (absent in closed loop).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub open_loop: Option<OpenLoopSummary>,
 }
 
 /// Window means of the gyro: `(window start µs, mean, bin)`.
@@ -335,6 +340,7 @@ pub fn summarize(
             0.0
         },
         interrupted,
+        open_loop: None,
     }
 }
 

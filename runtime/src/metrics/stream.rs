@@ -657,6 +657,7 @@ impl MetricsStream {
                 0.0
             },
             interrupted,
+            open_loop: None,
         }
     }
 }

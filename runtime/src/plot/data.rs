@@ -199,6 +199,18 @@ pub struct FigureData {
     pub(super) curves: Vec<Curve>,
     /// Curves that may still take points.
     pub(super) open: Vec<usize>,
+    /// An open-loop run's command states (none in closed loop).
+    pub(super) commands: Option<CommandStates>,
+}
+
+/// The command states of an open-loop run: per command, its value from each change on
+/// (changes come only from the schedule's events, so they are as many as the file's events).
+#[derive(Clone, Debug, Default)]
+pub(super) struct CommandStates {
+    pub(super) names: Vec<String>,
+    pub(super) changes: Vec<Vec<(u64, Option<usize>)>>,
+    /// Whether the run has motor taps (the motor panel is drawn only then).
+    pub(super) motors: bool,
 }
 
 pub(super) const SMOOTH_US: u64 = 100_000;
@@ -226,6 +238,7 @@ impl Default for FigureData {
             prev_goal: None,
             curves: Vec::new(),
             open: Vec::new(),
+            commands: None,
         }
     }
 }
@@ -352,6 +365,24 @@ impl Recorder for FigureData {
     }
     fn reached(&mut self, t_us: u64) -> std::io::Result<()> {
         self.duration_us = t_us;
+        Ok(())
+    }
+    fn open_start(&mut self, columns: &OpenColumns) -> std::io::Result<()> {
+        self.commands = Some(CommandStates {
+            names: columns.commands.clone(),
+            changes: vec![Vec::new(); columns.commands.len()],
+            motors: !columns.motors.is_empty(),
+        });
+        Ok(())
+    }
+    fn open_row(&mut self, row: &OpenRow) -> std::io::Result<()> {
+        if let Some(c) = &mut self.commands {
+            for (ch, &v) in c.changes.iter_mut().zip(&row.commands) {
+                if ch.last().is_none_or(|l| l.1 != v) {
+                    ch.push((row.t_us, v));
+                }
+            }
+        }
         Ok(())
     }
 }

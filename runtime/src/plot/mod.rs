@@ -24,7 +24,9 @@ use serde::{Deserialize, Serialize};
 use crate::experiment::ImageDescription;
 use crate::interface::MotorUpdate;
 use crate::metrics::Summary;
-use crate::trace::{ProbeWindow, Recorder, Trace, TraceRow, write_atomic, write_atomic_with};
+use crate::trace::{
+    OpenColumns, OpenRow, ProbeWindow, Recorder, Trace, TraceRow, write_atomic, write_atomic_with,
+};
 
 mod data;
 
@@ -190,16 +192,24 @@ pub fn draw_run<DB: DrawingBackend>(
         (rows as i32 * 6).clamp(60, 150)
     };
     let mut panels: Vec<(usize, i32)> = Vec::new(); // (kind, height): kind < groups.len() = raster
+    // Open loop: the command states take the gyro's place, and the motor panel is drawn only
+    // if the image has a motor tap.
+    let (second, second_h, motor) = match &data.commands {
+        Some(c) => (usize::MAX - 2, command_panel_h(c), c.motors),
+        None => (usize::MAX - 1, 220, true),
+    };
     for (k, g) in groups.iter().enumerate() {
         panels.push((k, raster_h(&g.1)));
         if k == 0 {
-            panels.push((usize::MAX - 1, 220));
+            panels.push((second, second_h));
         }
     }
     if groups.is_empty() {
-        panels.push((usize::MAX - 1, 220));
+        panels.push((second, second_h));
     }
-    panels.push((usize::MAX, 150));
+    if motor {
+        panels.push((usize::MAX, 150));
+    }
     let n_panels = panels.len();
     for (i, &(kind, h)) in panels.iter().enumerate() {
         let last = i + 1 == n_panels;
@@ -209,6 +219,7 @@ pub fn draw_run<DB: DrawingBackend>(
         match kind {
             usize::MAX => draw_motor(&area, data, t_end)?,
             k if k == usize::MAX - 1 => draw_gyro(&area, data, t_end, last)?,
+            k if k == usize::MAX - 2 => draw_commands(&area, data, t_end, last)?,
             k => draw_raster(&area, data, &groups[k].0, &groups[k].1, t_end, last)?,
         }
     }
@@ -428,6 +439,73 @@ fn draw_gyro<DB: DrawingBackend>(
         .border_style(BLACK.mix(0.3))
         .label_font((FONT, 13))
         .draw()
+}
+
+/// The command panel's height: a row per command.
+fn command_panel_h(c: &CommandStates) -> i32 {
+    (c.names.len() as i32 * 22 + 20).clamp(60, 220)
+}
+
+/// An open-loop run's command states: one row per command, a bar labelled with the active
+/// value while it is on.
+fn draw_commands<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    data: &FigureData,
+    t_end: f64,
+    last: bool,
+) -> DrawResult<DB> {
+    let Some(c) = &data.commands else {
+        return Ok(());
+    };
+    let rows = c.names.len().max(1);
+    let mut chart = ChartBuilder::on(area)
+        .margin_left(10)
+        .margin_right(70)
+        .margin_top(4)
+        .y_label_area_size(80)
+        .x_label_area_size(if last { 45 } else { 0 })
+        .build_cartesian_2d(0f64..t_end, 0f64..rows as f64)?;
+    let fmt: &dyn Fn(&f64) -> String = if last { &x_secs } else { &no_x_labels };
+    let mut mesh = chart.configure_mesh();
+    mesh.disable_mesh()
+        .y_labels(0)
+        .y_desc("commands")
+        .axis_desc_style((FONT, 16))
+        .x_label_formatter(fmt)
+        .label_style((FONT, 14));
+    if last {
+        mesh.x_desc("time (s)");
+    }
+    mesh.draw()?;
+    let color = RGBColor(31, 119, 180);
+    for (k, (name, changes)) in c.names.iter().zip(&c.changes).enumerate() {
+        // The first command on top.
+        let y = (rows - 1 - k) as f64;
+        for (i, &(t, v)) in changes.iter().enumerate() {
+            let Some(v) = v else { continue };
+            let a = secs(t);
+            let b = changes.get(i + 1).map_or(t_end, |n| secs(n.0));
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(a, y + 0.2), (b, y + 0.8)],
+                color.mix(0.6).filled(),
+            )))?;
+            chart.draw_series(std::iter::once(Text::new(
+                format!("{v}"),
+                (a, y + 0.75),
+                (FONT, 12).into_font().color(&WHITE),
+            )))?;
+        }
+        let (x, py) = chart.backend_coord(&(t_end, y + 0.5));
+        area.draw(&Text::new(
+            name.clone(),
+            (
+                x + 6 - area.get_base_pixel().0,
+                py - 8 - area.get_base_pixel().1,
+            ),
+            (FONT, 15).into_font().color(&color),
+        ))?;
+    }
+    Ok(())
 }
 
 fn draw_motor<DB: DrawingBackend>(
