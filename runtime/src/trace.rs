@@ -47,6 +47,9 @@ pub struct TraceRow {
 pub struct OpenColumns {
     /// Command names, in the image's order.
     pub commands: Vec<String>,
+    /// Per command, how many values it has (for figures; not a column).
+    #[serde(default)]
+    pub values: Vec<usize>,
     /// Motor tap names, in the image's order.
     pub motors: Vec<String>,
 }

@@ -318,6 +318,7 @@ impl Runner<'_> {
             .collect::<Result<Vec<_>, _>>()?;
         let columns = OpenColumns {
             commands: image.commands.iter().map(|c| c.name.clone()).collect(),
+            values: image.commands.iter().map(|c| c.values.len()).collect(),
             motors: image.motors.iter().map(|m| m.name.clone()).collect(),
         };
         rec.start(&[])?;

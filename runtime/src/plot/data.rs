@@ -208,6 +208,8 @@ pub struct FigureData {
 #[derive(Clone, Debug, Default)]
 pub(super) struct CommandStates {
     pub(super) names: Vec<String>,
+    /// Per command, how many values it has.
+    pub(super) values: Vec<usize>,
     pub(super) changes: Vec<Vec<(u64, Option<usize>)>>,
     /// Whether the run has motor taps (the motor panel is drawn only then).
     pub(super) motors: bool,
@@ -370,6 +372,7 @@ impl Recorder for FigureData {
     fn open_start(&mut self, columns: &OpenColumns) -> std::io::Result<()> {
         self.commands = Some(CommandStates {
             names: columns.commands.clone(),
+            values: columns.values.clone(),
             changes: vec![Vec::new(); columns.commands.len()],
             motors: !columns.motors.is_empty(),
         });

@@ -187,29 +187,7 @@ pub fn draw_run<DB: DrawingBackend>(
     let t_end = secs(data.duration_us).max(0.1);
     let (title_area, mut rest) = root.split_vertically(40);
     title_area.titled(&spec.title, (FONT, 22))?;
-    let raster_h = |g: &[RasterPop]| {
-        let rows: usize = g.iter().map(|p| p.neurons.len()).sum();
-        (rows as i32 * 6).clamp(60, 150)
-    };
-    let mut panels: Vec<(usize, i32)> = Vec::new(); // (kind, height): kind < groups.len() = raster
-    // Open loop: the command states take the gyro's place, and the motor panel is drawn only
-    // if the image has a motor tap.
-    let (second, second_h, motor) = match &data.commands {
-        Some(c) => (usize::MAX - 2, command_panel_h(c), c.motors),
-        None => (usize::MAX - 1, 220, true),
-    };
-    for (k, g) in groups.iter().enumerate() {
-        panels.push((k, raster_h(&g.1)));
-        if k == 0 {
-            panels.push((second, second_h));
-        }
-    }
-    if groups.is_empty() {
-        panels.push((second, second_h));
-    }
-    if motor {
-        panels.push((usize::MAX, 150));
-    }
+    let panels = run_panels(&groups, data);
     let n_panels = panels.len();
     for (i, &(kind, h)) in panels.iter().enumerate() {
         let last = i + 1 == n_panels;
@@ -255,15 +233,18 @@ fn draw_raster<DB: DrawingBackend>(
         .x_label_area_size(if last { 45 } else { 0 })
         .build_cartesian_2d(0f64..t_end, 0f64..rows as f64)?;
     let fmt: &dyn Fn(&f64) -> String = if last { &x_secs } else { &no_x_labels };
-    chart
-        .configure_mesh()
-        .disable_mesh()
+    let mut mesh = chart.configure_mesh();
+    mesh.disable_mesh()
         .y_labels(0)
         .y_desc(title)
         .axis_desc_style((FONT, 16))
         .x_label_formatter(fmt)
-        .label_style((FONT, 14))
-        .draw()?;
+        .label_style((FONT, 14));
+    // Only an open-loop run without a motor tap ends on a raster.
+    if last {
+        mesh.x_desc("time (s)");
+    }
+    mesh.draw()?;
     // Row of each neuron: the first population at the top, and within a population index 0 at
     // the bottom (so higher feedback bins and commands sit higher, like the gyro).
     let mut row_of = vec![None; 256];
@@ -446,8 +427,8 @@ fn command_panel_h(c: &CommandStates) -> i32 {
     (c.names.len() as i32 * 22 + 20).clamp(60, 220)
 }
 
-/// An open-loop run's command states: one row per command, a bar labelled with the active
-/// value while it is on.
+/// An open-loop run's command states: one row per command, a bar while it is on, labelled
+/// with the active value when the command has several.
 fn draw_commands<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     data: &FigureData,
@@ -489,11 +470,13 @@ fn draw_commands<DB: DrawingBackend>(
                 [(a, y + 0.2), (b, y + 0.8)],
                 color.mix(0.6).filled(),
             )))?;
-            chart.draw_series(std::iter::once(Text::new(
-                format!("{v}"),
-                (a, y + 0.75),
-                (FONT, 12).into_font().color(&WHITE),
-            )))?;
+            if c.values.get(k).is_some_and(|&n| n > 1) {
+                chart.draw_series(std::iter::once(Text::new(
+                    format!("{v}"),
+                    (a, y + 0.75),
+                    (FONT, 12).into_font().color(&WHITE),
+                )))?;
+            }
         }
         let (x, py) = chart.backend_coord(&(t_end, y + 0.5));
         area.draw(&Text::new(
@@ -720,6 +703,34 @@ fn write_both(
     Ok(())
 }
 
+/// The run figure's panels top to bottom, as `(kind, height)`: a raster per group (`kind` its
+/// index), the gyro (`usize::MAX - 1`) or an open-loop run's commands (`usize::MAX - 2`)
+/// after the first, the motor (`usize::MAX`) at the bottom unless an open-loop run has no tap.
+fn run_panels(groups: &[(String, Vec<RasterPop>)], data: &FigureData) -> Vec<(usize, i32)> {
+    let raster_h = |g: &[RasterPop]| {
+        let rows: usize = g.iter().map(|p| p.neurons.len()).sum();
+        (rows as i32 * 6).clamp(60, 150)
+    };
+    let mut panels: Vec<(usize, i32)> = Vec::new();
+    let (second, second_h, motor) = match &data.commands {
+        Some(c) => (usize::MAX - 2, command_panel_h(c), c.motors),
+        None => (usize::MAX - 1, 220, true),
+    };
+    for (k, g) in groups.iter().enumerate() {
+        panels.push((k, raster_h(&g.1)));
+        if k == 0 {
+            panels.push((second, second_h));
+        }
+    }
+    if groups.is_empty() {
+        panels.push((second, second_h));
+    }
+    if motor {
+        panels.push((usize::MAX, 150));
+    }
+    panels
+}
+
 /// Height of the run figure for a spec and image (panels stack).
 fn run_height(spec: &FigureSpec, image: &ImageDescription) -> u32 {
     let groups = resolve(spec, image);
@@ -750,7 +761,15 @@ pub fn write_run_figure_data(
     image: &ImageDescription,
     spec: &FigureSpec,
 ) -> Result<(), PlotError> {
-    let size = (spec.width.max(400), run_height(spec, image));
+    let height = match data.commands {
+        // Open loop: the panels it has (the closed-loop height is kept as it always was).
+        Some(_) => {
+            let panels = run_panels(&resolve(spec, image), data);
+            (40 + panels.iter().map(|p| p.1).sum::<i32>() + 45) as u32
+        }
+        None => run_height(spec, image),
+    };
+    let size = (spec.width.max(400), height);
     write_both(
         dir,
         "figure",
