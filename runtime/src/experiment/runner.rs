@@ -11,6 +11,9 @@
 //! The robot is started with `!M+`, `!MV0=0` and `!S+128,<T in ms>`. The progress callback runs
 //! every 100 ms of simulated time; returning `ControlFlow::Break` stops the run and returns the
 //! trace so far (marked interrupted). The runner never prints.
+//!
+//! An image without sensor routes runs open loop ([`Runner::run_open_loop`]): no robot, the
+//! schedule alone drives the commands.
 
 use std::ops::ControlFlow;
 use std::time::Instant;
