@@ -50,6 +50,10 @@ pub struct OpenColumns {
     /// Per command, how many values it has (for figures; not a column).
     #[serde(default)]
     pub values: Vec<usize>,
+    /// The image's populations `(name, physical neurons)`, for the summary's counts (not
+    /// columns).
+    #[serde(default)]
+    pub populations: Vec<(String, Vec<u8>)>,
     /// Motor tap names, in the image's order.
     pub motors: Vec<String>,
 }
@@ -456,8 +460,6 @@ impl Drop for CsvStream {
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct PopulationMap {
     names: Vec<String>,
-    /// Per population, its physical neurons in index order.
-    members: Vec<Vec<u8>>,
     by_neuron: Vec<Option<(usize, usize)>>,
     /// Per population, its shape if known ([`PopulationMap::with_shapes`]).
     shapes: Vec<Option<PopShape>>,
@@ -480,14 +482,12 @@ impl PopulationMap {
     ) -> PopulationMap {
         let mut m = PopulationMap {
             names: Vec::new(),
-            members: Vec::new(),
             by_neuron: vec![None; 256],
             shapes: Vec::new(),
         };
         for (name, neurons, shape) in pops {
             let p = m.names.len();
             m.names.push(name.to_string());
-            m.members.push(neurons.to_vec());
             m.shapes.push(shape);
             for (i, &n) in neurons.iter().enumerate() {
                 m.by_neuron[usize::from(n)].get_or_insert((p, i));
@@ -510,14 +510,6 @@ impl PopulationMap {
     /// The population and index of a physical neuron.
     pub fn lookup(&self, neuron: u8) -> Option<(&str, usize)> {
         self.by_neuron[usize::from(neuron)].map(|(p, i)| (self.names[p].as_str(), i))
-    }
-
-    /// Every population as `(name, physical neurons in index order)`, in the map's order.
-    pub fn populations(&self) -> impl Iterator<Item = (&str, &[u8])> {
-        self.names
-            .iter()
-            .zip(&self.members)
-            .map(|(n, m)| (n.as_str(), m.as_slice()))
     }
 
     /// Number of neurons that belong to some population.

@@ -69,14 +69,23 @@ impl RunOutput {
     /// The run's metrics under the experiment's metric settings, with the plant's own noise at
     /// each step's mean (what `summary.json` holds).
     pub fn summary(&self, exp: &Experiment, neurons_used: usize) -> crate::metrics::Summary {
-        crate::metrics::summarize(
+        let mut s = crate::metrics::summarize(
             &self.trace,
             &exp.metrics,
             neurons_used,
             self.wall_s,
             self.interrupted,
         )
-        .with_plant_noise(&exp.plant)
+        .with_plant_noise(&exp.plant);
+        if let Some(open) = &self.trace.open {
+            // Open loop: no goal, so probes report spike counts instead of settling.
+            s.probes.clear();
+            s.open_loop = Some(crate::metrics::OpenStats::of_trace(
+                &self.trace,
+                &open.columns.populations,
+            ));
+        }
+        s
     }
 }
 
@@ -323,6 +332,11 @@ impl Runner<'_> {
             commands: image.commands.iter().map(|c| c.name.clone()).collect(),
             values: image.commands.iter().map(|c| c.values.len()).collect(),
             motors: image.motors.iter().map(|m| m.name.clone()).collect(),
+            populations: image
+                .populations
+                .iter()
+                .map(|p| (p.name.clone(), p.neurons.clone()))
+                .collect(),
         };
         rec.start(&[])?;
         rec.open_start(&columns)?;
@@ -435,21 +449,13 @@ pub fn write_outputs(
     image: &ImageDescription,
     figure: &crate::plot::FigureSpec,
 ) -> Result<crate::metrics::Summary, OutputError> {
-    let mut summary = out.summary(exp, image.neurons_used());
+    let summary = out.summary(exp, image.neurons_used());
     let pops = crate::trace::PopulationMap::new(
         image
             .populations
             .iter()
             .map(|p| (p.name.as_str(), p.neurons.as_slice())),
     );
-    if out.trace.open.is_some() {
-        // Open loop: no goal, so probes report spike counts instead of settling.
-        summary.probes.clear();
-        summary.open_loop = Some(crate::metrics::OpenStats::of_trace(
-            &out.trace,
-            pops.populations(),
-        ));
-    }
     out.trace.write_csvs(dir, &pops)?;
     summary.write(dir)?;
     crate::plot::write_run_figure(dir, &out.trace, image, figure)?;
@@ -477,8 +483,6 @@ pub struct RunFiles {
     csv: Option<crate::trace::CsvStream>,
     metrics: crate::metrics::MetricsStream,
     figure: Option<crate::plot::FigureData>,
-    /// The populations, for an open-loop run's counts.
-    populations: Vec<(String, Vec<u8>)>,
     /// An open-loop run's counts (set by [`Recorder::open_start`]).
     open: Option<crate::metrics::OpenStats>,
 }
@@ -492,17 +496,12 @@ impl RunFiles {
         pops: crate::trace::PopulationMap,
         figures: bool,
     ) -> std::io::Result<RunFiles> {
-        let populations = pops
-            .populations()
-            .map(|(n, m)| (n.to_string(), m.to_vec()))
-            .collect();
         Ok(RunFiles {
             csv: dir
                 .map(|d| crate::trace::CsvStream::create(d, pops))
                 .transpose()?,
             metrics: crate::metrics::MetricsStream::new(&exp.metrics, &[]),
             figure: figures.then(crate::plot::FigureData::new),
-            populations,
             open: None,
         })
     }
@@ -513,7 +512,6 @@ impl RunFiles {
             csv: None,
             metrics: crate::metrics::MetricsStream::new(&exp.metrics, &[]),
             figure: None,
-            populations: Vec::new(),
             open: None,
         }
     }
@@ -634,11 +632,7 @@ impl Recorder for RunFiles {
         Ok(())
     }
     fn open_start(&mut self, columns: &OpenColumns) -> std::io::Result<()> {
-        self.open = Some(crate::metrics::OpenStats::new(
-            self.populations
-                .iter()
-                .map(|(n, m)| (n.as_str(), m.as_slice())),
-        ));
+        self.open = Some(crate::metrics::OpenStats::new(&columns.populations));
         if let Some(c) = &mut self.csv {
             c.set_open_columns(columns)?;
         }

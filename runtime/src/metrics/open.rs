@@ -55,8 +55,8 @@ pub struct OpenStats {
 }
 
 impl OpenStats {
-    /// Counts for the populations of `pops` (name, physical neurons).
-    pub fn new<'a>(pops: impl IntoIterator<Item = (&'a str, &'a [u8])>) -> OpenStats {
+    /// Counts for the populations `pops` (name, physical neurons).
+    pub fn new(pops: &[(String, Vec<u8>)]) -> OpenStats {
         let mut s = OpenStats {
             names: Vec::new(),
             sizes: Vec::new(),
@@ -68,10 +68,10 @@ impl OpenStats {
         };
         for (name, neurons) in pops {
             let p = s.names.len();
-            s.names.push(name.to_string());
+            s.names.push(name.clone());
             s.sizes.push(neurons.len());
             s.total.push(0);
-            for &n in neurons {
+            for &n in neurons.iter() {
                 s.pop_of[usize::from(n)].get_or_insert(p);
             }
         }
@@ -150,10 +150,7 @@ impl OpenStats {
     }
 
     /// The summary object of a whole recorded trace.
-    pub fn of_trace<'a>(
-        trace: &Trace,
-        pops: impl IntoIterator<Item = (&'a str, &'a [u8])>,
-    ) -> OpenLoopSummary {
+    pub fn of_trace(trace: &Trace, pops: &[(String, Vec<u8>)]) -> OpenLoopSummary {
         let mut s = OpenStats::new(pops);
         for p in &trace.probes {
             s.probe(p);
