@@ -722,7 +722,8 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
             String::new()
         } else {
             format!(
-                "; {}/ with trace.csv, spikes.csv, summary.json, figure.png/svg, settling.png/svg",
+                "; {}/ with trace.csv, spikes.csv, weights.csv, summary.json, \
+                 figure.png/svg, settling.png/svg",
                 ran.join("/, ")
             )
         }

@@ -20,7 +20,7 @@ set = "goal"
 value = 1
 "#;
 
-const OUTPUTS: [&str; 7] = [
+const OUTPUTS: [&str; 8] = [
     "figure.png",
     "figure.svg",
     "settling.png",
@@ -28,6 +28,7 @@ const OUTPUTS: [&str; 7] = [
     "spikes.csv",
     "summary.json",
     "trace.csv",
+    "weights.csv",
 ];
 
 #[test]
@@ -214,6 +215,15 @@ fn run_a_source_then_its_image_gives_the_same_trace() {
     assert_eq!(steps.len(), 2);
     assert!(steps.iter().all(|st| st["reached"] == true), "{summary}");
     assert_eq!(summary["neurons_used"], 6);
+    // No plastic synapse: an empty weights.csv and zero counts.
+    assert_eq!(
+        summary["plastic"],
+        serde_json::json!({"high": 0, "low": 0, "changed": 0})
+    );
+    assert_eq!(
+        std::fs::read_to_string(out1.join("weights.csv")).expect("weights"),
+        "pre,pre_neuron,post,post_neuron,initial,final\n"
+    );
     // Goals are numbered by their value everywhere: the experiment file (0 then 1),
     // summary.json, the table below and the settling plot's legend (with the paper's number).
     let goals: Vec<u64> = steps

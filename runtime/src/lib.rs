@@ -12,6 +12,7 @@
 pub mod emu;
 pub mod experiment;
 pub mod interface;
+pub mod learned;
 pub mod metrics;
 pub mod plant;
 pub mod plot;

@@ -29,6 +29,7 @@ use crate::experiment::{
     RunOutput, Runner,
 };
 use crate::interface::{ChipError, InterfaceError, SpikingChip, StimulusTrains};
+use crate::learned::LearnedState;
 use crate::metrics::Summary;
 use crate::plot::FigureSpec;
 use crate::robot::{RobotError, SimPushbot};
@@ -138,7 +139,8 @@ pub fn load(image: &ChipImage, chip_seed: u64, cfg: ChipConfig) -> Result<EmuChi
 /// mismatch (unknown command, value out of range, no sensor or motor) is reported, located in
 /// the experiment file, before the chip is built or anything runs. `progress` is called every
 /// 100 ms of simulated time; `ControlFlow::Break(())` stops the run early (the output is then
-/// marked `interrupted`).
+/// marked `interrupted`). The output's `learned` holds the plastic synapses read back from the
+/// chip where the run ended.
 pub fn run_experiment(
     image: &ChipImage,
     chip_seed: u64,
@@ -146,14 +148,17 @@ pub fn run_experiment(
     progress: impl FnMut(&Progress) -> ControlFlow<()>,
 ) -> Result<RunOutput, SessionError> {
     let (desc, mut chip, mut robot) = prepare(image, chip_seed, exp)?;
-    Ok(Runner::new(exp, &desc)
+    let mut out = Runner::new(exp, &desc)
         .on_progress(progress)
-        .run(&mut chip, &mut robot)?)
+        .run(&mut chip, &mut robot)?;
+    out.learned = LearnedState::read(image, chip.chip());
+    Ok(out)
 }
 
 /// Runs `exp` like [`run_experiment`] and writes its outputs into `dir` (created if missing)
 /// as the run goes: `trace.csv`, `spikes.csv` (2-D populations indexed `"row,col"`, from the
-/// image's shapes), then `summary.json`, `figure.png/.svg` and `settling.png/.svg` drawn with
+/// image's shapes), then `weights.csv` (the plastic synapses' initial and final states),
+/// `summary.json`, `figure.png/.svg` and `settling.png/.svg` drawn with
 /// `figure`. Memory stays bounded whatever the duration ([`RunFiles`]); the files are those
 /// [`write_outputs`](crate::experiment::write_outputs) writes from the whole trace. A run
 /// stopped by `progress` writes everything simulated so far, marked `"interrupted": true`. On
@@ -210,6 +215,7 @@ fn run_recorded(
     let end = Runner::new(exp, &desc)
         .on_progress(progress)
         .run_recording(&mut chip, &mut robot, &mut files)?;
+    files.set_learned(LearnedState::read(image, chip.chip()));
     Ok(files.finish(dir, end, exp, &desc, figure)?)
 }
 

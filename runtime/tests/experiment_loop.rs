@@ -299,7 +299,8 @@ fn write_outputs_writes_every_file_and_a_readable_summary() {
             "settling.svg",
             "spikes.csv",
             "summary.json",
-            "trace.csv"
+            "trace.csv",
+            "weights.csv"
         ]
     );
     let json: serde_json::Value =

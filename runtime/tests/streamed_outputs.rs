@@ -82,6 +82,7 @@ fn same_files(name: &str, img: &ChipImage, exp: &Experiment, stop_us: Option<u64
     for f in [
         "trace.csv",
         "spikes.csv",
+        "weights.csv",
         "figure.png",
         "figure.svg",
         "settling.png",

@@ -352,6 +352,7 @@ mod tests {
             real_time_factor: 30.0,
             interrupted: false,
             open_loop: None,
+            plastic: Default::default(),
         }
     }
 

@@ -543,6 +543,14 @@ impl ChipImage {
         stp_level(self.stp.get(post, pre)).level()
     }
 
+    /// The plastic synapses (cells of the plastic array with any latch set) as
+    /// `(post, pre, initially high)`, in cell order (post, then pre).
+    pub fn plastic_synapses(&self) -> impl Iterator<Item = (u8, u8, bool)> + '_ {
+        self.ltp
+            .iter_set()
+            .map(|(post, pre, bits)| (post, pre, bits & LTP_HIGH != 0))
+    }
+
     /// What the chip gets: the nominal current of every bias code, in A, by id (the input of
     /// [`crate::circuit::PhysicalParams::from_biases`]); missing ids read as 0.
     pub fn code_currents(&self) -> [f64; BIAS_COUNT] {

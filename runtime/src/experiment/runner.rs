@@ -63,6 +63,9 @@ pub struct RunOutput {
     pub interrupted: bool,
     /// Wall-clock time, s.
     pub wall_s: f64,
+    /// The plastic synapses at the end ([`Runner::run`] leaves it empty: a [`SpikingChip`] has
+    /// no read-out; `session::run_experiment` reads the emulated chip's).
+    pub learned: crate::learned::LearnedState,
 }
 
 impl RunOutput {
@@ -76,7 +79,8 @@ impl RunOutput {
             self.wall_s,
             self.interrupted,
         )
-        .with_plant_noise(&exp.plant);
+        .with_plant_noise(&exp.plant)
+        .with_plastic(self.learned.counts());
         if let Some(open) = &self.trace.open {
             // Open loop: no goal, so probes report spike counts instead of settling.
             s.probes.clear();
@@ -157,6 +161,7 @@ impl<'a> Runner<'a> {
             trace,
             interrupted: end.interrupted,
             wall_s: end.wall_s,
+            learned: crate::learned::LearnedState::default(),
         })
     }
 
@@ -312,6 +317,7 @@ impl Runner<'_> {
             trace,
             interrupted: end.interrupted,
             wall_s: end.wall_s,
+            learned: crate::learned::LearnedState::default(),
         })
     }
 
@@ -439,7 +445,8 @@ pub enum OutputError {
 }
 
 /// Writes everything a recorded run produced into `dir`: `trace.csv`, `spikes.csv`,
-/// `summary.json`, `figure.png/.svg` and `settling.png/.svg`, each atomically. Returns the
+/// `weights.csv`, `summary.json`, `figure.png/.svg` and `settling.png/.svg`, each atomically.
+/// Returns the
 /// summary. This is the in-memory reference of [`RunFiles`], which writes the same files as
 /// the run goes.
 pub fn write_outputs(
@@ -457,6 +464,7 @@ pub fn write_outputs(
             .map(|p| (p.name.as_str(), p.neurons.as_slice())),
     );
     out.trace.write_csvs(dir, &pops)?;
+    out.learned.write(dir)?;
     summary.write(dir)?;
     crate::plot::write_run_figure(dir, &out.trace, image, figure)?;
     if out.trace.open.is_some() {
@@ -485,6 +493,7 @@ pub struct RunFiles {
     figure: Option<crate::plot::FigureData>,
     /// An open-loop run's counts (set by [`Recorder::open_start`]).
     open: Option<crate::metrics::OpenStats>,
+    learned: crate::learned::LearnedState,
 }
 
 impl RunFiles {
@@ -503,6 +512,7 @@ impl RunFiles {
             metrics: crate::metrics::MetricsStream::new(&exp.metrics, &[]),
             figure: figures.then(crate::plot::FigureData::new),
             open: None,
+            learned: crate::learned::LearnedState::default(),
         })
     }
 
@@ -513,12 +523,19 @@ impl RunFiles {
             metrics: crate::metrics::MetricsStream::new(&exp.metrics, &[]),
             figure: None,
             open: None,
+            learned: crate::learned::LearnedState::default(),
         }
     }
 
-    /// Closes the CSV files and computes the summary (with the plant's noise, as
-    /// [`RunOutput::summary`]); with a `dir`, writes `summary.json` and (with figures) the
-    /// figures there. Returns the summary.
+    /// The plastic synapses at the end of the run, for `weights.csv` and the summary's
+    /// `"plastic"` (none until this is called).
+    pub fn set_learned(&mut self, learned: crate::learned::LearnedState) {
+        self.learned = learned;
+    }
+
+    /// Closes the CSV files and computes the summary (with the plant's noise and the plastic
+    /// counts, as [`RunOutput::summary`]); with a `dir`, writes `weights.csv`, `summary.json`
+    /// and (with figures) the figures there. Returns the summary.
     pub fn finish(
         mut self,
         dir: Option<&std::path::Path>,
@@ -533,12 +550,14 @@ impl RunFiles {
         let mut summary = self
             .metrics
             .finish(image.neurons_used(), end.wall_s, end.interrupted)
-            .with_plant_noise(&exp.plant);
+            .with_plant_noise(&exp.plant)
+            .with_plastic(self.learned.counts());
         let open_loop = self.open.is_some();
         summary.open_loop = self.open.as_ref().map(crate::metrics::OpenStats::finish);
         let Some(dir) = dir else {
             return Ok(summary);
         };
+        self.learned.write(dir)?;
         summary.write(dir)?;
         if let Some(mut data) = self.figure.take() {
             data.finish();

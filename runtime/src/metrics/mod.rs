@@ -158,6 +158,20 @@ pub struct Summary {
     /// An open-loop run's spike counts (absent in closed loop).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub open_loop: Option<OpenLoopSummary>,
+    /// The plastic synapses' states at the end of the run (`weights.csv` lists each one).
+    #[serde(default)]
+    pub plastic: PlasticCounts,
+}
+
+/// How many plastic synapses end the run high and low, and how many of them changed state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PlasticCounts {
+    /// Synapses high (potentiated) at the end.
+    pub high: usize,
+    /// Synapses low (depressed) at the end.
+    pub low: usize,
+    /// Synapses whose final state differs from their initial one.
+    pub changed: usize,
 }
 
 /// Window means of the gyro: `(window start µs, mean, bin)`.
@@ -341,6 +355,7 @@ pub fn summarize(
         },
         interrupted,
         open_loop: None,
+        plastic: PlasticCounts::default(),
     }
 }
 
@@ -482,6 +497,12 @@ impl Summary {
         for s in &mut self.steps {
             s.plant_std = Some(plant.noise_std(s.mean));
         }
+        self
+    }
+
+    /// Sets the plastic synapses' counts (`"plastic"`, from the run's learned state).
+    pub fn with_plastic(mut self, plastic: PlasticCounts) -> Summary {
+        self.plastic = plastic;
         self
     }
 

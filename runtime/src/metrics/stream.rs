@@ -658,6 +658,7 @@ impl MetricsStream {
             },
             interrupted,
             open_loop: None,
+            plastic: PlasticCounts::default(),
         }
     }
 }
