@@ -466,7 +466,9 @@ pub fn write_outputs(
     out.trace.write_csvs(dir, &pops)?;
     out.learned.write(dir)?;
     summary.write(dir)?;
-    crate::plot::write_run_figure(dir, &out.trace, image, figure)?;
+    let mut data = crate::plot::FigureData::from_trace(&out.trace);
+    data.set_marks(command_marks(exp));
+    crate::plot::write_run_figure_data(dir, &data, image, figure)?;
     if out.trace.open.is_some() {
         return Ok(summary);
     }
@@ -476,6 +478,26 @@ pub fn write_outputs(
     );
     crate::plot::write_settling_figure(dir, &out.trace, &summary, &title)?;
     Ok(summary)
+}
+
+/// The experiment's command events for the run figure's time axis: every `set`, `off` and
+/// `switch` except the goal command's (the gyro panel shows the goal as its shaded bin).
+fn command_marks(exp: &Experiment) -> Vec<(u64, String)> {
+    exp.events
+        .iter()
+        .filter_map(|e| {
+            let label = match &e.action {
+                Action::Set { command, value } => (command, format!("{command} = {value}")),
+                Action::Off { command } => (command, format!("{command} off")),
+                Action::Switch { command, on } => (
+                    command,
+                    format!("{command} {}", if *on { "on" } else { "off" }),
+                ),
+                _ => return None,
+            };
+            (*label.0 != exp.goal).then(|| (e.at.us(), label.1))
+        })
+        .collect()
 }
 
 /// The outputs of a run written as it goes ([`Recorder`]): `trace.csv` and `spikes.csv`
@@ -561,6 +583,7 @@ impl RunFiles {
         summary.write(dir)?;
         if let Some(mut data) = self.figure.take() {
             data.finish();
+            data.set_marks(command_marks(exp));
             crate::plot::write_run_figure_data(dir, &data, image, figure)?;
             // Without a plant there is no gyro to align at goal changes: no settling plot.
             if open_loop {

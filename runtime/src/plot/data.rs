@@ -197,6 +197,8 @@ pub struct FigureData {
     pub(super) last_row_us: Option<u64>,
     pub(super) prev_goal: Option<Option<usize>>,
     pub(super) curves: Vec<Curve>,
+    /// Command events to mark on the time axis: `(t µs, label)` ([`FigureData::set_marks`]).
+    pub(super) marks: Vec<(u64, String)>,
     /// Curves that may still take points.
     pub(super) open: Vec<usize>,
     /// An open-loop run's command states (none in closed loop).
@@ -241,6 +243,7 @@ impl Default for FigureData {
             curves: Vec::new(),
             open: Vec::new(),
             commands: None,
+            marks: Vec::new(),
         }
     }
 }
@@ -258,6 +261,12 @@ impl FigureData {
         let _ = trace.replay(&mut d);
         d.finish();
         d
+    }
+
+    /// Sets the command events marked on the run figure's time axis, `(t µs, label)` (those
+    /// at or after the end of the recorded run are not drawn).
+    pub fn set_marks(&mut self, marks: Vec<(u64, String)>) {
+        self.marks = marks;
     }
 
     pub(super) fn smooth_point(&mut self, p: (f64, f64)) {

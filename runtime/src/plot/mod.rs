@@ -189,37 +189,171 @@ pub fn draw_run<DB: DrawingBackend>(
     title_area.titled(&spec.title, (FONT, 22))?;
     let panels = run_panels(&groups, data);
     let n_panels = panels.len();
+    let titles: Vec<&str> = panels
+        .iter()
+        .map(|&(kind, _)| match kind {
+            usize::MAX => "motor cmd",
+            k if k == usize::MAX - 1 => "gyro (units)",
+            k if k == usize::MAX - 2 => "commands",
+            k => groups[k].0.as_str(),
+        })
+        .collect();
+    let heights: Vec<i32> = panels.iter().map(|p| p.1).collect();
+    let rotated = rotated_titles(root, &titles, &heights);
+    let marks: Vec<(f64, &str)> = data
+        .marks
+        .iter()
+        .filter(|m| m.0 < data.duration_us)
+        .map(|m| (secs(m.0), m.1.as_str()))
+        .collect();
     for (i, &(kind, h)) in panels.iter().enumerate() {
         let last = i + 1 == n_panels;
         let h = if last { h + 45 } else { h };
         let (area, below) = rest.split_vertically(h);
         rest = below;
         match kind {
-            usize::MAX => draw_motor(&area, data, t_end)?,
+            usize::MAX => draw_motor(&area, data, &motor_source(image), t_end, &marks)?,
             k if k == usize::MAX - 1 => draw_gyro(&area, data, t_end, last)?,
             k if k == usize::MAX - 2 => draw_commands(&area, data, t_end, last)?,
-            k => draw_raster(&area, data, &groups[k].0, &groups[k].1, t_end, last)?,
+            k => {
+                let title = Title {
+                    text: &groups[k].0,
+                    rotated: rotated[i],
+                };
+                draw_raster(&area, data, title, &groups[k].1, t_end, last)?
+            }
+        }
+        if !last {
+            draw_mark_lines(&area, &marks, t_end)?;
         }
     }
     root.present()
 }
 
+/// A raster panel's title: along the y axis (rotated) where it fits, else written across the
+/// label area, shortened to its width.
+#[derive(Clone, Copy)]
+struct Title<'a> {
+    text: &'a str,
+    rotated: bool,
+}
+
+const TITLE_FONT: u32 = 16;
+/// Width of the y label area, px.
+const Y_AREA: i32 = 80;
+/// Right margin (population names), px.
+const RIGHT_MARGIN: i32 = 70;
+
+/// Which panel titles can be written along the y axis: a title longer than its panel is
+/// centred on it and reaches into its neighbours, so it is rotated only if it stays clear of
+/// the titles next to it (those that fit their panels are always rotated).
+fn rotated_titles<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    titles: &[&str],
+    heights: &[i32],
+) -> Vec<bool> {
+    let style: TextStyle = (FONT, TITLE_FONT).into();
+    let len: Vec<i32> = titles
+        .iter()
+        .map(|t| {
+            root.estimate_text_size(t, &style)
+                .map_or(i32::MAX / 4, |s| s.0 as i32)
+        })
+        .collect();
+    let mut top = 0;
+    let spans: Vec<(i32, i32)> = heights
+        .iter()
+        .zip(&len)
+        .map(|(&h, &l)| {
+            let c = top + h / 2;
+            top += h;
+            (c - l / 2, c + l / 2)
+        })
+        .collect();
+    let mut rotated: Vec<bool> = len.iter().zip(heights).map(|(l, h)| l <= h).collect();
+    for i in 0..titles.len() {
+        if rotated[i] {
+            continue;
+        }
+        let (a, b) = spans[i];
+        let clear = (0..titles.len()).filter(|&j| j != i).all(|j| {
+            let (c, d) = spans[j];
+            b + 4 <= c || d + 4 <= a
+        });
+        rotated[i] = clear && a >= 0 && b <= top;
+    }
+    rotated
+}
+
+/// `text` cut (with an ellipsis) to at most `width` px in `style`.
+fn fit_text<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    style: &TextStyle,
+    width: i32,
+) -> String {
+    let fits = |t: &str| {
+        area.estimate_text_size(t, style)
+            .is_ok_and(|s| s.0 as i32 <= width)
+    };
+    if fits(text) {
+        return text.to_string();
+    }
+    let chars: Vec<char> = text.chars().collect();
+    for n in (1..chars.len()).rev() {
+        let t: String = chars[..n].iter().chain(std::iter::once(&'…')).collect();
+        if fits(&t) {
+            return t;
+        }
+    }
+    "…".into()
+}
+
+/// Faint vertical lines at the marked command events across a panel (not the last one).
+fn draw_mark_lines<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    marks: &[(f64, &str)],
+    t_end: f64,
+) -> DrawResult<DB> {
+    if marks.is_empty() {
+        return Ok(());
+    }
+    let mut chart = ChartBuilder::on(area)
+        .margin_left(10)
+        .margin_right(RIGHT_MARGIN as u32)
+        .margin_top(4)
+        .y_label_area_size(Y_AREA as u32)
+        .build_cartesian_2d(0f64..t_end, 0f64..1f64)?;
+    chart.draw_series(
+        marks
+            .iter()
+            .map(|&(t, _)| PathElement::new(vec![(t, 0.0), (t, 1.0)], MARK_COLOR.mix(0.5))),
+    )?;
+    Ok(())
+}
+
+const MARK_COLOR: RGBColor = RGBColor(90, 90, 90);
+
 fn no_x_labels(_: &f64) -> String {
     String::new()
 }
 
-fn x_secs(v: &f64) -> String {
-    format!("{v:.0}")
-}
-
-fn int_label(v: &f64) -> String {
-    format!("{v:.0}")
+/// A tick label with as many decimals as the tick needs: the axes put ticks at round values
+/// (0, 0.5, 1 on a short run; 0, 10, 20 on a long one), so trailing zeros are dropped.
+fn tick_label(v: &f64) -> String {
+    let s = format!("{v:.3}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        s.as_str()
+    };
+    if s == "-0" { "0".into() } else { s.into() }
 }
 
 fn draw_raster<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     data: &FigureData,
-    title: &str,
+    title: Title<'_>,
     pops: &[RasterPop],
     t_end: f64,
     last: bool,
@@ -227,24 +361,37 @@ fn draw_raster<DB: DrawingBackend>(
     let rows: usize = pops.iter().map(|p| p.neurons.len()).sum::<usize>().max(1);
     let mut chart = ChartBuilder::on(area)
         .margin_left(10)
-        .margin_right(70)
+        .margin_right(RIGHT_MARGIN as u32)
         .margin_top(4)
-        .y_label_area_size(80)
+        .y_label_area_size(Y_AREA as u32)
         .x_label_area_size(if last { 45 } else { 0 })
         .build_cartesian_2d(0f64..t_end, 0f64..rows as f64)?;
-    let fmt: &dyn Fn(&f64) -> String = if last { &x_secs } else { &no_x_labels };
+    let fmt: &dyn Fn(&f64) -> String = if last { &tick_label } else { &no_x_labels };
     let mut mesh = chart.configure_mesh();
     mesh.disable_mesh()
         .y_labels(0)
-        .y_desc(title)
-        .axis_desc_style((FONT, 16))
+        .axis_desc_style((FONT, TITLE_FONT))
         .x_label_formatter(fmt)
         .label_style((FONT, 14));
+    if title.rotated {
+        mesh.y_desc(title.text);
+    }
     // Only an open-loop run without a motor tap ends on a raster.
     if last {
         mesh.x_desc("time (s)");
     }
     mesh.draw()?;
+    if !title.rotated {
+        // Across the label area, vertically centred on the plot.
+        let style: TextStyle = (FONT, 13).into();
+        let text = fit_text(area, title.text, &style, Y_AREA - 6);
+        let (_, y) = chart.backend_coord(&(0.0, rows as f64 / 2.0));
+        area.draw(&Text::new(
+            text,
+            (12, y - 7 - area.get_base_pixel().1),
+            style,
+        ))?;
+    }
     // Row of each neuron: the first population at the top, and within a population index 0 at
     // the bottom (so higher feedback bins and commands sit higher, like the gyro).
     let mut row_of = vec![None; 256];
@@ -282,19 +429,25 @@ fn draw_raster<DB: DrawingBackend>(
             Rectangle::new([(a, y + 0.1), (b, y + 0.9)], color.filled())
         }))?;
     }
-    // Population names in the right margin, separators between populations.
+    // Population names in the right margin (shortened to fit it; a name that would overlap
+    // the one above is left out), separators between populations.
     let mut top = rows as f64;
+    let mut last_y: Option<i32> = None;
     for pop in pops {
         let bottom = top - pop.neurons.len() as f64;
         let (x, y) = chart.backend_coord(&(t_end, (top + bottom) / 2.0));
-        area.draw(&Text::new(
-            pop.name.clone(),
-            (
-                x + 6 - area.get_base_pixel().0,
-                y - 8 - area.get_base_pixel().1,
-            ),
-            (FONT, 15).into_font().color(&pop.color),
-        ))?;
+        if last_y.is_none_or(|l| y - l >= 15) {
+            last_y = Some(y);
+            let style = (FONT, 15).into_font().color(&pop.color);
+            area.draw(&Text::new(
+                fit_text(area, &pop.name, &style, RIGHT_MARGIN - 6),
+                (
+                    x + 6 - area.get_base_pixel().0,
+                    y - 8 - area.get_base_pixel().1,
+                ),
+                style,
+            ))?;
+        }
         if bottom > 0.0 {
             chart.draw_series(std::iter::once(PathElement::new(
                 vec![(0.0, bottom), (t_end, bottom)],
@@ -320,12 +473,12 @@ fn draw_gyro<DB: DrawingBackend>(
         .y_label_area_size(80)
         .x_label_area_size(if last { 45 } else { 0 })
         .build_cartesian_2d(0f64..t_end, 0f64..y_max)?;
-    let fmt: &dyn Fn(&f64) -> String = if last { &x_secs } else { &no_x_labels };
+    let fmt: &dyn Fn(&f64) -> String = if last { &tick_label } else { &no_x_labels };
     chart
         .configure_mesh()
         .disable_x_mesh()
         .y_labels(6)
-        .y_label_formatter(&int_label)
+        .y_label_formatter(&tick_label)
         .max_light_lines(1)
         .y_desc("gyro (units)")
         .axis_desc_style((FONT, 16))
@@ -446,7 +599,7 @@ fn draw_commands<DB: DrawingBackend>(
         .y_label_area_size(80)
         .x_label_area_size(if last { 45 } else { 0 })
         .build_cartesian_2d(0f64..t_end, 0f64..rows as f64)?;
-    let fmt: &dyn Fn(&f64) -> String = if last { &x_secs } else { &no_x_labels };
+    let fmt: &dyn Fn(&f64) -> String = if last { &tick_label } else { &no_x_labels };
     let mut mesh = chart.configure_mesh();
     mesh.disable_mesh()
         .y_labels(0)
@@ -491,10 +644,25 @@ fn draw_commands<DB: DrawingBackend>(
     Ok(())
 }
 
+/// What the motor tap counts, for the motor panel's legend: the population whose neurons it
+/// counts (the tap's own name if they are not one population's).
+fn motor_source(image: &ImageDescription) -> String {
+    let Some(m) = image.motors.first() else {
+        return "output".into();
+    };
+    image
+        .populations
+        .iter()
+        .find(|p| p.neurons == m.neurons)
+        .map_or_else(|| m.name.clone(), |p| p.name.clone())
+}
+
 fn draw_motor<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     data: &FigureData,
+    source: &str,
     t_end: f64,
+    marks: &[(f64, &str)],
 ) -> DrawResult<DB> {
     let u_max = data.u_max.unwrap_or(0);
     let y_max = (f64::from(u_max) * 1.15).max(10.0);
@@ -509,12 +677,12 @@ fn draw_motor<DB: DrawingBackend>(
         .configure_mesh()
         .disable_x_mesh()
         .y_labels(5)
-        .y_label_formatter(&int_label)
+        .y_label_formatter(&tick_label)
         .max_light_lines(1)
         .y_desc("motor cmd")
         .x_desc("time (s)")
         .axis_desc_style((FONT, 16))
-        .x_label_formatter(&x_secs)
+        .x_label_formatter(&tick_label)
         .label_style((FONT, 13))
         .light_line_style(BLACK.mix(0.06))
         .draw()?;
@@ -526,8 +694,36 @@ fn draw_motor<DB: DrawingBackend>(
             pts,
             brown.stroke_width(data.motor.stroke(2)),
         ))?
-        .label("u = gain × Mr spikes / window")
+        .label(format!("u = gain × {source} spikes / window"))
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], brown.stroke_width(2)));
+    // Command events (sets, offs, switches other than the goal's): a line each, labelled just
+    // above the time axis in up to three staggered rows; a label that would overlap its row is
+    // left out.
+    chart.draw_series(
+        marks
+            .iter()
+            .map(|&(t, _)| PathElement::new(vec![(t, 0.0), (t, y_max)], MARK_COLOR.mix(0.5))),
+    )?;
+    let style = (FONT, 11).into_font().color(&MARK_COLOR);
+    let mut row_end = [i32::MIN; 3];
+    for &(t, label) in marks {
+        let (x, y0) = chart.backend_coord(&(t, 0.0));
+        let w = area
+            .estimate_text_size(label, &style)
+            .map_or(0, |s| s.0 as i32);
+        let Some(r) = row_end.iter().position(|&e| e + 4 <= x) else {
+            continue;
+        };
+        row_end[r] = x + 3 + w;
+        area.draw(&Text::new(
+            label.to_string(),
+            (
+                x + 3 - area.get_base_pixel().0,
+                y0 - 14 - 12 * r as i32 - area.get_base_pixel().1,
+            ),
+            style.clone(),
+        ))?;
+    }
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::UpperLeft)
@@ -598,6 +794,15 @@ pub fn draw_settling<DB: DrawingBackend>(
         .unwrap_or(1.0)
         .max(1.0);
     let y_max = y_top(&data.bins);
+    if curves.is_empty() {
+        // No goal was set: nothing to align, so no axes either.
+        body.draw(&Text::new(
+            "no goal steps in this run (no goal set outside a probe)",
+            (40, 60),
+            (FONT, 17),
+        ))?;
+        return root.present();
+    }
     let halves = body.split_evenly((1, 2));
     for (half, rising) in halves.iter().zip([true, false]) {
         let mut chart = ChartBuilder::on(half)
@@ -616,8 +821,8 @@ pub fn draw_settling<DB: DrawingBackend>(
         chart
             .configure_mesh()
             .y_desc("gyro (units, 100 ms mean)")
-            .x_label_formatter(&int_label)
-            .y_label_formatter(&int_label)
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&tick_label)
             .max_light_lines(1)
             .x_desc("time since goal change (s)")
             .axis_desc_style((FONT, 15))
@@ -635,6 +840,18 @@ pub fn draw_settling<DB: DrawingBackend>(
             )))?;
         }
         let mut labelled = [false; 64];
+        if !curves.iter().any(|c| c.0 == rising) {
+            let (x, y) = chart.backend_coord(&(len * 0.05, y_max * 0.95));
+            half.draw(&Text::new(
+                if rising {
+                    "no rising goal steps"
+                } else {
+                    "no falling goal steps"
+                },
+                (x - half.get_base_pixel().0, y - half.get_base_pixel().1),
+                (FONT, 14),
+            ))?;
+        }
         for (_, goal, curve, settle, stroke) in curves.iter().filter(|c| c.0 == rising) {
             let c = goal_color(*goal);
             let shown = curve
@@ -660,13 +877,16 @@ pub fn draw_settling<DB: DrawingBackend>(
                 chart.draw_series(std::iter::once(Circle::new((ts, y), 5, c.filled())))?;
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.3))
-            .label_font((FONT, 13))
-            .draw()?;
+        // A half without steps has no legend (an empty box otherwise).
+        if labelled.iter().any(|&l| l) {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK.mix(0.3))
+                .label_font((FONT, 13))
+                .draw()?;
+        }
     }
     root.present()
 }
@@ -825,6 +1045,16 @@ mod tests {
             ],
             ..ImageDescription::default()
         }
+    }
+
+    #[test]
+    fn tick_labels_carry_the_decimals_their_values_need() {
+        let l = |v: f64| tick_label(&v);
+        assert_eq!(
+            [l(0.0), l(0.5), l(1.0), l(1.5), l(10.0), l(2000.0)],
+            ["0", "0.5", "1", "1.5", "10", "2000"]
+        );
+        assert_eq!([l(0.1 + 0.2), l(-0.0), l(0.25)], ["0.3", "0", "0.25"]);
     }
 
     /// Records `rows` samples (gyro from `gyro(i)`) with goal steps every 10 s and a spike per
