@@ -190,6 +190,11 @@ pub enum Command {
 /// The exit code of a command stopped by Ctrl-C (128 + SIGINT, as shells report it).
 pub const EXIT_INTERRUPTED: i32 = 130;
 
+/// The exit code of a wrong command line: clap's own errors (unknown option, missing or
+/// malformed value, conflicting flags) and argument values a command refuses before it reads
+/// an input. Wrong inputs and failed checks exit 1.
+pub const EXIT_USAGE: i32 = 2;
+
 /// How many times Ctrl-C (SIGINT) was received since the handler was installed.
 static INTERRUPTS: AtomicUsize = AtomicUsize::new(0);
 
@@ -219,7 +224,8 @@ pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
-            let code = i32::from(e.use_stderr());
+            // `--help` and `--version` are not errors (exit 0, on stdout).
+            let code = if e.use_stderr() { EXIT_USAGE } else { 0 };
             let _ = e.print();
             return code;
         }

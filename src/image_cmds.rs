@@ -109,7 +109,13 @@ fn operating_point_note(path: &Path, file: &Path, built: &pipeline::Built) -> St
 
 fn compile_inner(a: &CompileArgs<'_>) -> Result<(), Failure> {
     if a.listing && a.emit != Emit::Aer {
-        return Err(Failure::msg("`--listing` applies to `--emit aer` only"));
+        return Err(Failure::usage("`--listing` applies to `--emit aer` only"));
+    }
+    let binary = a.emit == Emit::Image || (a.emit == Emit::Aer && !a.listing);
+    if binary && a.out.is_none() {
+        return Err(Failure::usage(
+            "`-o FILE` is required to write a binary output",
+        ));
     }
     // Before anything is read or built: `-o` onto the source or the profile would replace it.
     if let Some(out) = a.out {
@@ -148,7 +154,7 @@ fn compile_inner(a: &CompileArgs<'_>) -> Result<(), Failure> {
     }
     let out = a
         .out
-        .ok_or_else(|| Failure::msg("`-o FILE` is required to write a binary output"))?;
+        .ok_or_else(|| Failure::usage("`-o FILE` is required to write a binary output"))?;
     let bytes = match a.emit {
         Emit::Aer => {
             let words = snn_rolls::program::encode_raw(&built.image)

@@ -23,16 +23,24 @@ use crate::render::{decode_source, render_diagnostics};
 pub struct Failure {
     /// The rendered report.
     pub report: String,
-    /// The process exit code it calls for (1: bad input, 2: unreadable file or usage).
+    /// The process exit code it calls for (docs/cli.md, "Exit codes").
     pub code: i32,
 }
 
 impl Failure {
-    /// A one-line failure with exit code 1.
+    /// A one-line failure with exit code 1 (the inputs are wrong, or a step failed).
     pub fn msg(message: impl Into<String>) -> Self {
         Failure {
             report: format!("error: {}\n", message.into()),
             code: 1,
+        }
+    }
+
+    /// A one-line failure of the command line itself, exit code [`crate::cli::EXIT_USAGE`].
+    pub fn usage(message: impl Into<String>) -> Self {
+        Failure {
+            report: format!("error: {}\n", message.into()),
+            code: crate::cli::EXIT_USAGE,
         }
     }
 }

@@ -75,9 +75,9 @@ enum Outcome {
 /// `snn fmt FILE... [--check | --write]`.
 ///
 /// Exit codes: 0 when every file is (now) canonical, or was printed; 1 when `--check` found a
-/// file to reformat, a file cannot be read or does not parse, a rewrite failed, or several
-/// files are given without `--check`/`--write`. Every file is handled even if an earlier one
-/// failed.
+/// file to reformat, a file cannot be read or does not parse, or a rewrite failed; 2 (a wrong
+/// command line) for several files without `--check`/`--write`. Every file is handled even if
+/// an earlier one failed.
 pub fn fmt(files: &[PathBuf], mode: FmtMode) -> i32 {
     if mode == FmtMode::Print && files.len() != 1 {
         eprintln!(
@@ -85,7 +85,7 @@ pub fn fmt(files: &[PathBuf], mode: FmtMode) -> i32 {
              `--check` to list the ones that are not canonical",
             files.len()
         );
-        return 1;
+        return crate::cli::EXIT_USAGE;
     }
     let mut worst = 0;
     let mut changed = 0;

@@ -275,12 +275,12 @@ pub fn suite(a: &SuiteArgs<'_>) -> i32 {
 
 fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
     let started = Instant::now();
-    let chips = parse_chips(a.chips).map_err(|e| Failure::msg(format!("--chips: {e}")))?;
+    let chips = parse_chips(a.chips).map_err(|e| Failure::usage(format!("--chips: {e}")))?;
     if a.sweeps == 0 {
-        return Err(Failure::msg("--sweeps must be at least 1"));
+        return Err(Failure::usage("--sweeps must be at least 1"));
     }
     let jobs = match a.jobs {
-        Some(0) => return Err(Failure::msg("--jobs must be at least 1")),
+        Some(0) => return Err(Failure::usage("--jobs must be at least 1")),
         Some(j) => j,
         None => std::thread::available_parallelism().map_or(1, usize::from),
     };

@@ -19,7 +19,11 @@ fn check_exit_codes() {
         assert!(err.contains(place), "missing {place} in:\n{err}");
     }
     assert!(err.contains("3 errors"), "{err}");
-    assert_eq!(snn(&["check"]).0, 1);
+    assert_eq!(
+        snn(&["check"]).0,
+        2,
+        "a missing argument is a wrong command line"
+    );
     assert_eq!(snn(&["check", "no/such/file.snn"]).0, 1);
 }
 

@@ -162,7 +162,7 @@ fn listing_prints_the_aer_words_the_help_offers() {
         "ir",
         "--listing",
     ]);
-    assert_eq!(code, 1);
+    assert_eq!(code, 2);
     assert!(
         err.contains("`--listing` applies to `--emit aer` only"),
         "{err}"

@@ -44,7 +44,7 @@ fn fmt_prints_the_canonical_form_of_one_file() {
     assert_eq!(out, read(&root(CLEAN)));
     // Printing several files would run them together: a usage error.
     let (code, out, err) = snn(&["fmt", MESSY, CLEAN]);
-    assert_eq!(code, 1);
+    assert_eq!(code, 2);
     assert!(out.is_empty() && err.contains("`--write`"), "{err}");
 }
 
@@ -71,7 +71,7 @@ fn check_lists_the_files_to_reformat_and_writes_nothing() {
     assert!(err.contains("missing_weight.snn:4:"), "{err}");
     assert!(err.contains("01_messy.snn: not in canonical"), "{err}");
     // `--check` and `--write` together make no sense.
-    assert_eq!(snn(&["fmt", "--check", "--write", s(&messy)]).0, 1);
+    assert_eq!(snn(&["fmt", "--check", "--write", s(&messy)]).0, 2);
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! End-to-end tests of `snn suite`: the repeated sweep equals `sweep10.toml`, the per-chip
 //! lines and the table agree with `suite.json` and with each run's `summary.json`, the
-//! results do not depend on `--jobs`, and bad arguments exit 1 with a message before anything
+//! results do not depend on `--jobs`, and bad arguments exit 2 with a message before anything
 //! runs.
 
 mod common;
@@ -72,7 +72,7 @@ fn chip_lists_parse_and_bad_ones_are_explained() {
 }
 
 #[test]
-fn bad_arguments_exit_1_with_a_message_and_write_nothing() {
+fn bad_arguments_exit_2_with_a_message_and_write_nothing() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("out");
     for (args, needle) in [
@@ -94,7 +94,7 @@ fn bad_arguments_exit_1_with_a_message_and_write_nothing() {
         let mut a = vec!["suite", "--out", s(&out)];
         a.extend(&args);
         let (code, stdout, err) = snn(&a);
-        assert_eq!(code, 1, "{args:?}: {err}");
+        assert_eq!(code, 2, "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(stdout.is_empty(), "{stdout}");
         assert!(!out.exists(), "{args:?} created the output folder");
