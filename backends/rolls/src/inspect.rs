@@ -281,7 +281,8 @@ pub fn to_json(img: &ChipImage) -> Value {
     })
 }
 
-/// Every item of an image as `(kind key, value)`, for [`diff`].
+/// Every item of an image as `kind key -> value`, for [`diff`]. The keys name neurons by
+/// physical number, so that the same cell of two images is one item.
 fn items(img: &ChipImage) -> BTreeMap<String, String> {
     let mut it = BTreeMap::new();
     let m = &img.meta;
@@ -367,30 +368,64 @@ fn items(img: &ChipImage) -> BTreeMap<String, String> {
     it
 }
 
+/// How [`diff`] shows an item's key of image `img`: each physical neuron of a neuron, synapse
+/// or route item followed by the logical neuron placed there (`020 fb[0] -> 030 m[0]`).
+fn shown(key: &str, img: &ChipImage, rev: &[Option<(usize, u32)>]) -> String {
+    let named = |n: &str| match n.parse::<u8>().ok().and_then(|n| img.logical_name(rev, n)) {
+        Some(name) => format!("{n} {name}"),
+        None => n.to_string(),
+    };
+    let words: Vec<&str> = key.split(' ').collect();
+    let mut out: Vec<String> = words.iter().map(|w| (*w).to_string()).collect();
+    match words.as_slice() {
+        ["neuron", n] => out[1] = named(n),
+        ["non-plastic" | "plastic", pre, "->", post] => {
+            out[1] = named(pre);
+            out[3] = named(post);
+        }
+        ["route", ..] => {
+            // `route SOURCE... -> N row R [#k]`: the neuron follows the last arrow.
+            if let Some(at) = words.iter().rposition(|w| *w == "->")
+                && let Some(n) = words.get(at + 1)
+            {
+                out[at + 1] = named(n);
+            }
+        }
+        _ => {}
+    }
+    out.join(" ")
+}
+
 /// What changed from `a` to `b`, one readable line per item, in a stable (sorted) order:
-/// `changed KEY: OLD -> NEW`, `added KEY: NEW`, `removed KEY: OLD`. Empty if equal.
+/// `changed KEY: OLD -> NEW`, `added KEY: NEW`, `removed KEY: OLD`. Empty if equal. Neurons,
+/// synapses and routes are keyed by physical neuron and shown with the logical neuron each
+/// image places there (`removed non-plastic 020 fb[0] -> 030 m[0]: ...`); a changed item whose
+/// neurons hold other logical neurons in `b` shows both (`... (in b: plastic 020 goal[1] ...)`).
 pub fn diff(a: &ChipImage, b: &ChipImage) -> Vec<String> {
     let (ia, ib) = (items(a), items(b));
-    let mut out = Vec::new();
+    let (ra, rb) = (a.reverse_map(), b.reverse_map());
+    // Keyed order, so a changed, removed and added item of one kind appear together.
+    let mut out: Vec<(&str, String)> = Vec::new();
     for (k, va) in &ia {
         match ib.get(k) {
-            None => out.push(format!("removed {k}: {va}")),
-            Some(vb) if vb != va => out.push(format!("changed {k}: {va} -> {vb}")),
+            None => out.push((k, format!("removed {}: {va}", shown(k, a, &ra)))),
+            Some(vb) if vb != va => {
+                let (sa, sb) = (shown(k, a, &ra), shown(k, b, &rb));
+                let label = if sa == sb {
+                    sa
+                } else {
+                    format!("{sa} (in b: {sb})")
+                };
+                out.push((k, format!("changed {label}: {va} -> {vb}")));
+            }
             Some(_) => {}
         }
     }
     for (k, vb) in &ib {
         if !ia.contains_key(k) {
-            out.push(format!("added {k}: {vb}"));
+            out.push((k, format!("added {}: {vb}", shown(k, b, &rb))));
         }
     }
-    // Keyed order, so a changed, removed and added item of one kind appear together.
-    out.sort_by(|x, y| {
-        let key = |s: &str| {
-            s.split_once(' ')
-                .map_or(String::new(), |(_, r)| r.to_string())
-        };
-        key(x).cmp(&key(y))
-    });
-    out
+    out.sort_by(|x, y| x.0.cmp(y.0));
+    out.into_iter().map(|(_, line)| line).collect()
 }

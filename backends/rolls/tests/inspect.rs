@@ -3,8 +3,9 @@
 mod common;
 
 use snn_rolls::bias::id;
-use snn_rolls::image::{BiasOrigin, BiasSetting, LTP_CONNECT};
+use snn_rolls::image::{BiasOrigin, BiasSetting, LTP_CONNECT, LTP_HIGH, stp_bits};
 use snn_rolls::inspect::{diff, summary, to_json};
+use snn_rolls::spec::StpLevel;
 
 #[test]
 fn summary_of_the_sample() {
@@ -58,9 +59,35 @@ fn diff_names_what_changed() {
             "changed bias 07 IF_DC_P: 0e0 A (coarse 7 fine 0 high normal p on, param) -> 1e-9 A \
              (coarse 4 fine 39 high normal p on, param)",
             "changed meta seed: 7 -> 8",
-            "removed non-plastic 020 -> 030: level +1 (connect exc)",
+            "removed non-plastic 020 fb[0] -> 030 m[0,0]: level +1 (connect exc)",
             "added plastic 001 -> 000: connect low",
-            "changed route command learn -> 40 row 513: 120.5 Hz -> 200 Hz",
+            "changed route command learn -> 40 m.pool[0] row 513: 120.5 Hz -> 200 Hz",
+        ]
+    );
+}
+
+#[test]
+fn diff_names_the_populations_of_each_image() {
+    let a = common::sample();
+    let mut b = a.clone();
+    // goal[0] and goal[1] swap physical neurons in `b`; the plastic cell 010 -> 031 changes.
+    b.meta.populations[0].phys.swap(0, 1);
+    b.ltp.set(31, 10, LTP_CONNECT | LTP_HIGH);
+    b.ltp.set(30, 12, 0);
+    b.stp.set(
+        33,
+        12,
+        stp_bits(StpLevel::from_level(2).expect("level 2"), false),
+    );
+    let d = diff(&a, &b);
+    assert_eq!(
+        d,
+        vec![
+            "added non-plastic 012 goal[2] -> 033 m[1,0]: level +2 (connect exc w0)",
+            "changed plastic 010 goal[0] -> 031 m[0,1] (in b: plastic 010 goal[1] -> 031 m[0,1]): \
+             connect low -> connect high",
+            "removed plastic 012 goal[2] -> 030 m[0,0]: connect low",
+            "changed population goal: [3] on 10 11 12 -> [3] on 11 10 12",
         ]
     );
 }
