@@ -189,3 +189,157 @@ fn a_sensor_without_a_motor_tap_is_refused_before_running() {
         other => panic!("expected an experiment error, got {other:?}"),
     }
 }
+
+mod generated {
+    use proptest::prelude::*;
+    use snn_runtime::experiment::{
+        Action, Experiment, ImageDescription, OPEN_LOOP_TICK_US, PopulationDesc, Runner,
+    };
+    use snn_runtime::interface::{CommandSpec, RateChip, stimulus_address};
+
+    /// An open-loop image: `a` (three values, one neuron each) and the switch `s`.
+    fn image() -> ImageDescription {
+        let cmd = |name: &str, values: Vec<Vec<u32>>| CommandSpec {
+            name: name.into(),
+            values,
+            rate_hz: 400.0,
+            initial: None,
+        };
+        ImageDescription {
+            populations: vec![
+                PopulationDesc {
+                    name: "x".into(),
+                    neurons: vec![0, 1, 2],
+                },
+                PopulationDesc {
+                    name: "y".into(),
+                    neurons: vec![3],
+                },
+            ],
+            sensors: vec![],
+            commands: vec![
+                cmd(
+                    "a",
+                    (0..3).map(|n| vec![stimulus_address(515, n)]).collect(),
+                ),
+                cmd("s", vec![vec![stimulus_address(515, 3)]]),
+            ],
+            motors: vec![],
+        }
+    }
+
+    /// An experiment file: `duration_us`, the robot keys chosen by `robot`, and one event per
+    /// `(fraction of the run, kind, value)`, in time order.
+    fn file(duration_us: u64, robot: [bool; 4], events: &[(u16, u8, u8)]) -> String {
+        let mut s = format!("duration = \"{duration_us} us\"\nchip_seed = 2\n");
+        let keys = [
+            "plant_seed = 5\n",
+            "goal = \"a\"\n",
+            "[metrics]\nsmoothing = \"50 ms\"\n",
+            "[plant]\ntau_m = \"120 ms\"\n",
+        ];
+        // Top-level keys before any table.
+        for (k, key) in keys.iter().enumerate() {
+            if robot[k] && k < 2 {
+                s.push_str(key);
+            }
+        }
+        for (k, key) in keys.iter().enumerate() {
+            if robot[k] && k >= 2 {
+                s.push_str(key);
+            }
+        }
+        let mut ats: Vec<u64> = events
+            .iter()
+            .map(|e| u64::from(e.0) * (duration_us - 1) / u64::from(u16::MAX))
+            .collect();
+        ats.sort_unstable();
+        let mut hold_end = 0;
+        for (i, (&at, &(_, kind, value))) in ats.iter().zip(events).enumerate() {
+            let rest = duration_us - at;
+            let action = match kind % 6 {
+                0 => format!("set = \"a\"\nvalue = {}", value % 3),
+                1 => "off = \"a\"".to_string(),
+                2 => format!("switch = \"s\"\non = {}", value % 2 == 0),
+                3 => format!("learning = {}", value % 2 == 0),
+                4 => format!("probe = \"p{i}\"\nlength = \"{} us\"", rest.div_ceil(2)),
+                // Holds that would overlap are parse errors of their own: skip those.
+                _ if at < hold_end => "off = \"s\"".to_string(),
+                _ => {
+                    hold_end = at + rest.div_ceil(2);
+                    format!("hold = \"{} us\"", rest.div_ceil(2))
+                }
+            };
+            s.push_str(&format!("[[event]]\nat = \"{at} us\"\n{action}\n"));
+        }
+        s
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig {
+            cases: 128,
+            failure_persistence: None,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(18),
+            ..ProptestConfig::default()
+        })]
+
+        /// Robot keys and holds are each one located error; anything else runs, every tick's
+        /// row holds the commands the events set by then, and only driven neurons fire.
+        #[test]
+        fn open_loop_files_are_refused_for_robot_keys_or_run_as_written(
+            duration_us in 1_000u64..400_000,
+            robot in proptest::array::uniform4(proptest::bool::weighted(0.2)),
+            events in proptest::collection::vec((any::<u16>(), any::<u8>(), any::<u8>()), 0..8),
+        ) {
+            let text = file(duration_us, robot, &events);
+            let exp = Experiment::parse(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+            let holds = exp
+                .events
+                .iter()
+                .filter(|e| matches!(e.action, Action::Hold { .. }))
+                .count();
+            let expected = robot.iter().filter(|&&r| r).count() + holds;
+            let img = image();
+            match exp.check(&img) {
+                Err(errs) => {
+                    prop_assert_eq!(errs.0.len(), expected, "{}\n{}", errs, text);
+                    for e in &errs.0 {
+                        prop_assert!(e.message.contains("so the run is open loop"), "{}", e.message);
+                        prop_assert!(e.span.end <= text.len());
+                    }
+                }
+                Ok(()) => {
+                    prop_assert_eq!(expected, 0, "{}", text);
+                    let out = Runner::new(&exp, &img)
+                        .run_open_loop(&mut RateChip::new(0.5, 0.5))
+                        .unwrap();
+                    let open = out.trace.open.as_ref().unwrap();
+                    prop_assert_eq!(
+                        open.rows.len() as u64,
+                        duration_us.div_ceil(OPEN_LOOP_TICK_US)
+                    );
+                    let mut state = [None, None];
+                    let mut next = 0;
+                    for r in &open.rows {
+                        for e in exp.due(&mut next, r.t_us) {
+                            match &e.action {
+                                Action::Set { value, .. } => state[0] = Some(*value),
+                                Action::Off { command } => {
+                                    state[usize::from(command == "s")] = None
+                                }
+                                Action::Switch { on, .. } => state[1] = on.then_some(0),
+                                _ => {}
+                            }
+                        }
+                        prop_assert_eq!(&r.commands[..], &state[..], "{}", text);
+                    }
+                    prop_assert!(out.trace.spikes.iter().all(|&(t, n)| n < 4 && t <= duration_us));
+                    let s = out.summary(&exp, img.neurons_used());
+                    let counts = s.open_loop.unwrap();
+                    let total: u64 = counts.populations.iter().map(|p| p.spikes).sum();
+                    prop_assert_eq!(total, out.trace.spikes.len() as u64);
+                }
+            }
+        }
+    }
+}

@@ -42,7 +42,8 @@ use crate::metrics::MetricsConfig;
 use crate::plant::{PlantConfig, Time};
 
 pub use runner::{
-    HoldBack, OutputError, Progress, RunEnd, RunError, RunFiles, RunOutput, Runner, write_outputs,
+    HoldBack, OPEN_LOOP_TICK_US, OutputError, Progress, RunEnd, RunError, RunFiles, RunOutput,
+    Runner, write_outputs,
 };
 
 /// One located problem in an experiment file.
