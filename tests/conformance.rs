@@ -172,18 +172,25 @@ fn argmax(v: &[f64]) -> (usize, f64) {
         .fold((0, f64::MIN), |b, (k, x)| if x > b.1 { (k, x) } else { b })
 }
 
-/// Runs `case` on every chip of [`CHIPS`] (side by side) and applies `check` to each run.
+/// Runs `case` on every chip of [`CHIPS`] (side by side) and applies `check` to each run; a
+/// failure on one chip does not hide the others' (each panic message is printed).
 fn on_chips(case: &'static str, check: impl Fn(&Run) + Sync) {
-    std::thread::scope(|s| {
+    let runs: Vec<Run> = std::thread::scope(|s| {
         let handles: Vec<_> = CHIPS
             .iter()
             .map(|&chip| s.spawn(move || Run::new(case, chip)))
             .collect();
-        for h in handles {
-            let run = h.join().expect("the run's thread");
-            check(&run);
-        }
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("the run's thread"))
+            .collect()
     });
+    let failed: Vec<u64> = runs
+        .iter()
+        .filter(|r| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| check(r))).is_err())
+        .map(|r| r.chip)
+        .collect();
+    assert!(failed.is_empty(), "{case} fails on chips {failed:?}");
 }
 
 #[test]
