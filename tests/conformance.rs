@@ -456,6 +456,22 @@ fn plastic_gate_silent_learns_only_while_the_listed_population_is_silent() {
 }
 
 #[test]
+fn plastic_gate_active_learns_only_while_the_listed_population_fires() {
+    on_chips("gate_active", |r| {
+        let teacher = r.rate("teacher", "0", 2.6, 4.5);
+        assert!(teacher >= FIRES, "{}: `teacher` at {teacher:.0} Hz", r.at());
+        let closed = learned(r, (2.1, 2.5));
+        let open = learned(r, (4.6, 5.5));
+        assert!(
+            closed <= SILENT && open >= FIRES,
+            "{}: the cue alone drives `out` at {closed:.0} Hz after learning while `teacher` \
+             was silent (expected silent) and at {open:.0} Hz after learning while it fired",
+            r.at()
+        );
+    });
+}
+
+#[test]
 fn sensor_bins_the_gyro_and_the_motor_counts_spikes() {
     on_chips("sensor_motor", |r| {
         // At rest gyro bin 0, turning bin 1, at rest again.
