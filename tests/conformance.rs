@@ -441,18 +441,27 @@ fn plastic_gate_always_learns_and_init_sets_the_state() {
 
 #[test]
 fn plastic_gate_silent_learns_only_while_the_listed_population_is_silent() {
-    on_chips("gate_silent", |r| {
-        let block = r.rate("block", "0", 0.1, 2.0);
-        assert!(block >= FIRES, "{}: `block` at {block:.0} Hz", r.at());
-        let closed = learned(r, (2.1, 2.5));
-        let open = learned(r, (4.6, 5.5));
-        assert!(
-            closed <= SILENT && open >= FIRES,
-            "{}: the cue alone drives `out` at {closed:.0} Hz after learning while `block` \
-             fired (expected silent) and at {open:.0} Hz after learning while it was silent",
-            r.at()
-        );
-    });
+    on_chips("gate_silent", gate_silent_closes_and_opens);
+}
+
+#[test]
+#[ignore = "fails: one gate neuron at -4 does not silence a source driven at 400 Hz on row 3"]
+fn plastic_gate_silent_holds_a_strongly_driven_source() {
+    on_chips("gate_silent_strong", gate_silent_closes_and_opens);
+}
+
+/// No learning while `block` fires, learning while it is silent (`gate_silent*.toml`).
+fn gate_silent_closes_and_opens(r: &Run) {
+    let block = r.rate("block", "0", 0.1, 2.0);
+    assert!(block >= FIRES, "{}: `block` at {block:.0} Hz", r.at());
+    let closed = learned(r, (2.1, 2.5));
+    let open = learned(r, (4.6, 5.5));
+    assert!(
+        closed <= SILENT && open >= FIRES,
+        "{}: the cue alone drives `out` at {closed:.0} Hz after learning while `block` \
+         fired (expected silent) and at {open:.0} Hz after learning while it was silent",
+        r.at()
+    );
 }
 
 #[test]
