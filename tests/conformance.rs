@@ -555,3 +555,50 @@ fn a_network_too_big_for_the_chip_is_a_clear_error() {
     }
     assert!(!out.exists() && !img.exists(), "nothing is written");
 }
+
+#[test]
+fn every_case_and_test_is_linked_from_the_language_doc() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let doc = read(&root.join("docs"), "language.md");
+    let start = doc
+        .find("## 15. Conformance")
+        .expect("docs/language.md §15");
+    let section = &doc[start..];
+    for entry in std::fs::read_dir(root.join("tests/conformance")).expect("tests/conformance") {
+        let name = entry
+            .expect("entry")
+            .file_name()
+            .to_string_lossy()
+            .into_owned();
+        if name.ends_with(".snn") {
+            assert!(
+                section.contains(&name),
+                "{name} is not in docs/language.md §15"
+            );
+            let toml = name.replace(".snn", ".toml");
+            assert!(
+                root.join("tests/conformance").join(&toml).exists(),
+                "{name} has no {toml}"
+            );
+        }
+    }
+    // Every test of this file (but this one) is named in the table.
+    let me = include_str!("conformance.rs");
+    let lines: Vec<&str> = me.lines().collect();
+    for (k, line) in lines.iter().enumerate() {
+        let is_test = lines[..k]
+            .iter()
+            .rev()
+            .take_while(|l| l.starts_with("#["))
+            .any(|l| *l == "#[test]");
+        if let Some(rest) = line.strip_prefix("fn ").filter(|_| is_test) {
+            let name = rest.split('(').next().unwrap_or(rest);
+            if name != "every_case_and_test_is_linked_from_the_language_doc" {
+                assert!(
+                    section.contains(&format!("`{name}`")),
+                    "test {name} is not in docs/language.md §15"
+                );
+            }
+        }
+    }
+}
