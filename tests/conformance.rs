@@ -282,6 +282,20 @@ fn population_settings_tonic_row_and_leak() {
 }
 
 #[test]
+fn params_refractory_bounds_the_rate() {
+    on_chips("params", |r| {
+        // 1 / 20 ms = 50 Hz; the drive is hard enough to reach it (320 Hz at the default 2 ms).
+        for (k, hz) in r.rates("hard", 2, 0.1, 1.0).into_iter().enumerate() {
+            assert!(
+                (40.0..=51.0).contains(&hz),
+                "{}: hard[{k}] fires at {hz:.0} Hz with refractory = 20 ms (expected 40..=50)",
+                r.at()
+            );
+        }
+    });
+}
+
+#[test]
 fn pins_put_neurons_where_at_says() {
     on_chips("pins", |r| {
         for (pop, n, lo) in [("low", 3u32, 200u32), ("high", 2, 17)] {
@@ -347,6 +361,18 @@ fn difference_array_with_release_reads_out_every_pair() {
                 );
             }
         }
+        // `inhibit delta`: the relation's name selects all of its neurons.
+        let (a, b) = (14.8, 15.3);
+        for n in 0..N * N {
+            let hz = r.rate("delta", &format!("{},{}", n / N, n % N), a, b);
+            assert!(
+                hz <= SILENT,
+                "{}: delta[{n}] at {hz:.0} Hz while quiet",
+                r.at()
+            );
+        }
+        r.fires_exactly("dplus", N, &[], a, b);
+        r.fires_exactly("dminus", N - 1, &[], a, b);
     });
 }
 
