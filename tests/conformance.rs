@@ -7,8 +7,23 @@ mod common;
 
 use std::path::Path;
 
-/// The chip instances every case runs on.
+/// The chip instances every case runs on, unless `SNN_CONFORMANCE_CHIPS` lists others
+/// (`4,5,6`: to see how a change fares beyond the three chips CI runs).
 const CHIPS: [u64; 3] = [1, 2, 3];
+
+fn chips() -> Vec<u64> {
+    match std::env::var("SNN_CONFORMANCE_CHIPS") {
+        Ok(list) => list
+            .split(',')
+            .map(|c| {
+                c.trim()
+                    .parse()
+                    .expect("SNN_CONFORMANCE_CHIPS: chip numbers")
+            })
+            .collect(),
+        Err(_) => CHIPS.to_vec(),
+    }
+}
 /// A neuron "fires" at or above this rate (Hz) and is "silent" at or below [`SILENT`].
 const FIRES: f64 = 20.0;
 const SILENT: f64 = 2.0;
@@ -172,13 +187,13 @@ fn argmax(v: &[f64]) -> (usize, f64) {
         .fold((0, f64::MIN), |b, (k, x)| if x > b.1 { (k, x) } else { b })
 }
 
-/// Runs `case` on every chip of [`CHIPS`] (side by side) and applies `check` to each run; a
+/// Runs `case` on every chip of [`chips`] (side by side) and applies `check` to each run; a
 /// failure on one chip does not hide the others' (each panic message is printed).
 fn on_chips(case: &'static str, check: impl Fn(&Run) + Sync) {
     let runs: Vec<Run> = std::thread::scope(|s| {
-        let handles: Vec<_> = CHIPS
-            .iter()
-            .map(|&chip| s.spawn(move || Run::new(case, chip)))
+        let handles: Vec<_> = chips()
+            .into_iter()
+            .map(|chip| s.spawn(move || Run::new(case, chip)))
             .collect();
         handles
             .into_iter()
