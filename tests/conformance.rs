@@ -94,17 +94,22 @@ impl Run {
                 }
             })
             .collect();
-        let trace = read(&out, "trace.csv")
-            .lines()
-            .skip(1)
-            .map(|l| {
-                let f: Vec<&str> = l.split(',').collect();
-                TraceRow {
-                    t_us: us(f[0]),
-                    command: f[4].parse().expect("a command"),
-                }
-            })
-            .collect();
+        // Only a closed-loop trace has a motor `command` column.
+        let text = read(&out, "trace.csv");
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+        let trace = match header.iter().position(|&c| c == "command") {
+            Some(col) => lines
+                .map(|l| {
+                    let f: Vec<&str> = l.split(',').collect();
+                    TraceRow {
+                        t_us: us(f[0]),
+                        command: f[col].parse().expect("a command"),
+                    }
+                })
+                .collect(),
+            None => Vec::new(),
+        };
         Run {
             case,
             chip,
