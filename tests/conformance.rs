@@ -594,7 +594,7 @@ fn a_network_too_big_for_the_chip_is_a_clear_error() {
             &err,
             &[
                 "E1001",
-                "the network needs 301 neurons but ROLLS has 256",
+                "the network needs 300 neurons but ROLLS has 256",
                 "too_big.snn:4:5",
             ],
         );
