@@ -24,8 +24,10 @@ fn chips() -> Vec<u64> {
         Err(_) => CHIPS.to_vec(),
     }
 }
-/// A neuron "fires" at or above this rate (Hz) and is "silent" at or below [`SILENT`].
+
+/// A neuron "fires" at or above this rate (Hz).
 const FIRES: f64 = 20.0;
+/// A neuron is "silent" at or below this rate (Hz).
 const SILENT: f64 = 2.0;
 
 /// One output spike of `spikes.csv`.
