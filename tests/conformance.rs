@@ -467,6 +467,18 @@ fn learned(r: &Run, probe: (f64, f64)) -> f64 {
     r.rate("out", "0", probe.0, probe.1)
 }
 
+/// The cue fires in every probe window, so a silent `out` there means "not learned".
+fn assert_probe_fires_cue(r: &Run, probes: &[(f64, f64)]) {
+    for &(a, b) in probes {
+        let cue = r.rate("cue", "0", a, b);
+        assert!(
+            cue >= FIRES,
+            "{}: the cue at {cue:.0} Hz in the probe {a}..{b} s",
+            r.at()
+        );
+    }
+}
+
 #[test]
 fn plastic_gate_always_learns_and_init_sets_the_state() {
     on_chips("gate_always", |r| {
@@ -478,6 +490,7 @@ fn plastic_gate_always_learns_and_init_sets_the_state() {
              `out_high` (init high) at {high:.0} Hz",
             r.at()
         );
+        assert_probe_fires_cue(r, &[(0.1, 0.5), (2.6, 3.5)]);
         let after = learned(r, (2.6, 3.5));
         assert!(
             after >= FIRES,
@@ -502,8 +515,9 @@ fn plastic_gate_silent_holds_a_strongly_driven_source() {
 fn gate_silent_closes_and_opens(r: &Run) {
     let block = r.rate("block", "0", 0.1, 2.0);
     assert!(block >= FIRES, "{}: `block` at {block:.0} Hz", r.at());
-    let closed = learned(r, (2.1, 2.5));
-    let open = learned(r, (4.6, 5.5));
+    let (closed, open) = ((2.1, 2.5), (4.6, 5.5));
+    assert_probe_fires_cue(r, &[closed, open]);
+    let (closed, open) = (learned(r, closed), learned(r, open));
     assert!(
         closed <= SILENT && open >= FIRES,
         "{}: the cue alone drives `out` at {closed:.0} Hz after learning while `block` \
@@ -517,8 +531,11 @@ fn plastic_gate_active_learns_only_while_the_listed_population_fires() {
     on_chips("gate_active", |r| {
         let teacher = r.rate("teacher", "0", 2.6, 4.5);
         assert!(teacher >= FIRES, "{}: `teacher` at {teacher:.0} Hz", r.at());
-        let closed = learned(r, (2.1, 2.5));
-        let open = learned(r, (4.6, 5.5));
+        let silent = r.rate("teacher", "0", 0.1, 2.0);
+        assert!(silent <= SILENT, "{}: `teacher` at {silent:.0} Hz", r.at());
+        let (closed, open) = ((2.1, 2.5), (4.6, 5.5));
+        assert_probe_fires_cue(r, &[closed, open]);
+        let (closed, open) = (learned(r, closed), learned(r, open));
         assert!(
             closed <= SILENT && open >= FIRES,
             "{}: the cue alone drives `out` at {closed:.0} Hz after learning while `teacher` \
