@@ -57,7 +57,8 @@ fn a_network_without_sensor_or_motor_runs_open_loop_deterministically() {
             "profile.toml",
             "spikes.csv",
             "summary.json",
-            "trace.csv"
+            "trace.csv",
+            "weights.csv"
         ]
     );
     for f in [
