@@ -11,8 +11,9 @@ fn the_issues_gate_active_program_is_refused_at_the_gate() {
     // Its inverter cannot be held silent by `teacher` through level -3 and still silence `cue`
     // (400 Hz on row 3) at the default level currents: before, it compiled and learned anyway.
     let f = "tests/fixtures/gate_active_issue.snn";
-    for cmd in ["check", "compile"] {
-        let (code, _, err) = snn(&[cmd, f]);
+    for args in [vec!["check", f], vec!["compile", f, "--emit", "text"]] {
+        let cmd = args[0];
+        let (code, _, err) = snn(&args);
         assert_eq!(code, 1, "{cmd}: {err}");
         assert_contains_all(
             &err,
