@@ -33,14 +33,17 @@ fn the_examples_compile_without_rounding_warnings() {
         assert_eq!(code, 0, "{f}: {err}");
         assert!(out.starts_with("exc: "), "{f}: {out}");
         // Two examples drive row 0 within the mismatch margin of threshold (a true W1040:
-        // docs/rates.md); nothing else warns.
+        // docs/rates.md); nothing else warns but the weak gate below.
         let expected = match f.as_str() {
             "examples/adder.snn" => 2,
             "examples/reflex.snn" => 1,
             _ => 0,
         };
         assert_eq!(err.matches("W1040").count(), expected, "{f} warns:\n{err}");
-        if expected == 0 {
+        // The tutorial's gate that is too weak on purpose (a true W1042: docs/tutorial.md).
+        let weak_gate = f == "examples/tutorial/04_weak_gate.snn";
+        assert_eq!(err.contains("W1042"), weak_gate, "{f} warns:\n{err}");
+        if expected == 0 && !weak_gate {
             assert!(err.is_empty(), "{f} warns:\n{err}");
         }
         assert!(!err.contains("W1032"), "{f} warns:\n{err}");

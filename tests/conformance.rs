@@ -505,10 +505,25 @@ fn plastic_gate_silent_learns_only_while_the_listed_population_is_silent() {
     on_chips("gate_silent", gate_silent_closes_and_opens);
 }
 
+/// A `gate silent` the chip cannot honour is a located warning (W1042), and the warning is
+/// true: on every chip the source, driven at 400 Hz on row 3, learns while `block` fires.
 #[test]
-#[ignore = "fails: one gate neuron at -4 does not silence a source driven at 400 Hz on row 3"]
-fn plastic_gate_silent_holds_a_strongly_driven_source() {
-    on_chips("gate_silent_strong", gate_silent_closes_and_opens);
+fn plastic_gate_silent_too_weak_for_its_source_warns_and_learns_anyway() {
+    let (code, _, err) = common::snn(&["check", "tests/conformance/gate_silent_strong.snn"]);
+    assert_eq!(code, 0, "{err}");
+    common::assert_contains_all(&err, &["W1042", "gate_silent_strong.snn:16:33", "`cue`"]);
+    let (code, _, err) = common::snn(&["check", "tests/conformance/gate_silent.snn"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("W1042"), "{err}");
+    on_chips("gate_silent_strong", |r| {
+        let closed = learned(r, (2.1, 2.5));
+        assert!(
+            closed >= FIRES,
+            "{}: the cue alone drives `out` at {closed:.0} Hz after learning while `block` \
+             fired: the gate held, so W1042 is no longer true",
+            r.at()
+        );
+    });
 }
 
 /// No learning while `block` fires, learning while it is silent (`gate_silent*.toml`).

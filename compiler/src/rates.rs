@@ -13,7 +13,7 @@
 //! scaled by `1 − `[`MISMATCH_MARGIN`], and "silent" only if it stays silent scaled by
 //! `1 + `[`MISMATCH_MARGIN`] (docs/rates.md says how the margin was measured).
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use crate::arena::Handle;
 
@@ -108,6 +108,8 @@ pub const W_SILENT: &str = "W1040";
 pub const W_SATURATED: &str = "W1041";
 /// Error code: no drive makes a `gate active` inverter both fire and obey its gate.
 pub const E_INVERTER: &str = "E1110";
+/// Warning code: a `gate silent` gate is predicted not to silence its source while it fires.
+pub const W_GATE_WEAK: &str = "W1042";
 
 /// Runs the rate checks: sets the drive of every gate inverter (in `net` and `info`) and
 /// returns the warnings, or the E1110 errors.
@@ -122,7 +124,9 @@ pub fn apply(
     if !errs.is_empty() {
         return Err(errs);
     }
-    Ok(warnings(net, info, model, exc_rows))
+    let mut w = warnings(net, info, model, exc_rows);
+    w.extend(silent_gates(net, info, q, model));
+    Ok(w)
 }
 
 /// Drive of one input route as the model sees it.
@@ -383,6 +387,87 @@ fn inverters(
         }
     }
     errs
+}
+
+/// Step 3: W1042 where a `gate silent(P)` gate is predicted not to silence its source: one
+/// gate neuron at its weakest predicted rate, through the weakest of its inhibitory synapses
+/// onto a source neuron, must hold that neuron silent under each of its drives on a nominal
+/// chip (else the source keeps firing, and learning, while the gate population fires).
+fn silent_gates(
+    net: &Network,
+    info: &NetworkInfo,
+    q: &Quantized,
+    model: &dyn RateModel,
+) -> Vec<Diagnostic> {
+    let tonic = tonic(net, info);
+    let mut out = Vec::new();
+    for (_, g) in net.gates.iter() {
+        if g.mode != GateMode::WhenSilent || g.gate_neurons.is_empty() {
+            continue;
+        }
+        let gates: BTreeSet<NeuronId> = g.gate_neurons.iter().copied().collect();
+        let sources: BTreeSet<NeuronId> = net
+            .synapses
+            .iter()
+            .filter(|(_, syn)| syn.projection == g.projection)
+            .map(|(_, syn)| syn.pre)
+            .collect();
+        let weakest = g
+            .gate_neurons
+            .iter()
+            .map(|&n| gate_rate(net, info, model, &tonic, n))
+            .fold(f64::INFINITY, f64::min);
+        let mut firing = 0usize;
+        let mut worst = 0.0f64;
+        for &src in &sources {
+            let level = net
+                .synapses
+                .iter()
+                .filter(|(_, syn)| syn.post == src && gates.contains(&syn.pre))
+                .filter_map(|(h, _)| q.levels.get(h.index()).copied())
+                .filter(|&l| l < 0)
+                .max();
+            let Some(level) = level else { continue };
+            let inh = Drive::Static {
+                level,
+                rate_hz: weakest,
+            };
+            let tau = tau_of(net, src);
+            let kept = single_drives(net, info, &tonic, src)
+                .into_iter()
+                .map(|mut d| {
+                    d.push(inh);
+                    model.rate_hz(tau, &d)
+                })
+                .fold(0.0, f64::max);
+            if kept > 0.0 {
+                firing += 1;
+                worst = worst.max(kept);
+            }
+        }
+        if firing == 0 {
+            continue;
+        }
+        let first = sources.first().map(|&n| net.neurons[n].pop);
+        let src_name = first.map_or("", |p| net.populations[p].name.as_str());
+        out.push(
+            warning(
+                W_GATE_WEAK,
+                format!(
+                    "`gate silent` is predicted not to silence `{src_name}`: {firing} of its {} \
+                     neurons keep firing, and learning, while a gate neuron fires",
+                    sources.len()
+                ),
+                g.span,
+                format!("up to {worst:.0} Hz with one gate neuron at {weakest:.0} Hz"),
+            )
+            .with_note(
+                "use a stronger gate weight (down to the strongest inhibitory level) or larger \
+                 level currents (`weight_unit` in `params`), or drive the source more weakly",
+            ),
+        );
+    }
+    out
 }
 
 /// One external drive: the routes that are on together.
