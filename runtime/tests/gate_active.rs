@@ -2,30 +2,16 @@
 //! inverter gets its drive from the rate model; before, it was driven below threshold, never
 //! fired, and learning went on whether P fired or not.
 
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
-use snn_compiler::profile::MismatchProfile;
-use snn_rolls::emit::{EmitMeta, emit};
+mod common;
+
 use snn_rolls::image::ChipImage;
-use snn_rolls::spec::Rolls;
 use snn_runtime::experiment::Experiment;
 use snn_runtime::session;
 
 const SRC: &str = include_str!("../../tests/fixtures/gate_active.snn");
 
 fn image() -> ChipImage {
-    let file = snn_lang::parse(SRC).expect("parses");
-    let profile = MismatchProfile::ideal("ideal", 256, 100.0);
-    let cfg = PlaceConfig {
-        seed: 0,
-        strategy: PlaceStrategy::Mismatch,
-    };
-    let c = snn_compiler::compile(&file, &Rolls::new(), &profile, &cfg).expect("compiles");
-    let meta = EmitMeta {
-        source: SRC.to_string(),
-        profile_chip_id: profile.chip.clone(),
-    };
-    emit(&c.network, &c.info, &c.placement, &c.quantized, &meta).expect("emits")
+    common::ideal_image(SRC)
 }
 
 /// Learning phase 0-4 s (cue and drive on, the teacher too if `teach`), then the probe until

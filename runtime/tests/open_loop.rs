@@ -2,15 +2,12 @@
 //! commands. The streamed files equal the in-memory reference, the same seed gives the same
 //! files, spike counts follow the commands, and a motor tap's output is recorded.
 
+mod common;
+
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
-use snn_compiler::profile::MismatchProfile;
-use snn_rolls::emit::{EmitMeta, emit};
 use snn_rolls::image::ChipImage;
-use snn_rolls::spec::Rolls;
 use snn_runtime::experiment::{Experiment, ImageDescription, Progress, write_outputs};
 use snn_runtime::plot::FigureSpec;
 use snn_runtime::session::{self, SessionError};
@@ -20,18 +17,7 @@ const NET: &str = include_str!("../../tests/fixtures/open_loop/tonic_switch.snn"
 const EXP: &str = include_str!("../../tests/fixtures/open_loop/tonic_switch.toml");
 
 fn image(src: &str) -> ChipImage {
-    let file = snn_lang::parse(src).expect("parses");
-    let profile = MismatchProfile::ideal("ideal", 256, 100.0);
-    let cfg = PlaceConfig {
-        seed: 0,
-        strategy: PlaceStrategy::Mismatch,
-    };
-    let c = snn_compiler::compile(&file, &Rolls::new(), &profile, &cfg).expect("compiles");
-    let meta = EmitMeta {
-        source: src.to_string(),
-        profile_chip_id: profile.chip.clone(),
-    };
-    emit(&c.network, &c.info, &c.placement, &c.quantized, &meta).expect("emits")
+    common::ideal_image(src)
 }
 
 fn out_dir(name: &str) -> PathBuf {

@@ -2,12 +2,9 @@
 //! loaded through its AER programming stream: it reaches each goal, and the same seeds give the
 //! same trace.
 
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
-use snn_compiler::profile::MismatchProfile;
-use snn_rolls::emit::{EmitMeta, emit};
+mod common;
+
 use snn_rolls::image::ChipImage;
-use snn_rolls::spec::Rolls;
 use snn_runtime::experiment::{Experiment, RunOutput};
 use snn_runtime::metrics::{MetricsConfig, Summary, summarize};
 use snn_runtime::session::{self, SessionError};
@@ -16,19 +13,7 @@ use snn_runtime::session::{self, SessionError};
 const SRC: &str = include_str!("../../tests/fixtures/two_goals.snn");
 
 fn image() -> ChipImage {
-    let src = SRC.to_string();
-    let file = snn_lang::parse(&src).expect("parses");
-    let profile = MismatchProfile::ideal("ideal", 256, 100.0);
-    let cfg = PlaceConfig {
-        seed: 0,
-        strategy: PlaceStrategy::Mismatch,
-    };
-    let c = snn_compiler::compile(&file, &Rolls::new(), &profile, &cfg).expect("compiles");
-    let meta = EmitMeta {
-        source: src.clone(),
-        profile_chip_id: profile.chip.clone(),
-    };
-    emit(&c.network, &c.info, &c.placement, &c.quantized, &meta).expect("emits")
+    common::ideal_image(SRC)
 }
 
 const EXP: &str = r#"

@@ -5,16 +5,13 @@
 //! event; an interrupted run writes complete files marked interrupted; and the incremental
 //! metrics equal `summarize` on arbitrary traces.
 
+mod common;
+
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 use proptest::prelude::*;
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
-use snn_compiler::profile::MismatchProfile;
-use snn_rolls::emit::{EmitMeta, emit};
 use snn_rolls::image::ChipImage;
-use snn_rolls::spec::Rolls;
 use snn_runtime::experiment::{Experiment, ImageDescription, write_outputs};
 use snn_runtime::metrics::{MetricsConfig, MetricsStream, Summary, summarize};
 use snn_runtime::plant::Time;
@@ -23,19 +20,7 @@ use snn_runtime::session;
 use snn_runtime::trace::{PopulationMap, ProbeWindow, Trace, TraceRow};
 
 fn controller() -> ChipImage {
-    let src = include_str!("../../examples/controller.snn").to_string();
-    let file = snn_lang::parse(&src).expect("parses");
-    let profile = MismatchProfile::ideal("ideal", 256, 100.0);
-    let cfg = PlaceConfig {
-        seed: 0,
-        strategy: PlaceStrategy::Mismatch,
-    };
-    let c = snn_compiler::compile(&file, &Rolls::new(), &profile, &cfg).expect("compiles");
-    let meta = EmitMeta {
-        source: src.clone(),
-        profile_chip_id: profile.chip.clone(),
-    };
-    emit(&c.network, &c.info, &c.placement, &c.quantized, &meta).expect("emits")
+    common::ideal_image(include_str!("../../examples/controller.snn"))
 }
 
 fn out_dir(name: &str) -> PathBuf {

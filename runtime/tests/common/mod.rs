@@ -1,4 +1,5 @@
-//! Shared by the controller tests: `examples/controller.snn` compiled for one emulated chip.
+//! Shared by the runtime's tests: sources (the controller and others) compiled for the ideal
+//! chip or for one emulated chip.
 
 use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::place::PlaceConfig;
@@ -36,6 +37,14 @@ pub fn compile_source_for(src: &str, seed: u64, strategy: PlaceStrategy) -> Chip
     .expect("default protocol and a valid image")
     .to_mismatch_profile();
     compile_with(src, &prof, strategy)
+}
+
+/// Compiles the source `src` for the ideal chip (every neuron alike), as `snn compile` does
+/// without `--profile`.
+#[allow(dead_code)] // not every test binary compiles on the ideal chip
+pub fn ideal_image(src: &str) -> ChipImage {
+    let ideal = MismatchProfile::ideal("ideal", 256, 100.0);
+    compile_with(src, &ideal, PlaceStrategy::Mismatch)
 }
 
 /// Compiles the source `src` with the profile `prof`.
