@@ -209,35 +209,9 @@ impl<'a> Runner<'a> {
         while t < exp.duration.us() {
             let to = (t + tick).min(exp.duration.us());
             for e in exp.due(&mut next_event, t) {
-                match &e.action {
-                    Action::Set { command, value } => {
-                        if let Some(i) = commands.index_of(command) {
-                            commands.set(i, Some(*value));
-                        }
-                    }
-                    Action::Off { command } => {
-                        if let Some(i) = commands.index_of(command) {
-                            commands.set(i, None);
-                        }
-                    }
-                    Action::Switch { command, on } => {
-                        if let Some(i) = commands.index_of(command) {
-                            commands.set(i, on.then_some(0));
-                        }
-                    }
-                    Action::Hold { length } => {
-                        robot.hold(e.at.us(), length.us());
-                        rec.hold(e.at.us(), e.at.us() + length.us())?;
-                    }
-                    Action::Learning(on) => {
-                        chip.set_learning(*on);
-                        rec.learning(e.at.us(), *on)?;
-                    }
-                    Action::Probe { name, length } => rec.probe(&ProbeWindow {
-                        name: name.clone(),
-                        start_us: e.at.us(),
-                        length_us: length.us(),
-                    })?,
+                if let Some(length) = apply_event(e, &mut commands, chip, rec)? {
+                    robot.hold(e.at.us(), length);
+                    rec.hold(e.at.us(), e.at.us() + length)?;
                 }
             }
             rec.events_given(t)?;
@@ -276,18 +250,9 @@ impl<'a> Runner<'a> {
             rec.motor(&updates)?;
             t = to;
             rec.reached(t)?;
-            if t.is_multiple_of(100_000)
-                && let Some(f) = self.progress.as_mut()
-            {
-                let p = Progress {
-                    t_us: t,
-                    duration_us: exp.duration.us(),
-                    wall_s: started.elapsed().as_secs_f64(),
-                };
-                if f(&p).is_break() {
-                    interrupted = t < exp.duration.us();
-                    break;
-                }
+            if self.stop_requested(t, started) {
+                interrupted = t < exp.duration.us();
+                break;
             }
         }
         Ok(RunEnd {
@@ -361,29 +326,8 @@ impl Runner<'_> {
         while t < exp.duration.us() {
             let to = (t + OPEN_LOOP_TICK_US).min(exp.duration.us());
             for e in exp.due(&mut next_event, t) {
-                let (command, value) = match &e.action {
-                    Action::Set { command, value } => (command, Some(*value)),
-                    Action::Off { command } => (command, None),
-                    Action::Switch { command, on } => (command, on.then_some(0)),
-                    Action::Learning(on) => {
-                        chip.set_learning(*on);
-                        rec.learning(e.at.us(), *on)?;
-                        continue;
-                    }
-                    Action::Probe { name, length } => {
-                        rec.probe(&ProbeWindow {
-                            name: name.clone(),
-                            start_us: e.at.us(),
-                            length_us: length.us(),
-                        })?;
-                        continue;
-                    }
-                    // check() refuses holds in open loop: there is no robot to hold.
-                    Action::Hold { .. } => continue,
-                };
-                if let Some(i) = commands.index_of(command) {
-                    commands.set(i, value);
-                }
+                // check() refuses holds in open loop: there is no robot to hold.
+                apply_event(e, &mut commands, chip, rec)?;
             }
             rec.events_given(t)?;
             row.t_us = t;
@@ -408,18 +352,9 @@ impl Runner<'_> {
             }
             t = to;
             rec.reached(t)?;
-            if t.is_multiple_of(100_000)
-                && let Some(f) = self.progress.as_mut()
-            {
-                let p = Progress {
-                    t_us: t,
-                    duration_us: exp.duration.us(),
-                    wall_s: started.elapsed().as_secs_f64(),
-                };
-                if f(&p).is_break() {
-                    interrupted = t < exp.duration.us();
-                    break;
-                }
+            if self.stop_requested(t, started) {
+                interrupted = t < exp.duration.us();
+                break;
             }
         }
         Ok(RunEnd {
@@ -427,6 +362,62 @@ impl Runner<'_> {
             wall_s: started.elapsed().as_secs_f64(),
         })
     }
+}
+
+impl Runner<'_> {
+    /// Calls the progress callback every 100 ms of simulated time; true if it asks to stop.
+    fn stop_requested(&mut self, t: u64, started: Instant) -> bool {
+        if !t.is_multiple_of(100_000) {
+            return false;
+        }
+        let duration_us = self.exp.duration.us();
+        let Some(f) = self.progress.as_mut() else {
+            return false;
+        };
+        f(&Progress {
+            t_us: t,
+            duration_us,
+            wall_s: started.elapsed().as_secs_f64(),
+        })
+        .is_break()
+    }
+}
+
+/// Applies one scheduled event that concerns the chip (command values, learning, probes) in
+/// either loop; a hold is the robot's, so its length (µs) is returned for the caller.
+fn apply_event<C, Rec>(
+    e: &super::Event,
+    commands: &mut CommandEncoder,
+    chip: &mut C,
+    rec: &mut Rec,
+) -> Result<Option<u64>, RunError>
+where
+    C: SpikingChip,
+    Rec: Recorder + ?Sized,
+{
+    let (command, value) = match &e.action {
+        Action::Set { command, value } => (command, Some(*value)),
+        Action::Off { command } => (command, None),
+        Action::Switch { command, on } => (command, on.then_some(0)),
+        Action::Hold { length } => return Ok(Some(length.us())),
+        Action::Learning(on) => {
+            chip.set_learning(*on);
+            rec.learning(e.at.us(), *on)?;
+            return Ok(None);
+        }
+        Action::Probe { name, length } => {
+            rec.probe(&ProbeWindow {
+                name: name.clone(),
+                start_us: e.at.us(),
+                length_us: length.us(),
+            })?;
+            return Ok(None);
+        }
+    };
+    if let Some(i) = commands.index_of(command) {
+        commands.set(i, value);
+    }
+    Ok(None)
 }
 
 /// The tick of an open-loop run, µs: the closed loop's default gyro sample period, so that the
