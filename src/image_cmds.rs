@@ -94,7 +94,7 @@ fn operating_point_note(path: &Path, file: &Path, built: &pipeline::Built) -> St
         .strip_prefix("rolls-")
         .and_then(|n| n.parse::<u64>().ok())
         .map_or("N".to_string(), |n| n.to_string());
-    match snn_runtime::profile::image_bias_hash(&built.image) {
+    match snn_rolls::program::bias_hash(&built.image) {
         Ok(h) if h != built.profile.protocol.bias_hash => format!(
             "note: {} was measured under other biases than {}'s, so mismatch-aware placement \
              predicts its neurons at another operating point; measure the chip with \

@@ -213,14 +213,6 @@ pub fn profile_chip_under(
     measure(&mut chip, proto, seed)
 }
 
-/// The [`ChipProfile::bias_hash`] a profile measured under `image`'s biases has: compare it
-/// with a profile's to tell whether the profile was measured at the image's operating point.
-pub fn image_bias_hash(image: &ChipImage) -> Result<String, ProfileError> {
-    let mut chip = Chip::new(0, ChipConfig::default());
-    apply_biases(&mut chip, image)?;
-    Ok(bias_set_hash(chip.biases()))
-}
-
 /// Replays only the bias words of `image` into `chip`.
 fn apply_biases(chip: &mut Chip, image: &ChipImage) -> Result<(), ProfileError> {
     for w in program::encode(image)? {

@@ -5,9 +5,13 @@
 
 mod common;
 
+use proptest::prelude::*;
 use snn_compiler::ir::PlaceStrategy;
+use snn_rolls::aer::AerWord;
+use snn_rolls::bias;
 use snn_rolls::circuit::bias_set_hash;
 use snn_rolls::image::ChipImage;
+use snn_rolls::program;
 use snn_runtime::emu::{Chip, ChipConfig};
 use snn_runtime::profile::{
     ProfileProtocol, correlation, measure, profile_chip, profile_chip_under,
@@ -100,4 +104,94 @@ fn typical(rates: &[f64], k: usize) -> Vec<usize> {
     });
     idx.truncate(k);
     idx
+}
+
+/// The hash of the biases an emulated chip holds after only `image`'s bias words are applied
+/// at power-up: what `profile_chip_under` records.
+fn emulated_bias_hash(image: &ChipImage) -> String {
+    let mut chip = Chip::new(0, ChipConfig::default());
+    for w in program::encode(image).expect("valid image") {
+        if matches!(w, AerWord::Bias { .. }) {
+            chip.apply(w).expect("bias words apply");
+        }
+    }
+    bias_set_hash(chip.biases())
+}
+
+#[test]
+fn the_images_bias_hash_is_the_one_the_emulated_chip_holds_for_every_example() {
+    let root = format!("{}/../examples", env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    let mut dirs = vec![std::path::PathBuf::from(root)];
+    while let Some(d) = dirs.pop() {
+        for e in std::fs::read_dir(&d).expect("examples/ is readable") {
+            let p = e.expect("entry").path();
+            if p.is_dir() {
+                dirs.push(p);
+            } else if p.extension().is_some_and(|x| x == "snn") {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    let ideal = snn_compiler::profile::MismatchProfile::ideal("ideal", 256, 100.0);
+    let mut compiled = 0;
+    for f in &files {
+        let src = std::fs::read_to_string(f).expect("readable example");
+        // The tutorial's files of mistakes do not compile: they have no image.
+        let Ok(file) = snn_lang::parse(&src) else {
+            continue;
+        };
+        let cfg = snn_compiler::place::PlaceConfig {
+            seed: 0,
+            strategy: PlaceStrategy::Mismatch,
+        };
+        let rolls = snn_rolls::spec::Rolls::new();
+        let Ok(c) = snn_compiler::compile(&file, &rolls, &ideal, &cfg) else {
+            continue;
+        };
+        let meta = snn_rolls::emit::EmitMeta {
+            source: src.clone(),
+            profile_chip_id: ideal.chip.clone(),
+        };
+        let image = snn_rolls::emit::emit(&c.network, &c.info, &c.placement, &c.quantized, &meta)
+            .unwrap_or_else(|e| panic!("{}: emit: {e:?}", f.display()));
+        assert_eq!(
+            program::bias_hash(&image).as_ref(),
+            Ok(&emulated_bias_hash(&image)),
+            "{}",
+            f.display()
+        );
+        compiled += 1;
+    }
+    assert!(
+        compiled >= 6,
+        "only {compiled} of {} examples compiled",
+        files.len()
+    );
+    let empty = ChipImage::new();
+    assert_eq!(program::bias_hash(&empty), Ok(emulated_bias_hash(&empty)));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Any valid code of any bias (the special SSP/SSN included) hashes the same way in the
+    /// back end as in the emulated chip.
+    #[test]
+    fn any_bias_codes_hash_as_the_emulated_chip_holds_them(
+        codes in proptest::collection::vec((0u8..bias::COARSE_COUNT, any::<u8>(), any::<bool>()), 67)
+    ) {
+        let mut image = ChipImage::new();
+        for (b, &(coarse, fine, enable)) in image.biases.iter_mut().zip(&codes) {
+            if bias::is_special(b.id) {
+                b.code.fine = fine % 64;
+            } else {
+                b.code.coarse = coarse;
+                b.code.fine = fine;
+            }
+            b.code.enable = enable;
+        }
+        prop_assert_eq!(program::bias_hash(&image), Ok(emulated_bias_hash(&image)));
+    }
 }

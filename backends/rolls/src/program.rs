@@ -21,6 +21,8 @@
 use std::fmt::Write as _;
 
 use crate::aer::{self, AerDecodeError, AerWord, LtpLatch, StpLatch};
+use crate::bias::BIAS_COUNT;
+use crate::circuit::{PhysicalParams, bias_set_hash};
 use crate::image::{ChipImage, ImageError, LTP_BROADCAST, LTP_CONNECT, LTP_HIGH};
 use crate::spec::TauSelect;
 
@@ -209,6 +211,29 @@ pub fn replay(img: &ChipImage) -> Result<ChipImage, ProgramError> {
     hw.routes = img.routes.clone();
     hw.taps = img.taps.clone();
     Ok(hw)
+}
+
+/// The bias currents (A, by id) a chip holds once the bias words of `img`'s stream are applied
+/// at power-up: each code's nominal current, except SSP/SSN, whose 6-bit value is a reference
+/// setting and leaves the power-up value ([`PhysicalParams::default`]) in place.
+pub fn programmed_biases(img: &ChipImage) -> Result<[f64; BIAS_COUNT], ProgramError> {
+    img.validate()?;
+    let mut currents = PhysicalParams::default().to_biases();
+    for b in &img.biases {
+        if let (Some(slot), Some(i)) = (
+            currents.get_mut(usize::from(b.id)),
+            AerWord::bias(b.id, b.code).bias_current(),
+        ) {
+            *slot = i;
+        }
+    }
+    Ok(currents)
+}
+
+/// The hash ([`bias_set_hash`]) of the bias set `img` programs: what a mismatch profile
+/// measured under `img`'s biases records as its `bias_hash`.
+pub fn bias_hash(img: &ChipImage) -> Result<String, ProgramError> {
+    Ok(bias_set_hash(&programmed_biases(img)?))
 }
 
 /// Raw words as a byte stream, 4 little-endian bytes per word (the `--emit aer` file).
