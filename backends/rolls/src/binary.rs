@@ -21,7 +21,10 @@
 
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 
-use crate::image::{ChipImage, CommandSpec, FORMAT_VERSION, ImageError, Route, SensorSpec, Tap};
+use crate::image::{
+    ChipImage, CommandSpec, FORMAT_VERSION, ImageError, ImageItem, ImageProblem, LatchArray, Route,
+    SensorSpec, Tap,
+};
 
 /// The 8 magic bytes at offset 0.
 pub const MAGIC: [u8; 8] = *b"ROLLSIMG";
@@ -88,14 +91,14 @@ pub fn encode(img: &ChipImage) -> Result<Vec<u8>, ImageError> {
 /// bytes of an invalid image.
 pub fn encode_unchecked(img: &ChipImage) -> Result<Vec<u8>, ImageError> {
     let parts = payloads(img).map_err(|e| ImageError {
-        path: "image".into(),
-        message: format!("postcard: {e}"),
+        item: ImageItem::Image,
+        problem: ImageProblem::Postcard(e),
     })?;
     let table_end = HEADER_LEN + ENTRY_LEN * parts.len();
     let total = table_end + parts.iter().map(Vec::len).sum::<usize>() + TRAILER_LEN;
     let total32 = u32::try_from(total).map_err(|_| ImageError {
-        path: "image".into(),
-        message: format!("{total} bytes do not fit a u32 length"),
+        item: ImageItem::Image,
+        problem: ImageProblem::TooLong(total),
     })?;
     let mut out = Vec::with_capacity(total);
     out.extend_from_slice(&MAGIC);
@@ -272,16 +275,31 @@ fn section<T: DeserializeOwned>(
     }
 }
 
-/// The section an image invariant belongs to, for locating validation errors.
-fn section_of(path: &str) -> usize {
-    let first = path.split(['.', '[']).next().unwrap_or("");
-    match first {
-        "meta" => 0,
-        "biases" => 1,
-        "neurons" => 2,
-        "stp" => 3,
-        "ltp" => 4,
-        _ => 5,
+/// The section (index into [`SECTIONS`]) an image invariant belongs to, for locating
+/// validation errors.
+fn section_of(item: &ImageItem) -> usize {
+    match item {
+        ImageItem::FormatVersion | ImageItem::Population { .. } => 0,
+        ImageItem::Biases | ImageItem::Bias(_) => 1,
+        ImageItem::Neurons => 2,
+        ImageItem::Latch {
+            array: LatchArray::Stp,
+            ..
+        } => 3,
+        ImageItem::Latch {
+            array: LatchArray::Ltp,
+            ..
+        } => 4,
+        ImageItem::Sensors
+        | ImageItem::Commands
+        | ImageItem::Routes
+        | ImageItem::Taps
+        | ImageItem::Sensor { .. }
+        | ImageItem::Command { .. }
+        | ImageItem::Route(_)
+        | ImageItem::Tap { .. }
+        | ImageItem::AerWord(_)
+        | ImageItem::Image => 5,
     }
 }
 
@@ -306,7 +324,7 @@ pub fn decode(b: &[u8]) -> Result<ChipImage, BinaryError> {
         taps: io.taps,
     };
     if let Err(e) = img.validate() {
-        let k = section_of(&e.path);
+        let k = section_of(&e.item);
         return fail(
             s[k].0,
             format!("section `{}`: invalid image: {e}", SECTIONS[k]),

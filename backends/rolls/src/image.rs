@@ -18,6 +18,10 @@ use crate::aer::StpLatch;
 use crate::bias::{self, BIAS_COUNT};
 use crate::spec::{self, ARRAY_CELLS, NEURONS, StpLevel, TauSelect};
 
+mod validate;
+
+pub use validate::{ImageError, ImageItem, ImageProblem, LatchArray};
+
 /// Version of the image schema (binary header, text header and [`Meta::format_version`]).
 pub const FORMAT_VERSION: u16 = 2;
 
@@ -290,16 +294,18 @@ impl Default for LatchMatrix {
     }
 }
 
+/// A latch matrix read with another number of cells than 65536.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("latch matrix has {0} cells, expected {ARRAY_CELLS}")]
+pub struct MatrixSizeError(pub usize);
+
 impl TryFrom<Vec<u8>> for LatchMatrix {
-    type Error = String;
-    fn try_from(cells: Vec<u8>) -> Result<Self, String> {
+    type Error = MatrixSizeError;
+    fn try_from(cells: Vec<u8>) -> Result<Self, MatrixSizeError> {
         if cells.len() == ARRAY_CELLS {
             Ok(LatchMatrix { cells })
         } else {
-            Err(format!(
-                "latch matrix has {} cells, expected {ARRAY_CELLS}",
-                cells.len()
-            ))
+            Err(MatrixSizeError(cells.len()))
         }
     }
 }
@@ -474,23 +480,6 @@ pub mod limits {
     pub const MOTOR_LIMIT: f64 = snn_lang::check::MOTOR_LIMIT;
 }
 
-/// A violated image invariant: where (a readable path such as `routes[3]`) and what.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{path}: {message}")]
-pub struct ImageError {
-    /// Which item.
-    pub path: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-fn err(path: impl Into<String>, message: impl Into<String>) -> ImageError {
-    ImageError {
-        path: path.into(),
-        message: message.into(),
-    }
-}
-
 impl Default for ChipImage {
     fn default() -> Self {
         ChipImage::new()
@@ -591,285 +580,6 @@ impl ChipImage {
         let pop = self.meta.populations.get(p)?;
         Some(format!("{}[{}]", pop.name, pop.shape.index_label(i)))
     }
-
-    /// Check every invariant; the first violation is returned.
-    pub fn validate(&self) -> Result<(), ImageError> {
-        if self.meta.format_version != FORMAT_VERSION {
-            return Err(err(
-                "meta.format_version",
-                format!(
-                    "version {} is not {FORMAT_VERSION}",
-                    self.meta.format_version
-                ),
-            ));
-        }
-        self.validate_biases()?;
-        if self.neurons.len() != NEURONS {
-            return Err(err(
-                "neurons",
-                format!("{} neurons, expected {NEURONS}", self.neurons.len()),
-            ));
-        }
-        validate_matrix("stp", &self.stp, STP_MASK)?;
-        validate_matrix("ltp", &self.ltp, LTP_MASK)?;
-        self.validate_map()?;
-        self.validate_interface()?;
-        self.validate_targets()
-    }
-
-    /// Every route and tap names a neuron a population is placed on.
-    fn validate_targets(&self) -> Result<(), ImageError> {
-        let unused = |n: u8| !self.neurons[usize::from(n)].used;
-        for (i, r) in self.routes.iter().enumerate() {
-            if unused(r.neuron) {
-                return Err(err(
-                    format!("routes[{i}]"),
-                    format!("neuron {} holds no population", r.neuron),
-                ));
-            }
-        }
-        for (i, t) in self.taps.iter().enumerate() {
-            if let Some(&n) = t.neurons.iter().find(|&&n| unused(n)) {
-                return Err(err(
-                    format!("taps[{i}] ({})", t.motor),
-                    format!("neuron {n} holds no population"),
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    fn validate_biases(&self) -> Result<(), ImageError> {
-        if self.biases.len() != BIAS_COUNT {
-            return Err(err(
-                "biases",
-                format!("{} biases, expected {BIAS_COUNT}", self.biases.len()),
-            ));
-        }
-        for (i, b) in self.biases.iter().enumerate() {
-            let path = format!("biases[{i}]");
-            if usize::from(b.id) != i {
-                return Err(err(path, format!("id {} out of order", b.id)));
-            }
-            if !b.current.is_finite() || b.current < 0.0 {
-                return Err(err(
-                    path,
-                    format!("current {} A is not physical", b.current),
-                ));
-            }
-            let special = bias::is_special(b.id);
-            let ok = if special {
-                b.code.coarse == 0 && b.code.fine < 64
-            } else {
-                b.code.coarse < bias::COARSE_COUNT
-            };
-            if !ok {
-                return Err(err(
-                    path,
-                    format!(
-                        "code coarse {} fine {} is not valid for {}",
-                        b.code.coarse,
-                        b.code.fine,
-                        spec::bias_name(b.id)
-                    ),
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    fn validate_map(&self) -> Result<(), ImageError> {
-        let mut owner: Vec<Option<&str>> = vec![None; NEURONS];
-        for (p, pop) in self.meta.populations.iter().enumerate() {
-            let path = format!("meta.populations[{p}] ({})", pop.name);
-            if pop.shape.len() != pop.phys.len() as u64 {
-                return Err(err(
-                    path,
-                    format!(
-                        "shape has {} neurons, map has {}",
-                        pop.shape.len(),
-                        pop.phys.len()
-                    ),
-                ));
-            }
-            // Every population holds a neuron, so there are at most 256 of them.
-            if pop.phys.is_empty() {
-                return Err(err(path, "a population needs at least one neuron"));
-            }
-            for &n in &pop.phys {
-                if let Some(other) = owner[usize::from(n)] {
-                    return Err(err(path, format!("neuron {n} already holds {other}")));
-                }
-                owner[usize::from(n)] = Some(&pop.name);
-                if !self.neurons[usize::from(n)].used {
-                    return Err(err(
-                        path,
-                        format!("neuron {n} is mapped but not marked used"),
-                    ));
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// The part of [`Self::validate`] that checks the host-side interface (sensors, commands,
-    /// routes, taps): what a reader that builds encoders from an image relies on.
-    pub fn validate_interface(&self) -> Result<(), ImageError> {
-        use limits::*;
-        for (what, n, max) in [
-            ("sensors", self.sensors.len(), MAX_INTERFACES),
-            ("commands", self.commands.len(), MAX_INTERFACES),
-            ("taps", self.taps.len(), MAX_INTERFACES),
-            ("routes", self.routes.len(), MAX_ROUTES),
-        ] {
-            if n > max {
-                return Err(err(what, format!("{n} items, at most {max}")));
-            }
-        }
-        for (i, s) in self.sensors.iter().enumerate() {
-            let path = format!("sensors[{i}] ({})", s.name);
-            if self.sensors[..i].iter().any(|o| o.name == s.name) {
-                return Err(err(path, "duplicate sensor name"));
-            }
-            validate_sensor(s).map_err(|m| err(path, m))?;
-        }
-        for (i, c) in self.commands.iter().enumerate() {
-            let path = format!("commands[{i}] ({})", c.name);
-            if self.commands[..i].iter().any(|o| o.name == c.name) {
-                return Err(err(path, "duplicate command name"));
-            }
-            if let CommandKind::Select(n) = c.kind
-                && !(1..=MAX_VALUES).contains(&n)
-            {
-                return Err(err(
-                    path,
-                    format!("select {n}: a select command has 1..={MAX_VALUES} values"),
-                ));
-            }
-        }
-        for (i, r) in self.routes.iter().enumerate() {
-            self.validate_route(r)
-                .map_err(|m| err(format!("routes[{i}]"), m))?;
-        }
-        for (i, t) in self.taps.iter().enumerate() {
-            let path = format!("taps[{i}] ({})", t.motor);
-            // The robot has one command per motor: a second tap of it would never be heard.
-            if self.taps[..i].iter().any(|o| o.motor == t.motor) {
-                return Err(err(path, "duplicate motor name"));
-            }
-            validate_tap(t).map_err(|m| err(path, m))?;
-        }
-        Ok(())
-    }
-
-    fn validate_route(&self, r: &Route) -> Result<(), String> {
-        if !spec::VIRTUAL_ROWS.contains(&r.row) {
-            return Err(format!("row {} is not a virtual row (512..520)", r.row));
-        }
-        if !(r.rate_hz > 0.0 && r.rate_hz <= limits::MAX_RATE_HZ) {
-            return Err(format!(
-                "rate {} Hz is outside (0, {}] Hz",
-                r.rate_hz,
-                limits::MAX_RATE_HZ
-            ));
-        }
-        match &r.source {
-            RouteSource::Tonic => Ok(()),
-            RouteSource::Sensor { sensor, bin } => {
-                let s = self
-                    .sensors
-                    .iter()
-                    .find(|s| &s.name == sensor)
-                    .ok_or_else(|| format!("unknown sensor `{sensor}`"))?;
-                if *bin >= s.bins {
-                    return Err(format!("bin {bin} of `{sensor}` (it has {} bins)", s.bins));
-                }
-                Ok(())
-            }
-            RouteSource::Command { command, value } => {
-                let c = self
-                    .commands
-                    .iter()
-                    .find(|c| &c.name == command)
-                    .ok_or_else(|| format!("unknown command `{command}`"))?;
-                match (c.kind, value) {
-                    (_, None) => Ok(()),
-                    (CommandKind::Select(n), Some(v)) if *v < n => Ok(()),
-                    (CommandKind::Select(n), Some(v)) => {
-                        Err(format!("value {v} of `{command}` (it has {n} values)"))
-                    }
-                    (CommandKind::Switch, Some(_)) => {
-                        Err(format!("`{command}` is a switch and takes no value"))
-                    }
-                }
-            }
-        }
-    }
-}
-
-fn validate_sensor(s: &SensorSpec) -> Result<(), String> {
-    use limits::{MAX_BINS, SENSOR_RANGE_LIMIT};
-    let within = |x: f64| x.abs() <= SENSOR_RANGE_LIMIT;
-    if !(within(s.lo) && within(s.hi)) {
-        return Err(format!(
-            "range {} .. {} is not within ±{SENSOR_RANGE_LIMIT:e}",
-            s.lo, s.hi
-        ));
-    }
-    if s.lo >= s.hi {
-        return Err(format!(
-            "range {} .. {} is empty (needs lo < hi)",
-            s.lo, s.hi
-        ));
-    }
-    if !(1..=MAX_BINS).contains(&s.bins) {
-        return Err(format!("{} bins, a sensor has 1..={MAX_BINS}", s.bins));
-    }
-    Ok(())
-}
-
-fn validate_tap(t: &Tap) -> Result<(), String> {
-    use limits::{MOTOR_LIMIT, WINDOW_RANGE_S};
-    let (wmin, wmax) = WINDOW_RANGE_S;
-    if !(wmin..=wmax).contains(&t.window_s) {
-        return Err(format!(
-            "window {} s is outside {wmin} ..= {wmax} s",
-            t.window_s
-        ));
-    }
-    let within = |x: f64| x.abs() <= MOTOR_LIMIT;
-    for (what, x) in [("gain", t.gain), ("offset", t.offset)] {
-        if !within(x) {
-            return Err(format!("{what} {x} is not within ±{MOTOR_LIMIT:e}"));
-        }
-    }
-    if let Some((lo, hi)) = t.clamp
-        && !(within(lo) && within(hi) && lo <= hi)
-    {
-        return Err(format!(
-            "clamp {lo} .. {hi} needs lo <= hi within ±{MOTOR_LIMIT:e}"
-        ));
-    }
-    if t.neurons.is_empty() {
-        return Err("counts no neuron".into());
-    }
-    let mut seen = [false; NEURONS];
-    for &n in &t.neurons {
-        if std::mem::replace(&mut seen[usize::from(n)], true) {
-            return Err(format!("neuron {n} is counted twice"));
-        }
-    }
-    Ok(())
-}
-
-fn validate_matrix(name: &str, m: &LatchMatrix, mask: u8) -> Result<(), ImageError> {
-    match m.iter_set().find(|(_, _, b)| b & !mask != 0) {
-        Some((post, pre, b)) => Err(err(
-            format!("{name}[post {post}][pre {pre}]"),
-            format!("latch bits {b:#04x} outside {mask:#04x}"),
-        )),
-        None => Ok(()),
-    }
 }
 
 #[cfg(test)]
@@ -932,7 +642,7 @@ mod tests {
         img.routes.clear();
         img.ltp.set(1, 2, 8);
         assert_eq!(
-            img.validate().err().map(|e| e.path),
+            img.validate().err().map(|e| e.item.to_string()),
             Some("ltp[post 1][pre 2]".into())
         );
         img.ltp.set(1, 2, LTP_CONNECT | LTP_HIGH);

@@ -23,11 +23,13 @@ use std::fmt::Write as _;
 use crate::aer::{self, AerDecodeError, AerWord, LtpLatch, StpLatch};
 use crate::bias::BIAS_COUNT;
 use crate::circuit::{PhysicalParams, bias_set_hash};
-use crate::image::{ChipImage, ImageError, LTP_BROADCAST, LTP_CONNECT, LTP_HIGH};
+use crate::image::{
+    ChipImage, ImageError, ImageItem, ImageProblem, LTP_BROADCAST, LTP_CONNECT, LTP_HIGH,
+};
 use crate::spec::TauSelect;
 
 /// A word of a programming stream that cannot be applied, located by its index.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ProgramError {
     /// A raw word outside the address map.
     #[error(transparent)]
@@ -103,8 +105,8 @@ pub fn encode_raw(img: &ChipImage) -> Result<Vec<u32>, ProgramError> {
     // an error here would still be reported, never unwrapped.
     aer::encode_words(&words).map_err(|e| {
         ProgramError::Image(ImageError {
-            path: format!("aer[{}]", e.index),
-            message: e.error.to_string(),
+            item: ImageItem::AerWord(e.index),
+            problem: ImageProblem::Aer(e.error),
         })
     })
 }

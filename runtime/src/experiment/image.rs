@@ -69,7 +69,7 @@ impl ImageDescription {
         // Every count below (bins, values, targets) is bounded by the image's interface rules,
         // so they are checked before anything is allocated from them.
         img.validate_interface()
-            .map_err(|e| err("image", &e.path, e.message))?;
+            .map_err(|e| err("image", &e.item.to_string(), e.problem.to_string()))?;
         let populations = img
             .meta
             .populations

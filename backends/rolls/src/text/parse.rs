@@ -9,8 +9,8 @@ use crate::aer::StpLatch;
 use crate::bias::{self, BIAS_COUNT};
 use crate::image::{
     self, BiasCode, BiasOrigin, BiasSetting, ChipImage, CommandKind, CommandSpec, FORMAT_VERSION,
-    LTP_BROADCAST, LTP_CONNECT, LTP_HIGH, PopShape, PopulationMap, Route, RouteSource, SensorSpec,
-    Strategy, Tap,
+    ImageItem, LTP_BROADCAST, LTP_CONNECT, LTP_HIGH, PopShape, PopulationMap, Route, RouteSource,
+    SensorSpec, Strategy, Tap,
 };
 use crate::spec::{NEURONS, TauSelect};
 
@@ -191,7 +191,6 @@ impl Line {
 struct Lines {
     pops: Vec<usize>,
     biases: Vec<(u8, usize)>,
-    neurons: Vec<(u8, usize)>,
     sensors: Vec<usize>,
     commands: Vec<usize>,
     routes: Vec<usize>,
@@ -200,23 +199,24 @@ struct Lines {
 }
 
 impl Lines {
-    fn locate(&self, path: &str) -> usize {
-        let index = |p: &str| -> Option<usize> {
-            let rest = path.strip_prefix(p)?.strip_prefix('[')?;
-            rest.split(']').next()?.parse().ok()
+    /// The line of the item `item`; the header line for items no line of their own holds
+    /// (counts, latch cells, the format version).
+    fn locate(&self, item: &ImageItem) -> usize {
+        let at = |v: &[usize], i: usize| v.get(i).copied();
+        let line = match item {
+            ImageItem::Population { index, .. } => at(&self.pops, *index),
+            ImageItem::Bias(i) => self
+                .biases
+                .iter()
+                .find(|(id, _)| usize::from(*id) == *i)
+                .map(|x| x.1),
+            ImageItem::Sensor { index, .. } => at(&self.sensors, *index),
+            ImageItem::Command { index, .. } => at(&self.commands, *index),
+            ImageItem::Route(i) => at(&self.routes, *i),
+            ImageItem::Tap { index, .. } => at(&self.taps, *index),
+            _ => None,
         };
-        let pick = |v: &[usize], p: &str| index(p).and_then(|i| v.get(i).copied());
-        let keyed = |v: &[(u8, usize)], p: &str| {
-            index(p).and_then(|i| v.iter().find(|(k, _)| usize::from(*k) == i).map(|x| x.1))
-        };
-        pick(&self.pops, "meta.populations")
-            .or_else(|| keyed(&self.biases, "biases"))
-            .or_else(|| keyed(&self.neurons, "neurons"))
-            .or_else(|| pick(&self.sensors, "sensors"))
-            .or_else(|| pick(&self.commands, "commands"))
-            .or_else(|| pick(&self.routes, "routes"))
-            .or_else(|| pick(&self.taps, "taps"))
-            .unwrap_or(self.meta)
+        line.unwrap_or(self.meta)
     }
 }
 
@@ -299,7 +299,6 @@ pub fn from_text(src: &str) -> Result<ChipImage, TextError> {
                 if std::mem::replace(&mut seen_neuron[usize::from(n)], true) {
                     return l.err(1, format!("neuron {n} is listed twice"));
                 }
-                lines.neurons.push((n, no));
             }
             "non-plastic" => syn_line(&mut l, &mut img, false)?,
             "plastic" => syn_line(&mut l, &mut img, true)?,
@@ -330,7 +329,7 @@ pub fn from_text(src: &str) -> Result<ChipImage, TextError> {
         });
     }
     img.validate().map_err(|e| TextError {
-        line: lines.locate(&e.path),
+        line: lines.locate(&e.item),
         col: 1,
         message: e.to_string(),
     })?;
