@@ -346,7 +346,7 @@ pub fn main() -> i32 {
 /// crate without a build script.
 pub fn version_text() -> String {
     use snn_compiler::target::Target;
-    let rolls = snn_rolls::spec::Rolls::new();
+    let rolls = snn_rolls::Rolls::new();
     let t = rolls.spec();
     let plastic = if t.plastic_array.is_some() {
         ", plastic array"
@@ -358,7 +358,7 @@ pub fn version_text() -> String {
         format!(
             "image format: {} (`.rolls` binary and `snn compile --emit text`; reads and writes \
              only this version)",
-            snn_rolls::image::FORMAT_VERSION
+            snn_rolls::FORMAT_VERSION
         ),
         format!(
             "profile format: {} (`snn profile` TOML, `format = {0}`)",

@@ -12,9 +12,9 @@ use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::place::PlaceConfig;
 use snn_compiler::profile::MismatchProfile;
 use snn_lang::Diagnostic;
-use snn_rolls::emit::{EmitMeta, emit};
-use snn_rolls::image::ChipImage;
-use snn_rolls::spec::Rolls;
+use snn_rolls::ChipImage;
+use snn_rolls::Rolls;
+use snn_rolls::{EmitMeta, emit};
 
 use crate::render::{decode_source, render_diagnostics};
 
@@ -135,7 +135,7 @@ pub fn check(src: &str) -> Result<Checked, Vec<Diagnostic>> {
 
 /// The ideal ROLLS chip (every neuron alike), the profile of `snn compile` without `--profile`.
 fn ideal_profile() -> MismatchProfile {
-    MismatchProfile::ideal("ideal", snn_rolls::spec::NEURONS as u32, 100.0)
+    MismatchProfile::ideal("ideal", snn_rolls::NEURONS as u32, 100.0)
 }
 
 /// The pipeline on diagnostics: the compiled network, its image and the rounding warnings,

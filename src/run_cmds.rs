@@ -16,7 +16,7 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use snn_compiler::ir::PlaceStrategy;
 use snn_lang::{Diagnostic, Span};
-use snn_rolls::image::ChipImage;
+use snn_rolls::ChipImage;
 use snn_runtime::emu::ChipConfig;
 use snn_runtime::experiment::{Experiment, ExperimentErrors, ImageDescription, Progress};
 use snn_runtime::metrics::Summary;

@@ -22,7 +22,7 @@ use std::time::Instant;
 
 use clap::ValueEnum;
 use serde_json::json;
-use snn_rolls::image::ChipImage;
+use snn_rolls::ChipImage;
 use snn_runtime::experiment::{Action, Experiment};
 use snn_runtime::metrics::Summary;
 use snn_runtime::plant::Time;

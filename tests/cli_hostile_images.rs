@@ -10,7 +10,7 @@ use std::process::Command;
 
 use common::{NET, s, snn};
 use snn_rolls::binary;
-use snn_rolls::image::{ChipImage, CommandKind};
+use snn_rolls::{ChipImage, CommandKind};
 
 /// The fixture compiled by `snn compile` into `dir/good.rolls`, and its image.
 fn good(dir: &Path) -> (PathBuf, ChipImage) {

@@ -412,7 +412,7 @@ fn spikes_name_relation_neurons_by_row_and_column() {
         .iter()
         .find(|p| p.name == "delta")
         .expect("delta");
-    assert_eq!(delta.shape, snn_rolls::image::PopShape::D2(5, 5));
+    assert_eq!(delta.shape, snn_rolls::PopShape::D2(5, 5));
     let csv = std::fs::read_to_string(out.join("spikes.csv")).expect("spikes.csv");
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some("time_s,neuron,population,index"));

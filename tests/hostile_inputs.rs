@@ -77,12 +77,11 @@ fn diagnostics(kind: Kind, src: &str) -> Vec<Diagnostic> {
                 })
                 .collect(),
         },
-        Kind::Profile => snn_compiler::profile::MismatchProfile::from_toml_for(
-            src,
-            &snn_rolls::spec::Rolls::new(),
-        )
-        .err()
-        .unwrap_or_default(),
+        Kind::Profile => {
+            snn_compiler::profile::MismatchProfile::from_toml_for(src, &snn_rolls::Rolls::new())
+                .err()
+                .unwrap_or_default()
+        }
     }
 }
 

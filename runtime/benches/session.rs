@@ -11,9 +11,9 @@
 use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::place::PlaceConfig;
 use snn_compiler::profile::MismatchProfile;
-use snn_rolls::emit::{EmitMeta, emit};
-use snn_rolls::image::{ChipImage, CommandKind};
-use snn_rolls::spec::Rolls;
+use snn_rolls::Rolls;
+use snn_rolls::{ChipImage, CommandKind};
+use snn_rolls::{EmitMeta, emit};
 use snn_runtime::experiment::Experiment;
 use snn_runtime::session;
 

@@ -16,7 +16,7 @@
 //! does not restart the train; a train that was silent restarts at the time it is switched on.
 
 use serde::{Deserialize, Serialize};
-use snn_rolls::image::limits;
+use snn_rolls::limits;
 
 use crate::plant::Time;
 

@@ -8,7 +8,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use snn_rolls::image::{ChipImage, LTP_CONNECT};
+use snn_rolls::{ChipImage, LTP_CONNECT};
 
 use crate::emu::Chip;
 use crate::metrics::PlasticCounts;
@@ -129,7 +129,7 @@ impl LearnedState {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use snn_rolls::image::{LTP_HIGH, PopShape, PopulationMap};
+    use snn_rolls::{LTP_HIGH, PopShape, PopulationMap};
 
     #[test]
     fn rows_name_both_ends_and_the_counts_follow_the_states() {

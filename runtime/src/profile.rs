@@ -14,9 +14,9 @@
 //! only the biases are the program's.
 
 use snn_compiler::profile::{MismatchProfile, NeuronProfile, Protocol};
-use snn_rolls::aer::AerWord;
+use snn_rolls::AerWord;
+use snn_rolls::ChipImage;
 use snn_rolls::circuit::bias_set_hash;
-use snn_rolls::image::ChipImage;
 use snn_rolls::program::{self, ProgramError};
 
 use crate::emu::{Chip, ChipConfig, EmuError, NEURONS, OutEvent, mismatch, regular_train};

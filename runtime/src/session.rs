@@ -20,7 +20,7 @@
 
 use std::ops::ControlFlow;
 
-use snn_rolls::image::ChipImage;
+use snn_rolls::ChipImage;
 use snn_rolls::program::{self, ProgramError};
 
 use crate::emu::{Chip, ChipConfig, EmuError};

@@ -21,7 +21,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use snn_rolls::image::PopShape;
+use snn_rolls::PopShape;
 
 use crate::interface::MotorUpdate;
 

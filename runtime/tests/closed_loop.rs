@@ -22,7 +22,7 @@ use std::sync::OnceLock;
 
 use common::{compile_for, read};
 use snn_compiler::ir::PlaceStrategy;
-use snn_rolls::image::ChipImage;
+use snn_rolls::ChipImage;
 use snn_runtime::experiment::{Experiment, RunOutput};
 use snn_runtime::metrics::Summary;
 use snn_runtime::session;

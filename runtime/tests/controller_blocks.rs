@@ -22,8 +22,8 @@ use std::sync::OnceLock;
 
 use common::compile_for;
 use snn_compiler::ir::PlaceStrategy;
-use snn_rolls::image::{ChipImage, RouteSource};
 use snn_rolls::program;
+use snn_rolls::{ChipImage, RouteSource};
 use snn_runtime::emu::{Chip, ChipConfig, OutEvent, Stimulus, regular_train};
 
 /// The chip seeds every block is checked on.

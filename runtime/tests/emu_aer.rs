@@ -1,9 +1,9 @@
 //! Programming the emulator through AER words (typed and raw) gives the same behaviour as
 //! the low-level API, and a full bias image through bias words reproduces the defaults.
 
-use snn_rolls::aer::{AerWord, LtpLatch, StpLatch};
 use snn_rolls::bias::{self, BIASES};
 use snn_rolls::circuit::{PhysicalParams, quantise};
+use snn_rolls::{AerWord, LtpLatch, StpLatch};
 use snn_runtime::emu::{Chip, ChipConfig, OutEvent, testnet};
 
 fn run(mut chip: Chip) -> Vec<OutEvent> {

@@ -3,7 +3,7 @@
 //! learning, low membrane in the depression calcium window depresses (and nowhere else), frozen
 //! learning changes nothing, and the spike-based read-out sees the states.
 
-use snn_rolls::aer::AerWord;
+use snn_rolls::AerWord;
 use snn_runtime::emu::{Chip, ChipConfig, MismatchSpec, Stimulus, regular_train};
 
 const POST: u32 = 10;

@@ -1,6 +1,6 @@
 //! An image's routes and taps become the interface description the loop runs with.
 
-use snn_rolls::image::{
+use snn_rolls::{
     ChipImage, CommandKind, CommandSpec, PopShape, PopulationMap, Route, RouteSource, SensorSpec,
     Tap,
 };

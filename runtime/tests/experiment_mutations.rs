@@ -6,8 +6,8 @@ use proptest::prelude::*;
 use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::place::PlaceConfig;
 use snn_compiler::profile::MismatchProfile;
-use snn_rolls::emit::{EmitMeta, emit};
-use snn_rolls::spec::Rolls;
+use snn_rolls::Rolls;
+use snn_rolls::{EmitMeta, emit};
 use snn_runtime::experiment::{Action, Experiment, ImageDescription};
 use snn_runtime::plant::{Plant, Time};
 

@@ -4,7 +4,7 @@
 
 mod common;
 
-use snn_rolls::image::ChipImage;
+use snn_rolls::ChipImage;
 use snn_runtime::experiment::Experiment;
 use snn_runtime::session;
 

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use common::{compile_with, read};
 use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::profile::MismatchProfile;
-use snn_rolls::image::ChipImage;
+use snn_rolls::ChipImage;
 use snn_runtime::experiment::Experiment;
 use snn_runtime::metrics::{PlasticCounts, Summary};
 use snn_runtime::plant::Time;

@@ -7,7 +7,7 @@ mod common;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
-use snn_rolls::image::ChipImage;
+use snn_rolls::ChipImage;
 use snn_runtime::experiment::{Experiment, ImageDescription, Progress, write_outputs};
 use snn_runtime::plot::FigureSpec;
 use snn_runtime::session::{self, SessionError};

@@ -7,8 +7,8 @@ mod common;
 use common::compile_with;
 use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::profile::MismatchProfile;
-use snn_rolls::image::{ChipImage, RouteSource};
 use snn_rolls::program;
+use snn_rolls::{ChipImage, RouteSource};
 use snn_runtime::emu::{Chip, ChipConfig, MismatchSpec, OutEvent, regular_train};
 
 const SECONDS: f64 = 2.0;

@@ -7,10 +7,10 @@ mod common;
 
 use proptest::prelude::*;
 use snn_compiler::ir::PlaceStrategy;
-use snn_rolls::aer::AerWord;
+use snn_rolls::AerWord;
+use snn_rolls::ChipImage;
 use snn_rolls::bias;
 use snn_rolls::circuit::bias_set_hash;
-use snn_rolls::image::ChipImage;
 use snn_rolls::program;
 use snn_runtime::emu::{Chip, ChipConfig};
 use snn_runtime::profile::{
@@ -146,15 +146,15 @@ fn the_images_bias_hash_is_the_one_the_emulated_chip_holds_for_every_example() {
             seed: 0,
             strategy: PlaceStrategy::Mismatch,
         };
-        let rolls = snn_rolls::spec::Rolls::new();
+        let rolls = snn_rolls::Rolls::new();
         let Ok(c) = snn_compiler::compile(&file, &rolls, &ideal, &cfg) else {
             continue;
         };
-        let meta = snn_rolls::emit::EmitMeta {
+        let meta = snn_rolls::EmitMeta {
             source: src.clone(),
             profile_chip_id: ideal.chip.clone(),
         };
-        let image = snn_rolls::emit::emit(&c.network, &c.info, &c.placement, &c.quantized, &meta)
+        let image = snn_rolls::emit(&c.network, &c.info, &c.placement, &c.quantized, &meta)
             .unwrap_or_else(|e| panic!("{}: emit: {e:?}", f.display()));
         assert_eq!(
             program::bias_hash(&image).as_ref(),

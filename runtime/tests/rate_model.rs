@@ -1,10 +1,10 @@
-//! The ROLLS rate model (`snn_rolls::rates`) against the emulated chip: single neurons of the
+//! The ROLLS rate model (`snn_rolls::RollsRates`) against the emulated chip: single neurons of the
 //! mismatch-free chip driven by regular trains on each virtual row at a range of rates.
 
 use snn_compiler::ir::{Polarity, TauSelect};
 use snn_compiler::rates::{Drive, RateModel};
+use snn_rolls::RollsRates;
 use snn_rolls::circuit::PhysicalParams;
-use snn_rolls::rates::RollsRates;
 use snn_runtime::emu::mismatch::MismatchSpec;
 use snn_runtime::emu::{Chip, ChipConfig, OutEvent, Stimulus, regular_train};
 

@@ -4,7 +4,7 @@
 
 mod common;
 
-use snn_rolls::image::ChipImage;
+use snn_rolls::ChipImage;
 use snn_runtime::experiment::{Experiment, RunOutput};
 use snn_runtime::metrics::{MetricsConfig, Summary, summarize};
 use snn_runtime::session::{self, SessionError};
@@ -139,7 +139,7 @@ fn load_programs_the_chip_through_its_aer_words() {
     assert_eq!((loaded.chip().now_us(), loaded.chip().seed()), (0, 1));
     // Every bias word reached the chip.
     for w in &words {
-        if let (snn_rolls::aer::AerWord::Bias { id, .. }, Some(i)) = (w, w.bias_current()) {
+        if let (snn_rolls::AerWord::Bias { id, .. }, Some(i)) = (w, w.bias_current()) {
             assert_eq!(loaded.chip().biases()[usize::from(*id)], i, "bias {id}");
         }
     }

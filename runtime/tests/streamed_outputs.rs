@@ -11,7 +11,7 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 use proptest::prelude::*;
-use snn_rolls::image::ChipImage;
+use snn_rolls::ChipImage;
 use snn_runtime::experiment::{Experiment, ImageDescription, write_outputs};
 use snn_runtime::metrics::{MetricsConfig, MetricsStream, Summary, summarize};
 use snn_runtime::plant::Time;

@@ -6,7 +6,7 @@
 mod common;
 
 use divan::{Bencher, black_box};
-use snn_rolls::image::{ChipImage, LTP_CONNECT, LTP_HIGH};
+use snn_rolls::{ChipImage, LTP_CONNECT, LTP_HIGH};
 use snn_rolls::{binary, program, text};
 
 fn main() {

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::bias;
 use crate::image::BiasCode;
 
-pub use crate::spec::addr;
+use crate::spec::addr;
 
 /// One of the five latches of a non-plastic (STP) synapse, in address-map order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]

@@ -81,7 +81,8 @@ pub const T_DELTA: f64 = 10e-6;
 pub const Q_W: f64 = 1.0e-11;
 /// Current that corresponds to w = 1 at the bistability comparator [A].
 pub const I_W_FULL: f64 = 1.0e-9;
-/// Gains of the four virtual rows of each group (rows 0..3 = 512..515 or 516..519) [A].
+/// \[A\] Gains of the four virtual rows of each group (rows 0..3 = 512..515 or 516..519), as
+/// `rolls-chip.md` §3.4 proposes (MN `test_all.py` only says row 515 is the "stronger exc syn").
 pub const VIRTUAL_ROW_GAIN: [f64; 4] = [0.125, 0.25, 0.5, 1.0];
 
 /// Leak current that gives time constant `tau` on capacitance `c`: `τ = C U_T / (κ I_τ)`.

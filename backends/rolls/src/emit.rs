@@ -53,7 +53,7 @@ pub struct EmitMeta {
 
 /// What a `params` entry sets.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum ParamKind {
+pub(crate) enum ParamKind {
     /// A leak time constant (s) on capacitance `c`: sets the bias to `C U_T / (κ τ)`. If
     /// `gain_bias` is given, that bias is scaled along so the DPI gain `I_th/I_τ` is kept.
     Tau {
@@ -74,7 +74,7 @@ pub enum ParamKind {
 
 /// The physical params a ROLLS program may set, with their unit. Raw bias names (e.g.
 /// `IF_DC_P`) are accepted as well, with unit `A`.
-pub const PARAMS: [(&str, &str, ParamKind); 12] = [
+pub(crate) const PARAMS: [(&str, &str, ParamKind); 12] = [
     (
         "tau_mem",
         "s",

@@ -32,9 +32,9 @@ pub const LTP_BROADCAST: u8 = 2;
 /// LTP cell bit: weight state high (potentiated).
 pub const LTP_HIGH: u8 = 4;
 /// All valid LTP cell bits.
-pub const LTP_MASK: u8 = 7;
+pub(crate) const LTP_MASK: u8 = 7;
 /// All valid STP cell bits (bit `i` is latch [`StpLatch::ALL`]`[i]`).
-pub const STP_MASK: u8 = 31;
+pub(crate) const STP_MASK: u8 = 31;
 
 /// A complete chip image.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -257,7 +257,7 @@ impl BiasSetting {
 }
 
 /// The nominal current of a code in A (0 for SSP/SSN and for invalid codes).
-pub fn nominal_current(id: u8, code: BiasCode) -> f64 {
+pub(crate) fn nominal_current(id: u8, code: BiasCode) -> f64 {
     if bias::is_special(id) {
         return 0.0;
     }
@@ -360,7 +360,7 @@ pub fn stp_bits(level: StpLevel, broadcast: bool) -> u8 {
 }
 
 /// The latches of an STP cell byte (broadcast ignored).
-pub fn stp_level(bits: u8) -> StpLevel {
+pub(crate) fn stp_level(bits: u8) -> StpLevel {
     let on = |l: StpLatch| bits & (1 << l.index()) != 0;
     StpLevel {
         connect: on(StpLatch::Connect),

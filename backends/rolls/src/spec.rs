@@ -87,11 +87,6 @@ pub const MAX_LEVEL: i8 = 4;
 /// single synapse stronger than that saturates the DPI and no source calibrates the range.
 pub const MAX_LEVEL_CURRENT: f64 = 8.0;
 
-/// \[A\] Relative strength of the four virtual rows of each group (row 0..4 of the group), as
-/// `rolls-chip.md` §3.4 proposes (MN `test_all.py` only says row 515 is the "stronger exc
-/// syn"); defined with the other circuit constants.
-pub use crate::circuit::VIRTUAL_ROW_GAIN;
-
 /// What a synapse row of a neuron is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum RowKind {

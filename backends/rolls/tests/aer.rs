@@ -1,8 +1,7 @@
 //! AER words: hand-derived encodings, rejection of everything outside the map, exact round trips.
 
 use proptest::prelude::*;
-use snn_rolls::aer::*;
-use snn_rolls::spec::addr;
+use snn_rolls::{AerWord, AerWordError, Dpi, LtpLatch, StpLatch, addr, decode_words};
 
 fn enc(w: AerWord) -> u32 {
     match w.encode() {

@@ -11,9 +11,9 @@ use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::place::PlaceConfig;
 use snn_compiler::profile::MismatchProfile;
 use snn_compiler::{Compiled, compile, dump};
-use snn_rolls::emit::{EmitMeta, emit};
-use snn_rolls::image::ChipImage;
-use snn_rolls::spec::Rolls;
+use snn_rolls::ChipImage;
+use snn_rolls::Rolls;
+use snn_rolls::{EmitMeta, emit};
 use snn_rolls::{binary, text};
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");

@@ -6,9 +6,9 @@
 use snn_compiler::place::{PlaceConfig, place};
 use snn_compiler::profile::MismatchProfile;
 use snn_compiler::{ir::PlaceStrategy, lower::lower, quant::quantise, validate::validate};
-use snn_rolls::emit::{EmitMeta, emit};
-use snn_rolls::image::ChipImage;
-use snn_rolls::spec::Rolls;
+use snn_rolls::ChipImage;
+use snn_rolls::Rolls;
+use snn_rolls::{EmitMeta, emit};
 use snn_rolls::{binary, program, text};
 
 fn read(rel: &str) -> String {

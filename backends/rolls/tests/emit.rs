@@ -8,9 +8,9 @@ use snn_compiler::ir::{
 use snn_compiler::validate::{NetworkInfo, validate};
 use snn_lang::{Diagnostic, Span};
 use snn_rolls::bias::id;
-use snn_rolls::emit::{EmitMeta, emit};
-use snn_rolls::image::{BiasOrigin, ChipImage, LTP_CONNECT, LTP_HIGH, RouteSource};
-use snn_rolls::spec::{Rolls, TauSelect};
+use snn_rolls::{BiasOrigin, ChipImage, LTP_CONNECT, LTP_HIGH, RouteSource};
+use snn_rolls::{EmitMeta, emit};
+use snn_rolls::{Rolls, TauSelect};
 use snn_rolls::{circuit, text};
 
 struct Compiled {

@@ -4,11 +4,9 @@ mod common;
 
 use proptest::prelude::*;
 use snn_rolls::binary::{self, BinaryError};
-use snn_rolls::image::{
-    BiasOrigin, ChipImage, LTP_CONNECT, LTP_HIGH, PopShape, PopulationMap, stp_bits,
-};
-use snn_rolls::spec::{StpLevel, TauSelect};
 use snn_rolls::text;
+use snn_rolls::{BiasOrigin, ChipImage, LTP_CONNECT, LTP_HIGH, PopShape, PopulationMap, stp_bits};
+use snn_rolls::{StpLevel, TauSelect};
 
 /// blake3 of the sample image's `.rolls` bytes. If this changes, the binary output changed:
 /// check that the change is intended and update the hash in the same commit.

@@ -5,8 +5,8 @@
 mod common;
 
 use snn_rolls::binary;
-use snn_rolls::image::{ChipImage, CommandKind, limits};
 use snn_rolls::text;
+use snn_rolls::{ChipImage, CommandKind, limits};
 
 /// The byte offset of the `io` section in the bytes of `img` (sections are contiguous).
 fn io_offset(bytes: &[u8]) -> usize {
@@ -187,7 +187,7 @@ fn too_many_items_and_empty_populations_are_refused() {
     let (bin, _) = refused(&img, "routes: 65537 items, at most 65536");
     assert!(bin.contains("section `io`"), "{bin}");
     let mut img = common::sample();
-    img.meta.populations[0].shape = snn_rolls::image::PopShape::D1(0);
+    img.meta.populations[0].shape = snn_rolls::PopShape::D1(0);
     img.meta.populations[0].phys.clear();
     let e = img.validate().map_err(|e| e.to_string());
     assert_eq!(

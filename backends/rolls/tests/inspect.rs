@@ -2,10 +2,10 @@
 
 mod common;
 
+use snn_rolls::StpLevel;
 use snn_rolls::bias::id;
-use snn_rolls::image::{BiasOrigin, BiasSetting, LTP_CONNECT, LTP_HIGH, stp_bits};
 use snn_rolls::inspect::{diff, summary, to_json};
-use snn_rolls::spec::StpLevel;
+use snn_rolls::{BiasOrigin, BiasSetting, LTP_CONNECT, LTP_HIGH, stp_bits};
 
 #[test]
 fn summary_of_the_sample() {

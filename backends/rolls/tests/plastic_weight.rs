@@ -7,10 +7,10 @@ use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::place::PlaceConfig;
 use snn_compiler::profile::MismatchProfile;
 use snn_lang::Span;
+use snn_rolls::Rolls;
 use snn_rolls::bias::{self, id};
-use snn_rolls::emit::{EmitMeta, WEIGHT_UNIT_CURRENT, emit};
-use snn_rolls::image::{BiasOrigin, BiasSetting, ChipImage};
-use snn_rolls::spec::Rolls;
+use snn_rolls::{BiasOrigin, BiasSetting, ChipImage};
+use snn_rolls::{EmitMeta, WEIGHT_UNIT_CURRENT, emit};
 
 /// (code, span, secondary spans) of each error.
 type Errors = Vec<(String, Span, Vec<Span>)>;

@@ -3,10 +3,10 @@
 mod common;
 
 use proptest::prelude::*;
-use snn_rolls::aer::AerWord;
-use snn_rolls::image::{ChipImage, LTP_CONNECT, LTP_HIGH, stp_bits};
+use snn_rolls::AerWord;
 use snn_rolls::program::{self, ProgramError};
-use snn_rolls::spec::{StpLevel, TauSelect};
+use snn_rolls::{ChipImage, LTP_CONNECT, LTP_HIGH, stp_bits};
+use snn_rolls::{StpLevel, TauSelect};
 
 fn raw(img: &ChipImage) -> Vec<u32> {
     match program::encode_raw(img) {
@@ -76,14 +76,14 @@ fn stimuli_and_unmapped_words_are_rejected_with_their_index() {
     // Clearing writes and monitor words are accepted; later words win.
     let words = [
         AerWord::StpLatch {
-            latch: snn_rolls::aer::StpLatch::Connect,
+            latch: snn_rolls::StpLatch::Connect,
             value: true,
             pre: 1,
             post: 2,
         },
         AerWord::MonitorMembrane { neuron: 2 },
         AerWord::StpLatch {
-            latch: snn_rolls::aer::StpLatch::Connect,
+            latch: snn_rolls::StpLatch::Connect,
             value: false,
             pre: 1,
             post: 2,

@@ -28,7 +28,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use snn_compiler::ir::PlaceStrategy;
-use snn_rolls::image::ChipImage;
+use snn_rolls::ChipImage;
 use snn_runtime::emu::ChipConfig;
 use snn_runtime::experiment::{Experiment, ImageDescription, Runner};
 use snn_runtime::interface::{ChipError, SpikingChip, StimulusTrains};

@@ -24,9 +24,9 @@ pub mod testnet;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use snn_rolls::aer::{AerWord, AerWordError, LtpLatch, StpLatch};
 use snn_rolls::bias::{self, BIAS_COUNT};
 use snn_rolls::circuit::{CircuitError, I_0, PhysicalParams};
+use snn_rolls::{AerWord, AerWordError, LtpLatch, StpLatch};
 
 use crate::interface::StimulusTrains;
 use mismatch::ChipMismatch;

@@ -7,7 +7,7 @@
 //! Neuron map: G 0-4, F 5-9, R+ 10-34, R− 35-59, D+ 60-64, D− 65-69, Ms 70-74, Mr 75-79,
 //! WTA inhibitory 80-84, T 85-89, L 90-95.
 
-use snn_rolls::aer::{AerWord, LtpLatch, StpLatch};
+use snn_rolls::{AerWord, LtpLatch, StpLatch};
 
 use super::{Stimulus, regular_train};
 

@@ -17,7 +17,7 @@
 
 use std::collections::HashMap;
 
-use snn_rolls::image::{ChipImage, CommandKind, RouteSource};
+use snn_rolls::{ChipImage, CommandKind, RouteSource};
 
 use super::{ImageDescription, PopulationDesc};
 use crate::interface::{CommandSpec, InterfaceError, MotorSpec, SensorSpec, stimulus_address};

@@ -4,9 +4,9 @@
 use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::place::PlaceConfig;
 use snn_compiler::profile::MismatchProfile;
-use snn_rolls::emit::{EmitMeta, emit};
-use snn_rolls::image::ChipImage;
-use snn_rolls::spec::Rolls;
+use snn_rolls::ChipImage;
+use snn_rolls::Rolls;
+use snn_rolls::{EmitMeta, emit};
 use snn_runtime::emu::ChipConfig;
 use snn_runtime::profile::{ProfileProtocol, profile_chip_under};
 

@@ -4,11 +4,11 @@
 #![allow(dead_code)]
 
 use snn_rolls::bias::id;
-use snn_rolls::image::{
+use snn_rolls::{
     BiasOrigin, BiasSetting, ChipImage, CommandKind, CommandSpec, LTP_CONNECT, LTP_HIGH, PopShape,
     PopulationMap, Route, RouteSource, SensorSpec, Strategy, Tap, stp_bits,
 };
-use snn_rolls::spec::{StpLevel, TauSelect};
+use snn_rolls::{StpLevel, TauSelect};
 
 fn level(l: i8) -> u8 {
     stp_bits(StpLevel::from_level(l).unwrap_or_default(), false)
