@@ -3,7 +3,7 @@
 
 use snn_rolls::bias::{self, BIASES};
 use snn_rolls::circuit::{PhysicalParams, quantise};
-use snn_rolls::{AerWord, LtpLatch, StpLatch};
+use snn_rolls::{AerWord, BiasCode, LtpLatch, StpLatch};
 use snn_runtime::emu::{Chip, ChipConfig, OutEvent, testnet};
 
 fn run(mut chip: Chip) -> Vec<OutEvent> {
@@ -56,12 +56,14 @@ fn bias_words(currents: &[f64; bias::BIAS_COUNT]) -> Vec<AerWord> {
             let (coarse, fine) = bias::best_code(currents[usize::from(b.id)]).expect("valid");
             AerWord::Bias {
                 id: b.id,
-                coarse,
-                fine,
-                high: true,
-                ntype: b.is_ntype(),
-                cascode: false,
-                enable: true,
+                code: BiasCode {
+                    coarse,
+                    fine,
+                    high: true,
+                    ntype: b.is_ntype(),
+                    cascode: false,
+                    enable: true,
+                },
             }
         })
         .collect()
@@ -93,12 +95,14 @@ fn a_bias_word_changes_behaviour_like_set_bias() {
     by_word
         .apply(AerWord::Bias {
             id: bias::id::IF_DC_P,
-            coarse,
-            fine,
-            high: true,
-            ntype: false,
-            cascode: false,
-            enable: true,
+            code: BiasCode {
+                coarse,
+                fine,
+                high: true,
+                ntype: false,
+                cascode: false,
+                enable: true,
+            },
         })
         .expect("valid");
     let mut by_api = low_level();

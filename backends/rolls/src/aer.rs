@@ -184,19 +184,11 @@ pub enum AerWord {
     Bias {
         /// Bias id 0..=66 (see [`crate::bias::BIASES`]).
         id: u8,
-        /// Coarse range index 0..8 (0 = 24 µA ... 7 = 15 pA), as the index, not bit-reversed.
-        /// Always 0 for the special biases SSP/SSN, which have no coarse range.
-        coarse: u8,
-        /// Fine value 0..=255 (0..64 for SSP/SSN).
-        fine: u8,
-        /// HighBias (true) or LowBias (false).
-        high: bool,
-        /// N-type (true) or p-type (false) bias.
-        ntype: bool,
-        /// Cascode (true) or Normal (false) mode; the word's bit 2 is `Normal=1`.
-        cascode: bool,
-        /// Bias enabled.
-        enable: bool,
+        /// The code: coarse range index 0..8 (0 = 24 µA ... 7 = 15 pA) as the index, not
+        /// bit-reversed, always 0 for the special biases SSP/SSN, which have no coarse range;
+        /// fine value 0..=255 (0..64 for SSP/SSN); HighBias, n-type, cascode (the word's bit 2
+        /// is `Normal=1`) and enable flags.
+        code: BiasCode,
     },
 }
 
@@ -359,49 +351,10 @@ impl AerWord {
         }
     }
 
-    /// The bias word setting bias `id` to `code` (the image's form of the same fields).
-    pub fn bias(id: u8, code: BiasCode) -> AerWord {
-        let BiasCode {
-            coarse,
-            fine,
-            high,
-            ntype,
-            cascode,
-            enable,
-        } = code;
-        AerWord::Bias {
-            id,
-            coarse,
-            fine,
-            high,
-            ntype,
-            cascode,
-            enable,
-        }
-    }
-
-    /// The id and code of a bias word (`None` for other words): the inverse of [`AerWord::bias`].
+    /// The id and code of a bias word (`None` for other words).
     pub fn bias_code(&self) -> Option<(u8, BiasCode)> {
         match *self {
-            AerWord::Bias {
-                id,
-                coarse,
-                fine,
-                high,
-                ntype,
-                cascode,
-                enable,
-            } => Some((
-                id,
-                BiasCode {
-                    coarse,
-                    fine,
-                    high,
-                    ntype,
-                    cascode,
-                    enable,
-                },
-            )),
+            AerWord::Bias { id, code } => Some((id, code)),
             _ => None,
         }
     }
@@ -523,16 +476,16 @@ impl AerWord {
             cascode,
             enable,
         };
-        Ok(AerWord::bias(id, code))
+        Ok(AerWord::Bias { id, code })
     }
 
     /// The nominal current in A of a bias word (`None` for other words and for SSP/SSN, whose
     /// 6-bit value is a reference setting, not a current).
     pub fn bias_current(&self) -> Option<f64> {
         match *self {
-            AerWord::Bias {
-                id, coarse, fine, ..
-            } if !bias::is_special(id) => bias::code_current(coarse, fine),
+            AerWord::Bias { id, code } if !bias::is_special(id) => {
+                bias::code_current(code.coarse, code.fine)
+            }
             _ => None,
         }
     }
@@ -614,23 +567,14 @@ impl std::fmt::Display for AerWord {
             ResetTau2Deassert => write!(f, "tau2 reset deassert"),
             MonitorMembrane { neuron } => write!(f, "monitor mem n={neuron}"),
             Mux { select } => write!(f, "mux {select}"),
-            Bias {
-                id,
-                coarse,
-                fine,
-                high,
-                ntype,
-                cascode,
-                enable,
-            } => {
+            Bias { id, code } => {
                 let name = bias::BIASES.get(usize::from(id)).map_or("?", |b| b.name);
                 write!(
                     f,
-                    "bias {id} {name} c={coarse} f={fine} {} {} {} {}",
-                    if high { "high" } else { "low" },
-                    if cascode { "cascode" } else { "normal" },
-                    if ntype { "n" } else { "p" },
-                    if enable { "on" } else { "off" }
+                    "bias {id} {name} c={} f={} {}",
+                    code.coarse,
+                    code.fine,
+                    code.flag_words().join(" ")
                 )
             }
         }

@@ -145,7 +145,9 @@ pub struct PopulationMap {
 }
 
 /// The coarse/fine code and flags of one bias, exactly what its bias word carries.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
 pub struct BiasCode {
     /// Coarse index 0..8 (0 for SSP/SSN).
     pub coarse: u8,
@@ -185,7 +187,7 @@ impl BiasOrigin {
 }
 
 impl BiasCode {
-    /// The four flags as the text form and `snn inspect` print them: `high`/`low`,
+    /// The four flags as the text form, `snn inspect` and the AER listing print them: `high`/`low`,
     /// `cascode`/`normal`, `n`/`p`, `on`/`off`.
     pub fn flag_words(self) -> [&'static str; 4] {
         [

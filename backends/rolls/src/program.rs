@@ -52,7 +52,10 @@ pub fn encode(img: &ChipImage) -> Result<Vec<AerWord>, ProgramError> {
     img.validate()?;
     let mut w = Vec::new();
     for b in &img.biases {
-        w.push(AerWord::bias(b.id, b.code));
+        w.push(AerWord::Bias {
+            id: b.id,
+            code: b.code,
+        });
     }
     w.push(AerWord::ResetTau2Assert);
     w.push(AerWord::ResetTau2Deassert);
@@ -224,7 +227,11 @@ pub fn programmed_biases(img: &ChipImage) -> Result<[f64; BIAS_COUNT], ProgramEr
     for b in &img.biases {
         if let (Some(slot), Some(i)) = (
             currents.get_mut(usize::from(b.id)),
-            AerWord::bias(b.id, b.code).bias_current(),
+            AerWord::Bias {
+                id: b.id,
+                code: b.code,
+            }
+            .bias_current(),
         ) {
             *slot = i;
         }

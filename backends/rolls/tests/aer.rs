@@ -1,7 +1,7 @@
 //! AER words: hand-derived encodings, rejection of everything outside the map, exact round trips.
 
 use proptest::prelude::*;
-use snn_rolls::{AerWord, AerWordError, Dpi, LtpLatch, StpLatch, addr, decode_words};
+use snn_rolls::{AerWord, AerWordError, BiasCode, Dpi, LtpLatch, StpLatch, addr, decode_words};
 
 fn enc(w: AerWord) -> u32 {
     match w.encode() {
@@ -57,12 +57,14 @@ fn bias_words_match_hand_derived_values() {
     // IF_TAU1_N default: 15p (coarse 7, reversed 7), fine 40, LowBias, Normal, N, enabled.
     let tau1 = AerWord::Bias {
         id: 9,
-        coarse: 7,
-        fine: 40,
-        high: false,
-        ntype: true,
-        cascode: false,
-        enable: true,
+        code: BiasCode {
+            coarse: 7,
+            fine: 40,
+            high: false,
+            ntype: true,
+            cascode: false,
+            enable: true,
+        },
     };
     let bits = (9 << 16) | (7 << 12) | (40 << 4) | 0b0111;
     assert_eq!(tau1.bias_bits23(), Ok(bits));
@@ -72,12 +74,14 @@ fn bias_words_match_hand_derived_values() {
     // IF_DC_P: 3.2u (coarse 1, reversed 4), fine 7, HighBias, Normal, P, enabled.
     let dc = AerWord::Bias {
         id: 7,
-        coarse: 1,
-        fine: 7,
-        high: true,
-        ntype: false,
-        cascode: false,
-        enable: true,
+        code: BiasCode {
+            coarse: 1,
+            fine: 7,
+            high: true,
+            ntype: false,
+            cascode: false,
+            enable: true,
+        },
     };
     assert_eq!(
         dc.bias_bits23(),
@@ -86,12 +90,14 @@ fn bias_words_match_hand_derived_values() {
     // SSN (66): 6-bit form with the 63<<10 marker.
     let ssn = AerWord::Bias {
         id: 66,
-        coarse: 0,
-        fine: 40,
-        high: true,
-        ntype: true,
-        cascode: true,
-        enable: true,
+        code: BiasCode {
+            coarse: 0,
+            fine: 40,
+            high: true,
+            ntype: true,
+            cascode: true,
+            enable: true,
+        },
     };
     assert_eq!(
         ssn.bias_bits23(),
@@ -152,12 +158,14 @@ fn out_of_range_fields_do_not_encode() {
     );
     let bias = |id, coarse, fine| AerWord::Bias {
         id,
-        coarse,
-        fine,
-        high: true,
-        ntype: true,
-        cascode: false,
-        enable: true,
+        code: BiasCode {
+            coarse,
+            fine,
+            high: true,
+            ntype: true,
+            cascode: false,
+            enable: true,
+        },
     };
     assert!(bias(67, 0, 0).encode().is_err());
     assert!(bias(3, 8, 0).encode().is_err());
@@ -176,23 +184,27 @@ fn arb_word() -> impl Strategy<Value = AerWord> {
     let normal_bias = (0u8..65, 0u8..8, any::<u8>(), any::<[bool; 4]>()).prop_map(
         |(id, coarse, fine, [high, ntype, cascode, enable])| AerWord::Bias {
             id,
-            coarse,
-            fine,
-            high,
-            ntype,
-            cascode,
-            enable,
+            code: BiasCode {
+                coarse,
+                fine,
+                high,
+                ntype,
+                cascode,
+                enable,
+            },
         },
     );
     let special_bias = (65u8..67, 0u8..64, any::<[bool; 4]>()).prop_map(
         |(id, fine, [high, ntype, cascode, enable])| AerWord::Bias {
             id,
-            coarse: 0,
-            fine,
-            high,
-            ntype,
-            cascode,
-            enable,
+            code: BiasCode {
+                coarse: 0,
+                fine,
+                high,
+                ntype,
+                cascode,
+                enable,
+            },
         },
     );
     prop_oneof![
