@@ -257,17 +257,28 @@ fn check(field: &'static str, value: u32, limit: u32) -> Result<(), AerWordError
     }
 }
 
-/// `(block, pre, post)` of a 65536-block region: `block*65536 + pre*256 + post`.
-/// The latch and the bit value of a latch-write word in 65536-word `block` of its region:
-/// blocks come in (clear, set) pairs per latch of `all`. The region bounds make the latch index
-/// valid; a region larger than `all` would be reported as unmapped, never indexed.
-fn latch_write<T: Copy>(all: &[T], block: u32, word: u32) -> Result<(T, bool), AerWordError> {
+/// The latch, its bit value, pre and post of a latch-write word at `offset` into its region:
+/// 65536-word blocks come in (clear, set) pairs per latch of `all`. The region bounds make the
+/// latch index valid; a region larger than `all` would be reported as unmapped, never indexed.
+fn latch_write<T: Copy>(
+    all: &[T],
+    offset: u32,
+    word: u32,
+) -> Result<(T, bool, u8, u8), AerWordError> {
+    let (block, pre, post) = block_pre_post(offset);
     let latch = all
         .get((block / 2) as usize)
         .ok_or(AerWordError::Unmapped(word))?;
-    Ok((*latch, block % 2 == 1))
+    Ok((*latch, block % 2 == 1, pre, post))
 }
 
+/// The address of a latch write in the region at `base`: the inverse of [`latch_write`].
+fn latch_address(base: u32, latch_index: u8, value: bool, pre: u8, post: u8) -> u32 {
+    let block = 2 * u32::from(latch_index) + u32::from(value);
+    base + block * 65_536 + pre_post(pre, post)
+}
+
+/// `(block, pre, post)` of a 65536-block region: `block*65536 + pre*256 + post`.
 fn block_pre_post(offset: u32) -> (u32, u8, u8) {
     // `offset % 65536 / 256` and `offset % 256` are < 256 by construction.
     let pre = ((offset % 65_536) / 256) as u8;
@@ -296,19 +307,13 @@ impl AerWord {
                 value,
                 pre,
                 post,
-            } => {
-                let block = 2 * u32::from(latch.index()) + u32::from(value);
-                addr::STP_LATCH + block * 65_536 + pre_post(pre, post)
-            }
+            } => latch_address(addr::STP_LATCH, latch.index(), value, pre, post),
             LtpLatch {
                 latch,
                 value,
                 pre,
                 post,
-            } => {
-                let block = 2 * u32::from(latch.index()) + u32::from(value);
-                addr::LTP_LATCH + block * 65_536 + pre_post(pre, post)
-            }
+            } => latch_address(addr::LTP_LATCH, latch.index(), value, pre, post),
             LtpState { high, pre, post } => {
                 addr::LTP_STATE + u32::from(high) * 65_536 + pre_post(pre, post)
             }
@@ -377,8 +382,8 @@ impl AerWord {
                 neuron: (a % 256) as u8,
             },
             _ if (addr::STP_LATCH..addr::STP_LATCH_END).contains(&a) => {
-                let (block, pre, post) = block_pre_post(a - addr::STP_LATCH);
-                let (latch, value) = latch_write(&self::StpLatch::ALL, block, a)?;
+                let (latch, value, pre, post) =
+                    latch_write(&self::StpLatch::ALL, a - addr::STP_LATCH, a)?;
                 StpLatch {
                     latch,
                     value,
@@ -387,8 +392,8 @@ impl AerWord {
                 }
             }
             _ if (addr::LTP_LATCH..addr::LTP_LATCH_END).contains(&a) => {
-                let (block, pre, post) = block_pre_post(a - addr::LTP_LATCH);
-                let (latch, value) = latch_write(&self::LtpLatch::ALL, block, a)?;
+                let (latch, value, pre, post) =
+                    latch_write(&self::LtpLatch::ALL, a - addr::LTP_LATCH, a)?;
                 LtpLatch {
                     latch,
                     value,
