@@ -1,14 +1,10 @@
 //! A closed-loop session on the emulated chip: load a chip image the way hardware is loaded,
 //! then run an experiment with the simulated Pushbot.
 //!
-//! - [`EmuChip`] adapts [`emu::Chip`](crate::emu::Chip) to the loop's [`SpikingChip`] trait:
-//!   the loop's `(t_us, address)` stimuli become emulator stimuli, the emulator's output events
-//!   become `(t_us, neuron)` spikes, and `set_learning` switches the plastic array. The
-//!   loop's regular trains ([`SpikingChip::advance_trains`]) go in as trains
-//!   ([`Chip::push_trains`]), with the same result as their expanded events.
 //! - [`load`] programs a fresh chip instance **only** by replaying the image's AER programming
 //!   stream ([`snn_rolls::program::encode`]) through [`Chip::apply`], the path a real ROLLS is
-//!   programmed by. Host-side parts of the image (routes, taps, sensors, commands) never reach
+//!   programmed by, and returns the [`Chip`]: it is the loop's
+//!   [`SpikingChip`](crate::interface::SpikingChip) itself. Host-side parts of the image (routes, taps, sensors, commands) never reach
 //!   the chip; the interface layer uses them through [`ImageDescription`].
 //! - [`run_experiment`] checks the experiment against the image (located errors before anything
 //!   runs), loads the chip, builds the [`SimPushbot`] from the experiment's plant settings and
@@ -28,7 +24,7 @@ use crate::experiment::{
     Experiment, ExperimentErrors, ImageDescription, OutputError, Progress, RunError, RunFiles,
     RunOutput, Runner,
 };
-use crate::interface::{ChipError, InterfaceError, SpikingChip, StimulusTrains};
+use crate::interface::InterfaceError;
 use crate::learned::LearnedState;
 use crate::metrics::Summary;
 use crate::plot::FigureSpec;
@@ -66,70 +62,16 @@ pub enum SessionError {
     Output(#[from] OutputError),
 }
 
-/// The emulated chip behind the loop's [`SpikingChip`] trait.
-#[derive(Clone, Debug)]
-pub struct EmuChip {
-    chip: Chip,
-}
-
-impl EmuChip {
-    /// Wraps a chip (already programmed, at any time).
-    pub fn new(chip: Chip) -> EmuChip {
-        EmuChip { chip }
-    }
-
-    /// The emulated chip.
-    pub fn chip(&self) -> &Chip {
-        &self.chip
-    }
-
-    /// The emulated chip, mutable (e.g. to read plastic synapses back by spikes).
-    pub fn chip_mut(&mut self) -> &mut Chip {
-        &mut self.chip
-    }
-
-    /// The emulated chip, unwrapped.
-    pub fn into_inner(self) -> Chip {
-        self.chip
-    }
-}
-
-/// The chip's own [`SpikingChip`] implementation (trains go in as trains,
-/// [`Chip::push_trains`]: the same queues as their expanded events).
-impl SpikingChip for EmuChip {
-    fn advance(
-        &mut self,
-        until_us: u64,
-        stimuli: &[(u64, u32)],
-        out: &mut Vec<(u64, u8)>,
-    ) -> Result<(), ChipError> {
-        SpikingChip::advance(&mut self.chip, until_us, stimuli, out)
-    }
-
-    fn advance_trains(
-        &mut self,
-        until_us: u64,
-        stimuli: &StimulusTrains,
-        out: &mut Vec<(u64, u8)>,
-    ) -> Result<(), ChipError> {
-        SpikingChip::advance_trains(&mut self.chip, until_us, stimuli, out)
-    }
-
-    fn set_learning(&mut self, enabled: bool) {
-        self.chip.set_learning(enabled);
-    }
-}
-
 /// A fresh chip instance `chip_seed` programmed with `image` by replaying its AER programming
 /// stream word by word (the hardware path), at time 0.
-pub fn load(image: &ChipImage, chip_seed: u64, cfg: ChipConfig) -> Result<EmuChip, SessionError> {
+pub fn load(image: &ChipImage, chip_seed: u64, cfg: ChipConfig) -> Result<Chip, SessionError> {
     let words = program::encode(image)?;
     let mut chip = Chip::new(chip_seed, cfg);
     for (index, w) in words.into_iter().enumerate() {
         chip.apply(w)
             .map_err(|error| SessionError::Load { index, error })?;
     }
-    Ok(EmuChip::new(chip))
+    Ok(chip)
 }
 
 /// Runs `exp` on chip instance `chip_seed` (default [`ChipConfig`]) programmed with `image`, in
@@ -151,7 +93,7 @@ pub fn run_experiment(
     let mut out = Runner::new(exp, &desc)
         .on_progress(progress)
         .run(&mut chip, &mut robot)?;
-    out.learned = LearnedState::read(image, chip.chip());
+    out.learned = LearnedState::read(image, &chip);
     Ok(out)
 }
 
@@ -215,7 +157,7 @@ fn run_recorded(
     let end = Runner::new(exp, &desc)
         .on_progress(progress)
         .run_recording(&mut chip, &mut robot, &mut files)?;
-    files.set_learned(LearnedState::read(image, chip.chip()));
+    files.set_learned(LearnedState::read(image, &chip));
     Ok(files.finish(dir, end, exp, &desc, figure)?)
 }
 
@@ -225,7 +167,7 @@ fn prepare(
     image: &ChipImage,
     chip_seed: u64,
     exp: &Experiment,
-) -> Result<(ImageDescription, EmuChip, SimPushbot), SessionError> {
+) -> Result<(ImageDescription, Chip, SimPushbot), SessionError> {
     let desc = ImageDescription::from_chip_image(image)?;
     exp.check(&desc)?;
     let chip = load(image, chip_seed, ChipConfig::default())?;

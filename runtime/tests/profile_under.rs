@@ -30,7 +30,7 @@ fn an_image_with_default_biases_gives_the_papers_profile() {
     // The bias words carry codes: the currents the chip receives are the codes' (the default
     // currents rounded to the bias generator), the same as loading the whole empty image.
     let loaded = session::load(&image, 4, ChipConfig::default()).expect("image loads");
-    assert_eq!(under.bias_hash, bias_set_hash(loaded.chip().biases()));
+    assert_eq!(under.bias_hash, bias_set_hash(loaded.biases()));
 }
 
 #[test]
@@ -40,7 +40,7 @@ fn the_profile_runs_under_the_images_biases_and_nothing_else() {
     let under = profile_chip_under(2, ChipConfig::default(), &proto, &image)
         .expect("valid protocol and image");
     let loaded = session::load(&image, 2, ChipConfig::default()).expect("image loads");
-    assert_eq!(under.bias_hash, bias_set_hash(loaded.chip().biases()));
+    assert_eq!(under.bias_hash, bias_set_hash(loaded.biases()));
     let paper = profile_chip(2, ChipConfig::default(), &proto).expect("valid protocol");
     assert_ne!(under.bias_hash, paper.bias_hash);
     // The controller's 8 ms refractory period caps every neuron below 125 Hz; the defaults let
@@ -68,7 +68,6 @@ fn under_the_programs_biases_the_profile_predicts_the_chip_at_that_operating_poi
     // directly, not through the bias words), with other stimulus phases.
     let biases = *session::load(&image, 3, ChipConfig::default())
         .expect("image loads")
-        .chip()
         .biases();
     let mut chip = Chip::new(3, ChipConfig::default());
     chip.set_biases(&biases)

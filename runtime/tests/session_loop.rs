@@ -136,18 +136,18 @@ fn load_programs_the_chip_through_its_aer_words() {
     let img = image();
     let words = snn_rolls::program::encode(&img).expect("encodes");
     let loaded = session::load(&img, 1, ChipConfig::default()).expect("loads");
-    assert_eq!((loaded.chip().now_us(), loaded.chip().seed()), (0, 1));
+    assert_eq!((loaded.now_us(), loaded.seed()), (0, 1));
     // Every bias word reached the chip.
     for w in &words {
         if let (snn_rolls::AerWord::Bias { id, .. }, Some(i)) = (w, w.bias_current()) {
-            assert_eq!(loaded.chip().biases()[usize::from(*id)], i, "bias {id}");
+            assert_eq!(loaded.biases()[usize::from(*id)], i, "bias {id}");
         }
     }
     // The latches matter: on an unprogrammed chip sel[0] cannot silence drive[1], so goal 0
     // drives the motor with both drive neurons.
     let exp = Experiment::parse(EXP).expect("valid experiment");
     let desc = ImageDescription::from_chip_image(&img).expect("describes");
-    let run = |mut chip: session::EmuChip| {
+    let run = |mut chip: Chip| {
         let mut robot = SimPushbot::new(&exp.plant, exp.plant_seed).expect("robot");
         let out = Runner::new(&exp, &desc)
             .run(&mut chip, &mut robot)
@@ -155,7 +155,7 @@ fn load_programs_the_chip_through_its_aer_words() {
         summary(&out).steps[0].mean
     };
     let programmed = run(loaded);
-    let blank = run(session::EmuChip::new(Chip::new(1, ChipConfig::default())));
+    let blank = run(Chip::new(1, ChipConfig::default()));
     assert!(
         programmed < 1000.0 && blank > programmed + 300.0,
         "{programmed} vs {blank}"

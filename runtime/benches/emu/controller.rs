@@ -29,11 +29,11 @@ use std::time::Instant;
 use rayon::prelude::*;
 use snn_compiler::ir::PlaceStrategy;
 use snn_rolls::ChipImage;
-use snn_runtime::emu::ChipConfig;
+use snn_runtime::emu::{Chip, ChipConfig};
 use snn_runtime::experiment::{Experiment, ImageDescription, Runner};
 use snn_runtime::interface::{ChipError, SpikingChip, StimulusTrains};
 use snn_runtime::robot::SimPushbot;
-use snn_runtime::session::{self, EmuChip};
+use snn_runtime::session;
 
 use super::common::{compile_for, read};
 use super::cpu_s;
@@ -49,7 +49,7 @@ enum Op {
 
 /// A chip that records what the loop sends it.
 struct Recorder {
-    chip: EmuChip,
+    chip: Chip,
     ops: Vec<Op>,
 }
 
@@ -192,7 +192,7 @@ pub fn replay(w: &Workload, cfg: ChipConfig, limit_us: u64) -> Replay {
     let cpu = c0.zip(cpu_s()).map(|(a, b)| b - a);
     if std::env::var_os("EMU_CTRL_STEPS").is_some() {
         // Per-neuron soma steps and spikes (where the integrator spends its steps).
-        let c = chip.chip();
+        let c = &chip;
         let mut v: Vec<(u64, u64, usize)> = (0..256)
             .map(|n| (c.neuron_state(n as u8).steps, counts[n], n))
             .filter(|x| x.0 > 0)
@@ -213,7 +213,7 @@ pub fn replay(w: &Workload, cfg: ChipConfig, limit_us: u64) -> Replay {
             );
         }
     }
-    let c = chip.chip();
+    let c = &chip;
     let high = (0..=255u8)
         .flat_map(|pre| (0..=255u8).map(move |post| (pre, post)))
         .filter(|&(pre, post)| c.plastic_state(pre, post))

@@ -11,7 +11,7 @@ use super::{Chip, FastTol, Integrator, OutEvent, TICK_US};
 
 /// What one [`Chip::run_until`] reads once for all its windows and neurons (the run loop
 /// writes the neuron state through pointers the compiler cannot prove apart from the chip's
-/// configuration, so `advance` read the integrator again in every call: ≈ 10 instructions,
+/// configuration, so `advance_neuron` read the integrator again in every call: ≈ 10 instructions,
 /// nearly one call per soma step, as the window caps a recurrent neuron's step). With the
 /// one-byte input flags: −0.28 M instructions per simulated s in the learning replay,
 /// −0.30 M in the sweep's; `record` as one flag test another −0.11 M in each.
@@ -99,7 +99,7 @@ impl Chip {
             // out (`deliver_spikes`).
             // The list out of `self` while the loop runs (nothing in it but the loop touches
             // the list): its pointer and length stay in registers instead of being loaded
-            // again after every `advance` (−0.15 M instructions per simulated s, learning
+            // again after every `advance_neuron` (−0.15 M instructions per simulated s, learning
             // replay; −0.13 M, sweep).
             let mut active = std::mem::take(&mut self.active);
             let mut k = 0;
@@ -107,13 +107,13 @@ impl Chip {
                 let n = usize::from(active[k]);
                 // A neuron already past this window with nothing due (a robust floor step
                 // goes to the end of the run) has nothing to do: skip the call (exactly what
-                // `advance` would do; a recorded neuron still starts its window record).
+                // `advance_neuron` would do; a recorded neuron still starts its window record).
                 let inputs = self.inputs[n];
                 let idle = self.idle(n, inputs, w_end);
                 if !idle {
-                    self.advance(n, inputs, w_end, &run);
+                    self.advance_neuron(n, inputs, w_end, &run);
                 }
-                // Past the window either way (`advance` returns only there).
+                // Past the window either way (`advance_neuron` returns only there).
                 let st = &self.state[n];
                 if st.quiescent(&self.consts[n]) {
                     self.awake[n] = Awake::Asleep;
@@ -161,7 +161,7 @@ impl Chip {
 
     /// Whether neuron `n` (its input flags `inputs`) has nothing to do in a window that ends
     /// at `w_end`: already past it (a robust floor step goes to the end of the run), nothing
-    /// due, and no membrane record to start (`advance` would return at once).
+    /// due, and no membrane record to start (`advance_neuron` would return at once).
     #[inline]
     fn idle(&self, n: usize, inputs: u8, w_end: u64) -> bool {
         let t = self.state[n].t;
@@ -170,7 +170,7 @@ impl Chip {
 
     /// Advance neuron `n` (its input flags `inputs`) to `w_end` (possibly beyond it by less
     /// than one step), delivering its queued stimuli on the way.
-    fn advance(&mut self, n: usize, inputs: u8, w_end: u64, run: &RunParams) {
+    fn advance_neuron(&mut self, n: usize, inputs: u8, w_end: u64, run: &RunParams) {
         let c = &self.consts[n];
         let st = &mut self.state[n];
         if st.t < self.now {
