@@ -40,6 +40,7 @@ mod program;
 mod readout;
 mod schedule;
 mod spiking;
+#[cfg(any(test, feature = "test-support"))]
 pub mod testnet;
 
 use std::cmp::Reverse;

@@ -3,6 +3,8 @@
 //! cross inhibition, a winner-take-all motor layer, ≈480 static synapses and 20 plastic ones,
 //! driven by tonic goal input, 800 Hz feedback on one bin at a time and an inhibitory goal
 //! command. It is built as a list of AER words, so it also exercises the programming path.
+//! A test helper, not API: compiled for the crate's unit tests and with the `test-support`
+//! feature, which the crate's integration tests and benches enable.
 //!
 //! Neuron map: G 0-4, F 5-9, R+ 10-34, R− 35-59, D+ 60-64, D− 65-69, Ms 70-74, Mr 75-79,
 //! WTA inhibitory 80-84, T 85-89, L 90-95.
