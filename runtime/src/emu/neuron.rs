@@ -337,8 +337,7 @@ impl DpiState {
     /// on the way (ending them): between its ends the drive is constant, so each piece is
     /// an exact exponential, with the floor I_0 applied at each end as the reference's clamp
     /// does. (The other DPIs' ends need no stop: a piece that is not cut gives the same
-    /// value; a closed-form superposition over all ends was tried and is dearer, since a
-    /// refractory step's spans are longer than the 128-tick decay table.)
+    /// value.)
     fn through(&mut self, c: &NeuronConsts, j: usize, t: u64, to: u64) {
         let g = c.gain[j];
         let mut s = t;
@@ -485,8 +484,7 @@ impl NeuronState {
 
     /// End pulses whose end tick is `<= t`. The test inline, the work out of line
     /// ([`Self::retire_ends`]): a soma step asks after every step, most often with no end
-    /// due (always inlined: at the soma solvers' call sites too, −0.12 M instructions per
-    /// simulated s on both replays with [`Self::fire`]).
+    /// due, so the test is inlined at the soma solvers' call sites too.
     #[inline(always)]
     fn retire(&mut self, t: u64) {
         if t >= self.next_end {
@@ -620,9 +618,7 @@ impl NeuronState {
     /// The pinned floor step of [`Self::step_fast_pinned`] to `pinned_limit` if the floor
     /// proof holds (else false, nothing changed). Out of line, as [`Self::step_solve`], so
     /// that the dispatch saves few registers: the held and pinned steps (≈ 40 % of the
-    /// calls) no longer pay the solvers' prologue. With the exact solver's floor hold and
-    /// spike step out of line as well: learning 38.81 -> 38.71 M instructions per simulated
-    /// s, sweep 31.77 -> 31.64 M (measured with a since-dropped `time_to` change).
+    /// calls) do not pay the solvers' prologue.
     #[inline(never)]
     fn step_pinned(&mut self, c: &NeuronConsts, pinned_limit: u64) -> bool {
         if !self.pinned_now(c, pinned_limit - self.t, true) {
@@ -706,8 +702,8 @@ impl NeuronState {
         self.x = x;
     }
 
-    /// [`Self::linear_through`] the way it was done before: all DPIs together, stopping at
-    /// every pulse end of any of them (kept for the exactness test).
+    /// [`Self::linear_through`] step by step: all DPIs together, stopping at
+    /// every pulse end of any of them (the exactness test's reference).
     #[cfg(test)]
     fn linear_through_stepwise(&mut self, c: &NeuronConsts, to: u64, x: f64) {
         while self.next_end <= to {
@@ -723,8 +719,8 @@ impl NeuronState {
     }
 
     /// Exact linear integrators over `m` ticks (constant drive: no pulse ends inside).
-    // Always inlined: it runs after every floor, spike and refractory step, and a call is
-    // ≈ 15 of its ≈ 70 instructions.
+    // Always inlined: it runs after every floor, spike and refractory step, and is short
+    // enough that a call is a large part of its cost.
     #[inline(always)]
     pub(super) fn linear_to(&mut self, c: &NeuronConsts, m: u64) {
         if m == 0 {

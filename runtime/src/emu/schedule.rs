@@ -9,12 +9,9 @@ use super::fanout::in_flag;
 use super::neuron::{LEVELS, deliver, inhibitory};
 use super::{Chip, FastTol, Integrator, OutEvent, TICK_US};
 
-/// What one [`Chip::run_until`] reads once for all its windows and neurons (the run loop
+/// What one [`Chip::run_until`] reads once for all its windows and neurons: the run loop
 /// writes the neuron state through pointers the compiler cannot prove apart from the chip's
-/// configuration, so `advance_neuron` read the integrator again in every call: ≈ 10 instructions,
-/// nearly one call per soma step, as the window caps a recurrent neuron's step). With the
-/// one-byte input flags: −0.28 M instructions per simulated s in the learning replay,
-/// −0.30 M in the sweep's; `record` as one flag test another −0.11 M in each.
+/// configuration, so read there it would be loaded again in every `advance_neuron` call.
 #[derive(Clone, Copy, Debug)]
 struct RunParams {
     /// The run's end (tick).
@@ -99,8 +96,7 @@ impl Chip {
             // out (`deliver_spikes`).
             // The list out of `self` while the loop runs (nothing in it but the loop touches
             // the list): its pointer and length stay in registers instead of being loaded
-            // again after every `advance_neuron` (−0.15 M instructions per simulated s, learning
-            // replay; −0.13 M, sweep).
+            // again after every `advance_neuron`.
             let mut active = std::mem::take(&mut self.active);
             let mut k = 0;
             while k < active.len() {
@@ -126,9 +122,8 @@ impl Chip {
                     // them: its state, time and queue front stay as they are (a recurrent
                     // spike that reaches it takes it back into `active`, see `recurrent`;
                     // one queued is later than its time), so each would skip it and find
-                    // it awake again. Out of the loop until the end of the run (−0.09 M
-                    // instructions per simulated s, learning replay; −0.02 M, sweep; parking
-                    // in the last window too cost +0.02 M and +0.11 M).
+                    // it awake again. Out of the loop until the end of the run (not in the
+                    // last window, where nothing is skipped after it).
                     #[cfg(test)]
                     {
                         self.parks += 1;
@@ -193,10 +188,7 @@ impl Chip {
         }
         // The tick of the queue's earliest input. The queue does not change in a step, so
         // after a step that ends before it nothing is due, and the queue is not asked again
-        // (0 at the start: ask). With `take_due_or_next` and the reused `next_stop` below:
-        // −0.12 M instructions per simulated s, learning replay; −0.22 M, sweep. (Borrowing
-        // the queue, `stp`, `exc_bound` and the time once here cost +0.24 M and +0.29 M, the
-        // queue alone −0.04 M and +0.01 M: not kept.)
+        // (0 at the start: ask).
         let mut next_ev = 0;
         loop {
             if st.t >= next_ev {

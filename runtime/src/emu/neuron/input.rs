@@ -114,8 +114,7 @@ impl NeuronState {
     /// started in the past (a recurrent spike delivered after the post already stepped past it)
     /// is added with its exact contribution to the synaptic current up to `self.t`
     /// ([`Self::pulse_late`], out of line: inline, the pulse that starts now, the most
-    /// frequent, needs no call and no saved registers; with the train's run out of line
-    /// too, −0.8 % instructions in the learning replay).
+    /// frequent, needs no call and no saved registers).
     #[inline(always)]
     pub fn pulse(&mut self, c: &NeuronConsts, k: usize, iw: f64, t0: u64) {
         if iw <= 0.0 {
@@ -247,8 +246,8 @@ impl NeuronState {
         let end = first + w;
         if d.pulses.back().is_none_or(|&(e, _)| e <= end) {
             // One addition per pulse, as `start_pulse` does (not `(n − ended) · iw`: the
-            // same sum bit for bit). Room reserved once, then `push_back`s: `extend` (its
-            // wrap-around copy) cost ≈ 110 instructions per train.
+            // same sum bit for bit). Room reserved once, then `push_back`s: cheaper than
+            // `extend`'s wrap-around copy.
             d.pulses.reserve((n - ended) as usize);
             let mut e = end;
             for _ in ended..n {
@@ -268,8 +267,8 @@ impl NeuronState {
     /// [`Self::quiescent`]): if it is at rest, start the step-size ladder afresh, so the
     /// trajectory does not depend on whether the neuron slept or idled awake before this
     /// input. Out of line, behind the `live` test at the call: inlined, the whole
-    /// `quiescent` test was evaluated branch-free at every pulse (≈ 20 instructions, and
-    /// `live` is rarely 0 there).
+    /// `quiescent` test would be evaluated branch-free at every pulse, and `live` is rarely
+    /// 0 there.
     #[inline(never)]
     fn wake(&mut self, c: &NeuronConsts) {
         if self.quiescent(c) {

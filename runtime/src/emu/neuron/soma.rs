@@ -65,8 +65,7 @@ const SIG_N: usize = (2.0 * SIG_HALF * SIG_RES) as usize + 1;
 /// The logistic function `1/(1 + e^{−s})` for the transition solver: linear interpolation in
 /// a table of spacing 1/128 on [−32, 32] (interpolation error ≤ d²/8 · max|σ''| = 7.4e-7,
 /// tested), the exact formula outside it. The band is ±12, but the solver's stages overshoot
-/// it: with a table on [−16, 16] the stages beyond called `exp` about 100 k times per
-/// simulated s of the controller's sweep. In the tails σ'' is tiny, so there the table is
+/// it, so the table reaches well beyond. In the tails σ'' is tiny, so there the table is
 /// within ≈ 1e-12 of the formula.
 #[inline]
 pub fn sigmoid(s: f64) -> f64 {
@@ -74,9 +73,7 @@ pub fn sigmoid(s: f64) -> f64 {
 }
 
 /// [`sigmoid`] with the table at hand (the transition solver fetches it once per step).
-/// The table is a fixed-size array, so the bound test is one compare with a constant (of a
-/// slice it loaded the length and tested both `k` and `k + 1`): learning 38.99 -> 38.81 M
-/// instructions per simulated s, sweep 31.98 -> 31.77 M.
+/// The table is a fixed-size array, so the bound test is one compare with a constant.
 #[inline]
 fn sigmoid_in(tab: &[f64; SIG_N], s: f64) -> f64 {
     let pos = (s + SIG_HALF) * SIG_RES;
@@ -92,12 +89,9 @@ fn sigmoid_in(tab: &[f64; SIG_N], s: f64) -> f64 {
 }
 
 /// `1/(1 + e^{−s})` with `std`'s `exp`: [`sigmoid_in`] outside its table. Out of line and
-/// cold on purpose: `exp` is a pure intrinsic, so where this was inlined the compiler
-/// hoisted the loop-invariant sigmoid of the transition solver's first stage, `f(x0)`, out of
-/// its attempt loop and evaluated the `exp` there unconditionally, on every
-/// [`NeuronState::step_dp`] call (≈ 1.2 M `exp` calls per learning replay, ≈ 3 % of its
-/// instructions) although the table covers nearly all of them. The value is the same: it
-/// is still taken only outside the table, from the same formula.
+/// cold on purpose: `exp` is a pure intrinsic, so inlined, the compiler would hoist the
+/// transition solver's first-stage sigmoid out of its attempt loop and evaluate the `exp`
+/// on every [`NeuronState::step_dp`] call, although the table covers nearly all of them.
 #[cold]
 #[inline(never)]
 fn logistic_exact(s: f64) -> f64 {
@@ -126,7 +120,7 @@ pub(super) const DP_BINS: usize = 2 * BAND as usize;
 /// The fifth root is the exponent-bits estimate `2^{log2(r)/5}` (the bits of an f64 are an
 /// affine function of log2 of its value, to ±0.09 in log2; relative error of the root up to
 /// 6 %) refined by one Newton step for `y⁵ = r` (below 0.7 %, tested): a step-size heuristic
-/// needs no more, and it takes far fewer instructions than the f32 `powf` it replaces.
+/// needs no more, and it takes far fewer instructions than `powf`.
 #[inline]
 pub(super) fn step_factor(scale: f64, err: f64) -> f64 {
     if err <= 0.0 {
@@ -152,8 +146,8 @@ impl NeuronState {
     /// Decay factors `e^{−m DT/τ}` of the five DPIs and the adaptation over `m` ticks, and
     /// the mean soma input and adaptation over that step (exact for the constant drive
     /// between breakpoints: the mean of a unit exponential excess is `(1 − e)/(m DT/τ)`).
-    // Always inlined: a call costs ≈ 20 of its ≈ 85 instructions (register saves, the
-    // arrays returned through memory), and it runs once per soma step attempt.
+    // Always inlined: a call (register saves, the arrays returned through memory) is a
+    // large part of its cost, and it runs once per soma step attempt.
     #[inline(always)]
     fn step_means(&self, c: &NeuronConsts, m: u64) -> ([f64; 6], f64, f64) {
         let mut e = [1.0; 6];
@@ -323,10 +317,7 @@ impl NeuronState {
             let crossed = if ia == 0.0 { x_new > lo } else { x_new < hi };
             if crossed {
                 // Leaves the regime inside the step: end the step on the last tick before.
-                // A step already cut does not use the time to the boundary: two `ln` fewer
-                // (learning 39.11 -> 38.99 M instructions per simulated s, sweep 32.12 -> 31.98).
-                // (A `move` closure for `time_to` cost 0.5 M more: its captures were stored
-                // on every step, used or not.)
+                // A step already cut does not use the time to the boundary: two `ln` fewer.
                 let fit = if cut {
                     0
                 } else {
