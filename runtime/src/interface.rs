@@ -21,11 +21,11 @@ use snn_rolls::limits;
 use crate::plant::Time;
 
 /// Number of stimulus addresses: 520 synapse rows × 256 neurons.
-pub const STIMULUS_ADDRESSES: u32 = 520 * 256;
+pub const STIMULUS_ADDRESSES: u32 = snn_rolls::spec::addr::STIMULUS_END;
 
 /// The stimulus address of synapse row `row` (0–519) of neuron `neuron`.
 pub fn stimulus_address(row: u16, neuron: u8) -> u32 {
-    u32::from(row) * 256 + u32::from(neuron)
+    u32::from(row) * snn_rolls::spec::NEURONS as u32 + u32::from(neuron)
 }
 
 /// A chip the closed loop can drive: stimuli in, output spikes out, learning on or off.
@@ -587,7 +587,7 @@ impl MotorDecoder {
         if spec.neurons.is_empty() {
             return Err(err("counts no neuron"));
         }
-        let mut counted = vec![false; 256];
+        let mut counted = vec![false; snn_rolls::spec::NEURONS];
         for &n in &spec.neurons {
             counted[usize::from(n)] = true;
         }
@@ -656,7 +656,7 @@ impl RateChip {
         RateChip {
             exc_weight,
             inh_weight,
-            acc: vec![0.0; 256],
+            acc: vec![0.0; snn_rolls::spec::NEURONS],
             learning: false,
         }
     }
@@ -675,7 +675,10 @@ impl SpikingChip for RateChip {
         out: &mut Vec<(u64, u8)>,
     ) -> Result<(), ChipError> {
         for &(t, a) in stimuli {
-            let (row, n) = (a / 256, (a % 256) as usize);
+            let (row, n) = (
+                a / snn_rolls::spec::NEURONS as u32,
+                (a % snn_rolls::spec::NEURONS as u32) as usize,
+            );
             let w = if (516..520).contains(&row) {
                 -self.inh_weight
             } else {
@@ -735,18 +738,21 @@ mod tests {
     #[test]
     fn the_trains_expand_to_the_stimuli() {
         let specs = vec![
-            spec("a", 5000.0, 516 * 256, Some(0)),
-            spec("b", 800.0, 515 * 256, Some(0)),
-            spec("c", 1000.0, 512 * 256, None),
-            spec("d", 3000.0, 519 * 256 + 3, Some(1)),
-            spec("e", 333.0, 513 * 256 + 9, Some(0)),
+            spec("a", 5000.0, stimulus_address(516, 0), Some(0)),
+            spec("b", 800.0, stimulus_address(515, 0), Some(0)),
+            spec("c", 1000.0, stimulus_address(512, 0), None),
+            spec("d", 3000.0, stimulus_address(519, 3), Some(1)),
+            spec("e", 333.0, stimulus_address(513, 9), Some(0)),
         ];
         let sensor = SensorSpec {
             name: "F".into(),
             channel: 2,
             lo: -10.0,
             hi: 10.0,
-            targets: vec![vec![512 * 256 + 40, 512 * 256 + 41], vec![513 * 256 + 3]],
+            targets: vec![
+                vec![stimulus_address(512, 40), stimulus_address(512, 41)],
+                vec![stimulus_address(513, 3)],
+            ],
             rate_hz: 800.0,
         };
         let (mut enc, mut enc2) = (
@@ -802,11 +808,11 @@ mod tests {
     fn command_stimuli_come_in_the_order_of_a_stable_sort() {
         // Rates with common multiples (equal times across commands), one command off.
         let specs = vec![
-            spec("a", 5000.0, 516 * 256, Some(0)),
-            spec("b", 200.0, 515 * 256, Some(0)),
-            spec("c", 1000.0, 512 * 256, None),
-            spec("d", 1000.0, 519 * 256 + 3, Some(1)),
-            spec("e", 333.0, 513 * 256 + 9, Some(0)),
+            spec("a", 5000.0, stimulus_address(516, 0), Some(0)),
+            spec("b", 200.0, stimulus_address(515, 0), Some(0)),
+            spec("c", 1000.0, stimulus_address(512, 0), None),
+            spec("d", 1000.0, stimulus_address(519, 3), Some(1)),
+            spec("e", 333.0, stimulus_address(513, 9), Some(0)),
         ];
         let mut enc = CommandEncoder::new(specs.clone()).expect("valid");
         let mut trains: Vec<RegularTrain> =
@@ -820,7 +826,11 @@ mod tests {
             assert_eq!(got, want);
             ties += got
                 .windows(2)
-                .filter(|w| w[0].0 == w[1].0 && w[0].1 / 256 != w[1].1 / 256)
+                .filter(|w| {
+                    w[0].0 == w[1].0
+                        && w[0].1 / snn_rolls::spec::NEURONS as u32
+                            != w[1].1 / snn_rolls::spec::NEURONS as u32
+                })
                 .count();
             t += slice;
         }

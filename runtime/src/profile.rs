@@ -158,7 +158,7 @@ pub fn measure(
     let t_end = t_quiet + (proto.duration_s * 1e6).round() as u64;
     let phases = mismatch::uniform_stream(phase_seed, PHASE_STREAM, NEURONS);
     for (n, &ph) in phases.iter().enumerate() {
-        let addr = u32::from(proto.row) * 256 + n as u32;
+        let addr = u32::from(proto.row) * NEURONS as u32 + n as u32;
         chip.push_stimuli(regular_train(addr, proto.rate_hz, ph, t_quiet, t_end))?;
     }
     out.clear();

@@ -482,7 +482,7 @@ impl PopulationMap {
     ) -> PopulationMap {
         let mut m = PopulationMap {
             names: Vec::new(),
-            by_neuron: vec![None; 256],
+            by_neuron: vec![None; snn_rolls::spec::NEURONS],
             shapes: Vec::new(),
         };
         for (name, neurons, shape) in pops {
