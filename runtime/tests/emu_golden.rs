@@ -30,7 +30,7 @@ fn no_input_stays_at_rest() {
         assert!(run(&mut chip, 1_000_000).is_empty());
         for n in [0u8, 17, 255] {
             assert_eq!(chip.membrane(n), I_0);
-            assert_eq!(chip.dpi_current(n, 3), I_0);
+            assert_eq!(chip.dpi_current(n, 3).expect("DPI class 3"), I_0);
         }
     }
 }
@@ -50,10 +50,10 @@ fn one_spike_gives_the_dpi_jump_and_exponential_decay() {
     // During the 1 ms pulse the current relaxes towards (I_th/I_τ) I_w from I_0.
     run(&mut chip, 1_500);
     let half = i_inf + (I_0 - i_inf) * (-0.5e-3 / tau).exp();
-    assert!((chip.dpi_current(9, 3) / half - 1.0).abs() < 1e-9);
+    assert!((chip.dpi_current(9, 3).expect("DPI class 3") / half - 1.0).abs() < 1e-9);
     run(&mut chip, 2_000);
     let peak = i_inf + (I_0 - i_inf) * (-1e-3 / tau).exp();
-    let got = chip.dpi_current(9, 3);
+    let got = chip.dpi_current(9, 3).expect("DPI class 3");
     assert!((got / peak - 1.0).abs() < 1e-9, "{got} vs {peak}");
     // ≈ (I_th/I_τ) I_w t_pulse/τ: about 0.21 nA for the defaults (rolls-chip.md §4).
     assert!((0.19e-9..0.23e-9).contains(&peak), "{peak}");
@@ -61,8 +61,11 @@ fn one_spike_gives_the_dpi_jump_and_exponential_decay() {
     let t_tau = 2_000 + (tau * 1e5).round() as u64 * 10;
     run(&mut chip, t_tau);
     let expect = peak * (-((t_tau - 2_000) as f64 * 1e-6) / tau).exp();
-    assert!((chip.dpi_current(9, 3) / expect - 1.0).abs() < 1e-9);
-    assert!((chip.dpi_current(9, 3) / (peak / std::f64::consts::E) - 1.0).abs() < 0.01);
+    assert!((chip.dpi_current(9, 3).expect("DPI class 3") / expect - 1.0).abs() < 1e-9);
+    assert!(
+        (chip.dpi_current(9, 3).expect("DPI class 3") / (peak / std::f64::consts::E) - 1.0).abs()
+            < 0.01
+    );
     // One spike alone does not make the neuron fire.
     assert!(run(&mut chip, 200_000).is_empty());
 
@@ -74,7 +77,7 @@ fn one_spike_gives_the_dpi_jump_and_exponential_decay() {
     })
     .expect("valid");
     run(&mut r, 2_000);
-    assert!((r.dpi_current(9, 3) / peak - 1.0).abs() < 2e-3);
+    assert!((r.dpi_current(9, 3).expect("DPI class 3") / peak - 1.0).abs() < 2e-3);
 }
 
 #[test]

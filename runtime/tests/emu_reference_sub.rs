@@ -41,18 +41,30 @@ fn one_substep_is_the_reference_bit_for_bit() {
     assert_eq!(a.soma_steps(), b.soma_steps());
     for n in 0..=255u8 {
         let (x, y) = (a.neuron_state(n), b.neuron_state(n));
-        assert_eq!(x.t, y.t, "neuron {n}");
-        assert_eq!(x.free, y.free, "neuron {n}");
-        assert_eq!(x.x.to_bits(), y.x.to_bits(), "neuron {n}: I_mem");
-        assert_eq!(x.ahp.to_bits(), y.ahp.to_bits(), "neuron {n}: adaptation");
-        assert_eq!(x.ca.to_bits(), y.ca.to_bits(), "neuron {n}: calcium");
+        assert_eq!(x.tick(), y.tick(), "neuron {n}");
+        assert_eq!(x.free_tick(), y.free_tick(), "neuron {n}");
+        assert_eq!(
+            x.i_mem().to_bits(),
+            y.i_mem().to_bits(),
+            "neuron {n}: I_mem"
+        );
+        assert_eq!(
+            x.i_ahp().to_bits(),
+            y.i_ahp().to_bits(),
+            "neuron {n}: adaptation"
+        );
+        assert_eq!(x.ca().to_bits(), y.ca().to_bits(), "neuron {n}: calcium");
         for k in 0..5 {
             assert_eq!(
-                x.dpi[k].i.to_bits(),
-                y.dpi[k].i.to_bits(),
+                x.dpis()[k].current().to_bits(),
+                y.dpis()[k].current().to_bits(),
                 "neuron {n}, DPI {k}"
             );
-            assert_eq!(x.dpi[k].pulses, y.dpi[k].pulses, "neuron {n}, DPI {k}");
+            assert_eq!(
+                x.dpis()[k].pulses(),
+                y.dpis()[k].pulses(),
+                "neuron {n}, DPI {k}"
+            );
         }
         for pre in 0..=255u8 {
             assert_eq!(

@@ -65,11 +65,15 @@ fn queued_trains_give_the_same_chip_as_single_events() {
     assert_eq!(a, b);
     for n in 0..=255u8 {
         let (x, y) = (trains.neuron_state(n), singles.neuron_state(n));
-        assert_eq!((x.t, x.x, x.steps), (y.t, y.x, y.steps), "neuron {n}");
+        assert_eq!(
+            (x.tick(), x.i_mem(), x.steps()),
+            (y.tick(), y.i_mem(), y.steps()),
+            "neuron {n}"
+        );
         // A late train's ended pulses are summed in closed form, single events one by one:
         // the synaptic currents agree to rounding.
         for j in 0..5 {
-            let (p, q) = (x.dpi[j].i, y.dpi[j].i);
+            let (p, q) = (x.dpis()[j].current(), y.dpis()[j].current());
             assert!(
                 (p - q).abs() <= 1e-12 * q.abs(),
                 "neuron {n} dpi {j}: {p} {q}"
@@ -94,14 +98,14 @@ fn a_pinned_neuron_sums_a_5khz_inhibitory_train_exactly() {
         chip.run_until(until, &mut out);
         assert!(out.is_empty());
         let st = chip.neuron_state(n);
-        assert_eq!(st.x, I_0, "held at the floor");
+        assert_eq!(st.i_mem(), I_0, "held at the floor");
         let mm = ChipMismatch::draw(seed, ChipConfig::default().mismatch);
         let c = NeuronConsts::new(chip.params(), &mm, usize::from(n));
         let (g, tau, w) = (c.gain[4], c.tau_lin[4], c.pulse[4]);
         let e = |ticks: u64| (-(ticks as f64) * DT / tau).exp();
         // From the floor at the first pulse: I = I_0 e^{−t/τ} + Σ_k g I_w (e^{−(T−end_k)} −
         // e^{−(T−start_k)}), each pulse's end clipped to T.
-        let t = st.t;
+        let t = st.tick();
         let first = train[0].t_us / 10;
         let mut want = I_0 * e(t - first);
         for s in &train {
@@ -112,12 +116,12 @@ fn a_pinned_neuron_sums_a_5khz_inhibitory_train_exactly() {
             let end = (s0 + w).min(t);
             want += g * c.virt_w[7] * (e(t - end) - e(t - s0));
         }
-        let got = st.dpi[4].i;
+        let got = st.dpis()[4].current();
         assert!(
             (got / want - 1.0).abs() < 1e-10,
             "at tick {t}: {got:e} vs {want:e}"
         );
         // Far fewer soma steps than pulse ends (one per 20 ticks).
-        assert!(st.steps < (t - first) / 20, "{} steps", st.steps);
+        assert!(st.steps() < (t - first) / 20, "{} steps", st.steps());
     }
 }

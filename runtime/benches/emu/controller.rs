@@ -167,7 +167,7 @@ pub struct Replay {
 pub fn replay(w: &Workload, cfg: ChipConfig, limit_us: u64) -> Replay {
     let mut chip = session::load(&w.image, w.seed, cfg).expect("loads");
     let mut out = Vec::new();
-    let mut counts = vec![0u64; 256];
+    let mut counts = vec![0u64; snn_rolls::spec::NEURONS];
     let mut end = 0;
     let c0 = cpu_s();
     let t0 = Instant::now();
@@ -193,8 +193,8 @@ pub fn replay(w: &Workload, cfg: ChipConfig, limit_us: u64) -> Replay {
     if std::env::var_os("EMU_CTRL_STEPS").is_some() {
         // Per-neuron soma steps and spikes (where the integrator spends its steps).
         let c = &chip;
-        let mut v: Vec<(u64, u64, usize)> = (0..256)
-            .map(|n| (c.neuron_state(n as u8).steps, counts[n], n))
+        let mut v: Vec<(u64, u64, usize)> = (0..snn_rolls::spec::NEURONS)
+            .map(|n| (c.neuron_state(n as u8).steps(), counts[n], n))
             .filter(|x| x.0 > 0)
             .collect();
         v.sort_unstable_by(|a, b| b.cmp(a));
@@ -205,17 +205,17 @@ pub fn replay(w: &Workload, cfg: ChipConfig, limit_us: u64) -> Replay {
                 st as f64 / (end as f64 * 1e-6),
                 sp as f64 / (end as f64 * 1e-6),
                 st as f64 / sp.max(1) as f64,
-                s.x,
-                s.dpi
+                s.i_mem(),
+                s.dpis()
                     .iter()
-                    .map(|d| format!("{:.2e}", d.i))
+                    .map(|d| format!("{:.2e}", d.current()))
                     .collect::<Vec<_>>()
             );
         }
     }
     let c = &chip;
-    let high = (0..=255u8)
-        .flat_map(|pre| (0..=255u8).map(move |post| (pre, post)))
+    let high = (0..=u8::MAX)
+        .flat_map(|pre| (0..=u8::MAX).map(move |post| (pre, post)))
         .filter(|&(pre, post)| c.plastic_state(pre, post))
         .collect();
     Replay {
@@ -278,7 +278,7 @@ pub fn nudged(w: &Workload, every: usize) -> (Workload, usize) {
 /// and the number of active neurons.
 pub fn errors(fast: &Replay, reference: &Replay) -> (f64, f64, f64, usize) {
     let dur = reference.sim_s.max(1e-9);
-    let active: Vec<usize> = (0..256)
+    let active: Vec<usize> = (0..snn_rolls::spec::NEURONS)
         .filter(|&n| reference.counts[n] as f64 / dur >= 5.0)
         .collect();
     let sum = |c: &[u64], set: &[usize]| set.iter().map(|&n| c[n]).sum::<u64>() as f64;
@@ -298,7 +298,7 @@ pub fn errors(fast: &Replay, reference: &Replay) -> (f64, f64, f64, usize) {
 /// spikes), one line each (`EMU_CTRL_DIFF=1`).
 pub fn differing_neurons(fast: &Replay, reference: &Replay) -> String {
     let mut out = String::new();
-    for n in 0..256 {
+    for n in 0..snn_rolls::spec::NEURONS {
         let (a, b) = (fast.counts[n], reference.counts[n]);
         if a.abs_diff(b) > 2 && a.abs_diff(b) as f64 > 0.02 * b as f64 {
             out.push_str(&format!(

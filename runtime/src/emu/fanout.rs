@@ -1,8 +1,8 @@
 //! The recurrent fan-out: per pre neuron the posts its spikes reach through the connect
 //! latches, per post neuron its input flags and the bound of its excitatory input.
 
-use super::neuron::stp_weight;
-use super::{Chip, NEURONS, stp_bit};
+use super::neuron::{dpi, stp_weight};
+use super::{Chip, NEURONS, stp_bit, synapse};
 
 /// The bits of [`Chip`]'s per-neuron input flags (rebuilt with the fan-out).
 pub(super) mod in_flag {
@@ -24,7 +24,7 @@ impl Chip {
         self.inputs.iter_mut().for_each(|x| *x = 0);
         for post in 0..NEURONS {
             for pre in 0..NEURONS {
-                let idx = post * 256 + pre;
+                let idx = synapse(pre, post);
                 if self.stp[idx] & stp_bit::CONNECT != 0 {
                     self.fan_stp[pre].push(post as u8);
                     self.inputs[post] |= in_flag::FAN;
@@ -50,7 +50,7 @@ impl Chip {
         let rise = |k: usize| c.gain[k] * (1.0 - c.decay_pow(k, c.pulse[k]));
         let (mut npdpie, mut pdpie, mut gap) = (0.0, 0.0, u64::MAX);
         for pre in 0..NEURONS {
-            let idx = post * 256 + pre;
+            let idx = synapse(pre, post);
             let bits = self.stp[idx];
             let exc = bits & stp_bit::CONNECT != 0 && bits & stp_bit::EXC != 0;
             let ltp = self.ltp[idx] & 1 != 0;
@@ -64,6 +64,9 @@ impl Chip {
                 gap = gap.min(self.consts[pre].n_ref.saturating_add(1));
             }
         }
-        ([rise(0) * npdpie, 0.0, rise(2) * pdpie, 0.0, 0.0], gap)
+        let mut unit = [0.0; 5];
+        unit[dpi::NPDPIE] = rise(dpi::NPDPIE) * npdpie;
+        unit[dpi::PDPIE] = rise(dpi::PDPIE) * pdpie;
+        (unit, gap)
     }
 }

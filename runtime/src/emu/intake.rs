@@ -6,7 +6,7 @@ use std::cmp::Reverse;
 use crate::interface::StimulusTrains;
 
 use super::schedule::Awake;
-use super::{Chip, EmuError, STIMULUS_END, Stimulus, TICK_US};
+use super::{Chip, EmuError, STIMULUS_END, Stimulus, TICK_US, addr_neuron, addr_row};
 
 /// [`Chip::push_trains`] merges the runs of at most this many (train, target) pairs into one
 /// neuron (the merge costs O(pairs) per run); beyond it sorts that neuron's inputs.
@@ -59,8 +59,8 @@ impl Chip {
     /// Queues a checked stimulus (address below `STIMULUS_END`, tick not in the past).
     #[inline]
     fn enqueue(&mut self, tick: u64, addr: u32) {
-        let n = (addr % 256) as usize;
-        let front = self.pending[n].push(tick, (addr / 256) as u16);
+        let n = addr_neuron(addr);
+        let front = self.pending[n].push(tick, addr_row(addr));
         self.wake_for(n, tick, front);
     }
 
@@ -111,7 +111,7 @@ impl Chip {
         // misses the shortcut).
         let last_us = events.last().map_or(0, |e| e.0);
         for &(t_us, addr) in events {
-            let n = (addr % 256) as usize;
+            let n = addr_neuron(addr);
             let f = &mut self.push_fast[n];
             // An armed key is a checked address of neuron `n`, a disarmed one belongs to
             // another neuron, so a match is the armed train's next input: its tick is that
@@ -141,7 +141,7 @@ impl Chip {
             // Arm the shortcut if this input is now the last of a train its next input
             // extends: that input is `period` ticks, i.e. exactly `10 period` µs, later
             // (⌈(t + 10 p)/10⌉ = ⌈t/10⌉ + p).
-            let row = (addr / 256) as u16;
+            let row = addr_row(addr);
             if let Some((period, room)) = self.pending[n].back_after(tick, row) {
                 // `period < 2^32` and `room < 2^16`: below 2^63 µs `next_us` cannot overflow.
                 let period_us = period * TICK_US;
@@ -185,13 +185,13 @@ impl Chip {
             checked &= t.first_us >= lo && last.is_some_and(|l| l < 1 << 62);
             for &a in targets {
                 checked &= a < STIMULUS_END;
-                self.train_hits[(a % 256) as usize] += 1;
+                self.train_hits[addr_neuron(a)] += 1;
             }
         }
         if !checked {
             for (_, targets) in s.iter() {
                 for &a in targets {
-                    self.train_hits[(a % 256) as usize] = 0;
+                    self.train_hits[addr_neuron(a)] = 0;
                 }
             }
             let (mut ev, mut spikes) = (
@@ -213,10 +213,10 @@ impl Chip {
             let whole = whole_ticks(t.period_us, t.count);
             let (tick, period) = (tick_of(t.first_us), t.period_us / TICK_US);
             for &a in targets {
-                let n = (a % 256) as usize;
+                let n = addr_neuron(a);
                 if self.train_hits[n] == 1 {
                     self.train_hits[n] = 0;
-                    let row = (a / 256) as u16;
+                    let row = addr_row(a);
                     if whole {
                         let front = self.pending[n].push_run(tick, row, period, t.count);
                         self.wake_for(n, tick, front);
@@ -321,7 +321,7 @@ impl Chip {
                 0 => 1,
                 d => left[p].min((bound - next[p]).div_ceil(d).min(u64::from(u32::MAX)) as u32),
             };
-            let row = (group[p].2 / 256) as u16;
+            let row = addr_row(group[p].2);
             self.push_segment(n, row, next[p], t.period_us, k);
             next[p] += u64::from(k) * t.period_us;
             left[p] -= k;
@@ -349,7 +349,7 @@ impl Chip {
             let tick = tick_of(t_us);
             let i = group[first].1;
             for &(_, _, a) in group[first..].iter().take_while(|e| e.1 == i) {
-                let front = self.pending[n].push(tick, (a / 256) as u16);
+                let front = self.pending[n].push(tick, addr_row(a));
                 self.wake_for(n, tick, front);
             }
         }
@@ -387,7 +387,7 @@ fn tick_of(t_us: u64) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::emu::ChipConfig;
+    use crate::emu::{ChipConfig, address};
 
     /// Interleaved regular trains (µs periods that are and are not whole ticks), single
     /// inputs, bad addresses and inputs in the past, in the closed loop's form.
@@ -411,7 +411,7 @@ mod tests {
     fn trains_of(spec: &[TrainSpec], offset: u64) -> StimulusTrains {
         let mut s = StimulusTrains::new();
         for (targets, t0, p, c) in spec {
-            let a: Vec<u32> = targets.iter().map(|&(n, row)| row * 256 + n).collect();
+            let a: Vec<u32> = targets.iter().map(|&(n, row)| address(row, n)).collect();
             s.push(offset + t0, *p, *c, &a);
         }
         s
@@ -449,7 +449,7 @@ mod tests {
             let mut s = trains_of(spec, k * 5000);
             if late && k > 0 {
                 // An input in the past: rejected, the slice goes the expanded way.
-                s.push(3, 0, 1, &[512 * 256 + 1]);
+                s.push(3, 0, 1, &[address(512, 1)]);
             }
             let mut ev = Vec::new();
             s.expand(&mut ev);
@@ -560,11 +560,11 @@ mod tests {
         ) {
             let trains: Vec<(u32, u64, u64, u16)> = trains
                 .iter()
-                .map(|&((n, row), t0, p, c)| (row * 256 + n, t0, p, c))
+                .map(|&((n, row), t0, p, c)| (address(row, n), t0, p, c))
                 .collect();
             let singles: Vec<(u64, u32)> = singles
                 .iter()
-                .map(|&(t, a)| (t, (a / 4 + 510) * 256 + a % 4))
+                .map(|&(t, a)| (t, address(a / 4 + 510, a % 4)))
                 .collect();
             let mut a = Chip::new(1, ChipConfig::default());
             let mut b = a.clone();

@@ -147,11 +147,11 @@ impl ChipMismatch {
         let mut g = Gauss::new(seed, stream::CAP);
         let mut cap = || 1.0 + sc * g.next();
         // Capacitances: per neuron C_mem, then the 5 DPI capacitances.
-        let caps: Vec<[f64; 6]> = (0..256)
+        let caps: Vec<[f64; 6]> = (0..super::NEURONS)
             .map(|_| [cap(), cap(), cap(), cap(), cap(), cap()])
             .collect();
         let mut g = Gauss::new(seed, stream::SOMA);
-        let soma = (0..256)
+        let soma = (0..super::NEURONS)
             .map(|n| {
                 let mut f = [1.0; 13];
                 for v in f.iter_mut() {
@@ -164,7 +164,7 @@ impl ChipMismatch {
             })
             .collect();
         let mut g = Gauss::new(seed, stream::DPI);
-        let dpi = (0..256)
+        let dpi = (0..super::NEURONS)
             .map(|n| {
                 let mut d = [(1.0, 1.0, 1.0); 5];
                 for (k, v) in d.iter_mut().enumerate() {
@@ -176,7 +176,7 @@ impl ChipMismatch {
             })
             .collect();
         let mut g = Gauss::new(seed, stream::SL);
-        let sl = (0..256)
+        let sl = (0..super::NEURONS)
             .map(|_| {
                 let mut s = [1.0; 6];
                 for v in s.iter_mut() {
@@ -186,7 +186,7 @@ impl ChipMismatch {
             })
             .collect();
         let mut g = Gauss::new(seed, stream::VIRTUAL);
-        let virt = (0..256)
+        let virt = (0..super::NEURONS)
             .map(|_| {
                 let mut s = [1.0; 8];
                 for v in s.iter_mut() {
@@ -196,7 +196,7 @@ impl ChipMismatch {
             })
             .collect();
         let mut g = Gauss::new(seed, stream::STP);
-        let stp = (0..65536)
+        let stp = (0..snn_rolls::spec::ARRAY_CELLS)
             .map(|_| {
                 [
                     g.lognormal(si) as f32,
@@ -206,7 +206,7 @@ impl ChipMismatch {
             })
             .collect();
         let mut g = Gauss::new(seed, stream::LTP);
-        let ltp = (0..65536)
+        let ltp = (0..snn_rolls::spec::ARRAY_CELLS)
             .map(|_| {
                 let mut s = [1.0f32; 6];
                 for v in s.iter_mut() {

@@ -48,6 +48,7 @@ use std::collections::BinaryHeap;
 
 use snn_rolls::bias::BIAS_COUNT;
 use snn_rolls::circuit::PhysicalParams;
+use snn_rolls::spec;
 
 pub use config::{ChipConfig, Integrator};
 pub use error::EmuError;
@@ -66,9 +67,17 @@ use schedule::Awake;
 pub use snn_rolls::bias::id as bias_id;
 
 /// Number of neurons.
-pub const NEURONS: usize = 256;
+pub const NEURONS: usize = spec::NEURONS;
 /// One past the largest stimulus address (520 rows × 256 neurons).
-pub const STIMULUS_END: u32 = 520 * 256;
+pub const STIMULUS_END: u32 = spec::addr::STIMULUS_END;
+/// Neurons per synapse row of the stimulus address space (`row * ROW_NEURONS + neuron`).
+const ROW_NEURONS: u32 = NEURONS as u32;
+/// Synapse row of the first non-plastic synapse (`NON_PLASTIC_ROW + pre`).
+const NON_PLASTIC_ROW: u16 = spec::NON_PLASTIC_ROWS.start;
+/// Synapse row of the first virtual synapse (four excitatory rows, then four inhibitory).
+const VIRTUAL_ROW: u16 = spec::VIRTUAL_ROWS.start;
+/// Synapse row of the first inhibitory virtual synapse.
+const VIRTUAL_INH_ROW: u16 = spec::VIRTUAL_INH_ROWS.start;
 /// Ticks per µs denominator: one tick is 10 µs.
 const TICK_US: u64 = 10;
 
@@ -83,6 +92,32 @@ fn per_neuron<T>(f: impl FnMut(usize) -> T) -> PerNeuron<T> {
         Ok(a) => a,
         Err(_) => unreachable!("NEURONS entries"),
     }
+}
+
+/// The neuron of stimulus address `addr`.
+#[inline(always)]
+fn addr_neuron(addr: u32) -> usize {
+    (addr % ROW_NEURONS) as usize
+}
+
+/// The synapse row of stimulus address `addr` (below 520 for an address below
+/// [`STIMULUS_END`]).
+#[inline(always)]
+fn addr_row(addr: u32) -> u16 {
+    (addr / ROW_NEURONS) as u16
+}
+
+/// The stimulus address of synapse row `row` of neuron `neuron`.
+#[inline(always)]
+fn address(row: u32, neuron: u32) -> u32 {
+    row * ROW_NEURONS + neuron
+}
+
+/// Index of the synapse `pre → post` in the `post * NEURONS + pre` arrays (latches, plastic
+/// weights, synapse mismatch).
+#[inline(always)]
+fn synapse(pre: usize, post: usize) -> usize {
+    post * NEURONS + pre
 }
 
 /// STP latch bits in [`Chip`]'s matrix (same indices as
@@ -104,9 +139,9 @@ pub struct Chip {
     mm: ChipMismatch,
     consts: PerNeuron<NeuronConsts>,
     state: PerNeuron<NeuronState>,
-    /// STP latches, `post * 256 + pre`, bits as [`StpLatch::index`].
+    /// STP latches, `post * NEURONS + pre`, bits as [`StpLatch::index`].
     stp: Vec<u8>,
-    /// LTP latches, `post * 256 + pre`, bit 0 connect, bit 1 broadcast.
+    /// LTP latches, `post * NEURONS + pre`, bit 0 connect, bit 1 broadcast.
     ltp: Vec<u8>,
     plastic: PlasticArray,
     fan_stp: PerNeuron<Vec<u8>>,
@@ -172,8 +207,8 @@ impl Chip {
             mm,
             consts,
             state: per_neuron(|_| NeuronState::rest(0)),
-            stp: vec![0; 65536],
-            ltp: vec![0; 65536],
+            stp: vec![0; spec::ARRAY_CELLS],
+            ltp: vec![0; spec::ARRAY_CELLS],
             plastic: PlasticArray::new(),
             fan_stp: per_neuron(|_| Vec::new()),
             fan_ltp: per_neuron(|_| Vec::new()),

@@ -30,6 +30,25 @@ pub const DT: f64 = 10e-6;
 /// Power-of-two decay tables 1 .. 2^(LEVELS-1) ticks; the fast soma step is at most
 /// 2^(LEVELS-1) = 128 ticks.
 pub const LEVELS: usize = 8;
+/// The five DPI classes (rolls-chip.md §3.2): indices of a neuron's DPIs and of the
+/// per-class constants.
+pub mod dpi {
+    /// Non-plastic excitatory (STP rows with the exc latch set).
+    pub const NPDPIE: usize = 0;
+    /// Non-plastic inhibitory (STP rows with the exc latch clear).
+    pub const NPDPII: usize = 1;
+    /// Plastic (LTP rows, excitatory, NMDA-gated).
+    pub const PDPIE: usize = 2;
+    /// Virtual excitatory (rows 512-515).
+    pub const VDPIE: usize = 3;
+    /// Virtual inhibitory (rows 516-519).
+    pub const VDPII: usize = 4;
+}
+
+/// Leak select τ2 (every neuron's after a reset): index 0 of the per-leak constants.
+pub const LEAK_TAU2: usize = 0;
+/// Leak select τ1 (a neuron's after a SetTau1 word): index 1 of the per-leak constants.
+pub const LEAK_TAU1: usize = 1;
 /// Index of the adaptation integrator in the decay tables (after the 5 DPIs).
 const AHP: usize = 5;
 
@@ -197,8 +216,8 @@ impl NeuronConsts {
         };
         c.ia_floor = c.ia(I_0);
         let iin = (I_0 + i_dc).max(I_0);
-        c.rest_stable = [0usize, 1].map(|sel| {
-            let (a, b, _) = c.coeffs(sel, I_0, iin, 0.0);
+        c.rest_stable = [LEAK_TAU2, LEAK_TAU1].map(|leak| {
+            let (a, b, _) = c.coeffs(leak, I_0, iin, 0.0);
             a - b * I_0 <= 0.0
         });
         c
@@ -268,15 +287,15 @@ impl NeuronConsts {
         }
     }
 
-    /// `(A, B, τ_eff)` of `τ_eff dx/dt = A − B x` at membrane current `x`, input `iin`,
-    /// adaptation `ahp`, on leak `sel` (0 = τ2, 1 = τ1).
+    /// `(A, B, τ_eff)` of `τ_eff dI/dt = A − B I` at membrane current `i_mem`, input `iin`,
+    /// adaptation `ahp`, on leak select `leak` ([`LEAK_TAU2`] or [`LEAK_TAU1`]).
     #[inline]
-    pub fn coeffs(&self, sel: usize, x: f64, iin: f64, ahp: f64) -> (f64, f64, f64) {
-        let ia = self.ia(x);
-        let (g, inv_it) = (self.gain_soma[sel], self.inv_i_tau[sel]);
+    pub fn coeffs(&self, leak: usize, i_mem: f64, iin: f64, ahp: f64) -> (f64, f64, f64) {
+        let ia = self.ia(i_mem);
+        let (g, inv_it) = (self.gain_soma[leak], self.inv_i_tau[leak]);
         let a = g * (iin + I_0 + ia - ahp) - self.i_th;
         let b = 1.0 + (ahp - ia) * inv_it;
-        let te = self.tau[sel] * (1.0 + self.i_th / (x + I_0));
+        let te = self.tau[leak] * (1.0 + self.i_th / (i_mem + I_0));
         (a, b, te)
     }
 }
@@ -296,14 +315,29 @@ pub fn ticks_ceil(t: f64) -> u64 {
 #[derive(Clone, Debug, Default)]
 pub struct DpiState {
     /// Output current (A).
-    pub i: f64,
+    pub(crate) i: f64,
     /// Sum of the weight currents of the active pulses (A).
-    pub drive: f64,
+    pub(crate) drive: f64,
     /// (end tick, weight current) of the active pulses, in end order.
-    pub pulses: VecDeque<(u64, f64)>,
+    pub(crate) pulses: VecDeque<(u64, f64)>,
 }
 
 impl DpiState {
+    /// Output current (A).
+    pub fn current(&self) -> f64 {
+        self.i
+    }
+
+    /// Sum of the weight currents of the active pulses (A).
+    pub fn drive(&self) -> f64 {
+        self.drive
+    }
+
+    /// (end tick, weight current) of the active pulses, in end order.
+    pub fn pulses(&self) -> &VecDeque<(u64, f64)> {
+        &self.pulses
+    }
+
     fn idle(&self) -> bool {
         self.i <= I_0 && self.pulses.is_empty()
     }
@@ -365,27 +399,27 @@ impl DpiState {
 #[derive(Clone, Debug)]
 pub struct NeuronState {
     /// Local time in ticks (the state below is the state at this time).
-    pub t: u64,
+    pub(crate) t: u64,
     /// Membrane current I_mem (A).
-    pub x: f64,
+    pub(crate) i_mem: f64,
     /// Adaptation current (A).
-    pub ahp: f64,
+    pub(crate) ahp: f64,
     /// First tick after the refractory period.
-    pub free: u64,
+    pub(crate) free: u64,
     /// The five DPIs.
-    pub dpi: [DpiState; 5],
+    pub(crate) dpi: [DpiState; 5],
     /// Calcium (A) at tick `t_ca`.
-    pub ca: f64,
+    pub(crate) ca: f64,
     /// Time of `ca`.
-    pub t_ca: u64,
-    /// Leak select: 0 = τ2, 1 = τ1.
-    pub sel: usize,
+    pub(crate) t_ca: u64,
+    /// Leak select, the index of its leak bias: [`LEAK_TAU2`] or [`LEAK_TAU1`].
+    pub(crate) leak: usize,
     /// Fast integrator: the next step length (ticks) of the transition-region solver.
-    pub level: usize,
+    pub(crate) level: usize,
     /// Soma step attempts so far (accepted and rejected; statistics only).
-    pub steps: u64,
+    pub(crate) steps: u64,
     /// Rejected fast-integrator attempts (statistics only).
-    pub rejects: u64,
+    pub(crate) rejects: u64,
     /// Earliest pulse end of all DPIs (`u64::MAX` if none).
     next_end: u64,
     /// The transition solver's first accepted step (ticks) of its last passage: the start
@@ -403,7 +437,7 @@ pub struct NeuronState {
     /// Fast integrator, neurons with recurrent plastic inputs only: the membrane `(tick,
     /// I_mem)` at the step ends since the start of the current window (a spike adds the
     /// threshold just before its reset), so the learning rule reads I_mem at a late pre
-    /// spike's own time ([`Self::x_at`]) rather than at the post's time.
+    /// spike's own time ([`Self::i_mem_at`]) rather than at the post's time.
     hist: Vec<(u64, f64)>,
     /// Calcium and its time before the last post spike (for a pre spike that arrives after a
     /// post spike that happened later than it).
@@ -421,7 +455,7 @@ impl NeuronState {
     pub fn rest(t: u64) -> Self {
         NeuronState {
             t,
-            x: I_0,
+            i_mem: I_0,
             ahp: 0.0,
             free: 0,
             dpi: std::array::from_fn(|_| DpiState {
@@ -430,7 +464,7 @@ impl NeuronState {
             }),
             ca: 0.0,
             t_ca: t,
-            sel: 0,
+            leak: LEAK_TAU2,
             level: 0,
             steps: 0,
             rejects: 0,
@@ -446,23 +480,65 @@ impl NeuronState {
         }
     }
 
+    /// Local time in ticks (the state is the state at this time).
+    pub fn tick(&self) -> u64 {
+        self.t
+    }
+
+    /// Membrane current I_mem (A).
+    pub fn i_mem(&self) -> f64 {
+        self.i_mem
+    }
+
+    /// Adaptation current (A).
+    pub fn i_ahp(&self) -> f64 {
+        self.ahp
+    }
+
+    /// First tick after the refractory period.
+    pub fn free_tick(&self) -> u64 {
+        self.free
+    }
+
+    /// The five DPIs, by class ([`dpi`]).
+    pub fn dpis(&self) -> &[DpiState; 5] {
+        &self.dpi
+    }
+
+    /// Calcium (A) at its last update (a post spike; [`Self::ca_at`] gives it at any tick).
+    pub fn ca(&self) -> f64 {
+        self.ca
+    }
+
+    /// Soma step attempts so far (accepted and rejected; statistics only).
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Rejected fast-integrator attempts so far (statistics only).
+    pub fn rejects(&self) -> u64 {
+        self.rejects
+    }
+
     /// True if nothing changes until the next input: soma at the floor, synapses idle,
     /// no adaptation, not refractory and the rest is stable.
     pub fn quiescent(&self, c: &NeuronConsts) -> bool {
         // Cheapest and most often false first (it is asked for every input).
         self.live == 0
-            && self.x <= I_0
+            && self.i_mem <= I_0
             && self.ahp <= 0.0
             && self.t >= self.free
-            && c.rest_stable[self.sel]
+            && c.rest_stable[self.leak]
     }
 
     /// Total soma input from the DPIs, gated and floored (§3.1).
     #[inline]
     fn iin(&self, c: &NeuronConsts, ex: &[f64; 5]) -> f64 {
-        let gate = if self.x > c.i_nmda { 1.0 } else { 0.0 };
-        let s =
-            gate * (ex[2] - I_0) + (ex[0] - I_0) - (ex[1] - I_0) + (ex[3] - I_0) - (ex[4] - I_0);
+        let gate = if self.i_mem > c.i_nmda { 1.0 } else { 0.0 };
+        use dpi::*;
+        let s = gate * (ex[PDPIE] - I_0) + (ex[NPDPIE] - I_0) - (ex[NPDPII] - I_0)
+            + (ex[VDPIE] - I_0)
+            - (ex[VDPII] - I_0);
         (I_0 + s + c.i_dc).max(I_0)
     }
 
@@ -472,7 +548,7 @@ impl NeuronState {
         self.ca = self.ca_at(c, t) + c.ca_jump;
         self.t_ca = t;
         self.ahp += c.ahp_jump;
-        self.x = c.i_reset;
+        self.i_mem = c.i_reset;
         self.free = t + c.n_ref;
     }
 
@@ -552,12 +628,12 @@ impl NeuronState {
             }
             self.ahp -= h * self.ahp / c.tau_lin[AHP];
             if refractory || spiked {
-                self.x = c.i_reset;
+                self.i_mem = c.i_reset;
             } else {
                 let iin = self.iin(c, &ex);
-                let (a, b, te) = c.coeffs(self.sel, self.x, iin, self.ahp);
-                self.x = (self.x + h * (a - b * self.x) / te).max(I_0);
-                if self.x > c.i_spkthr {
+                let (a, b, te) = c.coeffs(self.leak, self.i_mem, iin, self.ahp);
+                self.i_mem = (self.i_mem + h * (a - b * self.i_mem) / te).max(I_0);
+                if self.i_mem > c.i_spkthr {
                     spiked = true;
                 }
             }
@@ -597,7 +673,7 @@ impl NeuronState {
     ) -> Option<u64> {
         let t = self.t;
         if pinned_limit > limit.min(self.next_end).max(t + 1)
-            && self.x <= I_0
+            && self.i_mem <= I_0
             && t >= self.free
             && self.step_pinned(c, pinned_limit)
         {
@@ -650,7 +726,11 @@ impl NeuronState {
         /// After a failed proof, ticks until the next attempt (the normal steps go on).
         const RETRY: u64 = 512;
         let t = self.t;
-        if to <= t || self.x > I_0 || t < self.free || !self.pinned_bound(c, to - t, true, extra) {
+        if to <= t
+            || self.i_mem > I_0
+            || t < self.free
+            || !self.pinned_bound(c, to - t, true, extra)
+        {
             self.robust_retry = t + RETRY;
             return false;
         }
@@ -699,7 +779,7 @@ impl NeuronState {
             }
         }
         self.t = to;
-        self.x = x;
+        self.i_mem = x;
     }
 
     /// [`Self::linear_through`] step by step: all DPIs together, stopping at
@@ -715,7 +795,7 @@ impl NeuronState {
         self.linear_to(c, to - self.t);
         self.t = to;
         self.retire(to);
-        self.x = x;
+        self.i_mem = x;
     }
 
     /// Exact linear integrators over `m` ticks (constant drive: no pulse ends inside).
@@ -799,11 +879,11 @@ mod tests {
         let extra = [rise * iw, 0.0, 0.0, 0.0, 0.0];
         let mut a = base.clone();
         assert!(a.step_robust(&c, 1100, &extra));
-        assert_eq!((a.t, a.x), (1100, I_0));
+        assert_eq!((a.t, a.i_mem), (1100, I_0));
         // The late spike gets no catch-up inside the proven interval, so the soma stays put.
         assert!(a.catch_up_sign(&c, 0, 700).is_none());
         a.pulse(&c, 0, iw, 700);
-        assert_eq!(a.x, I_0);
+        assert_eq!(a.i_mem, I_0);
         // The reference, tick by tick with the same spike on time, never leaves the floor.
         let mut r = base.clone();
         while r.t < 1100 {
@@ -811,7 +891,7 @@ mod tests {
                 r.pulse(&c, 0, iw, 700);
             }
             assert!(!r.step_reference(&c));
-            assert_eq!(r.x, I_0, "tick {}", r.t);
+            assert_eq!(r.i_mem, I_0, "tick {}", r.t);
         }
         assert!((r.dpi[0].i - a.dpi[0].i).abs() <= 0.02 * (a.dpi[0].i - I_0));
         // A bound the inhibition cannot hold: no step, only the retry tick moves.

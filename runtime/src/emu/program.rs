@@ -5,9 +5,9 @@ use snn_rolls::{AerWord, LtpLatch, StpLatch};
 use snn_rolls::bias::BIAS_COUNT;
 use snn_rolls::circuit::PhysicalParams;
 
-use super::neuron::NeuronConsts;
+use super::neuron::{LEAK_TAU1, LEAK_TAU2, NeuronConsts};
 use super::plastic::SynParams;
-use super::{Chip, EmuError, NEURONS, Stimulus};
+use super::{Chip, EmuError, NEURONS, Stimulus, address, synapse};
 
 impl Chip {
     /// Apply one typed AER word at the current time. Stimulus words spike now; monitor,
@@ -16,7 +16,7 @@ impl Chip {
         match word {
             AerWord::Stimulus { row, neuron } => self.push_stimulus(Stimulus {
                 t_us: self.now_us(),
-                addr: u32::from(row) * 256 + u32::from(neuron),
+                addr: address(u32::from(row), u32::from(neuron)),
             }),
             AerWord::StpLatch {
                 latch,
@@ -71,7 +71,7 @@ impl Chip {
 
     /// Write one latch of the non-plastic synapse (row 256 + pre of neuron post).
     pub fn write_stp_latch(&mut self, latch: StpLatch, value: bool, pre: u8, post: u8) {
-        let idx = usize::from(post) * 256 + usize::from(pre);
+        let idx = synapse(usize::from(pre), usize::from(post));
         let bit = 1u8 << latch.index();
         if value {
             self.stp[idx] |= bit;
@@ -84,7 +84,7 @@ impl Chip {
 
     /// Write one latch of the plastic synapse (row pre of neuron post).
     pub fn write_ltp_latch(&mut self, latch: LtpLatch, value: bool, pre: u8, post: u8) {
-        let idx = usize::from(post) * 256 + usize::from(pre);
+        let idx = synapse(usize::from(pre), usize::from(post));
         let bit = 1u8 << latch.index();
         if value {
             self.ltp[idx] |= bit;
@@ -98,20 +98,20 @@ impl Chip {
 
     /// Write the digital weight state of a plastic synapse (w = 1 or 0).
     pub fn write_ltp_state(&mut self, high: bool, pre: u8, post: u8) {
-        let idx = usize::from(post) * 256 + usize::from(pre);
+        let idx = synapse(usize::from(pre), usize::from(post));
         self.plastic.write_state(idx, high, self.now);
     }
 
     /// Switch `neuron` to leak bias τ1.
     pub fn set_tau1(&mut self, neuron: u8) {
-        self.state[usize::from(neuron)].sel = 1;
+        self.state[usize::from(neuron)].leak = LEAK_TAU1;
         self.wake_now(neuron);
     }
 
     /// Put every neuron back on leak bias τ2.
     pub fn reset_tau2(&mut self) {
         for s in self.state.iter_mut() {
-            s.sel = 0;
+            s.leak = LEAK_TAU2;
         }
     }
 

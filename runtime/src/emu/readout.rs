@@ -5,7 +5,7 @@ use snn_rolls::bias;
 
 use super::neuron::NeuronState;
 use super::plastic::SynParams;
-use super::{Chip, EmuError, NEURONS, regular_train, stp_bit};
+use super::{Chip, EmuError, NEURONS, address, regular_train, stp_bit, synapse};
 
 /// Sub-threshold common input used by [`Chip::read_plastic_by_spikes`] (A): alone it brings
 /// I_mem to ≈0.3 nA, below the positive-feedback threshold; one high plastic synapse driven at
@@ -15,13 +15,13 @@ pub const READOUT_DC: f64 = 80e-12;
 impl Chip {
     /// Debug read-out of a plastic synapse: its analog state w ∈ [0, 1] now.
     pub fn plastic_weight(&self, pre: u8, post: u8) -> f64 {
-        let idx = usize::from(post) * 256 + usize::from(pre);
+        let idx = synapse(usize::from(pre), usize::from(post));
         self.plastic.weight(idx, self.now, &self.syn_params(idx))
     }
 
     /// Debug read-out of a plastic synapse's digital state (w > θ_w).
     pub fn plastic_state(&self, pre: u8, post: u8) -> bool {
-        let idx = usize::from(post) * 256 + usize::from(pre);
+        let idx = synapse(usize::from(pre), usize::from(post));
         let p = self.syn_params(idx);
         self.plastic.weight(idx, self.now, &p) > p.theta_w
     }
@@ -37,12 +37,13 @@ impl Chip {
 
     /// Membrane current I_mem of `neuron` (A) at its own time.
     pub fn membrane(&self, neuron: u8) -> f64 {
-        self.state[usize::from(neuron)].x
+        self.state[usize::from(neuron)].i_mem
     }
 
-    /// Current of DPI `k` (0 NPDPIE .. 4 VDPII) of `neuron` (A) at its own time.
-    pub fn dpi_current(&self, neuron: u8, k: usize) -> f64 {
-        self.state[usize::from(neuron)].dpi[k.min(4)].i
+    /// Current of DPI class `k` ([`dpi`](super::neuron::dpi): 0 NPDPIE .. 4 VDPII) of
+    /// `neuron` (A) at its own time; `None` for a `k` that is no DPI class.
+    pub fn dpi_current(&self, neuron: u8, k: usize) -> Option<f64> {
+        self.state[usize::from(neuron)].dpi.get(k).map(|d| d.i)
     }
 
     /// Soma integration steps taken so far by all neurons (statistics for the benchmarks).
@@ -93,7 +94,13 @@ impl Chip {
             let t1 = t0 + 150_000;
             self.run_until(t0, &mut out);
             for n in 0..NEURONS as u32 {
-                self.push_stimuli(regular_train(u32::from(row) * 256 + n, 1000.0, 0.0, t0, t1))?;
+                self.push_stimuli(regular_train(
+                    address(u32::from(row), n),
+                    1000.0,
+                    0.0,
+                    t0,
+                    t1,
+                ))?;
             }
             out.clear();
             self.run_until(t1 + 20_000, &mut out);

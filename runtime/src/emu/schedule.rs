@@ -7,7 +7,7 @@ use snn_rolls::circuit::I_0;
 
 use super::fanout::in_flag;
 use super::neuron::{LEVELS, deliver, inhibitory};
-use super::{Chip, FastTol, Integrator, OutEvent, TICK_US};
+use super::{Chip, FastTol, Integrator, NON_PLASTIC_ROW, OutEvent, TICK_US};
 
 /// What one [`Chip::run_until`] reads once for all its windows and neurons: the run loop
 /// writes the neuron state through pointers the compiler cannot prove apart from the chip's
@@ -228,7 +228,7 @@ impl Chip {
                     // (`long`, if asked, also gives the floor step's stop below: the first
                     // such input before `stop <= end.max(st.t + 1)` is `long.min(stop)`.)
                     let mut long_stop = None;
-                    if st.x <= I_0 && st.t >= st.free && exc_in && st.t >= st.robust_retry {
+                    if st.i_mem <= I_0 && st.t >= st.free && exc_in && st.t >= st.robust_retry {
                         let long = self.pending[n]
                             .next_stop(end.max(st.t + 1), |row| inhibitory(&self.stp, n, row));
                         // Spikes not yet delivered are at or after the window start, so
@@ -250,7 +250,7 @@ impl Chip {
                         // spike needs no catch-up of the soma, so the period needs no window
                         // cap either: one step to its end (not past this run).
                         st.free.min(end.max(st.t + 1)).max(limit)
-                    } else if st.x <= I_0 {
+                    } else if st.i_mem <= I_0 {
                         let next = match long_stop {
                             Some(next) => next,
                             None => {
@@ -287,7 +287,7 @@ impl Chip {
             let p = usize::from(pre);
             for j in 0..self.fan_stp[p].len() {
                 let post = self.fan_stp[p][j];
-                self.recurrent(post, 256 + u16::from(pre), t);
+                self.recurrent(post, NON_PLASTIC_ROW + u16::from(pre), t);
             }
             for j in 0..self.fan_ltp[p].len() {
                 let post = self.fan_ltp[p][j];
@@ -332,7 +332,7 @@ impl Chip {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::emu::{ChipConfig, regular_train, testnet};
+    use crate::emu::{ChipConfig, address, regular_train, testnet};
 
     #[test]
     fn parked_neurons_run_as_in_the_plain_loop() {
@@ -352,7 +352,7 @@ mod tests {
             let mut s = testnet::stimuli(t, next);
             for n in 10..30u32 {
                 s.extend(regular_train(
-                    519 * 256 + n,
+                    address(519, n),
                     5000.0,
                     0.0,
                     t.max(100_000),

@@ -115,7 +115,7 @@ pub fn stimuli(t0_us: u64, t1_us: u64) -> Vec<Stimulus> {
     let mut v = Vec::new();
     for g in 0..5u32 {
         v.extend(regular_train(
-            515 * 256 + u32::from(G) + g,
+            super::address(515, u32::from(G) + g),
             200.0,
             0.2 * f64::from(g),
             t0_us,
@@ -127,7 +127,7 @@ pub fn stimuli(t0_us: u64, t1_us: u64) -> Vec<Stimulus> {
         let (a, b) = (t.max(t0_us), (t + 250_000).min(t1_us));
         let bin = ((t / 250_000) % 5) as u32;
         v.extend(regular_train(
-            515 * 256 + u32::from(F) + bin,
+            super::address(515, u32::from(F) + bin),
             800.0,
             0.5,
             a,
@@ -137,7 +137,7 @@ pub fn stimuli(t0_us: u64, t1_us: u64) -> Vec<Stimulus> {
             let g = ((t / 1_000_000) % 5) as u32;
             let e = (t - t % 1_000_000 + 1_000_000).min(t1_us);
             v.extend(regular_train(
-                519 * 256 + u32::from(G) + g,
+                super::address(519, u32::from(G) + g),
                 800.0,
                 0.3,
                 a,

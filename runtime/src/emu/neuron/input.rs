@@ -12,17 +12,19 @@ use snn_rolls::circuit::{I_0, PhysicalParams};
 
 use super::super::mismatch::ChipMismatch;
 use super::super::plastic::{PlasticArray, SynParams};
-use super::super::stp_bit;
-use super::{DT, NeuronConsts, NeuronState};
+use super::super::{NON_PLASTIC_ROW, VIRTUAL_INH_ROW, VIRTUAL_ROW, stp_bit, synapse};
+use super::{DT, NeuronConsts, NeuronState, dpi};
 
 /// Whether a spike on synapse `row` of neuron `n` can only inhibit (a virtual inhibitory row,
 /// or a non-plastic synapse with its exc latch clear).
 #[inline]
 pub(crate) fn inhibitory(stp: &[u8], n: usize, row: u16) -> bool {
     match row {
-        0..=255 => false,
-        256..=511 => stp[n * 256 + usize::from(row - 256)] & stp_bit::EXC == 0,
-        _ => row >= 516,
+        0..NON_PLASTIC_ROW => false,
+        NON_PLASTIC_ROW..VIRTUAL_ROW => {
+            stp[synapse(usize::from(row - NON_PLASTIC_ROW), n)] & stp_bit::EXC == 0
+        }
+        _ => row >= VIRTUAL_INH_ROW,
     }
 }
 
@@ -65,21 +67,21 @@ pub(crate) fn deliver(
     plastic: &mut PlasticArray,
 ) {
     let (k, iw) = match row {
-        0..=255 => {
+        0..NON_PLASTIC_ROW => {
             deliver_plastic(st, c, n, row, (t0, period, count), mm, params, plastic);
             return;
         }
-        256..=511 => {
-            let pre = usize::from(row - 256);
-            let idx = n * 256 + pre;
+        NON_PLASTIC_ROW..VIRTUAL_ROW => {
+            let pre = usize::from(row - NON_PLASTIC_ROW);
+            let idx = synapse(pre, n);
             let bits = stp[idx];
             let exc = bits & stp_bit::EXC != 0;
             let iw = stp_weight(bits, &mm.stp[idx], params);
-            (if exc { 0 } else { 1 }, iw)
+            (if exc { dpi::NPDPIE } else { dpi::NPDPII }, iw)
         }
         _ => {
-            let r = usize::from(row - 512).min(7);
-            (if r < 4 { 3 } else { 4 }, c.virt_w[r])
+            let r = usize::from(row - VIRTUAL_ROW).min(7);
+            (if r < 4 { dpi::VDPIE } else { dpi::VDPII }, c.virt_w[r])
         }
     };
     // A single spike goes straight to `pulse` there.
@@ -99,13 +101,13 @@ fn deliver_plastic(
     params: &PhysicalParams,
     plastic: &mut PlasticArray,
 ) {
-    let idx = n * 256 + usize::from(row);
+    let idx = synapse(usize::from(row), n);
     let p = SynParams::new(&params.learn, &mm.ltp[idx]);
     for t in (0..u64::from(count)).map(|k| t0 + k * period) {
         // A late recurrent spike: the rule reads membrane and calcium at its own time.
         let ca = st.ca_before(c, t);
-        let (_, iw) = plastic.on_pre(idx, t, st.x_at(t), ca, (c.theta_mem, c.theta_ca), &p);
-        st.pulse(c, 2, iw, t);
+        let (_, iw) = plastic.on_pre(idx, t, st.i_mem_at(t), ca, (c.theta_mem, c.theta_ca), &p);
+        st.pulse(c, dpi::PDPIE, iw, t);
     }
 }
 
@@ -293,10 +295,10 @@ impl NeuronState {
         }
         let sign = match k {
             1 | 4 => -1.0,
-            2 if self.x <= c.i_nmda => 0.0,
+            2 if self.i_mem <= c.i_nmda => 0.0,
             _ => 1.0,
         };
-        if sign <= 0.0 && self.x <= I_0 {
+        if sign <= 0.0 && self.i_mem <= I_0 {
             return None;
         }
         Some(sign)
@@ -310,9 +312,9 @@ impl NeuronState {
         if q <= 0.0 {
             return;
         }
-        let sel = self.sel;
-        let te = c.tau[sel] * (1.0 + c.i_th / (self.x + I_0));
-        self.x = (self.x + sign * c.i_th / c.i_tau[sel] * q / te).max(I_0);
+        let leak = self.leak;
+        let te = c.tau[leak] * (1.0 + c.i_th / (self.i_mem + I_0));
+        self.i_mem = (self.i_mem + sign * c.i_th / c.i_tau[leak] * q / te).max(I_0);
     }
 
     /// Start the membrane record of a window that starts at tick `now`: keep the last sample
@@ -322,7 +324,7 @@ impl NeuronState {
             self.hist.drain(..k);
         }
         if self.hist.is_empty() {
-            self.hist.push((self.t, self.x));
+            self.hist.push((self.t, self.i_mem));
         }
     }
 
@@ -331,14 +333,14 @@ impl NeuronState {
         if let Some(ts) = spike {
             self.hist.push((ts, c.i_spkthr));
         }
-        self.hist.push((self.t, self.x));
+        self.hist.push((self.t, self.i_mem));
     }
 
     /// The membrane at tick `t0` (at most the neuron's time): interpolated linearly between
     /// the recorded step ends if `t0` lies in the past of a recorded neuron, else `x`.
-    pub(crate) fn x_at(&self, t0: u64) -> f64 {
+    pub(crate) fn i_mem_at(&self, t0: u64) -> f64 {
         if t0 >= self.t || self.hist.is_empty() {
-            return self.x;
+            return self.i_mem;
         }
         if t0 < self.hist[0].0 {
             return self.hist[0].1;
@@ -349,7 +351,7 @@ impl NeuronState {
                 return xa + (xb - xa) * (t0 - ta) as f64 / (tb - ta) as f64;
             }
         }
-        self.x
+        self.i_mem
     }
 
     /// Calcium at a pre spike's tick `t0` (≤ the neuron's time): like [`Self::ca_at`], but if
@@ -414,7 +416,7 @@ mod tests {
                 proptest::prop_assert_eq!(x.drive.to_bits(), y.drive.to_bits(), "dpi {} drive", j);
                 proptest::prop_assert_eq!(&x.pulses, &y.pulses);
             }
-            proptest::prop_assert_eq!(a.x.to_bits(), b.x.to_bits());
+            proptest::prop_assert_eq!(a.i_mem.to_bits(), b.i_mem.to_bits());
             proptest::prop_assert_eq!((a.next_end, a.live, a.level), (b.next_end, b.live, b.level));
         }
     }
@@ -457,18 +459,18 @@ mod tests {
             (40, 2e-12),
         ];
         s.t = 40;
-        s.x = 2e-12;
-        assert_eq!(s.x_at(40), 2e-12);
-        assert!((s.x_at(20) - 2e-10).abs() < 1e-22);
-        assert!((s.x_at(35) - 4e-10).abs() < 1e-22);
-        assert_eq!(s.x_at(0), 1e-12);
+        s.i_mem = 2e-12;
+        assert_eq!(s.i_mem_at(40), 2e-12);
+        assert!((s.i_mem_at(20) - 2e-10).abs() < 1e-22);
+        assert!((s.i_mem_at(35) - 4e-10).abs() < 1e-22);
+        assert_eq!(s.i_mem_at(0), 1e-12);
         // A new window from tick 30 keeps the last sample at or before it.
         s.hist_start(30);
         assert_eq!(s.hist[0], (30, 3e-10));
         assert_eq!(s.hist.len(), 3);
         // Not recorded: the present membrane.
         let r = NeuronState::rest(0);
-        assert_eq!(r.x_at(0), r.x);
+        assert_eq!(r.i_mem_at(0), r.i_mem);
     }
 
     #[test]

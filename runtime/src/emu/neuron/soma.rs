@@ -202,7 +202,7 @@ impl NeuronState {
     /// transition region around `I_ath`, when the step would leave the regime within one tick,
     /// or in degenerate cases (`u∞ ≈ 0`, no convergence).
     pub(super) fn step_exact(&mut self, c: &NeuronConsts, room: u64) -> Option<Option<u64>> {
-        let x0 = self.x;
+        let x0 = self.i_mem;
         let lo = c.i_ath - BAND * I_ANORM;
         let hi = c.i_ath + BAND * I_ANORM;
         let ia = if x0 <= lo {
@@ -217,8 +217,8 @@ impl NeuronState {
             self.hold_floor(c, room);
             return Some(None);
         }
-        let sel = self.sel;
-        let (g, inv_it, tau) = (c.gain_soma[sel], c.inv_i_tau[sel], c.tau[sel]);
+        let leak = self.leak;
+        let (g, inv_it, tau) = (c.gain_soma[leak], c.inv_i_tau[leak], c.tau[leak]);
         // Inline `exp`/`ln` (rounding-level differences from `std`, see `fastmath`).
         let fm = super::fastmath::tables();
         let mut m = room.min(1 << (LEVELS - 1));
@@ -246,7 +246,7 @@ impl NeuronState {
                 self.linear_by(c, &e);
                 self.t += m;
                 self.retire(self.t);
-                self.x = I_0;
+                self.i_mem = I_0;
                 self.in_dp = false;
                 return Some(None);
             }
@@ -345,7 +345,7 @@ impl NeuronState {
             self.linear_by(c, &e);
             self.t += m;
             self.retire(self.t);
-            self.x = x_new;
+            self.i_mem = x_new;
             return Some(None);
         }
     }
@@ -408,7 +408,7 @@ impl NeuronState {
     /// `h` ticks (each moves monotonically towards its drive level between breakpoints) and
     /// no adaptation, the drive at the floor is ≤ 0.
     pub(crate) fn floor_pinned(&self, c: &NeuronConsts, h: u64) -> bool {
-        if self.x > I_0 || self.t < self.free {
+        if self.i_mem > I_0 || self.t < self.free {
             return false;
         }
         self.pinned_now(c, h, false)
@@ -426,7 +426,7 @@ impl NeuronState {
     pub(crate) fn pinned_now(&self, c: &NeuronConsts, h: u64, ends_inside: bool) -> bool {
         /// The excitatory DPIs (0 non-plastic, 2 plastic, 3 virtual).
         const EXC: u8 = 0b0_1101;
-        (self.live & EXC == 0 && c.rest_stable[self.sel])
+        (self.live & EXC == 0 && c.rest_stable[self.leak])
             || self.pinned_bound(c, h, ends_inside, &[0.0; 5])
     }
 
@@ -468,7 +468,7 @@ impl NeuronState {
             };
         }
         // `A − B I_0` of `NeuronConsts::coeffs` at the floor with no adaptation.
-        let (g, inv_it) = (c.gain_soma[self.sel], c.inv_i_tau[self.sel]);
+        let (g, inv_it) = (c.gain_soma[self.leak], c.inv_i_tau[self.leak]);
         let a = g * (self.iin(c, &ex) + I_0 + c.ia_floor) - c.i_th;
         a - (1.0 - c.ia_floor * inv_it) * I_0 <= 0.0
     }
@@ -497,8 +497,8 @@ impl NeuronState {
     pub(super) fn step_dp(&mut self, c: &NeuronConsts, room: u64, tol: &FastTol) -> Option<u64> {
         let mmax = room.min(1 << (LEVELS - 1));
         let entry = !self.in_dp;
-        let sel = self.sel;
-        let x0 = self.x;
+        let leak = self.leak;
+        let x0 = self.i_mem;
         // Bin of the band the step starts in (a start just outside the band, where the exact
         // solver handed over, counts to the edge bin).
         let bin = (((x0 - c.i_ath) * (1.0 / I_ANORM) + BAND).max(0.0) as usize).min(DP_BINS - 1);
@@ -516,10 +516,10 @@ impl NeuronState {
             // `(A − B x)/τ_eff` of `NeuronConsts::coeffs` with one division and the sigmoid
             // from the table: `A = a0 + g I_a`, `B = b0 − I_a/I_τ`,
             // `1/τ_eff = (x + I_0)/(τ (x + I_0 + I_th))`.
-            let (g, inv_it) = (c.gain_soma[sel], c.inv_i_tau[sel]);
+            let (g, inv_it) = (c.gain_soma[leak], c.inv_i_tau[leak]);
             let a0 = g * (iin + I_0 - ahp) - c.i_th;
             let b0 = 1.0 + ahp * inv_it;
-            let inv_tau = 1.0 / c.tau[sel];
+            let inv_tau = 1.0 / c.tau[leak];
             let f = |x: f64| {
                 let x = x.max(I_0);
                 let ia = c.i_again * sigmoid_in(tab, (x - c.i_ath) * (1.0 / I_ANORM));
@@ -570,7 +570,7 @@ impl NeuronState {
                 self.fire(c, self.t);
                 return Some(self.t);
             }
-            self.x = x5.max(I_0);
+            self.i_mem = x5.max(I_0);
             return None;
         }
     }
