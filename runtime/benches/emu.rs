@@ -81,7 +81,7 @@ fn run_timed_on(
 }
 
 fn rates(out: &[OutEvent], dur_s: f64) -> Vec<f64> {
-    let mut r = vec![0.0; snn_rolls::spec::NEURONS];
+    let mut r = vec![0.0; snn_rolls::NEURONS];
     for e in out {
         r[usize::from(e.neuron)] += 1.0 / dur_s;
     }
@@ -126,9 +126,7 @@ fn summary() {
     let (fo, fw, fc, fs) = best.expect("one run");
     let (ro, rw, rc, rs) = run_timed(ChipConfig::reference(), SIM_US);
     let (fr, rr) = (rates(&fo, dur), rates(&ro, dur));
-    let active: Vec<usize> = (0..snn_rolls::spec::NEURONS)
-        .filter(|&n| rr[n] >= 5.0)
-        .collect();
+    let active: Vec<usize> = (0..snn_rolls::NEURONS).filter(|&n| rr[n] >= 5.0).collect();
     let mean = |r: &[f64]| active.iter().map(|&n| r[n]).sum::<f64>() / active.len().max(1) as f64;
     let (mf, mr) = (mean(&fr), mean(&rr));
     let worst = active
@@ -167,9 +165,7 @@ fn summary() {
             let (fo, ..) = run_timed_on(seed, cfg, SIM_US);
             let (ro, ..) = run_timed_on(seed, ChipConfig::reference(), SIM_US);
             let (fr, rr) = (rates(&fo, dur), rates(&ro, dur));
-            let act: Vec<usize> = (0..snn_rolls::spec::NEURONS)
-                .filter(|&n| rr[n] >= 5.0)
-                .collect();
+            let act: Vec<usize> = (0..snn_rolls::NEURONS).filter(|&n| rr[n] >= 5.0).collect();
             let m = |r: &[f64]| act.iter().map(|&n| r[n]).sum::<f64>();
             errs.push(100.0 * (m(&fr) / m(&rr) - 1.0));
         }

@@ -21,7 +21,7 @@ fn controller() -> ChipImage {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/controller.snn");
     let src = std::fs::read_to_string(path).expect("examples/controller.snn");
     let file = snn_lang::parse(&src).expect("the controller parses");
-    let profile = MismatchProfile::ideal("ideal", snn_rolls::spec::NEURONS as u32, 100.0);
+    let profile = MismatchProfile::ideal("ideal", snn_rolls::NEURONS as u32, 100.0);
     let cfg = PlaceConfig {
         seed: 0,
         strategy: PlaceStrategy::Mismatch,

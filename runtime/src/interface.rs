@@ -21,11 +21,11 @@ use snn_rolls::limits;
 use crate::plant::Time;
 
 /// Number of stimulus addresses: 520 synapse rows × 256 neurons.
-pub const STIMULUS_ADDRESSES: u32 = snn_rolls::spec::addr::STIMULUS_END;
+pub const STIMULUS_ADDRESSES: u32 = snn_rolls::addr::STIMULUS_END;
 
 /// The stimulus address of synapse row `row` (0–519) of neuron `neuron`.
 pub fn stimulus_address(row: u16, neuron: u8) -> u32 {
-    u32::from(row) * snn_rolls::spec::NEURONS as u32 + u32::from(neuron)
+    u32::from(row) * snn_rolls::NEURONS as u32 + u32::from(neuron)
 }
 
 /// A chip the closed loop can drive: stimuli in, output spikes out, learning on or off.
@@ -587,7 +587,7 @@ impl MotorDecoder {
         if spec.neurons.is_empty() {
             return Err(err("counts no neuron"));
         }
-        let mut counted = vec![false; snn_rolls::spec::NEURONS];
+        let mut counted = vec![false; snn_rolls::NEURONS];
         for &n in &spec.neurons {
             counted[usize::from(n)] = true;
         }
@@ -656,7 +656,7 @@ impl RateChip {
         RateChip {
             exc_weight,
             inh_weight,
-            acc: vec![0.0; snn_rolls::spec::NEURONS],
+            acc: vec![0.0; snn_rolls::NEURONS],
             learning: false,
         }
     }
@@ -676,8 +676,8 @@ impl SpikingChip for RateChip {
     ) -> Result<(), ChipError> {
         for &(t, a) in stimuli {
             let (row, n) = (
-                a / snn_rolls::spec::NEURONS as u32,
-                (a % snn_rolls::spec::NEURONS as u32) as usize,
+                a / snn_rolls::NEURONS as u32,
+                (a % snn_rolls::NEURONS as u32) as usize,
             );
             let w = if (516..520).contains(&row) {
                 -self.inh_weight
@@ -828,8 +828,7 @@ mod tests {
                 .windows(2)
                 .filter(|w| {
                     w[0].0 == w[1].0
-                        && w[0].1 / snn_rolls::spec::NEURONS as u32
-                            != w[1].1 / snn_rolls::spec::NEURONS as u32
+                        && w[0].1 / snn_rolls::NEURONS as u32 != w[1].1 / snn_rolls::NEURONS as u32
                 })
                 .count();
             t += slice;

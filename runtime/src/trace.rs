@@ -482,7 +482,7 @@ impl PopulationMap {
     ) -> PopulationMap {
         let mut m = PopulationMap {
             names: Vec::new(),
-            by_neuron: vec![None; snn_rolls::spec::NEURONS],
+            by_neuron: vec![None; snn_rolls::NEURONS],
             shapes: Vec::new(),
         };
         for (name, neurons, shape) in pops {

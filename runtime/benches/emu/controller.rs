@@ -167,7 +167,7 @@ pub struct Replay {
 pub fn replay(w: &Workload, cfg: ChipConfig, limit_us: u64) -> Replay {
     let mut chip = session::load(&w.image, w.seed, cfg).expect("loads");
     let mut out = Vec::new();
-    let mut counts = vec![0u64; snn_rolls::spec::NEURONS];
+    let mut counts = vec![0u64; snn_rolls::NEURONS];
     let mut end = 0;
     let c0 = cpu_s();
     let t0 = Instant::now();
@@ -193,7 +193,7 @@ pub fn replay(w: &Workload, cfg: ChipConfig, limit_us: u64) -> Replay {
     if std::env::var_os("EMU_CTRL_STEPS").is_some() {
         // Per-neuron soma steps and spikes (where the integrator spends its steps).
         let c = &chip;
-        let mut v: Vec<(u64, u64, usize)> = (0..snn_rolls::spec::NEURONS)
+        let mut v: Vec<(u64, u64, usize)> = (0..snn_rolls::NEURONS)
             .map(|n| (c.neuron_state(n as u8).steps(), counts[n], n))
             .filter(|x| x.0 > 0)
             .collect();
@@ -278,7 +278,7 @@ pub fn nudged(w: &Workload, every: usize) -> (Workload, usize) {
 /// and the number of active neurons.
 pub fn errors(fast: &Replay, reference: &Replay) -> (f64, f64, f64, usize) {
     let dur = reference.sim_s.max(1e-9);
-    let active: Vec<usize> = (0..snn_rolls::spec::NEURONS)
+    let active: Vec<usize> = (0..snn_rolls::NEURONS)
         .filter(|&n| reference.counts[n] as f64 / dur >= 5.0)
         .collect();
     let sum = |c: &[u64], set: &[usize]| set.iter().map(|&n| c[n]).sum::<u64>() as f64;
@@ -298,7 +298,7 @@ pub fn errors(fast: &Replay, reference: &Replay) -> (f64, f64, f64, usize) {
 /// spikes), one line each (`EMU_CTRL_DIFF=1`).
 pub fn differing_neurons(fast: &Replay, reference: &Replay) -> String {
     let mut out = String::new();
-    for n in 0..snn_rolls::spec::NEURONS {
+    for n in 0..snn_rolls::NEURONS {
         let (a, b) = (fast.counts[n], reference.counts[n]);
         if a.abs_diff(b) > 2 && a.abs_diff(b) as f64 > 0.02 * b as f64 {
             out.push_str(&format!(

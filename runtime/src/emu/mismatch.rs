@@ -196,7 +196,7 @@ impl ChipMismatch {
             })
             .collect();
         let mut g = Gauss::new(seed, stream::STP);
-        let stp = (0..snn_rolls::spec::ARRAY_CELLS)
+        let stp = (0..snn_rolls::ARRAY_CELLS)
             .map(|_| {
                 [
                     g.lognormal(si) as f32,
@@ -206,7 +206,7 @@ impl ChipMismatch {
             })
             .collect();
         let mut g = Gauss::new(seed, stream::LTP);
-        let ltp = (0..snn_rolls::spec::ARRAY_CELLS)
+        let ltp = (0..snn_rolls::ARRAY_CELLS)
             .map(|_| {
                 let mut s = [1.0f32; 6];
                 for v in s.iter_mut() {

@@ -48,7 +48,6 @@ use std::collections::BinaryHeap;
 
 use snn_rolls::bias::BIAS_COUNT;
 use snn_rolls::circuit::PhysicalParams;
-use snn_rolls::spec;
 
 pub use config::{ChipConfig, Integrator};
 pub use error::EmuError;
@@ -67,17 +66,17 @@ use schedule::Awake;
 pub use snn_rolls::bias::id as bias_id;
 
 /// Number of neurons.
-pub const NEURONS: usize = spec::NEURONS;
+pub const NEURONS: usize = snn_rolls::NEURONS;
 /// One past the largest stimulus address (520 rows × 256 neurons).
-pub const STIMULUS_END: u32 = spec::addr::STIMULUS_END;
+pub const STIMULUS_END: u32 = snn_rolls::addr::STIMULUS_END;
 /// Neurons per synapse row of the stimulus address space (`row * ROW_NEURONS + neuron`).
 const ROW_NEURONS: u32 = NEURONS as u32;
 /// Synapse row of the first non-plastic synapse (`NON_PLASTIC_ROW + pre`).
-const NON_PLASTIC_ROW: u16 = spec::NON_PLASTIC_ROWS.start;
+const NON_PLASTIC_ROW: u16 = snn_rolls::NON_PLASTIC_ROWS.start;
 /// Synapse row of the first virtual synapse (four excitatory rows, then four inhibitory).
-const VIRTUAL_ROW: u16 = spec::VIRTUAL_ROWS.start;
+const VIRTUAL_ROW: u16 = snn_rolls::VIRTUAL_ROWS.start;
 /// Synapse row of the first inhibitory virtual synapse.
-const VIRTUAL_INH_ROW: u16 = spec::VIRTUAL_INH_ROWS.start;
+const VIRTUAL_INH_ROW: u16 = snn_rolls::VIRTUAL_INH_ROWS.start;
 /// Ticks per µs denominator: one tick is 10 µs.
 const TICK_US: u64 = 10;
 
@@ -207,8 +206,8 @@ impl Chip {
             mm,
             consts,
             state: per_neuron(|_| NeuronState::rest(0)),
-            stp: vec![0; spec::ARRAY_CELLS],
-            ltp: vec![0; spec::ARRAY_CELLS],
+            stp: vec![0; snn_rolls::ARRAY_CELLS],
+            ltp: vec![0; snn_rolls::ARRAY_CELLS],
             plastic: PlasticArray::new(),
             fan_stp: per_neuron(|_| Vec::new()),
             fan_ltp: per_neuron(|_| Vec::new()),

@@ -68,8 +68,8 @@ impl PlasticArray {
     /// All synapses low (w = 0), learning on.
     pub fn new() -> Self {
         PlasticArray {
-            w: vec![0.0; snn_rolls::spec::ARRAY_CELLS],
-            t_last: vec![0; snn_rolls::spec::ARRAY_CELLS],
+            w: vec![0.0; snn_rolls::ARRAY_CELLS],
+            t_last: vec![0; snn_rolls::ARRAY_CELLS],
             learning: true,
         }
     }

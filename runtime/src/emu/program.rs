@@ -1,9 +1,9 @@
 //! Programming the chip: AER words and the low-level API they dispatch to (latches, leak
 //! selects, biases, learning).
 
-use snn_rolls::{AerWord, LtpLatch, StpLatch};
 use snn_rolls::bias::BIAS_COUNT;
 use snn_rolls::circuit::PhysicalParams;
+use snn_rolls::{AerWord, LtpLatch, StpLatch};
 
 use super::neuron::{LEAK_TAU1, LEAK_TAU2, NeuronConsts};
 use super::plastic::SynParams;

@@ -157,7 +157,7 @@ pub struct ImageDescription {
 impl ImageDescription {
     /// Distinct physical neurons over all populations.
     pub fn neurons_used(&self) -> usize {
-        let mut seen = [false; snn_rolls::spec::NEURONS];
+        let mut seen = [false; snn_rolls::NEURONS];
         for n in self.populations.iter().flat_map(|p| &p.neurons) {
             seen[usize::from(*n)] = true;
         }

@@ -60,7 +60,7 @@ impl OpenStats {
         let mut s = OpenStats {
             names: Vec::new(),
             sizes: Vec::new(),
-            pop_of: vec![None; snn_rolls::spec::NEURONS],
+            pop_of: vec![None; snn_rolls::NEURONS],
             total: Vec::new(),
             probes: Vec::new(),
             active: Vec::new(),

@@ -116,7 +116,7 @@ impl Raster {
                     let col_us = span.div_ceil(RASTER_COLUMNS as u64 / 2).max(1);
                     let mut grid = Raster::Grid {
                         col_us,
-                        bits: vec![vec![0; RASTER_COLUMNS / 64]; snn_rolls::spec::NEURONS],
+                        bits: vec![vec![0; RASTER_COLUMNS / 64]; snn_rolls::NEURONS],
                     };
                     for &x in v.iter() {
                         grid.push(x >> 8, (x & 0xff) as u8);

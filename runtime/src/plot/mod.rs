@@ -394,7 +394,7 @@ fn draw_raster<DB: DrawingBackend>(
     }
     // Row of each neuron: the first population at the top, and within a population index 0 at
     // the bottom (so higher feedback bins and commands sit higher, like the gyro).
-    let mut row_of = vec![None; snn_rolls::spec::NEURONS];
+    let mut row_of = vec![None; snn_rolls::NEURONS];
     let mut row_color = vec![None; rows];
     let mut top = rows;
     for pop in pops {
