@@ -5,7 +5,7 @@
 //! asked for, and run the sweep (repeated `--sweeps` times back to
 //! back), stop-and-go and learning experiments on it, as `snn demo` does for one chip. Each
 //! run's `summary.json` goes to `OUT/<placement>-<chip>/<experiment>/`; the pass criteria
-//! (`criteria`) are evaluated on the summaries and printed one line per chip, then a table per
+//! (`snn_runtime::suite`) are evaluated on the summaries and printed one line per chip, then a table per
 //! placement; `OUT/suite.json` holds the per-chip results. Runs are independent and are spread
 //! over `--jobs` threads through a shared work queue; each run depends only on its inputs
 //! (chip seed, image, experiment), so the results do not depend on the number of jobs.
@@ -16,7 +16,6 @@
 
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -25,16 +24,12 @@ use serde_json::json;
 use snn_rolls::ChipImage;
 use snn_runtime::experiment::{Action, Experiment};
 use snn_runtime::metrics::Summary;
-use snn_runtime::plant::Time;
 use snn_runtime::session;
+use snn_runtime::suite::{RunQueue, TABLE_HEADER, Tally, Verdict, repeat_goal_events};
 
 use crate::image_cmds::Placement;
 use crate::pipeline::{self, Failure};
 use crate::run_cmds::{self, DEMO_EXPERIMENTS, ExperimentFile};
-
-pub mod criteria;
-
-use criteria::{TABLE_HEADER, Tally, Verdict};
 
 /// Which placements `snn suite` compares.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -129,36 +124,6 @@ pub fn parse_chips(text: &str) -> Result<Vec<u64>, String> {
     Ok(chips)
 }
 
-/// `exp` repeated `n` times back to back: the goal events (`set`/`off` of the goal command)
-/// shifted by `k * duration` for `k = 0..n`, every other event (e.g. `learning = false` at
-/// 0 s) once, and the duration `n * duration`. `n = 10` of `sweep.toml` is
-/// `sweep10.toml`.
-pub fn repeat_goal_events(exp: &Experiment, n: u32) -> Experiment {
-    let d = exp.duration.us();
-    let is_goal = |a: &Action| match a {
-        Action::Set { command, .. } | Action::Off { command } => *command == exp.goal,
-        _ => false,
-    };
-    let mut out = exp.clone();
-    out.events = (0..u64::from(n))
-        .flat_map(|k| {
-            exp.events
-                .iter()
-                .filter(move |e| k == 0 || is_goal(&e.action))
-                .map(move |e| {
-                    let mut e = e.clone();
-                    e.at = Time(e.at.us() + k * d);
-                    e
-                })
-        })
-        .collect();
-    // Each repetition's events lie before its end, so this only orders ties; stable keeps
-    // the file's order among events at the same time.
-    out.events.sort_by_key(|e| e.at);
-    out.duration = Time(d * u64::from(n));
-    out
-}
-
 /// The sweep file repeated `n` times, as a file of its own (its TOML text re-parsed, so its
 /// spans and source agree); `path` names it `sweep.toml x N` in messages.
 pub fn repeated_file(sweep: &ExperimentFile, n: u32) -> Result<ExperimentFile, Failure> {
@@ -176,46 +141,11 @@ pub fn repeated_file(sweep: &ExperimentFile, n: u32) -> Result<ExperimentFile, F
     })
 }
 
-/// Runs `items` through `f` on `jobs` threads that take the next item from a shared queue;
-/// the results come back in the order of `items`, whatever thread ran them.
-pub fn par_map<T: Sync, R: Send>(items: &[T], jobs: usize, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
-    let next = AtomicUsize::new(0);
-    let slots: Vec<Mutex<Option<R>>> = items.iter().map(|_| Mutex::new(None)).collect();
-    std::thread::scope(|s| {
-        for _ in 0..jobs.clamp(1, items.len().max(1)) {
-            s.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(item) = items.get(i) else { break };
-                    let r = f(item);
-                    *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
-                }
-            });
-        }
-    });
-    // A worker that panicked re-raises its panic when the scope ends, so every slot is filled.
-    slots
-        .into_iter()
-        .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()))
-        .map(|r| r.expect("every queued item was run"))
-        .collect()
-}
-
 /// One chip's images, compiled from one profile.
 struct Prepared {
     chip: u64,
     /// Per placement asked for, in order.
     images: Vec<ChipImage>,
-}
-
-/// One simulation to do.
-struct Job {
-    /// Index into the prepared chips.
-    chip: usize,
-    /// Index into the placements.
-    placement: usize,
-    /// Index into [`DEMO_EXPERIMENTS`].
-    experiment: usize,
 }
 
 /// The folder of one (placement, chip).
@@ -273,8 +203,25 @@ pub fn suite(a: &SuiteArgs<'_>) -> i32 {
     }
 }
 
-fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
-    let started = Instant::now();
+/// What `snn suite` reads and checks before the first simulated millisecond.
+struct Inputs {
+    chips: Vec<u64>,
+    jobs: usize,
+    placements: Vec<Placement>,
+    /// The examples folder.
+    dir: PathBuf,
+    source_path: PathBuf,
+    /// The controller source.
+    src: String,
+    /// The experiments in [`DEMO_EXPERIMENTS`] order, the sweep repeated `--sweeps` times.
+    files: Vec<ExperimentFile>,
+    /// The sweep file as written (errors point into it).
+    single_sweep: ExperimentFile,
+    /// Probes in the learning file.
+    probes_per_chip: usize,
+}
+
+fn read_inputs(a: &SuiteArgs<'_>) -> Result<Inputs, Failure> {
     let chips = parse_chips(a.chips).map_err(|e| Failure::usage(format!("--chips: {e}")))?;
     if a.sweeps == 0 {
         return Err(Failure::usage("--sweeps must be at least 1"));
@@ -285,7 +232,6 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
         None => std::thread::available_parallelism().map_or(1, usize::from),
     };
     let placements = a.placement.placements();
-    // Read and check everything cheap before the first simulated millisecond.
     let dir = run_cmds::examples_dir(a.examples);
     let source_path = dir.join("controller.snn");
     let mut files = DEMO_EXPERIMENTS
@@ -304,43 +250,52 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
         .filter(|e| matches!(e.action, Action::Probe { .. }))
         .count();
     let src = pipeline::read_source(&source_path)?;
-    // The whole suite folder is staged and moved into place once every run is done; a suite
-    // that fails or is interrupted leaves `--out` as it was.
-    let mut inputs: Vec<&Path> = files[1..].iter().map(|f| f.path.as_path()).collect();
-    inputs.extend([single_sweep.path.as_path(), source_path.as_path()]);
-    let staging =
-        crate::outdir::Staging::prepare(a.out, &inputs).map_err(|e| Failure::msg(e.to_string()))?;
-    let root = staging.path();
-    eprintln!(
-        "suite: {} chip{} x {} placement{}, sweep x {}, on {jobs} thread{}; profiles under {}",
-        chips.len(),
-        if chips.len() == 1 { "" } else { "s" },
-        placements.len(),
-        if placements.len() == 1 { "" } else { "s" },
-        a.sweeps,
-        if jobs == 1 { "" } else { "s" },
-        a.profile_biases.describe(),
-    );
+    Ok(Inputs {
+        chips,
+        jobs,
+        placements,
+        dir,
+        source_path,
+        src,
+        files,
+        single_sweep,
+        probes_per_chip,
+    })
+}
 
-    // Phase 1: profile each chip once and compile for every placement from that profile.
-    let prepared = par_map(&chips, jobs, |&chip| -> Result<Prepared, Failure> {
+/// The suite's parallel map; a thread pool that cannot start is a failure of the run.
+fn par_map<T: Sync, R: Send>(
+    items: &[T],
+    jobs: usize,
+    f: impl Fn(&T) -> R + Sync + Send,
+) -> Result<Vec<R>, Failure> {
+    snn_runtime::suite::par_map(items, jobs, f)
+        .map_err(|e| Failure::msg(format!("cannot start {jobs} threads: {e}")))
+}
+
+/// Phase 1: profiles each chip once and compiles it for every placement from that profile,
+/// writing `profile.toml` and `controller.rolls` under `root`.
+fn prepare_chips(inp: &Inputs, a: &SuiteArgs<'_>, root: &Path) -> Result<Vec<Prepared>, Failure> {
+    par_map(&inp.chips, inp.jobs, |&chip| -> Result<Prepared, Failure> {
         if crate::cli::interrupted() {
             return Err(stopped());
         }
-        let measured = run_cmds::measure_chip_for(&source_path, &src, chip, a.profile_biases)?;
-        let images = placements
+        let measured =
+            run_cmds::measure_chip_for(&inp.source_path, &inp.src, chip, a.profile_biases)?;
+        let images = inp
+            .placements
             .iter()
             .map(|&p| {
                 let built = pipeline::build(
-                    &source_path,
-                    &src,
+                    &inp.source_path,
+                    &inp.src,
                     measured.to_mismatch_profile(),
                     p.into(),
                     0,
                 )?;
                 // The file on its own first, so errors point into the file the user wrote.
-                run_cmds::check_against(&single_sweep, &built.image)?;
-                for f in &files[1..] {
+                run_cmds::check_against(&inp.single_sweep, &built.image)?;
+                for f in &inp.files[1..] {
                     run_cmds::check_against(f, &built.image)?;
                 }
                 let d = chip_dir(root, p, chip);
@@ -352,7 +307,7 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
                 let bytes = snn_rolls::binary::encode(&built.image)
                     .map_err(|e| Failure::msg(format!("cannot encode image: {e}")))?;
                 write_file(&d.join("controller.rolls"), &bytes)?;
-                if chip == chips[0] {
+                if chip == inp.chips[0] {
                     eprint!("{}", built.warnings);
                 }
                 Ok(built.image)
@@ -360,75 +315,67 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
             .collect::<Result<Vec<_>, Failure>>()?;
         eprintln!("  profiled and compiled chip {chip}");
         Ok(Prepared { chip, images })
-    })
+    })?
     .into_iter()
-    .collect::<Result<Vec<_>, _>>()?;
+    .collect()
+}
 
-    // Phase 2: every run, the longest experiments first so the queue ends with short runs.
-    let mut by_length: Vec<usize> = (0..files.len()).collect();
-    by_length.sort_by_key(|&e| std::cmp::Reverse(files[e].exp.duration));
-    let mut queue = Vec::new();
-    for &experiment in &by_length {
-        for chip in 0..prepared.len() {
-            for placement in 0..placements.len() {
-                queue.push(Job {
-                    chip,
-                    placement,
-                    experiment,
-                });
-            }
-        }
-    }
+/// Phase 2: every run of `queue`, each writing its `summary.json` under `root`; each run's
+/// result in queue order.
+fn run_queue(
+    inp: &Inputs,
+    prepared: &[Prepared],
+    queue: &RunQueue,
+    root: &Path,
+) -> Result<Vec<Result<Summary, Failure>>, Failure> {
     let done = AtomicUsize::new(0);
-    let sim_started = Instant::now();
-    let results = par_map(&queue, jobs, |j| {
+    par_map(&queue.runs, inp.jobs, |j| {
         // After Ctrl-C no new run starts; running ones stop at their next slice.
         if crate::cli::interrupted() {
             return Err(stopped());
         }
         let prep = &prepared[j.chip];
-        let (p, name) = (placements[j.placement], DEMO_EXPERIMENTS[j.experiment]);
+        let (p, name) = (inp.placements[j.placement], DEMO_EXPERIMENTS[j.experiment]);
         let d = chip_dir(root, p, prep.chip).join(name);
         let t = Instant::now();
         let r = run_summary(
             &prep.images[j.placement],
             prep.chip,
-            &files[j.experiment],
+            &inp.files[j.experiment],
             &d,
         );
         if r.is_ok() && j.experiment == 0 {
             // The repeated sweep as a file, so `snn run` can reproduce this run.
-            write_file(&d.join("experiment.toml"), files[0].src.as_bytes())?;
+            write_file(&d.join("experiment.toml"), inp.files[0].src.as_bytes())?;
         }
         let k = done.fetch_add(1, Ordering::Relaxed) + 1;
         eprintln!(
             "  [{k}/{}] {} chip {} {name}: {:.1} s",
-            queue.len(),
+            queue.runs.len(),
             placement_name(p),
             prep.chip,
             t.elapsed().as_secs_f64()
         );
         r
-    });
-    let sim_wall = sim_started.elapsed().as_secs_f64();
-    if crate::cli::interrupted() {
-        return Err(Failure {
-            report: format!(
-                "interrupted: no results; {} is unchanged\n",
-                a.out.display()
-            ),
-            code: crate::cli::EXIT_INTERRUPTED,
-        });
-    }
+    })
+}
+
+/// The summaries of every run, or (after reporting each failed run) the suite's failure.
+fn collect_summaries(
+    inp: &Inputs,
+    prepared: &[Prepared],
+    queue: &RunQueue,
+    results: Vec<Result<Summary, Failure>>,
+) -> Result<Vec<Summary>, Failure> {
     let mut summaries: Vec<Summary> = Vec::with_capacity(results.len());
     let mut failed = 0;
-    for (r, j) in results.into_iter().zip(&queue) {
+    for (r, j) in results.into_iter().zip(&queue.runs) {
         match r {
             Ok(s) => summaries.push(s),
             Err(f) => {
                 eprint!(
                     "{} chip {} {}: {}",
-                    placement_name(placements[j.placement]),
+                    placement_name(inp.placements[j.placement]),
                     prepared[j.chip].chip,
                     DEMO_EXPERIMENTS[j.experiment],
                     f.report
@@ -441,25 +388,29 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
     if failed > 0 {
         return Err(Failure::msg(format!(
             "{failed} of {} runs failed; no results",
-            queue.len()
+            queue.runs.len()
         )));
     }
+    Ok(summaries)
+}
 
-    // Results, in placement and chip order.
-    let mut index_of = vec![0; files.len()];
-    for (k, &e) in by_length.iter().enumerate() {
-        index_of[e] = k;
-    }
-    let index =
-        |c: usize, p: usize, e: usize| (index_of[e] * prepared.len() + c) * placements.len() + p;
+/// The per-chip lines and the table (standard output), and `suite.json` without its
+/// manifest, in placement and chip order.
+fn report(
+    inp: &Inputs,
+    a: &SuiteArgs<'_>,
+    prepared: &[Prepared],
+    queue: &RunQueue,
+    summaries: &[Summary],
+) -> (String, serde_json::Value) {
     let mut text = String::new();
     let mut rows = Vec::new();
     let mut per_chip = Vec::new();
     let mut tallies = Vec::new();
-    for (pi, &p) in placements.iter().enumerate() {
+    for (pi, &p) in inp.placements.iter().enumerate() {
         let verdicts: Vec<Verdict> = (0..prepared.len())
             .map(|c| {
-                let s = |e| &summaries[index(c, pi, e)];
+                let s = |e| &summaries[queue.index(c, pi, e)];
                 Verdict::of(s(0), s(1), s(2))
             })
             .collect();
@@ -486,7 +437,7 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
             per_chip.push(entry);
         }
         let refs: Vec<&Verdict> = verdicts.iter().collect();
-        let tally = Tally::of(&refs, probes_per_chip);
+        let tally = Tally::of(&refs, inp.probes_per_chip);
         rows.push(tally.row(placement_label(p)));
         tallies.push(tally.to_json(placement_name(p)));
     }
@@ -496,16 +447,56 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
         text.push_str(&r);
         text.push('\n');
     }
-    let mut doc = json!({
-        "chips": chips,
-        "placements": placements.iter().map(|&p| placement_name(p)).collect::<Vec<_>>(),
+    let doc = json!({
+        "chips": inp.chips,
+        "placements": inp.placements.iter().map(|&p| placement_name(p)).collect::<Vec<_>>(),
         "sweeps": a.sweeps,
         "profile_biases": a.profile_biases.to_possible_value().map(|v| v.get_name().to_string()),
         "plant_seed": a.plant_seed,
-        "examples": dir.display().to_string(),
+        "examples": inp.dir.display().to_string(),
         "table": tallies,
         "results": per_chip,
     });
+    (text, doc)
+}
+
+fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
+    let started = Instant::now();
+    let inp = read_inputs(a)?;
+    // The whole suite folder is staged and moved into place once every run is done; a suite
+    // that fails or is interrupted leaves `--out` as it was.
+    let mut inputs: Vec<&Path> = inp.files[1..].iter().map(|f| f.path.as_path()).collect();
+    inputs.extend([inp.single_sweep.path.as_path(), inp.source_path.as_path()]);
+    let staging =
+        crate::outdir::Staging::prepare(a.out, &inputs).map_err(|e| Failure::msg(e.to_string()))?;
+    let root = staging.path();
+    let (chips, placements, jobs) = (inp.chips.len(), inp.placements.len(), inp.jobs);
+    eprintln!(
+        "suite: {chips} chip{} x {placements} placement{}, sweep x {}, on {jobs} thread{}; \
+         profiles under {}",
+        if chips == 1 { "" } else { "s" },
+        if placements == 1 { "" } else { "s" },
+        a.sweeps,
+        if jobs == 1 { "" } else { "s" },
+        a.profile_biases.describe(),
+    );
+    let prepared = prepare_chips(&inp, a, root)?;
+    let durations: Vec<_> = inp.files.iter().map(|f| f.exp.duration).collect();
+    let queue = RunQueue::new(prepared.len(), placements, &durations);
+    let sim_started = Instant::now();
+    let results = run_queue(&inp, &prepared, &queue, root)?;
+    let sim_wall = sim_started.elapsed().as_secs_f64();
+    if crate::cli::interrupted() {
+        return Err(Failure {
+            report: format!(
+                "interrupted: no results; {} is unchanged\n",
+                a.out.display()
+            ),
+            code: crate::cli::EXIT_INTERRUPTED,
+        });
+    }
+    let summaries = collect_summaries(&inp, &prepared, &queue, results)?;
+    let (text, mut doc) = report(&inp, a, &prepared, &queue, &summaries);
     doc["manifest"] =
         crate::outdir::manifest(root, "suite.json").map_err(|e| Failure::msg(e.to_string()))?;
     let json_text = serde_json::to_string_pretty(&doc)
@@ -527,7 +518,7 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
         "suite took {:.1} s wall ({:.1} s simulating {} runs)",
         started.elapsed().as_secs_f64(),
         sim_wall,
-        queue.len()
+        queue.runs.len()
     );
     Ok(())
 }

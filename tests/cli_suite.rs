@@ -11,8 +11,9 @@ use std::path::Path;
 
 use serde_json::Value;
 use snn::run_cmds::read_experiment;
-use snn::suite_cmd::{parse_chips, repeat_goal_events, repeated_file};
+use snn::suite_cmd::{parse_chips, repeated_file};
 use snn_runtime::metrics::Summary;
+use snn_runtime::suite::repeat_goal_events;
 
 fn examples() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples")
@@ -349,7 +350,7 @@ fn results_do_not_depend_on_the_number_of_jobs() {
 
 #[test]
 fn criteria_bounds_and_the_failure_details() {
-    use snn::suite_cmd::criteria::{Tally, Verdict};
+    use snn_runtime::suite::{Tally, Verdict};
     let pass = Verdict {
         reached: (121, 121),
         rising: (Some(5.0), 60),

@@ -19,4 +19,5 @@ pub mod plot;
 pub mod profile;
 pub mod robot;
 pub mod session;
+pub mod suite;
 pub mod trace;

@@ -7,7 +7,7 @@ use snn_runtime::metrics::{StepMetrics, Summary};
 use snn_runtime::plant::PlantConfig;
 use snn_runtime::profile::ChipProfile;
 
-use crate::suite_cmd::criteria::BAND;
+use snn_runtime::suite::{BAND, median};
 
 /// `1.23` or `—` for a time that was not measured.
 fn secs(v: Option<f64>) -> String {
@@ -22,21 +22,6 @@ fn units(x: f64) -> String {
 
 fn yes_no(b: bool) -> &'static str {
     if b { "yes" } else { "no" }
-}
-
-/// The median of `v` (mean of the two middle values for an even count); none if empty.
-pub fn median(v: &[f64]) -> Option<f64> {
-    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    if s.is_empty() {
-        return None;
-    }
-    s.sort_by(f64::total_cmp);
-    let m = s.len() / 2;
-    Some(if s.len() % 2 == 1 {
-        s[m]
-    } else {
-        (s[m - 1] + s[m]) / 2.0
-    })
 }
 
 /// The per-run table: one line per goal step, then holds, probes and speed.
@@ -354,13 +339,6 @@ mod tests {
             open_loop: None,
             plastic: Default::default(),
         }
-    }
-
-    #[test]
-    fn medians() {
-        assert_eq!(median(&[]), None);
-        assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
-        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), Some(2.5));
     }
 
     #[test]

@@ -1,5 +1,6 @@
-//! The suite's pass criteria, evaluated on the `summary.json` of one chip's three runs, and
-//! the text and JSON they are reported in.
+//! `snn suite`'s evaluation: the pass criteria on the `summary.json` of one chip's three runs
+//! (sweep, stop-and-go, learning), the text and JSON they are reported in, the goal
+//! repetition of the sweep, and the order-keeping parallel map the suite runs its chips on.
 //!
 //! The criteria (also in `docs/cli.md`, "snn suite"):
 //! - S "sweep: every goal reached": every step of the repeated sweep has `reached`.
@@ -9,9 +10,27 @@
 //! - H "stop-and-go": `hold` exists, `reached`, `recovery_s` <= 5, `command_peak > command_before`.
 //! - L "learning": every probe `reached` with `time_s` <= 1.0.
 
-use crate::run_cmds::report::median;
+use rayon::prelude::*;
 use serde_json::{Value, json};
-use snn_runtime::metrics::Summary;
+
+use crate::experiment::{Action, Experiment};
+use crate::metrics::Summary;
+use crate::plant::Time;
+
+/// The median of `v` (mean of the two middle values for an even count); none if empty.
+pub fn median(v: &[f64]) -> Option<f64> {
+    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if s.is_empty() {
+        return None;
+    }
+    s.sort_by(f64::total_cmp);
+    let m = s.len() / 2;
+    Some(if s.len() % 2 == 1 {
+        s[m]
+    } else {
+        (s[m - 1] + s[m]) / 2.0
+    })
+}
 
 /// Rising steps must settle within this (median), s.
 pub const RISE_LIMIT_S: f64 = 5.0;
@@ -306,3 +325,144 @@ impl Tally {
 /// The table header (two markdown lines).
 pub const TABLE_HEADER: &str = "| placement | S | M | D | H | L | whole suite | probes <= 1 s | \
                                 pooled std / plant |\n|---|---|---|---|---|---|---|---|---|\n";
+
+/// `exp` repeated `n` times back to back: the goal events (`set`/`off` of the goal command)
+/// shifted by `k * duration` for `k = 0..n`, every other event (e.g. `learning = false` at
+/// 0 s) once, and the duration `n * duration`. `n = 10` of `sweep.toml` is
+/// `sweep10.toml`.
+pub fn repeat_goal_events(exp: &Experiment, n: u32) -> Experiment {
+    let d = exp.duration.us();
+    let is_goal = |a: &Action| match a {
+        Action::Set { command, .. } | Action::Off { command } => *command == exp.goal,
+        _ => false,
+    };
+    let mut out = exp.clone();
+    out.events = (0..u64::from(n))
+        .flat_map(|k| {
+            exp.events
+                .iter()
+                .filter(move |e| k == 0 || is_goal(&e.action))
+                .map(move |e| {
+                    let mut e = e.clone();
+                    e.at = Time(e.at.us() + k * d);
+                    e
+                })
+        })
+        .collect();
+    // Each repetition's events lie before its end, so this only orders ties; stable keeps
+    // the file's order among events at the same time.
+    out.events.sort_by_key(|e| e.at);
+    out.duration = Time(d * u64::from(n));
+    out
+}
+
+/// One run of the suite: indices into its chips, placements and experiments.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Run {
+    /// Index into the chips.
+    pub chip: usize,
+    /// Index into the placements.
+    pub placement: usize,
+    /// Index into the experiments.
+    pub experiment: usize,
+}
+
+/// Every (chip, placement, experiment) run of a suite, the longest experiments first so a
+/// queue worked through in this order ends with short runs.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RunQueue {
+    /// The runs, in queue order.
+    pub runs: Vec<Run>,
+    chips: usize,
+    placements: usize,
+    /// Position of each experiment in the longest-first order.
+    rank: Vec<usize>,
+}
+
+impl RunQueue {
+    /// The queue for `chips` chips, `placements` placements and experiments of the given
+    /// durations (ties keep the experiments' order).
+    pub fn new(chips: usize, placements: usize, durations: &[Time]) -> RunQueue {
+        let mut by_length: Vec<usize> = (0..durations.len()).collect();
+        by_length.sort_by_key(|&e| std::cmp::Reverse(durations[e]));
+        let mut runs = Vec::new();
+        for &experiment in &by_length {
+            for chip in 0..chips {
+                for placement in 0..placements {
+                    runs.push(Run {
+                        chip,
+                        placement,
+                        experiment,
+                    });
+                }
+            }
+        }
+        let mut rank = vec![0; durations.len()];
+        for (k, &e) in by_length.iter().enumerate() {
+            rank[e] = k;
+        }
+        RunQueue {
+            runs,
+            chips,
+            placements,
+            rank,
+        }
+    }
+
+    /// Where run (`chip`, `placement`, `experiment`) is in [`RunQueue::runs`].
+    pub fn index(&self, chip: usize, placement: usize, experiment: usize) -> usize {
+        (self.rank[experiment] * self.chips + chip) * self.placements + placement
+    }
+}
+
+/// `f` over `items` on a pool of `jobs` threads (at least one, at most one per item); the results come back in the
+/// order of `items`, whatever thread ran them, so they do not depend on the schedule.
+pub fn par_map<T: Sync, R: Send>(
+    items: &[T],
+    jobs: usize,
+    f: impl Fn(&T) -> R + Sync + Send,
+) -> Result<Vec<R>, rayon::ThreadPoolBuildError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.clamp(1, items.len().max(1)))
+        .build()?;
+    // One item per task: every item is a long run, so a worker takes the next one as soon as
+    // it is free.
+    Ok(pool.install(|| items.par_iter().with_max_len(1).map(f).collect()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn medians() {
+        assert_eq!(median(&[]), None);
+        assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), Some(2.5));
+    }
+
+    #[test]
+    fn par_map_keeps_the_order_of_the_items_for_any_number_of_jobs() {
+        let items: Vec<u64> = (0..40).collect();
+        let want: Vec<u64> = items.iter().map(|x| x * x).collect();
+        for jobs in [0, 1, 2, 3, 8, 64] {
+            assert_eq!(par_map(&items, jobs, |x| x * x).expect("pool"), want);
+        }
+        assert_eq!(
+            par_map(&[] as &[u64], 4, |x| *x).expect("pool"),
+            Vec::<u64>::new()
+        );
+    }
+
+    #[test]
+    fn the_queue_runs_the_longest_experiments_first_and_finds_every_run() {
+        let q = RunQueue::new(3, 2, &[Time(5), Time(9), Time(5)]);
+        assert_eq!(q.runs.len(), 18);
+        assert_eq!(q.runs[0].experiment, 1);
+        assert_eq!(q.runs[6].experiment, 0);
+        assert_eq!(q.runs[12].experiment, 2);
+        for (k, r) in q.runs.iter().enumerate() {
+            assert_eq!(q.index(r.chip, r.placement, r.experiment), k);
+        }
+    }
+}
