@@ -3,6 +3,9 @@
 //! snapshots of the IR dump, the placement dump, the quantisation dump and the image text form,
 //! plus the check that compiling twice gives the same `.rolls` bytes and a snapshot of their
 //! blake3 hashes (so an unintended change of the binary output shows in review).
+//!
+//! The stage snapshots are one `#[test]` per file, named after it; `list_is_the_folder` fails
+//! when `tests/corpus/compile/` and the list differ.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -31,11 +34,6 @@ fn corpus() -> Vec<PathBuf> {
         .filter(|p| p.extension().is_some_and(|x| x == "snn"))
         .collect();
     files.sort();
-    assert!(
-        (6..=12).contains(&files.len()),
-        "the compile corpus has {} files",
-        files.len()
-    );
     files
 }
 
@@ -72,24 +70,60 @@ fn build(path: &Path, profile: &MismatchProfile) -> (Compiled, ChipImage) {
     (c, img)
 }
 
-#[test]
-fn corpus_stage_snapshots() {
+/// The IR, placement, quantisation and image snapshots of one corpus file.
+fn stage_snapshots(name: &str) {
     let profile = profile();
-    for path in corpus() {
-        let name = stem(&path);
-        let (c, img) = build(&path, &profile);
-        insta::assert_snapshot!(format!("{name}_ir"), dump::network(&c.network));
-        insta::assert_snapshot!(
-            format!("{name}_placement"),
-            dump::placement(&c.network, &c.placement, &profile)
-        );
-        insta::assert_snapshot!(
-            format!("{name}_quant"),
-            dump::quantized(&c.network, &c.quantized)
-        );
-        insta::assert_snapshot!(format!("{name}_image"), text::to_text(&img));
-    }
+    let path = PathBuf::from(format!("{ROOT}/tests/corpus/compile/{name}.snn"));
+    let (c, img) = build(&path, &profile);
+    insta::assert_snapshot!(format!("{name}_ir"), dump::network(&c.network));
+    insta::assert_snapshot!(
+        format!("{name}_placement"),
+        dump::placement(&c.network, &c.placement, &profile)
+    );
+    insta::assert_snapshot!(
+        format!("{name}_quant"),
+        dump::quantized(&c.network, &c.quantized)
+    );
+    insta::assert_snapshot!(format!("{name}_image"), text::to_text(&img));
 }
+
+/// One `#[test]` per corpus file (at the crate's top level: insta names the snapshots after
+/// the module), and a test that the list is the folder.
+macro_rules! corpus_tests {
+    ($($name:ident),* $(,)?) => {
+        $(
+            #[test]
+            fn $name() {
+                stage_snapshots(stringify!($name));
+            }
+        )*
+
+        #[test]
+        fn list_is_the_folder() {
+            let files: Vec<String> = corpus().iter().map(|p| stem(p)).collect();
+            assert_eq!(
+                files,
+                [$(stringify!($name)),*],
+                "tests/corpus/compile: add or remove the file's name in the list"
+            );
+        }
+    };
+}
+
+corpus_tests!(
+    command_row,
+    interface,
+    motor_offset,
+    params,
+    pins,
+    plastic_gates,
+    real_weights,
+    relation_difference,
+    relation_sum,
+    tonic_row,
+    wta,
+    wta_lateral,
+);
 
 #[test]
 fn corpus_compiles_to_the_same_bytes_twice() {
