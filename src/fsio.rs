@@ -224,6 +224,14 @@ pub fn refuse_input_as_output(out: &Path, inputs: &[&Path]) -> Result<(), FileEr
 mod tests {
     use super::*;
 
+    /// The names of the entries of `dir`.
+    fn names_in(dir: &Path) -> Vec<std::ffi::OsString> {
+        fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect()
+    }
+
     #[test]
     fn atomic_write_replaces_and_leaves_no_temporary() {
         let dir = tempfile::tempdir().unwrap();
@@ -231,10 +239,7 @@ mod tests {
         write_atomic(&p, b"one").unwrap();
         write_atomic(&p, b"two").unwrap();
         assert_eq!(fs::read(&p).unwrap(), b"two");
-        let names: Vec<_> = fs::read_dir(dir.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
+        let names = names_in(dir.path());
         assert_eq!(names.len(), 1, "{names:?}");
     }
 
@@ -244,11 +249,11 @@ mod tests {
         let nested = dir.path().join("no/such/dir/out.bin");
         write_atomic(&nested, b"x").unwrap();
         assert_eq!(fs::read(&nested).unwrap(), b"x");
-        let names: Vec<_> = fs::read_dir(nested.parent().unwrap())
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        assert_eq!(names, ["out.bin"], "no temporary left");
+        assert_eq!(
+            names_in(nested.parent().unwrap()),
+            ["out.bin"],
+            "no temporary left"
+        );
     }
 
     #[test]
@@ -318,10 +323,6 @@ mod tests {
         let e = write_atomic(&target, b"x").unwrap_err();
         assert!(e.to_string().contains("cannot write"), "{e}");
         assert_eq!(fs::read(target.join("inside")).unwrap(), b"old");
-        let names: Vec<_> = fs::read_dir(dir.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        assert_eq!(names, ["taken"], "no temporary left");
+        assert_eq!(names_in(dir.path()), ["taken"], "no temporary left");
     }
 }

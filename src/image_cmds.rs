@@ -66,13 +66,7 @@ pub struct CompileArgs<'a> {
 
 /// Runs `snn compile`; returns the exit code.
 pub fn compile(a: &CompileArgs<'_>) -> i32 {
-    match compile_inner(a) {
-        Ok(()) => 0,
-        Err(f) => {
-            eprint!("{}", f.report);
-            f.code
-        }
-    }
+    pipeline::exit_code(compile_inner(a))
 }
 
 /// A note when the profile at `path` was measured under other biases than the program's: the
@@ -184,23 +178,12 @@ pub fn inspect(path: &Path, json: bool) -> i32 {
     match pipeline::read_image(path) {
         Ok(img) => {
             if json {
-                let v = snn_rolls::inspect::to_json(&img);
-                match serde_json::to_string_pretty(&v) {
-                    Ok(s) => outln!("{s}"),
-                    Err(e) => {
-                        eprintln!("error: cannot write JSON: {e}");
-                        return 1;
-                    }
-                }
-            } else {
-                out!("{}", snn_rolls::inspect::summary(&img));
+                return pipeline::print_json(&snn_rolls::inspect::to_json(&img));
             }
+            out!("{}", snn_rolls::inspect::summary(&img));
             0
         }
-        Err(f) => {
-            eprint!("{}", f.report);
-            f.code
-        }
+        Err(f) => f.exit(),
     }
 }
 

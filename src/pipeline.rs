@@ -43,6 +43,49 @@ impl Failure {
             code: crate::cli::EXIT_USAGE,
         }
     }
+
+    /// Prints the report on standard error and returns the exit code.
+    pub fn exit(self) -> i32 {
+        eprint!("{}", self.report);
+        self.code
+    }
+}
+
+/// The exit code of a command's result, its failure's report printed.
+pub fn exit_code(r: Result<(), Failure>) -> i32 {
+    r.map_or_else(Failure::exit, |()| 0)
+}
+
+/// Prints `v` as pretty JSON on standard output; returns the exit code.
+pub fn print_json(v: &serde_json::Value) -> i32 {
+    match serde_json::to_string_pretty(v) {
+        Ok(s) => {
+            outln!("{s}");
+            0
+        }
+        Err(e) => {
+            eprintln!("error: cannot write JSON: {e}");
+            1
+        }
+    }
+}
+
+/// Writes `data` to `path` atomically.
+pub fn write_file(path: &Path, data: &[u8]) -> Result<(), Failure> {
+    crate::fsio::write_atomic(path, data).map_err(|e| Failure::msg(e.to_string()))
+}
+
+/// Writes a chip's profile as `profile.toml` and `image` as `dir/image_name` (a `.rolls`).
+pub fn write_profile_and_image(
+    dir: &Path,
+    profile: &MismatchProfile,
+    image: &ChipImage,
+    image_name: &str,
+) -> Result<(), Failure> {
+    write_file(&dir.join("profile.toml"), profile.to_toml().as_bytes())?;
+    let bytes = snn_rolls::binary::encode(image)
+        .map_err(|e| Failure::msg(format!("cannot encode image: {e}")))?;
+    write_file(&dir.join(image_name), &bytes)
 }
 
 /// Reads a UTF-8 text file (within [`crate::limits::TEXT_LIMIT`]); invalid UTF-8 is a located

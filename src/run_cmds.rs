@@ -32,12 +32,6 @@ pub const E_EXPERIMENT: &str = "E4001";
 /// Code of an experiment file that does not fit the chip image (names, values, routes).
 pub const E_EXPERIMENT_IMAGE: &str = "E4002";
 
-/// Prints a failure's report and returns its exit code.
-fn fail(f: Failure) -> i32 {
-    eprint!("{}", f.report);
-    f.code
-}
-
 pub(crate) mod report;
 
 pub use report::{DemoContext, demo_table, run_table};
@@ -169,7 +163,7 @@ pub fn profile(a: &ProfileArgs<'_>) -> i32 {
     };
     let p = match measured {
         Ok(p) => p,
-        Err(f) => return fail(f),
+        Err(f) => return f.exit(),
     };
     if let Some(out) = a.out {
         let text = p.to_mismatch_profile().to_toml();
@@ -184,12 +178,8 @@ pub fn profile(a: &ProfileArgs<'_>) -> i32 {
             .biases
             .map_or("default".into(), |b| b.display().to_string())
             .into();
-        match serde_json::to_string_pretty(&doc) {
-            Ok(s) => outln!("{s}"),
-            Err(e) => {
-                eprintln!("error: cannot write JSON: {e}");
-                return 1;
-            }
+        if pipeline::print_json(&doc) != 0 {
+            return 1;
         }
     } else {
         match a.biases {
@@ -457,7 +447,7 @@ pub fn run(a: &RunArgs<'_>) -> i32 {
     match run_inner(a) {
         Ok(()) if crate::cli::interrupted() => crate::cli::EXIT_INTERRUPTED,
         Ok(()) => 0,
-        Err(f) => fail(f),
+        Err(f) => f.exit(),
     }
 }
 
@@ -516,13 +506,7 @@ fn run_inner(a: &RunArgs<'_>) -> Result<(), Failure> {
     let dir = staging.path();
     let summary = run_into(&image, chip, &file, dir, &title, &bar)?;
     if let Some(p) = &measured {
-        write_file(
-            &dir.join("profile.toml"),
-            p.to_mismatch_profile().to_toml().as_bytes(),
-        )?;
-        let bytes = snn_rolls::binary::encode(&image)
-            .map_err(|e| Failure::msg(format!("cannot encode image: {e}")))?;
-        write_file(&dir.join("image.rolls"), &bytes)?;
+        pipeline::write_profile_and_image(dir, &p.to_mismatch_profile(), &image, "image.rolls")?;
     }
     crate::outdir::add_manifest_to_summary(dir).map_err(|e| Failure::msg(e.to_string()))?;
     staging.commit().map_err(|e| Failure::msg(e.to_string()))?;
@@ -537,10 +521,6 @@ fn run_inner(a: &RunArgs<'_>) -> Result<(), Failure> {
         );
     }
     Ok(())
-}
-
-fn write_file(path: &Path, data: &[u8]) -> Result<(), Failure> {
-    crate::fsio::write_atomic(path, data).map_err(|e| Failure::msg(e.to_string()))
 }
 
 /// The file stem of an experiment (`sweep` for `examples/experiments/sweep.toml`).
@@ -588,7 +568,7 @@ pub fn examples_dir(given: Option<&Path>) -> PathBuf {
 pub fn demo(a: &DemoArgs<'_>) -> i32 {
     match demo_inner(a) {
         Ok(code) => code,
-        Err(f) => fail(f),
+        Err(f) => f.exit(),
     }
 }
 
@@ -626,13 +606,12 @@ fn demo_inner(a: &DemoArgs<'_>) -> Result<i32, Failure> {
         return Err(interrupted_before(a.out));
     }
     let root = staging.path();
-    write_file(
-        &root.join("profile.toml"),
-        measured.to_mismatch_profile().to_toml().as_bytes(),
+    pipeline::write_profile_and_image(
+        root,
+        &measured.to_mismatch_profile(),
+        &image,
+        "controller.rolls",
     )?;
-    let bytes = snn_rolls::binary::encode(&image)
-        .map_err(|e| Failure::msg(format!("cannot encode image: {e}")))?;
-    write_file(&root.join("controller.rolls"), &bytes)?;
     let multi = indicatif::MultiProgress::new();
     let bars: Vec<ProgressBar> = files
         .iter()

@@ -153,10 +153,6 @@ fn chip_dir(out: &Path, p: Placement, chip: u64) -> PathBuf {
     out.join(format!("{}-{chip}", placement_name(p)))
 }
 
-fn write_file(path: &Path, data: &[u8]) -> Result<(), Failure> {
-    crate::fsio::write_atomic(path, data).map_err(|e| Failure::msg(e.to_string()))
-}
-
 /// Runs one experiment and writes its `summary.json` (no traces or figures: a suite is many
 /// long runs, and the criteria only read the summaries).
 fn run_summary(
@@ -194,13 +190,7 @@ fn stopped() -> Failure {
 
 /// Runs `snn suite`; returns the exit code.
 pub fn suite(a: &SuiteArgs<'_>) -> i32 {
-    match suite_inner(a) {
-        Ok(()) => 0,
-        Err(f) => {
-            eprint!("{}", f.report);
-            f.code
-        }
-    }
+    pipeline::exit_code(suite_inner(a))
 }
 
 /// What `snn suite` reads and checks before the first simulated millisecond.
@@ -300,13 +290,12 @@ fn prepare_chips(inp: &Inputs, a: &SuiteArgs<'_>, root: &Path) -> Result<Vec<Pre
                 }
                 let d = chip_dir(root, p, chip);
                 crate::fsio::create_dir_all(&d).map_err(|e| Failure::msg(e.to_string()))?;
-                write_file(
-                    &d.join("profile.toml"),
-                    measured.to_mismatch_profile().to_toml().as_bytes(),
+                pipeline::write_profile_and_image(
+                    &d,
+                    &measured.to_mismatch_profile(),
+                    &built.image,
+                    "controller.rolls",
                 )?;
-                let bytes = snn_rolls::binary::encode(&built.image)
-                    .map_err(|e| Failure::msg(format!("cannot encode image: {e}")))?;
-                write_file(&d.join("controller.rolls"), &bytes)?;
                 if chip == inp.chips[0] {
                     eprint!("{}", built.warnings);
                 }
@@ -346,7 +335,7 @@ fn run_queue(
         );
         if r.is_ok() && j.experiment == 0 {
             // The repeated sweep as a file, so `snn run` can reproduce this run.
-            write_file(&d.join("experiment.toml"), inp.files[0].src.as_bytes())?;
+            pipeline::write_file(&d.join("experiment.toml"), inp.files[0].src.as_bytes())?;
         }
         let k = done.fetch_add(1, Ordering::Relaxed) + 1;
         eprintln!(
@@ -501,7 +490,7 @@ fn suite_inner(a: &SuiteArgs<'_>) -> Result<(), Failure> {
         crate::outdir::manifest(root, "suite.json").map_err(|e| Failure::msg(e.to_string()))?;
     let json_text = serde_json::to_string_pretty(&doc)
         .map_err(|e| Failure::msg(format!("cannot write JSON: {e}")))?;
-    write_file(
+    pipeline::write_file(
         &root.join("suite.json"),
         format!("{json_text}\n").as_bytes(),
     )?;

@@ -3,7 +3,7 @@
 //! tested on hand-made summaries; values that were not measured (a goal never reached) are
 //! printed as such, never filled in.
 
-use snn_runtime::metrics::{StepMetrics, Summary};
+use snn_runtime::metrics::{HoldMetrics, StepMetrics, Summary};
 use snn_runtime::plant::PlantConfig;
 use snn_runtime::profile::ChipProfile;
 
@@ -132,6 +132,16 @@ fn settling(steps: &[&StepMetrics], rising: bool) -> String {
     }
 }
 
+/// One row of the demo table: the claim, the paper's number, ours.
+type Row = (String, String, String);
+
+fn row(what: &str, paper: &str, ours: String) -> Row {
+    (what.into(), paper.into(), ours)
+}
+
+/// The rows of a run that did not produce a summary.
+const FAILED: &str = "did not run (see the error above)";
+
 /// The demo's table: the paper's numbers next to ours, one row per claim.
 pub fn demo_table(ctx: &DemoContext<'_>, runs: &[(&str, Option<Summary>)]) -> String {
     let get = |name: &str| {
@@ -139,7 +149,49 @@ pub fn demo_table(ctx: &DemoContext<'_>, runs: &[(&str, Option<Summary>)]) -> St
             .find(|(n, _)| *n == name)
             .and_then(|(_, s)| s.as_ref())
     };
-    let failed = "did not run (see the error above)".to_string();
+    let mut rows = chip_rows(ctx);
+    match get("sweep") {
+        Some(s) => rows.extend(sweep_rows(s)),
+        None => rows.push(row("sweep", "Fig. 3a", FAILED.into())),
+    }
+    match get("stop_and_go").map(|s| s.hold.as_ref()) {
+        Some(Some(h)) => rows.extend(hold_rows(h)),
+        Some(None) => rows.push(row(
+            "stop-and-go",
+            "Fig. 3b",
+            "no hold in the experiment".into(),
+        )),
+        None => rows.push(row("stop-and-go", "Fig. 3b", FAILED.into())),
+    }
+    match get("learning") {
+        Some(s) => rows.extend(learning_rows(s)),
+        None => rows.push(row("learning", "Fig. 4", FAILED.into())),
+    }
+    let speeds: Vec<String> = runs
+        .iter()
+        .filter_map(|(n, s)| {
+            s.as_ref()
+                .map(|s| format!("{n} {:.0}×", s.real_time_factor))
+        })
+        .collect();
+    rows.push(row(
+        "real-time factor (runs side by side)",
+        "1× (the chip)",
+        if speeds.is_empty() {
+            "—".to_string()
+        } else {
+            speeds.join(", ")
+        },
+    ));
+    let title = format!(
+        "snn demo: {} on chip {}, 3 experiments; {:.1} s wall in total ({:.1} s simulating)\n\n",
+        ctx.source, ctx.chip, ctx.total_wall_s, ctx.sim_wall_s
+    );
+    layout(title, &rows)
+}
+
+/// The chip's rows: its mismatch, the neurons used and the plant's fluctuation.
+fn chip_rows(ctx: &DemoContext<'_>) -> Vec<Row> {
     let rates = |p: &ChipProfile| {
         format!(
             "{:.1} ± {:.1} Hz ({} hot, {} dead)",
@@ -149,140 +201,123 @@ pub fn demo_table(ctx: &DemoContext<'_>, runs: &[(&str, Option<Summary>)]) -> St
             p.dead.len()
         )
     };
-    let mut rows: Vec<(String, String, String)> = vec![(
-        "mismatch (200 Hz input, 2 s, 256 neurons)".into(),
-        "94.7 ± 11.9 Hz".into(),
+    let mut rows = vec![row(
+        "mismatch (200 Hz input, 2 s, 256 neurons)",
+        "94.7 ± 11.9 Hz",
         rates(ctx.profile),
     )];
     if let Some(placed) = ctx.placed_with {
-        rows.push((
-            "  the same under the controller's biases (placement)".into(),
-            "-".into(),
+        rows.push(row(
+            "  the same under the controller's biases (placement)",
+            "-",
             rates(placed),
         ));
     }
     rows.extend([
-        (
-            "neurons used".into(),
-            "< 100".into(),
-            ctx.neurons.to_string(),
-        ),
-        (
-            "gyro fluctuation, constant command".into(),
-            "84 units at 1012".into(),
+        row("neurons used", "< 100", ctx.neurons.to_string()),
+        row(
+            "gyro fluctuation, constant command",
+            "84 units at 1012",
             format!(
                 "{:.1} units at 1012 (plant model)",
                 PlantConfig::default().noise_std(1012.0)
             ),
         ),
     ]);
-    match get("sweep") {
-        Some(s) => {
-            let steps: Vec<&StepMetrics> = s.steps.iter().collect();
-            let reached = steps.iter().filter(|s| s.reached).count();
-            rows.push((
-                "sweep: goals reached".into(),
-                "all".into(),
-                format!("{reached} of {}", steps.len()),
-            ));
-            rows.push((
-                "sweep: median settling, rising".into(),
-                "≈ 5 s".into(),
-                settling(&steps, true),
-            ));
-            rows.push((
-                "sweep: median settling, falling".into(),
-                "≈ 3 s".into(),
-                settling(&steps, false),
-            ));
-            // The paper's operating point (1012 units) lies in goal 2's bin, 800..1200: the
-            // steady fluctuation pooled over every settled step there (the suite's band).
-            rows.push((
-                "sweep: steady gyro std near 1012 units".into(),
-                "84 units".into(),
-                s.pooled_fluctuation(BAND.0, BAND.1).map_or_else(
-                    || "no settled step in 800..1200".to_string(),
-                    |f| {
-                        format!(
-                            "{:.0} units at {:.0}, plant alone {:.0}, ×{:.2} ({} step{} pooled)",
-                            f.std,
-                            f.mean,
-                            f.plant_std,
-                            f.std / f.plant_std,
-                            f.steps,
-                            if f.steps == 1 { "" } else { "s" }
-                        )
-                    },
-                ),
-            ));
-        }
-        None => rows.push(("sweep".into(), "Fig. 3a".into(), failed.clone())),
-    }
-    match get("stop_and_go").map(|s| s.hold.as_ref()) {
-        Some(Some(h)) => {
-            rows.push((
-                "stop-and-go: motor during the 8 s hold".into(),
-                "driven up".into(),
-                format!("{} -> peak {}", h.command_before, h.command_peak),
-            ));
-            rows.push((
-                "stop-and-go: back in the goal bin after".into(),
-                "recovers (≤ 5 s)".into(),
-                match h.recovery_s {
-                    Some(r) if h.reached => format!("{r:.2} s"),
-                    _ => "not recovered".to_string(),
+    rows
+}
+
+/// The sweep's rows: goals reached, median settling, steady fluctuation.
+fn sweep_rows(s: &Summary) -> Vec<Row> {
+    let steps: Vec<&StepMetrics> = s.steps.iter().collect();
+    let reached = steps.iter().filter(|s| s.reached).count();
+    vec![
+        row(
+            "sweep: goals reached",
+            "all",
+            format!("{reached} of {}", steps.len()),
+        ),
+        row(
+            "sweep: median settling, rising",
+            "≈ 5 s",
+            settling(&steps, true),
+        ),
+        row(
+            "sweep: median settling, falling",
+            "≈ 3 s",
+            settling(&steps, false),
+        ),
+        // The paper's operating point (1012 units) lies in goal 2's bin, 800..1200: the
+        // steady fluctuation pooled over every settled step there (the suite's band).
+        row(
+            "sweep: steady gyro std near 1012 units",
+            "84 units",
+            s.pooled_fluctuation(BAND.0, BAND.1).map_or_else(
+                || "no settled step in 800..1200".to_string(),
+                |f| {
+                    format!(
+                        "{:.0} units at {:.0}, plant alone {:.0}, ×{:.2} ({} step{} pooled)",
+                        f.std,
+                        f.mean,
+                        f.plant_std,
+                        f.std / f.plant_std,
+                        f.steps,
+                        if f.steps == 1 { "" } else { "s" }
+                    )
                 },
-            ));
-        }
-        Some(None) => rows.push((
-            "stop-and-go".into(),
-            "Fig. 3b".into(),
-            "no hold in the experiment".into(),
-        )),
-        None => rows.push(("stop-and-go".into(), "Fig. 3b".into(), failed.clone())),
-    }
-    match get("learning") {
-        Some(s) => {
-            let reached: Vec<f64> = s
-                .probes
-                .iter()
-                .filter(|p| p.reached)
-                .filter_map(|p| p.time_s)
-                .collect();
-            let in_time = reached.iter().filter(|&&t| t <= 1.0).count();
-            rows.push((
-                "learning: learned commands alone reach".into(),
-                "every goal".into(),
-                format!(
-                    "{} of {} goals ({in_time} within 1 s)",
-                    reached.len(),
-                    s.probes.len()
-                ),
-            ));
-            rows.push((
-                "learning: median time to the goal bin".into(),
-                "≤ 1 s".into(),
-                median(&reached).map_or_else(|| "—".to_string(), |m| format!("{m:.2} s")),
-            ));
-        }
-        None => rows.push(("learning".into(), "Fig. 4".into(), failed)),
-    }
-    let speeds: Vec<String> = runs
+            ),
+        ),
+    ]
+}
+
+/// The stop-and-go rows: the motor during the hold and the recovery after it.
+fn hold_rows(h: &HoldMetrics) -> Vec<Row> {
+    vec![
+        row(
+            "stop-and-go: motor during the 8 s hold",
+            "driven up",
+            format!("{} -> peak {}", h.command_before, h.command_peak),
+        ),
+        row(
+            "stop-and-go: back in the goal bin after",
+            "recovers (≤ 5 s)",
+            match h.recovery_s {
+                Some(r) if h.reached => format!("{r:.2} s"),
+                _ => "not recovered".to_string(),
+            },
+        ),
+    ]
+}
+
+/// The learning rows: the learned commands' probes.
+fn learning_rows(s: &Summary) -> Vec<Row> {
+    let reached: Vec<f64> = s
+        .probes
         .iter()
-        .filter_map(|(n, s)| {
-            s.as_ref()
-                .map(|s| format!("{n} {:.0}×", s.real_time_factor))
-        })
+        .filter(|p| p.reached)
+        .filter_map(|p| p.time_s)
         .collect();
-    rows.push((
-        "real-time factor (runs side by side)".into(),
-        "1× (the chip)".into(),
-        if speeds.is_empty() {
-            "—".to_string()
-        } else {
-            speeds.join(", ")
-        },
-    ));
+    let in_time = reached.iter().filter(|&&t| t <= 1.0).count();
+    vec![
+        row(
+            "learning: learned commands alone reach",
+            "every goal",
+            format!(
+                "{} of {} goals ({in_time} within 1 s)",
+                reached.len(),
+                s.probes.len()
+            ),
+        ),
+        row(
+            "learning: median time to the goal bin",
+            "≤ 1 s",
+            median(&reached).map_or_else(|| "—".to_string(), |m| format!("{m:.2} s")),
+        ),
+    ]
+}
+
+/// `title`, then the rows in three aligned columns under `paper` and `ours`.
+fn layout(title: String, rows: &[Row]) -> String {
     let w0 = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
     let w1 = rows
         .iter()
@@ -291,12 +326,9 @@ pub fn demo_table(ctx: &DemoContext<'_>, runs: &[(&str, Option<Summary>)]) -> St
         .unwrap_or(0)
         .max(5);
     let pad = |s: &str, w: usize| format!("{s}{}", " ".repeat(w.saturating_sub(s.chars().count())));
-    let mut out = format!(
-        "snn demo: {} on chip {}, 3 experiments; {:.1} s wall in total ({:.1} s simulating)\n\n",
-        ctx.source, ctx.chip, ctx.total_wall_s, ctx.sim_wall_s
-    );
+    let mut out = title;
     out.push_str(&format!("{}  {}  ours\n", pad("", w0), pad("paper", w1)));
-    for (what, paper, ours) in &rows {
+    for (what, paper, ours) in rows {
         out.push_str(&format!("{}  {}  {ours}\n", pad(what, w0), pad(paper, w1)));
     }
     out
