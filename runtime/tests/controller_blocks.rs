@@ -6,7 +6,8 @@
 //! drives the image's routes itself (tonic routes always on, the sensor bin's route, goal and
 //! freeze commands) with regular trains, adds extra stimuli to impose a command, and reads each
 //! population's spikes through the image's logical -> physical map. Assertions are bounds on
-//! rates and times (measured by the `#[ignore]` surveys, asserted with 2x margins), never exact
+//! rates and times (measured by the surveys of `runtime/examples/survey_blocks.rs`, asserted
+//! with 2x margins), never exact
 //! spike counts.
 //!
 //! The design under test (the comments of the file): every active neuron saturates (refractory
@@ -27,7 +28,7 @@ use snn_rolls::{ChipImage, RouteSource};
 use snn_runtime::emu::{Chip, ChipConfig, OutEvent, Stimulus, regular_train};
 
 /// The chip seeds every block is checked on.
-const SEEDS: [u64; 3] = [1, 2, 3];
+pub(crate) const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// The kick that imposes a command: a train on virtual row 515 of ms[m] (the row of the tonic
 /// drive), its rate and duration. 300 ms at 1 kHz imposes any command on every chip, also over
@@ -47,7 +48,7 @@ fn image(seed: u64) -> &'static ChipImage {
 
 /// What the host is doing during one segment.
 #[derive(Clone, Debug, Default)]
-struct Drive {
+pub(crate) struct Drive {
     /// The sensor bin (feedback neuron) stimulated, if any.
     bin: Option<u32>,
     /// The goal command's value, if set.
@@ -60,7 +61,7 @@ struct Drive {
 
 impl Drive {
     /// Feedback bin `f` and goal `g`, nothing else.
-    fn at(f: u32, g: u32) -> Self {
+    pub(crate) fn at(f: u32, g: u32) -> Self {
         Drive {
             bin: Some(f),
             goal: Some(g),
@@ -78,10 +79,10 @@ impl Drive {
 
 /// Spike rates per population over a window, Hz, by logical index.
 #[derive(Clone, Debug, Default)]
-struct Rates(BTreeMap<String, Vec<f64>>);
+pub(crate) struct Rates(pub(crate) BTreeMap<String, Vec<f64>>);
 
 impl Rates {
-    fn of(&self, pop: &str) -> &[f64] {
+    pub(crate) fn of(&self, pop: &str) -> &[f64] {
         self.0
             .get(pop)
             .map(Vec::as_slice)
@@ -115,14 +116,14 @@ impl Rates {
 }
 
 /// A programmed chip plus the host side of its image.
-struct Rig {
+pub(crate) struct Rig {
     chip: Chip,
     img: &'static ChipImage,
     n: usize,
 }
 
 impl Rig {
-    fn new(seed: u64) -> Self {
+    pub(crate) fn new(seed: u64) -> Self {
         let img = image(seed);
         let mut chip = Chip::new(seed, ChipConfig::default());
         for w in program::encode(img).expect("an emitted image is valid") {
@@ -179,7 +180,7 @@ impl Rig {
     }
 
     /// Runs `ms` milliseconds with `drive`; returns the rates over the last `measure_ms`.
-    fn run(&mut self, ms: u64, measure_ms: u64, d: &Drive) -> Rates {
+    pub(crate) fn run(&mut self, ms: u64, measure_ms: u64, d: &Drive) -> Rates {
         let t0 = self.chip.now_us();
         let t1 = t0 + ms * 1000;
         let stim = self.stimuli(d, t0, t1);
@@ -210,7 +211,7 @@ impl Rig {
     }
 
     /// Runs `windows` consecutive windows of `win_ms` with `drive`; the rates of each.
-    fn trace(&mut self, windows: usize, win_ms: u64, d: &Drive) -> Vec<Rates> {
+    pub(crate) fn trace(&mut self, windows: usize, win_ms: u64, d: &Drive) -> Vec<Rates> {
         (0..windows).map(|_| self.run(win_ms, win_ms, d)).collect()
     }
 
@@ -243,13 +244,13 @@ fn driven(m: usize, n: usize) -> Vec<usize> {
 }
 
 /// A fresh rig of chip `seed` with command `m` imposed by the kick while `base` is on.
-fn kicked(seed: u64, base: &Drive, m: usize) -> Rig {
+pub(crate) fn kicked(seed: u64, base: &Drive, m: usize) -> Rig {
     let mut rig = Rig::new(seed);
     rig.run(KICK_MS, KICK_MS, &base.kick(m));
     rig
 }
 
-fn fmt(v: &[f64]) -> String {
+pub(crate) fn fmt(v: &[f64]) -> String {
     v.iter()
         .map(|x| format!("{x:.0}"))
         .collect::<Vec<_>>()
@@ -265,7 +266,7 @@ fn command(r: &Rates) -> Option<usize> {
 }
 
 /// The command of each window of a trace ('-' when there is no single one), as text.
-fn commands_text(t: &[Rates]) -> String {
+pub(crate) fn commands_text(t: &[Rates]) -> String {
     t.iter()
         .map(|r| command(r).map_or("-".to_string(), |m| m.to_string()))
         .collect::<Vec<_>>()
@@ -290,12 +291,12 @@ fn changes(t: &[Rates], win_ms: u64, start: Option<usize>) -> Vec<(u64, usize)> 
 }
 
 /// Operating points (feedback bin, goal) covering converged, above, below and the corners.
-const POINTS: [(u32, u32); 7] = [(0, 0), (2, 2), (4, 4), (1, 3), (3, 1), (0, 4), (4, 0)];
+pub(crate) const POINTS: [(u32, u32); 7] = [(0, 0), (2, 2), (4, 4), (1, 3), (3, 1), (0, 4), (4, 0)];
 
 /// Runs the upstream operating point (f, g) on chip `seed`: 700 ms, rates of the last 500 ms
 /// (the first 200 ms hold the start-up transient: every neuron starts at rest, so delta cells
 /// fire a few spikes before the goal inhibition of their column has built up).
-fn upstream(seed: u64, f: u32, g: u32) -> (Rig, Rates) {
+pub(crate) fn upstream(seed: u64, f: u32, g: u32) -> (Rig, Rates) {
     let mut rig = Rig::new(seed);
     let r = rig.run(700, 500, &Drive::at(f, g));
     (rig, r)
@@ -382,7 +383,7 @@ const SETTLE_MS: u64 = 200;
 /// loop for `windows` x 50 ms. Returns the command changes (ms after the goal step, new
 /// command), the commands as text and the trace; the command must still be `m` when the goal
 /// steps.
-fn moves(seed: u64, f: u32, g: u32, m: usize, windows: usize) -> Moves {
+pub(crate) fn moves(seed: u64, f: u32, g: u32, m: usize, windows: usize) -> Moves {
     let conv = Drive::at(f, f);
     let mut rig = kicked(seed, &conv, m);
     let r = rig.run(SETTLE_MS, 100, &conv);
@@ -398,7 +399,7 @@ fn moves(seed: u64, f: u32, g: u32, m: usize, windows: usize) -> Moves {
 }
 
 /// What [`moves`] returns.
-type Moves = (Vec<(u64, usize)>, String, Vec<Rates>);
+pub(crate) type Moves = (Vec<(u64, usize)>, String, Vec<Rates>);
 
 /// The commands a persistent error visits from `m`, in order: steps of `d = |g - f|` up
 /// (g > f) or down, clamped to 0..=N-1, until the clamp.
@@ -493,7 +494,7 @@ const LEARN_MS: u64 = 4000;
 /// in the experiments (learning from the start would also learn the start transient, where the
 /// losing ms members fire for a few tens of ms, and a potentiated synapse sustains itself: see
 /// `survey_learning`).
-fn converged_with_learning(seed: u64, g: usize) -> Rig {
+pub(crate) fn converged_with_learning(seed: u64, g: usize) -> Rig {
     let base = Drive::at(g as u32, g as u32);
     let mut rig = Rig::new(seed);
     rig.chip.set_learning(false);
@@ -515,7 +516,7 @@ fn learn_at(seed: u64, g: usize) -> (Rig, Rates) {
 
 /// The frozen recall probe: learning frozen, feedback controller frozen, goal g set (feedback
 /// bin 0, which the freeze makes irrelevant); rates of the last 200 of 400 ms.
-fn probe(rig: &mut Rig, g: usize) -> Rates {
+pub(crate) fn probe(rig: &mut Rig, g: usize) -> Rates {
     rig.chip.set_learning(false);
     let d = Drive {
         freeze: true,
@@ -525,7 +526,7 @@ fn probe(rig: &mut Rig, g: usize) -> Rates {
 }
 
 /// The learned rows as text, one 0/1 string per learn neuron (mr[0] first).
-fn learned_text(rig: &Rig) -> String {
+pub(crate) fn learned_text(rig: &Rig) -> String {
     (0..rig.n)
         .map(|l| {
             rig.learned(l)
@@ -653,130 +654,6 @@ fn freeze_silences_the_feedback_controller_and_frees_the_learning_command() {
             let ctx = format!("chip {seed} f={f}: learn {}", fmt(r.of("learn")));
             assert!(r.at("learn", g) > 25.0, "{ctx}");
             assert!(r.max_except("learn", &[g]) < 2.0, "{ctx}");
-        }
-    }
-}
-
-// ------------------------------------------------------------------------------- surveys
-
-/// Prints every population's rates for a few operating points (run with `--ignored
-/// --nocapture`).
-#[test]
-#[ignore = "survey for docs/tuning.md"]
-#[allow(clippy::print_stdout)]
-fn survey() {
-    for &seed in &SEEDS {
-        for (f, g) in POINTS {
-            let (_, r) = upstream(seed, f, g);
-            println!("chip {seed} f={f} g={g}");
-            for (name, v) in &r.0 {
-                println!("  {name:10} {}", fmt(v));
-            }
-        }
-    }
-}
-
-/// Prints the move protocol of test (c) for every start command and error: the commands per
-/// 50 ms window, the changes (ms after the goal step, new command) and the steps between them;
-/// for the start command 1, also the ms / ms_inv / R / mr / T rates of the first 1.2 s.
-#[test]
-#[ignore = "survey for docs/tuning.md"]
-#[allow(clippy::print_stdout)]
-fn survey_moves() {
-    for &seed in &SEEDS {
-        for (f, g) in [(1, 2), (1, 3), (0, 4), (3, 2), (3, 1), (4, 0)] {
-            for m in 0..5 {
-                let (ch, text, t) = moves(seed, f, g, m, 60);
-                let mut last = 0;
-                let steps: Vec<u64> = ch.iter().map(|&(t, _)| (t - last, last = t).0).collect();
-                println!("chip {seed} f={f} g={g} m={m}: {text} changes {ch:?} steps {steps:?}");
-                for (k, r) in t.iter().enumerate().take(if m == 1 { 24 } else { 0 }) {
-                    println!(
-                        "  {:4} ms: ms {} | inv {} | r+ {} | r- {} | mr {} | T {}",
-                        50 * k + 50,
-                        fmt(r.of("ms")),
-                        fmt(r.of("ms_inv")),
-                        fmt(r.of("rplus")),
-                        fmt(r.of("rminus")),
-                        fmt(r.of("mr")),
-                        fmt(r.of("transform"))
-                    );
-                }
-            }
-        }
-    }
-}
-
-/// Prints ms and mr for each imposed command (no feedback, no goal), and the mean rate of an
-/// active mr neuron (the motor gain is 100 / that rate).
-#[test]
-#[ignore = "survey for docs/tuning.md"]
-#[allow(clippy::print_stdout)]
-fn survey_rates() {
-    for &seed in &SEEDS {
-        let mut all = Vec::new();
-        for m in 0..5 {
-            let mut rig = kicked(seed, &Drive::default(), m);
-            let r = rig.run(300, 200, &Drive::default());
-            all.extend_from_slice(&r.of("mr")[..=m]);
-            println!(
-                "chip {seed} ms[{m}] {} -> mr {} | inv {}",
-                fmt(r.of("ms")),
-                fmt(r.of("mr")),
-                fmt(r.of("ms_inv"))
-            );
-        }
-        let mean = all.iter().sum::<f64>() / all.len() as f64;
-        println!(
-            "chip {seed} mean active mr rate {mean:.1} Hz, gain 100/rate = {:.2}",
-            100.0 / mean
-        );
-        let mut rig = Rig::new(seed);
-        let t = rig.trace(10, 100, &Drive::default());
-        println!(
-            "chip {seed} no kick, no input: commands {} (100 ms windows), ms at 1 s {}",
-            commands_text(&t),
-            fmt(t[9].of("ms"))
-        );
-    }
-}
-
-/// Prints the learning run of test (e) for every goal: learn, mr, the learned rows every
-/// 500 ms, then the frozen probe.
-#[test]
-#[ignore = "survey for docs/tuning.md"]
-#[allow(clippy::print_stdout)]
-fn survey_learning() {
-    for &seed in &SEEDS {
-        for g in 0..5usize {
-            for from_rest in [false, true] {
-                let base = Drive::at(g as u32, g as u32);
-                let mut rig = if from_rest {
-                    kicked(seed, &base, g)
-                } else {
-                    converged_with_learning(seed, g)
-                };
-                let when = ["once converged", "from rest"][usize::from(from_rest)];
-                println!("chip {seed} g={g} learning {when}");
-                for k in 0..6 {
-                    let r = rig.run(500, 500, &base);
-                    println!(
-                        "  {:4} ms: ms {} | learn {} | mr {} | learned {}",
-                        500 * k + 500,
-                        fmt(r.of("ms")),
-                        fmt(r.of("learn")),
-                        fmt(r.of("mr")),
-                        learned_text(&rig)
-                    );
-                }
-                let p = probe(&mut rig, g);
-                println!(
-                    "  probe: ms {} | learn {} | mr {}",
-                    fmt(p.of("ms")),
-                    fmt(p.of("learn")),
-                    fmt(p.of("mr"))
-                );
-            }
         }
     }
 }

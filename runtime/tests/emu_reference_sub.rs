@@ -3,7 +3,7 @@
 //! for bit, and on regular input the rates converge with k (a convergence study of the
 //! reference's own first-order error, against which the fast integrator is measured).
 
-use snn_runtime::emu::{Chip, ChipConfig, MismatchSpec, OutEvent, regular_train, testnet};
+use snn_runtime::emu::{Chip, ChipConfig, OutEvent, regular_train, testnet};
 
 /// The test network on chip 3 with learning on, its input pushed in 5 ms slices for `until`
 /// µs: the output events and the chip.
@@ -125,38 +125,5 @@ fn substeps_converge_to_the_fast_rate() {
         assert!(r[0] < limit * (1.0 - 0.0015), "{msg}");
         assert!((f - limit).abs() < 0.001 * limit, "{msg}");
         assert!((f - r[3]).abs() < (f - r[0]).abs(), "{msg}");
-    }
-}
-
-/// The single-neuron transfer table of `docs/emulator.md` (chip 1, no mismatch, regular
-/// input on row 515 for 20 s) at k = 1, 2, 4, 8, 16 and with the fast integrator: prints the
-/// output rates (`cargo test -p snn-runtime --release --test emu_reference_sub -- --ignored
-/// --nocapture`).
-#[test]
-#[ignore = "prints a table"]
-#[allow(clippy::print_stderr)]
-fn transfer_table_with_substeps() {
-    let dur = 20_000_000;
-    let one = |cfg: ChipConfig, rate: f64| {
-        let mut chip = Chip::new(
-            1,
-            ChipConfig {
-                mismatch: MismatchSpec::none(),
-                ..cfg
-            },
-        );
-        chip.push_stimuli(regular_train(515 * 256, rate, 0.0, 0, dur))
-            .expect("valid");
-        let mut out = Vec::new();
-        chip.run_until(dur, &mut out);
-        out.len() as f64 / (dur as f64 * 1e-6)
-    };
-    for rate in [50.0, 100.0, 200.0, 400.0, 800.0] {
-        let r: Vec<String> = [1, 2, 4, 8, 16]
-            .iter()
-            .map(|&k| format!("{:.2}", one(ChipConfig::reference_sub(k), rate)))
-            .collect();
-        let f = one(ChipConfig::default(), rate);
-        eprintln!("| {rate} Hz | {} | {f:.2} |", r.join(" | "));
     }
 }

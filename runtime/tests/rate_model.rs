@@ -79,7 +79,7 @@ fn rates(n: usize) -> Vec<f64> {
         .collect()
 }
 
-fn model() -> RollsRates {
+pub(crate) fn model() -> RollsRates {
     RollsRates::from_biases(&PhysicalParams::default().to_biases()).expect("default biases")
 }
 
@@ -158,7 +158,8 @@ fn predicted_rates_match_the_mismatch_free_chip_on_every_row() {
 
 /// Emulated rates of 256 neurons on chip `seed` (default mismatch), neuron n on excitatory
 /// row `row` at `rates[n]`.
-fn emulate_chip(seed: u64, row: u8, rates: &[f64]) -> Vec<f64> {
+#[allow(dead_code)] // the measurement in examples/survey_thresholds.rs
+pub(crate) fn emulate_chip(seed: u64, row: u8, rates: &[f64]) -> Vec<f64> {
     let mut chip = Chip::new(seed, ChipConfig::default());
     let end = SETTLE_US + WINDOW_US;
     let mut s: Vec<Stimulus> = Vec::new();
@@ -181,7 +182,8 @@ fn emulate_chip(seed: u64, row: u8, rates: &[f64]) -> Vec<f64> {
 }
 
 /// The lowest rate on `row` at which the model predicts firing (bisection).
-fn model_threshold(m: &RollsRates, row: u8) -> f64 {
+#[allow(dead_code)] // the measurement in examples/survey_thresholds.rs
+pub(crate) fn model_threshold(m: &RollsRates, row: u8) -> f64 {
     let (mut lo, mut hi) = (1.0, 20_000.0);
     for _ in 0..60 {
         let mid = (lo + hi) / 2.0;
@@ -197,61 +199,4 @@ fn model_threshold(m: &RollsRates, row: u8) -> f64 {
         }
     }
     hi
-}
-
-/// The measurement behind `MISMATCH_MARGIN` (docs/rates.md): every neuron's firing threshold
-/// on row 0 of chips 1-20 (bisection, 8 runs per chip), relative to the model's nominal one.
-/// Run: `cargo test --release -p snn-runtime --test rate_model -- --ignored --nocapture`.
-#[test]
-#[ignore = "measurement: about a minute"]
-#[allow(clippy::print_stderr)]
-fn threshold_spread_on_chips_1_to_20() {
-    let m = model();
-    let nominal = model_threshold(&m, 0);
-    let mut all: Vec<f64> = Vec::new();
-    for seed in 1..=20u64 {
-        let (mut lo, mut hi) = (vec![0.5 * nominal; 256], vec![2.0 * nominal; 256]);
-        for _ in 0..8 {
-            let mid: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| (a + b) / 2.0).collect();
-            let r = emulate_chip(seed, 0, &mid);
-            for n in 0..256 {
-                if r[n] > 0.0 {
-                    hi[n] = mid[n];
-                } else {
-                    lo[n] = mid[n];
-                }
-            }
-        }
-        let ratios: Vec<f64> = hi.iter().map(|h| h / nominal).collect();
-        let min = ratios.iter().copied().fold(f64::INFINITY, f64::min);
-        let max = ratios.iter().copied().fold(0.0, f64::max);
-        eprintln!("chip {seed}: threshold / nominal in {min:.3} .. {max:.3}");
-        all.extend(ratios);
-    }
-    all.sort_by(f64::total_cmp);
-    let q = |p: f64| all[((all.len() - 1) as f64 * p).round() as usize];
-    eprintln!(
-        "nominal {nominal:.1} Hz; all: min {:.3} p1 {:.3} p50 {:.3} p99 {:.3} max {:.3}",
-        q(0.0),
-        q(0.01),
-        q(0.5),
-        q(0.99),
-        q(1.0)
-    );
-    for x in [1.25, 1.5] {
-        let above = all.iter().filter(|&&r| r > x).count();
-        eprintln!(
-            "threshold above {x} x nominal: {above} of {} neurons ({:.1} %)",
-            all.len(),
-            100.0 * above as f64 / all.len() as f64
-        );
-    }
-    for x in [0.75, 0.66] {
-        let below = all.iter().filter(|&&r| r < x).count();
-        eprintln!(
-            "threshold below {x} x nominal: {below} of {} neurons ({:.1} %)",
-            all.len(),
-            100.0 * below as f64 / all.len() as f64
-        );
-    }
 }
