@@ -3,22 +3,13 @@
 
 mod common;
 
-use common::{NET, names, run, s, snn, two_goal_examples, write_file};
+use common::{NET, names, run, s, snn, two_goal_examples, two_goal_experiment, write_file};
 
 use std::path::Path;
+use std::sync::LazyLock;
 
-const EXP: &str = r#"duration = "8 s"
-chip_seed = 2
-plant_seed = 4
-[[event]]
-at = "0 s"
-set = "goal"
-value = 0
-[[event]]
-at = "4 s"
-set = "goal"
-value = 1
-"#;
+/// Goal 0, then goal 1 (the experiment's text, as written to a file).
+static EXP: LazyLock<String> = LazyLock::new(|| two_goal_experiment(8, 4));
 
 const OUTPUTS: [&str; 8] = [
     "figure.png",
@@ -152,7 +143,7 @@ fn profile_under_a_programs_biases() {
 fn run_profiles_under_the_programs_biases_unless_told_otherwise() {
     let dir = tempfile::tempdir().expect("tempdir");
     let src = write_file(dir.path().join("two.snn"), NET);
-    let exp = write_file(dir.path().join("steps.toml"), EXP);
+    let exp = write_file(dir.path().join("steps.toml"), &*EXP);
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     let (code, _, err) = run(&src, &exp, &a, &[]);
     assert_eq!(code, 0, "{err}");
@@ -177,7 +168,7 @@ fn run_profiles_under_the_programs_biases_unless_told_otherwise() {
 fn plant_seed_replaces_the_experiments_own() {
     let dir = tempfile::tempdir().expect("tempdir");
     let src = write_file(dir.path().join("two.snn"), NET);
-    let exp = write_file(dir.path().join("steps.toml"), EXP);
+    let exp = write_file(dir.path().join("steps.toml"), &*EXP);
     let trace = |out: &Path, extra: &[&str]| {
         let (code, _, err) = run(&src, &exp, out, extra);
         assert_eq!(code, 0, "{err}");
@@ -196,7 +187,7 @@ fn plant_seed_replaces_the_experiments_own() {
 fn run_a_source_then_its_image_gives_the_same_trace() {
     let dir = tempfile::tempdir().expect("tempdir");
     let src = write_file(dir.path().join("two.snn"), NET);
-    let exp = write_file(dir.path().join("steps.toml"), EXP);
+    let exp = write_file(dir.path().join("steps.toml"), &*EXP);
     let out1 = dir.path().join("a");
     let (code, table, err) = run(&src, &exp, &out1, &[]);
     assert_eq!(code, 0, "{err}");
@@ -318,7 +309,7 @@ fn bad_experiments_are_located_and_write_nothing() {
         assert!(!out.exists(), "no output for {place}");
     }
     // Unreadable files are exit 2; an input that is neither an image nor UTF-8 text is 1.
-    let exp = write_file(dir.path().join("ok.toml"), EXP);
+    let exp = write_file(dir.path().join("ok.toml"), &*EXP);
     let missing = dir.path().join("missing.toml");
     assert_eq!(run(&src, &missing, &out, &[]).0, 1);
     let junk = write_file(dir.path().join("junk.rolls"), b"ROLLSIMG\x00\x01");
@@ -331,7 +322,7 @@ fn bad_experiments_are_located_and_write_nothing() {
 #[test]
 fn demo_runs_three_experiments_and_prints_the_paper_next_to_ours() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let ex = two_goal_examples(dir.path(), EXP, 4, "1 s");
+    let ex = two_goal_examples(dir.path(), &EXP, 4, "1 s");
     let demo = |out: &Path| snn(&["demo", "--chip", "2", "--examples", s(&ex), "--out", s(out)]);
     let out = dir.path().join("out");
     let (code, table, err) = demo(&out);

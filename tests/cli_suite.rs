@@ -5,9 +5,10 @@
 
 mod common;
 
-use common::{assert_contains_all, names, s, snn, two_goal_examples};
+use common::{assert_contains_all, names, s, snn, two_goal_examples, two_goal_experiment};
 
 use std::path::Path;
+use std::sync::LazyLock;
 
 use serde_json::Value;
 use snn::run_cmds::read_experiment;
@@ -270,23 +271,13 @@ fn one_chip_with_the_real_controller_agrees_with_its_summaries() {
     assert_eq!(again.exp.duration.us(), 130_000_000);
 }
 
-const EXP: &str = r#"duration = "4 s"
-chip_seed = 2
-plant_seed = 4
-[[event]]
-at = "0 s"
-set = "goal"
-value = 0
-[[event]]
-at = "2 s"
-set = "goal"
-value = 1
-"#;
+/// Goal 0, then goal 1 (the experiment's text, as written to a file).
+static EXP: LazyLock<String> = LazyLock::new(|| two_goal_experiment(4, 2));
 
 #[test]
 fn results_do_not_depend_on_the_number_of_jobs() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let ex = two_goal_examples(dir.path(), EXP, 2, "500 ms");
+    let ex = two_goal_examples(dir.path(), &EXP, 2, "500 ms");
     let out = dir.path().join("out");
     let suite = |jobs: &str| {
         let (code, stdout, err) = snn(&[

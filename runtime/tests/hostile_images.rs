@@ -5,16 +5,15 @@
 //! step ends in an error or a success, never a panic, and an accepted image implies only sizes
 //! the validity rules bound.
 
+mod common;
+
 use std::sync::OnceLock;
 
 use proptest::prelude::*;
 use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
 use snn_compiler::profile::MismatchProfile;
-use snn_rolls::Rolls;
 use snn_rolls::binary;
 use snn_rolls::{ChipImage, CommandKind, PopShape, RouteSource, limits};
-use snn_rolls::{EmitMeta, emit};
 use snn_runtime::emu::ChipConfig;
 use snn_runtime::experiment::{Experiment, ImageDescription, Runner};
 use snn_runtime::robot::SimPushbot;
@@ -29,21 +28,10 @@ const SOURCES: [&str; 5] = [
     include_str!("../../tests/fixtures/two_goals.snn"),
 ];
 
+/// `src` compiled for the ideal chip with naive placement.
 fn compile(src: &str) -> ChipImage {
-    let file = snn_lang::parse(src).unwrap_or_else(|e| panic!("parse: {e:?}"));
-    let prof = MismatchProfile::ideal("ideal", 256, 100.0);
-    let cfg = PlaceConfig {
-        seed: 0,
-        strategy: PlaceStrategy::Naive,
-    };
-    let c = snn_compiler::compile(&file, &Rolls::new(), &prof, &cfg)
-        .unwrap_or_else(|e| panic!("compile: {e:?}"));
-    let meta = EmitMeta {
-        source: src.to_string(),
-        profile_chip_id: prof.chip.clone(),
-    };
-    emit(&c.network, &c.info, &c.placement, &c.quantized, &meta)
-        .unwrap_or_else(|e| panic!("emit: {e:?}"))
+    let ideal = MismatchProfile::ideal("ideal", 256, 100.0);
+    common::compile_with(src, &ideal, PlaceStrategy::Naive)
 }
 
 /// The base images and their `.rolls` bytes, compiled once.

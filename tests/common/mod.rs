@@ -73,6 +73,16 @@ pub fn assert_contains_all(text: &str, needles: &[&str]) {
     }
 }
 
+/// An experiment of `duration_s` seconds on chip 2 (plant seed 4): goal 0 from 0 s, goal 1
+/// from `step_s`.
+pub fn two_goal_experiment(duration_s: u32, step_s: u32) -> String {
+    format!(
+        "duration = \"{duration_s} s\"\nchip_seed = 2\nplant_seed = 4\n\
+         [[event]]\nat = \"0 s\"\nset = \"goal\"\nvalue = 0\n\
+         [[event]]\nat = \"{step_s} s\"\nset = \"goal\"\nvalue = 1\n"
+    )
+}
+
 /// An examples folder under `parent` for `snn demo` / `snn suite`: the two-goal [`NET`] as
 /// `controller.snn`, and as its three experiments `exp` (a goal change at `step_s`) itself, with
 /// a hold of `hold` from `step_s + 1` s, and with a probe of `step_s` s from the goal change.
