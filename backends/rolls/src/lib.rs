@@ -30,6 +30,7 @@ mod image;
 pub mod inspect;
 pub mod program;
 mod rates;
+pub mod snapshot;
 mod spec;
 pub mod text;
 
