@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use clap::{Parser, Subcommand};
 
 use crate::source_cmds::FmtMode;
-use crate::{image_cmds, run_cmds, source_cmds, suite_cmd};
+use crate::{image_cmds, run_cmds, snapshot_cmd, source_cmds, suite_cmd};
 
 /// snn: compile spiking controllers to ROLLS chip images and run them on an emulated chip.
 #[derive(Parser, Debug)]
@@ -78,12 +78,41 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Show what changed between two `.rolls` images (exit 0 if identical, 1 if not).
+    /// Show what changed between two `.rolls` images, or between sources (`.snn`) and
+    /// placement snapshots (`.snap`) in logical terms (exit 0 if identical, 1 if not).
     Diff {
-        /// The old image.
+        /// The old image, source or snapshot.
         a: PathBuf,
-        /// The new image.
+        /// The new image, source or snapshot.
         b: PathBuf,
+        /// Compile settings for `.snn` inputs.
+        #[command(flatten)]
+        settings: snapshot_cmd::SettingsFlags,
+    },
+    /// Snapshot tests of placements: compile every `.snn` under the paths and compare with
+    /// `snapshots/NAME.snap` beside it (exit 0 if all match, 1 if not; docs/snapshots.md).
+    Snapshot {
+        /// Files and folders to search for `.snn` programs.
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+        /// Compile settings for `.snn` inputs.
+        #[command(flatten)]
+        settings: snapshot_cmd::SettingsFlags,
+        /// Write every snapshot that differs or is missing.
+        #[arg(long, conflicts_with_all = ["accept", "reject"])]
+        update: bool,
+        /// With `--update`: remove snapshots whose program is gone.
+        #[arg(long, requires = "update")]
+        prune: bool,
+        /// Keep every pending `NAME.snap.new` as the snapshot.
+        #[arg(long, conflicts_with = "reject")]
+        accept: bool,
+        /// Remove every pending `NAME.snap.new`.
+        #[arg(long)]
+        reject: bool,
+        /// Write no `NAME.snap.new` for a differing or missing snapshot (also when `CI` is set).
+        #[arg(long)]
+        no_pending: bool,
     },
     /// Measure an emulated chip's mismatch with the paper's protocol (every neuron at 200 Hz
     /// for 2 s) and write the profile the compiler reads.
@@ -272,7 +301,26 @@ pub fn main() -> i32 {
             listing,
         }),
         Command::Inspect { image, json } => image_cmds::inspect(&image, json),
-        Command::Diff { a, b } => image_cmds::diff(&a, &b),
+        Command::Diff { a, b, settings } => snapshot_cmd::diff(&snapshot_cmd::DiffArgs {
+            a: &a,
+            b: &b,
+            flags: settings.into(),
+        }),
+        Command::Snapshot {
+            paths,
+            settings,
+            update,
+            prune,
+            accept,
+            reject,
+            no_pending,
+        } => snapshot_cmd::snapshot(&snapshot_cmd::SnapshotArgs {
+            paths: &paths,
+            flags: settings.into(),
+            mode: snapshot_cmd::Mode::from_flags(update, accept, reject),
+            prune,
+            no_pending,
+        }),
         Command::Profile {
             chip,
             out,

@@ -438,8 +438,41 @@ fn item_key(line: &str) -> String {
     }
 }
 
+/// The label of an item's line: the text before `: `, else its first word (a weight).
+fn label(line: &str) -> &str {
+    line.split_once(": ")
+        .map_or_else(|| line.split(' ').next().unwrap_or(line), |(l, _)| l)
+}
+
+/// Whether a population's `neurons:` line differs.
+fn moved(a: &[String], b: &[String]) -> bool {
+    let neurons = |v: &[String]| v.iter().find(|l| l.starts_with("neurons: ")).cloned();
+    neurons(a) != neurons(b)
+}
+
+/// The lines of an item that differ: `OLD => NEW` for a line of the same label in both,
+/// `- OLD` and `+ NEW` for the others.
+fn changed_lines(a: &[String], b: &[String]) -> Vec<String> {
+    if let ([x], [y]) = (a, b) {
+        return vec![format!("{x} => {y}")];
+    }
+    let mut out = Vec::new();
+    for x in a.iter().filter(|x| !b.contains(x)) {
+        match b.iter().find(|y| !a.contains(y) && label(y) == label(x)) {
+            Some(y) => out.push(format!("{x} => {y}")),
+            None => out.push(format!("- {x}")),
+        }
+    }
+    for y in b.iter().filter(|y| !a.contains(y)) {
+        if !a.iter().any(|x| !b.contains(x) && label(x) == label(y)) {
+            out.push(format!("+ {y}"));
+        }
+    }
+    out
+}
+
 /// What changed from snapshot text `a` to `b` in logical terms, one line per item, sorted by
-/// key: `changed population fb: neurons 0-3 -> 4-7`, `added projection "x": ...`,
+/// key: `moved population fb: neurons: 0-3 => neurons: 4-7`, `added projection "x": ...`,
 /// `removed bias X: ...`. Empty if they describe the same placement.
 pub fn diff(a: &str, b: &str) -> Vec<String> {
     let (ia, ib) = (items(a), items(b));
@@ -448,18 +481,12 @@ pub fn diff(a: &str, b: &str) -> Vec<String> {
         match ib.get(k) {
             None => out.push(format!("removed {k}: {}", va.join("; "))),
             Some(vb) if vb != va && k != "header snn" => {
-                // The first line repeats the key; show the lines that differ.
-                let mut parts = Vec::new();
-                let n = va.len().max(vb.len());
-                for i in 0..n {
-                    match (va.get(i), vb.get(i)) {
-                        (Some(x), Some(y)) if x != y => parts.push(format!("{x} -> {y}")),
-                        (Some(x), None) => parts.push(format!("{x} -> (none)")),
-                        (None, Some(y)) => parts.push(format!("(none) -> {y}")),
-                        _ => {}
-                    }
-                }
-                out.push(format!("changed {k}: {}", parts.join("; ")));
+                let verb = if k.starts_with("population ") && moved(va, vb) {
+                    "moved"
+                } else {
+                    "changed"
+                };
+                out.push(format!("{verb} {k}: {}", changed_lines(va, vb).join("; ")));
             }
             Some(_) => {}
         }
@@ -547,7 +574,7 @@ mod tests {
         assert!(
             changes
                 .iter()
-                .any(|c| c.starts_with("changed population b:")),
+                .any(|c| c.starts_with("moved population b: population b [4] => population b [5]")),
             "{changes:?}"
         );
     }
