@@ -12,6 +12,10 @@
 //! [[snapshot.program]]
 //! path = "tutorial/04_learn.snn"    # relative to this snn.toml
 //! seed = 3
+//!
+//! [[snapshot.program]]
+//! path = "tutorial/01_mistakes.snn"
+//! skip = true                       # not snapshot-tested
 //! ```
 //!
 //! Flags on the command line override the file. Errors are reported as `file:line:col`.
@@ -50,6 +54,8 @@ struct ProgramToml {
     profile: Option<toml::Spanned<String>>,
     seed: Option<u64>,
     placement: Option<PlacementToml>,
+    #[serde(default)]
+    skip: bool,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -87,6 +93,8 @@ pub struct Settings {
     pub seed: Option<u64>,
     /// Placement strategy.
     pub placement: Option<Placement>,
+    /// Not snapshot-tested (a program that is meant not to compile, say).
+    pub skip: bool,
 }
 
 impl Settings {
@@ -96,6 +104,7 @@ impl Settings {
             profile: over.profile.clone().or_else(|| self.profile.clone()),
             seed: over.seed.or(self.seed),
             placement: over.placement.or(self.placement),
+            skip: over.skip || self.skip,
         }
     }
 }
@@ -139,6 +148,7 @@ impl Project {
             profile: profile(&s.profile),
             seed: s.seed,
             placement: s.placement.map(Into::into),
+            skip: false,
         };
         let programs = s
             .program
@@ -150,6 +160,7 @@ impl Project {
                         profile: profile(&p.profile),
                         seed: p.seed,
                         placement: p.placement.map(Into::into),
+                        skip: p.skip,
                     },
                 )
             })

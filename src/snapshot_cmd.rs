@@ -73,6 +73,7 @@ impl From<SettingsFlags> for Settings {
             profile: f.profile.map(|path| ProfileRef { path, at: None }),
             seed: f.seed,
             placement: f.placement,
+            skip: false,
         }
     }
 }
@@ -158,6 +159,9 @@ impl Walk {
                 Ok(m) if m.is_dir() && searched(name, &p) => self.dir(&p, depth + 1),
                 Ok(m) if m.is_dir() => {}
                 Ok(_) if name.ends_with(".snn") => self.program(&p),
+                Err(e) if name.ends_with(".snn") => self
+                    .errors
+                    .push(format!("error: {}: cannot read: {e}\n", p.display())),
                 _ => {}
             }
         }
@@ -249,6 +253,7 @@ struct Tally {
     updated: usize,
     pending: usize,
     pruned: usize,
+    skipped: usize,
 }
 
 fn write(path: &Path, text: &str) -> Result<(), String> {
@@ -422,7 +427,12 @@ pub fn snapshot(a: &SnapshotArgs<'_>) -> i32 {
     let mut t = Tally::default();
     let mut errors = 0;
     for program in &walk.programs {
-        let result = settings_of(&mut finder, program, &a.flags)
+        let result = settings_of(&mut finder, program, &a.flags);
+        if result.as_ref().is_ok_and(|s| s.skip) {
+            t.skipped += 1;
+            continue;
+        }
+        let result = result
             .and_then(|s| snapshot_of(program, &s).map_err(|f| f.report))
             .and_then(|text| one(program, &text, a, &mut t));
         if let Err(report) = result {
@@ -457,6 +467,7 @@ pub fn snapshot(a: &SnapshotArgs<'_>) -> i32 {
         (t.updated, "updated"),
         (t.pending, "pending"),
         (t.pruned, "pruned"),
+        (t.skipped, "skipped"),
     ] {
         if n > 0 {
             summary.push_str(&format!(", {n} {what}"));
