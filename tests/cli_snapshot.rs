@@ -49,6 +49,14 @@ fn project() -> tempfile::TempDir {
     dir
 }
 
+/// [`project`] with its snapshots recorded.
+fn recorded() -> tempfile::TempDir {
+    let dir = project();
+    let (code, _, err) = snapshot(dir.path(), &["--update"]);
+    assert_eq!(code, 0, "{err}");
+    dir
+}
+
 const P: [&str; 2] = ["--profile", "chip1.toml"];
 
 fn snapshot(dir: &Path, extra: &[&str]) -> (i32, String, String) {
@@ -159,9 +167,8 @@ fn snapshots_are_byte_identical_in_another_folder_locale_and_time_zone() {
 
 #[test]
 fn pending_files_are_accepted_or_rejected() {
-    let dir = project();
+    let dir = recorded();
     let d = dir.path();
-    assert_eq!(snapshot(d, &["--update"]).0, 0);
     let reflex = d.join("reflex.snn");
     fs::write(&reflex, read(&reflex).replace("+3;", "+2;")).unwrap();
     let pending = d.join("snapshots/reflex.snap.new");
@@ -200,9 +207,8 @@ fn pending_files_are_accepted_or_rejected() {
 
 #[test]
 fn orphaned_snapshots_are_noted_and_pruned() {
-    let dir = project();
+    let dir = recorded();
     let d = dir.path();
-    assert_eq!(snapshot(d, &["--update"]).0, 0);
     fs::remove_file(d.join("adder.snn")).unwrap();
     let (code, out, err) = snapshot(d, &[]);
     assert_eq!((code, out.as_str()), (0, "1 passed, 0 failed\n"), "{err}");
@@ -219,9 +225,8 @@ fn orphaned_snapshots_are_noted_and_pruned() {
 
 #[test]
 fn an_older_format_says_so_instead_of_a_diff() {
-    let dir = project();
+    let dir = recorded();
     let d = dir.path();
-    assert_eq!(snapshot(d, &["--update"]).0, 0);
     let snap = d.join("snapshots/reflex.snap");
     fs::write(&snap, read(&snap).replace("format: 1\n", "format: 0\n")).unwrap();
     let (code, out, err) = snapshot(d, &[]);
@@ -352,9 +357,8 @@ fn diff_speaks_of_populations_projections_and_biases_by_name() {
 
 #[test]
 fn hostile_programs_fail_alone_with_located_diagnostics() {
-    let dir = project();
+    let dir = recorded();
     let d = dir.path();
-    assert_eq!(snapshot(d, &["--update"]).0, 0);
     write_file(
         d.join("broken.snn"),
         "pop a[2];\nconnect a -> b one_to_one +1;\n",

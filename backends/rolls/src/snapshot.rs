@@ -30,7 +30,7 @@ use snn_compiler::arena::Handle;
 use snn_compiler::ir::{
     ArrayKind, InputSource, PlaceStrategy, PopRole, ProjectionId, RateStats, Weight,
 };
-use snn_compiler::place::PlaceConfig;
+use snn_compiler::place::{PlaceConfig, rate_stats};
 use snn_compiler::profile::MismatchProfile;
 use snn_compiler::rates::{Drive, RateModel};
 use snn_compiler::target::Target;
@@ -130,23 +130,6 @@ fn rate_line(label: &str, s: &RateStats) -> String {
     )
 }
 
-fn stats_of(xs: &[f64]) -> RateStats {
-    let n = xs.len().max(1) as f64;
-    let mean = xs.iter().sum::<f64>() / n;
-    let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
-    let (lo, hi) = xs
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
-            (l.min(x), h.max(x))
-        });
-    RateStats {
-        count: xs.len() as u32,
-        mean,
-        std: var.sqrt(),
-        range: if xs.is_empty() { 0.0 } else { hi - lo },
-    }
-}
-
 /// The snapshot text of a compiled program `c`, its image `img` (for the chip's biases) and
 /// the `profile` it was placed with, named in the header by `origin`.
 pub fn snapshot_text(
@@ -211,7 +194,7 @@ fn populations(o: &mut String, c: &Compiled, profile: &MismatchProfile) {
             let _ = writeln!(o, "  order: {}", ranges(&order));
         }
         let rates: Vec<f64> = order.iter().map(|&ph| measured(ph)).collect();
-        o.push_str(&rate_line("profile", &stats_of(&rates)));
+        o.push_str(&rate_line("profile", &rate_stats(&rates)));
         let driven: Vec<_> = pop
             .neurons()
             .zip(&order)
@@ -235,7 +218,7 @@ fn populations(o: &mut String, c: &Compiled, profile: &MismatchProfile) {
                     model.rate_hz(tau, d) * gain
                 })
                 .collect();
-            o.push_str(&rate_line("tonic", &stats_of(&predicted)));
+            o.push_str(&rate_line("tonic", &rate_stats(&predicted)));
         }
     }
 }
@@ -525,6 +508,13 @@ mod tests {
     const PROGRAM: &str = "pop a[4] {\n    tonic 120 Hz;\n}\npop b[4];\n\
         connect a -> b one_to_one +0.8;\n";
 
+    fn assert_any(changes: &[String], prefix: &str) {
+        assert!(
+            changes.iter().any(|c| c.starts_with(prefix)),
+            "no `{prefix}` in {changes:?}"
+        );
+    }
+
     #[test]
     fn ranges_compress_runs() {
         assert_eq!(ranges(&[0, 1, 2, 3, 40, 42, 43, 44]), "0-3, 40, 42-44");
@@ -558,12 +548,7 @@ mod tests {
                 "{c}"
             );
         }
-        assert!(
-            changes
-                .iter()
-                .any(|c| c.starts_with("changed projection \"")),
-            "{changes:?}"
-        );
+        assert_any(&changes, "changed projection \"a -> b (one_to_one)\": ");
     }
 
     #[test]
@@ -571,11 +556,9 @@ mod tests {
         let base = snap(PROGRAM);
         let bigger = snap(&PROGRAM.replace("b[4]", "b[5]").replace("one_to_one", "all"));
         let changes = diff(&base, &bigger);
-        assert!(
-            changes
-                .iter()
-                .any(|c| c.starts_with("moved population b: population b [4] => population b [5]")),
-            "{changes:?}"
+        assert_any(
+            &changes,
+            "moved population b: population b [4] => population b [5]",
         );
     }
 
