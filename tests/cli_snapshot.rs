@@ -388,3 +388,30 @@ fn hostile_programs_fail_alone_with_located_diagnostics() {
         "{err}"
     );
 }
+
+#[test]
+fn every_option_of_snapshot_and_diff_is_documented() {
+    let doc = read(&Path::new(ROOT).join("docs/cli.md"));
+    let section = |name: &str| {
+        let start = doc.find(&format!("\n## {name}\n")).expect(name);
+        let rest = &doc[start + 1..];
+        rest[..rest[3..].find("\n## ").map_or(rest.len(), |k| k + 3)].to_owned()
+    };
+    for cmd in ["snapshot", "diff"] {
+        let (code, help, _) = snn(&[cmd, "--help"]);
+        assert_eq!(code, 0);
+        let text = section(&format!("snn {cmd}"));
+        let options: Vec<&str> = help
+            .split_whitespace()
+            .filter(|w| w.starts_with("--") && *w != "--help")
+            .collect();
+        assert!(options.len() >= 3, "{help}");
+        for o in options {
+            assert!(
+                text.contains(o),
+                "docs/cli.md's `snn {cmd}` section lacks {o}"
+            );
+        }
+    }
+    assert!(Path::new(ROOT).join("docs/snapshots.md").is_file());
+}

@@ -15,6 +15,7 @@
 //! - [`program`]: the AER programming stream of an image, its decoder (the load path) and the
 //!   hash of the bias set it programs.
 //! - [`inspect`]: summary, JSON and diff for `snn inspect` / `snn diff`.
+//! - [`snapshot`]: the placement snapshot text and its logical diff (`snn snapshot`).
 //! - [`bias`]: the 67 biases (ids, names, groups) and their coarse/fine current codes.
 //! - [`circuit`]: circuit constants and the bias <-> physical parameter mapping.
 //!
