@@ -423,6 +423,11 @@ pub fn snapshot(a: &SnapshotArgs<'_>) -> i32 {
         let code = resolve(&walk, a.mode == Mode::Accept);
         return if walk_failed { 1 } else { code };
     }
+    if walk.programs.is_empty() && !walk_failed {
+        // A CI job pointed at the wrong folder must not pass by checking nothing.
+        eprintln!("error: no `.snn` program under the given paths");
+        return 1;
+    }
     let mut finder = Finder::default();
     let mut t = Tally::default();
     let mut errors = 0;

@@ -378,6 +378,10 @@ fn hostile_programs_fail_alone_with_located_diagnostics() {
         assert!(err.contains("gone.snn: cannot read"), "{err}");
         fs::remove_file(d.join("gone.snn")).unwrap();
     }
+    // A folder without programs fails rather than passing by checking nothing.
+    let (code, _, err) = snn_in(d, &["snapshot", "snapshots"], &[]);
+    assert_eq!(code, 1);
+    assert!(err.contains("no `.snn` program"), "{err}");
     // A file past the input limit is refused without reading it all.
     let huge = fs::File::create(d.join("huge.snn")).unwrap();
     huge.set_len(17 << 20).unwrap();
