@@ -195,6 +195,14 @@ fn populations(o: &mut String, c: &Compiled, profile: &MismatchProfile) {
         }
         let rates: Vec<f64> = order.iter().map(|&ph| measured(ph)).collect();
         o.push_str(&rate_line("profile", &rate_stats(&rates)));
+        let flag = |f: fn(&snn_compiler::profile::NeuronProfile) -> bool| {
+            let on = |ph: &u32| profile.neurons.get(*ph as usize).is_some_and(f);
+            order.iter().filter(|ph| on(ph)).count()
+        };
+        let (hot, dead) = (flag(|n| n.hot), flag(|n| n.dead));
+        if hot + dead > 0 {
+            let _ = writeln!(o, "  flagged: {hot} hot, {dead} dead");
+        }
         let driven: Vec<_> = pop
             .neurons()
             .zip(&order)
@@ -560,6 +568,26 @@ mod tests {
             &changes,
             "moved population b: population b [4] => population b [5]",
         );
+    }
+
+    #[test]
+    fn naive_placement_on_flagged_neurons_says_so() {
+        let mut profile = MismatchProfile::ideal("t", 256, 100.0);
+        profile.neurons[1].hot = true;
+        profile.neurons[2].dead = true;
+        let t = compile_snapshot(
+            PROGRAM,
+            &profile,
+            &ProfileOrigin::ideal(),
+            PlaceStrategy::Naive,
+            0,
+        )
+        .unwrap();
+        assert!(
+            t.contains("population a [4]\n  neurons: 0-3\n  profile: 100.000 ± 0.000 Hz (range 0.000 Hz)\n  flagged: 1 hot, 1 dead\n"),
+            "{t}"
+        );
+        assert!(!t.contains("population b [4]\n  neurons: 4-7\n  profile: 100.000 ± 0.000 Hz (range 0.000 Hz)\n  flagged"), "{t}");
     }
 
     #[test]
