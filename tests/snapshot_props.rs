@@ -6,8 +6,7 @@ use std::path::Path;
 use proptest::prelude::*;
 use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::profile::MismatchProfile;
-use snn_rolls::snapshot::{ProfileOrigin, compile_snapshot};
-use snn_rolls::spec::Rolls;
+use snn_rolls::snapshot::{ProfileOrigin, compile_snapshot, profile_from_toml};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
@@ -34,8 +33,7 @@ fn sources() -> Vec<String> {
 fn profile() -> (MismatchProfile, ProfileOrigin) {
     let text = std::fs::read_to_string(Path::new(ROOT).join("examples/profiles/chip1.toml"))
         .expect("profile");
-    let p = MismatchProfile::from_toml_for(&text, &Rolls::new()).expect("valid profile");
-    (p, ProfileOrigin::file("chip1.toml", text.as_bytes()))
+    profile_from_toml("chip1.toml", &text).expect("valid profile")
 }
 
 /// One edit that changes no meaning: a line comment after a line, a blank line before it, or
@@ -105,4 +103,20 @@ fn a_weight_changes_the_snapshot() {
     let src = std::fs::read_to_string(Path::new(ROOT).join("examples/reflex.snn")).unwrap();
     let snap = |s: &str| compile_snapshot(s, &p, &origin, PlaceStrategy::Mismatch, 0).unwrap();
     assert_ne!(snap(&src), snap(&src.replace("+3;", "+2;")));
+}
+
+#[test]
+fn the_library_gives_the_text_the_cli_commits() {
+    // examples/snn.toml: chip 1's profile, seed 0, mismatch-aware placement.
+    let (p, origin) = profile();
+    for name in ["reflex", "adder", "controller"] {
+        let src = std::fs::read_to_string(Path::new(ROOT).join(format!("examples/{name}.snn")))
+            .expect("source");
+        let committed = std::fs::read_to_string(
+            Path::new(ROOT).join(format!("examples/snapshots/{name}.snap")),
+        )
+        .expect("committed snapshot");
+        let text = compile_snapshot(&src, &p, &origin, PlaceStrategy::Mismatch, 0).expect(name);
+        assert_eq!(text, committed, "{name}");
+    }
 }

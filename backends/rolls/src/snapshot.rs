@@ -324,6 +324,16 @@ fn biases(o: &mut String, img: &ChipImage) {
     }
 }
 
+/// Reads a profile for ROLLS from its file name and TOML text, with the origin a snapshot's
+/// header names it by (diagnostics are byte spans into `text`).
+pub fn profile_from_toml(
+    name: &str,
+    text: &str,
+) -> Result<(MismatchProfile, ProfileOrigin), Vec<Diagnostic>> {
+    let profile = MismatchProfile::from_toml_for(text, &Rolls::new())?;
+    Ok((profile, ProfileOrigin::file(name, text.as_bytes())))
+}
+
 /// Parses, checks, compiles and emits `src` for ROLLS and returns its snapshot text, or the
 /// first failing stage's diagnostics (byte spans into `src`).
 pub fn compile_snapshot(
