@@ -203,6 +203,7 @@ fn populations(o: &mut String, c: &Compiled, profile: &MismatchProfile) {
         if hot + dead > 0 {
             let _ = writeln!(o, "  flagged: {hot} hot, {dead} dead");
         }
+        inputs(o, c, pop);
         let driven: Vec<_> = pop
             .neurons()
             .zip(&order)
@@ -228,6 +229,37 @@ fn populations(o: &mut String, c: &Compiled, profile: &MismatchProfile) {
                 .collect();
             o.push_str(&rate_line("tonic", &rate_stats(&predicted)));
         }
+    }
+}
+
+/// A population's external inputs, one line per source, polarity, virtual row and rate with
+/// the number of routes: `input: command set_a exc row 0 at 500.000 Hz x4`.
+fn inputs(o: &mut String, c: &Compiled, pop: &snn_compiler::ir::Population) {
+    let net = &c.network;
+    let first = pop.first.index();
+    let range = first..first + pop.len() as usize;
+    let mut lines: BTreeMap<String, u32> = BTreeMap::new();
+    for (h, r) in net.inputs.iter() {
+        if !range.contains(&r.target.index()) {
+            continue;
+        }
+        let source = match r.source {
+            InputSource::Tonic => "tonic".to_owned(),
+            InputSource::SensorBin { sensor, .. } => format!("sensor {}", net.sensors[sensor].name),
+            InputSource::Command { command, .. } => {
+                format!("command {}", net.commands[command].name)
+            }
+        };
+        let row = c.info.input_rows.get(h.index()).copied().unwrap_or(0);
+        let line = format!(
+            "{source} {} row {row} at {} Hz",
+            r.polarity,
+            fx(r.rate_hz, 3)
+        );
+        *lines.entry(line).or_default() += 1;
+    }
+    for (line, n) in lines {
+        let _ = writeln!(o, "  input: {line} x{n}");
     }
 }
 
