@@ -1,0 +1,49 @@
+//! The interface's errors, and the checks the sensor and command descriptions share.
+
+use super::STIMULUS_ADDRESSES;
+
+/// A chip that could not run a step.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("chip: {0}")]
+pub struct ChipError(pub String);
+
+/// A bad interface description.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{what} `{name}`: {problem}")]
+pub struct InterfaceError {
+    /// `sensor`, `command` or `motor`.
+    pub what: &'static str,
+    /// Its name.
+    pub name: String,
+    /// What is wrong.
+    pub problem: String,
+}
+
+pub(super) fn check_addresses(
+    what: &'static str,
+    name: &str,
+    sets: &[Vec<u32>],
+) -> Result<(), InterfaceError> {
+    for a in sets.iter().flatten() {
+        if *a >= STIMULUS_ADDRESSES {
+            return Err(InterfaceError {
+                what,
+                name: name.to_string(),
+                problem: format!("stimulus address {a} is beyond the 520×256 stimulus space"),
+            });
+        }
+    }
+    Ok(())
+}
+
+pub(super) fn check_rate(what: &'static str, name: &str, rate: f64) -> Result<(), InterfaceError> {
+    if rate.is_finite() && rate > 0.0 && rate <= 100_000.0 {
+        Ok(())
+    } else {
+        Err(InterfaceError {
+            what,
+            name: name.to_string(),
+            problem: format!("rate must be in (0, 100000] Hz, got {rate}"),
+        })
+    }
+}
