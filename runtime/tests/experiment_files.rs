@@ -1,7 +1,7 @@
 //! Experiment files: the shipped examples, a round trip, and located errors for bad input.
 
 use snn_runtime::experiment::{Action, Experiment, ImageDescription, PopulationDesc};
-use snn_runtime::interface::{CommandSpec, MotorSpec, SensorSpec, stimulus_address};
+use snn_runtime::interface::{CommandBinding, MotorSpec, SensorBinding, stimulus_address};
 use snn_runtime::plant::Time;
 
 /// An image description shaped like the paper's controller (5 goals, a feedback switch).
@@ -12,7 +12,7 @@ fn image() -> ImageDescription {
     };
     ImageDescription {
         populations: vec![pop("G", 0, 5), pop("F", 5, 5), pop("Mr", 10, 5)],
-        sensors: vec![SensorSpec {
+        sensors: vec![SensorBinding {
             name: "F".into(),
             channel: 2,
             lo: 0.0,
@@ -21,13 +21,13 @@ fn image() -> ImageDescription {
             rate_hz: 800.0,
         }],
         commands: vec![
-            CommandSpec {
+            CommandBinding {
                 name: "goal_cmd".into(),
                 values: (0..5).map(|n| vec![stimulus_address(516, n)]).collect(),
                 rate_hz: 800.0,
                 initial: None,
             },
-            CommandSpec {
+            CommandBinding {
                 name: "freeze_feedback".into(),
                 values: vec![(10..15).map(|n| stimulus_address(517, n)).collect()],
                 rate_hz: 800.0,

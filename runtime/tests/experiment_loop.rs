@@ -5,7 +5,7 @@ use std::ops::ControlFlow;
 
 use snn_runtime::experiment::{Experiment, ImageDescription, PopulationDesc, Runner};
 use snn_runtime::interface::{
-    ChipError, CommandSpec, MotorSpec, SensorSpec, SpikingChip, stimulus_address,
+    ChipError, CommandBinding, MotorSpec, SensorBinding, SpikingChip, stimulus_address,
 };
 use snn_runtime::metrics::summarize;
 use snn_runtime::plant::Time;
@@ -105,7 +105,7 @@ fn image() -> ImageDescription {
                 neurons: range(MR0),
             },
         ],
-        sensors: vec![SensorSpec {
+        sensors: vec![SensorBinding {
             name: "F".into(),
             channel: 2,
             lo: 0.0,
@@ -116,7 +116,7 @@ fn image() -> ImageDescription {
                 .collect(),
             rate_hz: 800.0,
         }],
-        commands: vec![CommandSpec {
+        commands: vec![CommandBinding {
             name: "goal".into(),
             values: range(G0)
                 .into_iter()

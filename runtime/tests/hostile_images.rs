@@ -453,10 +453,10 @@ fn huge_bins_and_command_sizes_are_refused_before_allocation() {
 #[test]
 fn encoders_and_decoders_refuse_what_an_image_may_not_hold() {
     use snn_runtime::interface::{
-        CommandEncoder, CommandSpec, MotorDecoder, MotorSpec, SensorEncoder, SensorSpec,
+        CommandBinding, CommandEncoder, MotorDecoder, MotorSpec, SensorBinding, SensorEncoder,
     };
     use snn_runtime::plant::Time;
-    let sensor = |lo: f64, hi: f64, bins: usize| SensorSpec {
+    let sensor = |lo: f64, hi: f64, bins: usize| SensorBinding {
         name: "imu".into(),
         channel: 2,
         lo,
@@ -474,7 +474,7 @@ fn encoders_and_decoders_refuse_what_an_image_may_not_hold() {
         let e = SensorEncoder::new(sensor(lo, hi, bins)).err();
         assert!(e.is_some(), "{lo} .. {hi}, {bins} bins accepted");
     }
-    let command = |values: usize| CommandSpec {
+    let command = |values: usize| CommandBinding {
         name: "goal".into(),
         values: vec![vec![516 * 256]; values],
         rate_hz: 200.0,

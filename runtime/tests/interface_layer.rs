@@ -1,13 +1,13 @@
 //! Interface binning, stimulus trains and spike counting on hand-made inputs.
 
 use snn_runtime::interface::{
-    CommandEncoder, CommandSpec, MotorDecoder, MotorSpec, MotorUpdate, RateChip, SensorEncoder,
-    SensorSpec, SpikingChip, stimulus_address,
+    CommandBinding, CommandEncoder, MotorDecoder, MotorSpec, MotorUpdate, RateChip, SensorBinding,
+    SensorEncoder, SpikingChip, stimulus_address,
 };
 use snn_runtime::plant::Time;
 
-fn gyro_spec() -> SensorSpec {
-    SensorSpec {
+fn gyro_spec() -> SensorBinding {
+    SensorBinding {
         name: "F".into(),
         channel: 2,
         lo: 0.0,
@@ -71,7 +71,7 @@ fn sensor_train_is_regular_and_phase_continuous_across_samples() {
 
 #[test]
 fn commands_switch_targets_and_rates() {
-    let goal = CommandSpec {
+    let goal = CommandBinding {
         name: "goal".into(),
         values: (0..5)
             .map(|k| vec![stimulus_address(516, k), stimulus_address(512, 40 + k)])
@@ -79,7 +79,7 @@ fn commands_switch_targets_and_rates() {
         rate_hz: 500.0,
         initial: None,
     };
-    let tonic = CommandSpec {
+    let tonic = CommandBinding {
         name: "tonic".into(),
         values: vec![vec![stimulus_address(512, 0)]],
         rate_hz: 100.0,
@@ -101,7 +101,7 @@ fn commands_switch_targets_and_rates() {
     out.clear();
     enc.stimuli(200_000, 300_000, &mut out);
     assert!(out.is_empty());
-    let bad = CommandSpec {
+    let bad = CommandBinding {
         name: "x".into(),
         values: vec![vec![520 * 256]],
         rate_hz: 1.0,
@@ -211,7 +211,7 @@ mod properties {
         /// Binning is total, in range, monotonic, and agrees with the documented edges.
         #[test]
         fn bins_are_monotonic_and_match_their_ranges(a in -5000.0f64..5000.0, b in -5000.0f64..5000.0, n in 1usize..9) {
-            let spec = SensorSpec { targets: vec![vec![]; n], ..gyro_spec() };
+            let spec = SensorBinding { targets: vec![vec![]; n], ..gyro_spec() };
             let (lo, hi) = (a.min(b), a.max(b));
             let (ba, bb) = (spec.bin_of(lo), spec.bin_of(hi));
             prop_assert!(ba <= bb && bb < n);
@@ -243,7 +243,7 @@ mod properties {
         /// A regular train split into arbitrary chunks emits the same stimuli as one call.
         #[test]
         fn trains_do_not_depend_on_chunking(cuts in proptest::collection::vec(1u64..100_000, 1..20), rate in 1.0f64..5000.0) {
-            let spec = SensorSpec { rate_hz: rate, ..gyro_spec() };
+            let spec = SensorBinding { rate_hz: rate, ..gyro_spec() };
             let mut one = SensorEncoder::new(spec.clone()).unwrap();
             one.sample([0, 0, 900]);
             let total: u64 = cuts.iter().sum();

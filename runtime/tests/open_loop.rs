@@ -181,11 +181,11 @@ mod generated {
     use snn_runtime::experiment::{
         Action, Experiment, ImageDescription, OPEN_LOOP_TICK_US, PopulationDesc, Runner,
     };
-    use snn_runtime::interface::{CommandSpec, RateChip, stimulus_address};
+    use snn_runtime::interface::{CommandBinding, RateChip, stimulus_address};
 
     /// An open-loop image: `a` (three values, one neuron each) and the switch `s`.
     fn image() -> ImageDescription {
-        let cmd = |name: &str, values: Vec<Vec<u32>>| CommandSpec {
+        let cmd = |name: &str, values: Vec<Vec<u32>>| CommandBinding {
             name: name.into(),
             values,
             rate_hz: 400.0,

@@ -2,7 +2,7 @@
 
 use snn_runtime::experiment::{Experiment, ImageDescription, PopulationDesc, Runner};
 use snn_runtime::interface::{
-    ChipError, CommandSpec, MotorSpec, SensorSpec, SpikingChip, stimulus_address,
+    ChipError, CommandBinding, MotorSpec, SensorBinding, SpikingChip, stimulus_address,
 };
 use snn_runtime::metrics::summarize;
 use snn_runtime::plant::Time;
@@ -97,7 +97,7 @@ fn image() -> ImageDescription {
             pop("Ms", MS, 5),
             pop("Mr", MR, 5),
         ],
-        sensors: vec![SensorSpec {
+        sensors: vec![SensorBinding {
             name: "F".into(),
             channel: 2,
             lo: 0.0,
@@ -105,7 +105,7 @@ fn image() -> ImageDescription {
             targets: (F..F + 5).map(|n| vec![stimulus_address(515, n)]).collect(),
             rate_hz: 800.0,
         }],
-        commands: vec![CommandSpec {
+        commands: vec![CommandBinding {
             name: "goal".into(),
             values: (G..G + 5).map(|n| vec![stimulus_address(516, n)]).collect(),
             rate_hz: 800.0,

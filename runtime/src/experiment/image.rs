@@ -20,7 +20,9 @@ use std::collections::HashMap;
 use snn_rolls::{ChipImage, CommandKind, RouteSource};
 
 use super::{ImageDescription, PopulationDesc};
-use crate::interface::{CommandSpec, InterfaceError, MotorSpec, SensorSpec, stimulus_address};
+use crate::interface::{
+    CommandBinding, InterfaceError, MotorSpec, SensorBinding, stimulus_address,
+};
 use crate::plant::Time;
 
 fn err(what: &'static str, name: &str, problem: impl Into<String>) -> InterfaceError {
@@ -140,7 +142,7 @@ impl ImageDescription {
         }
         let mut sensors = Vec::new();
         for ((s, targets), rates) in img.sensors.iter().zip(sensor_targets).zip(sensor_rates) {
-            sensors.push(SensorSpec {
+            sensors.push(SensorBinding {
                 name: s.name.clone(),
                 channel: channel_index(&s.name, &s.channel)?,
                 lo: s.lo,
@@ -151,7 +153,7 @@ impl ImageDescription {
         }
         let mut commands = Vec::new();
         for ((c, values), rates) in img.commands.iter().zip(command_values).zip(command_rates) {
-            commands.push(CommandSpec {
+            commands.push(CommandBinding {
                 name: c.name.clone(),
                 values,
                 rate_hz: single_rate("command", &c.name, &rates)?,
@@ -171,7 +173,7 @@ impl ImageDescription {
             }
         }
         for (k, (rate, addrs)) in tonic.into_iter().enumerate() {
-            commands.push(CommandSpec {
+            commands.push(CommandBinding {
                 name: if k == 0 {
                     "tonic".into()
                 } else {

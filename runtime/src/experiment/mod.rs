@@ -37,7 +37,7 @@ use std::ops::Range;
 use serde::{Deserialize, Serialize};
 use toml::Spanned;
 
-use crate::interface::{CommandSpec, MotorSpec, SensorSpec};
+use crate::interface::{CommandBinding, MotorSpec, SensorBinding};
 use crate::metrics::MetricsConfig;
 use crate::plant::{PlantConfig, Time};
 
@@ -145,10 +145,10 @@ pub struct ImageDescription {
     pub populations: Vec<PopulationDesc>,
     /// Sensor routes (the first one is the feedback the metrics use).
     #[serde(default)]
-    pub sensors: Vec<SensorSpec>,
+    pub sensors: Vec<SensorBinding>,
     /// Command routes.
     #[serde(default)]
-    pub commands: Vec<CommandSpec>,
+    pub commands: Vec<CommandBinding>,
     /// Motor taps (the first one drives motor 0).
     #[serde(default)]
     pub motors: Vec<MotorSpec>,
@@ -165,7 +165,7 @@ impl ImageDescription {
     }
 
     /// The command with this name.
-    pub fn command(&self, name: &str) -> Option<&CommandSpec> {
+    pub fn command(&self, name: &str) -> Option<&CommandBinding> {
         self.commands.iter().find(|c| c.name == name)
     }
 

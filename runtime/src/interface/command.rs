@@ -7,10 +7,13 @@ use super::error::{check_addresses, check_rate};
 use super::train::RegularTrain;
 use super::{InterfaceError, StimulusTrains};
 
-/// An indexed command route: value `v` stimulates `values[v]`. A switch is a command with one value.
+/// A command bound to the chip: value `v` stimulates `values[v]`; a switch has one value. The
+/// image declares the command ([`snn_rolls::image::CommandSpec`]: name, select or switch) and
+/// its routes separately; [`crate::experiment::ImageDescription`] joins them into this, and
+/// adds the image's tonic routes as commands on from t = 0.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct CommandSpec {
+pub struct CommandBinding {
     /// Name used by experiments (`goal`, `freeze_feedback`, ...).
     pub name: String,
     /// Per value, the stimulus addresses (inhibitory or excitatory virtual synapses).
@@ -22,7 +25,7 @@ pub struct CommandSpec {
     pub initial: Option<usize>,
 }
 
-impl CommandSpec {
+impl CommandBinding {
     /// Checks the description.
     pub fn validate(&self) -> Result<(), InterfaceError> {
         if !(1..=limits::MAX_VALUES as usize).contains(&self.values.len()) {
@@ -51,7 +54,7 @@ impl CommandSpec {
 /// Stimulates the active value of every command.
 #[derive(Clone, Debug)]
 pub struct CommandEncoder {
-    specs: Vec<CommandSpec>,
+    specs: Vec<CommandBinding>,
     active: Vec<Option<usize>>,
     trains: Vec<RegularTrain>,
     /// Scratch for [`Self::stimuli`]: (spike time, command) of the slice's train spikes.
@@ -62,7 +65,7 @@ pub struct CommandEncoder {
 
 impl CommandEncoder {
     /// An encoder with every command at its initial value.
-    pub fn new(specs: Vec<CommandSpec>) -> Result<CommandEncoder, InterfaceError> {
+    pub fn new(specs: Vec<CommandBinding>) -> Result<CommandEncoder, InterfaceError> {
         for s in &specs {
             s.validate()?;
         }
@@ -81,7 +84,7 @@ impl CommandEncoder {
     }
 
     /// The descriptions, in index order.
-    pub fn specs(&self) -> &[CommandSpec] {
+    pub fn specs(&self) -> &[CommandBinding] {
         &self.specs
     }
 

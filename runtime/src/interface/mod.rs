@@ -4,7 +4,7 @@
 //! of 5 ranges and the bin's feedback neuron is stimulated at 800 Hz; the goal is set by stimulating
 //! inhibitory synapses of one goal neuron; the motor command is proportional to the spike count of
 //! the rate-coded motor population in 100 ms windows. Nothing here knows those numbers: they come
-//! from [`SensorSpec`], [`CommandSpec`] and [`MotorSpec`].
+//! from [`SensorBinding`], [`CommandBinding`] and [`MotorSpec`].
 //!
 //! Stimuli are AER stimulus events `(t_us, address)` with `address = row·256 + neuron`
 //! (`rolls-chip.md` §2.1; rows 512–515 are virtual excitatory, 516–519 virtual inhibitory
@@ -27,9 +27,9 @@ mod tests;
 mod train;
 
 pub use chip::{STIMULUS_ADDRESSES, SpikingChip, StimulusTrain, StimulusTrains, stimulus_address};
-pub use command::{CommandEncoder, CommandSpec};
+pub use command::{CommandBinding, CommandEncoder};
 pub use error::{ChipError, InterfaceError};
 pub use motor::{MotorDecoder, MotorSpec, MotorUpdate};
 #[cfg(any(test, feature = "test-support"))]
 pub use rate_chip::RateChip;
-pub use sensor::{SensorEncoder, SensorSpec};
+pub use sensor::{SensorBinding, SensorEncoder};

@@ -7,10 +7,13 @@ use super::error::{check_addresses, check_rate};
 use super::train::RegularTrain;
 use super::{InterfaceError, StimulusTrains};
 
-/// A sensor route: a gyro channel binned into ranges, one set of stimulus targets per bin.
+/// A sensor bound to the chip: a gyro channel binned into ranges, one set of stimulus targets
+/// per bin. The image declares the sensor ([`snn_rolls::image::SensorSpec`]: name, channel,
+/// range, bins) and its routes separately; [`crate::experiment::ImageDescription`] joins them
+/// into this, the form the encoder drives.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct SensorSpec {
+pub struct SensorBinding {
     /// Name of the route (e.g. the population it feeds, `F`).
     pub name: String,
     /// Gyro axis: 0 = x, 1 = y, 2 = z (yaw).
@@ -25,7 +28,7 @@ pub struct SensorSpec {
     pub rate_hz: f64,
 }
 
-impl SensorSpec {
+impl SensorBinding {
     /// Number of bins.
     pub fn bins(&self) -> usize {
         self.targets.len()
@@ -87,7 +90,7 @@ impl SensorSpec {
 /// Bins gyro samples and stimulates the active bin's targets until the next sample.
 #[derive(Clone, Debug)]
 pub struct SensorEncoder {
-    spec: SensorSpec,
+    spec: SensorBinding,
     bin: Option<usize>,
     train: RegularTrain,
     /// Scratch for [`Self::trains`]: the slice's spike times.
@@ -96,7 +99,7 @@ pub struct SensorEncoder {
 
 impl SensorEncoder {
     /// An encoder for a valid spec; silent until the first sample.
-    pub fn new(spec: SensorSpec) -> Result<SensorEncoder, InterfaceError> {
+    pub fn new(spec: SensorBinding) -> Result<SensorEncoder, InterfaceError> {
         spec.validate()?;
         Ok(SensorEncoder {
             train: RegularTrain::new(spec.rate_hz),
@@ -107,7 +110,7 @@ impl SensorEncoder {
     }
 
     /// The description.
-    pub fn spec(&self) -> &SensorSpec {
+    pub fn spec(&self) -> &SensorBinding {
         &self.spec
     }
 

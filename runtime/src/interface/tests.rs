@@ -6,7 +6,7 @@ use super::*;
 /// What `CommandEncoder::stimuli` gave before: each command's stream, concatenated in
 /// command order and stably sorted by time.
 fn stable_sorted(
-    specs: &[CommandSpec],
+    specs: &[CommandBinding],
     from: u64,
     to: u64,
     trains: &mut [RegularTrain],
@@ -25,8 +25,8 @@ fn stable_sorted(
 }
 
 /// A command of four targets `base + 7 i` (value 0) or one, `base + 1` (value 1).
-fn spec(name: &str, rate_hz: f64, base: u32, initial: Option<usize>) -> CommandSpec {
-    CommandSpec {
+fn spec(name: &str, rate_hz: f64, base: u32, initial: Option<usize>) -> CommandBinding {
+    CommandBinding {
         name: name.into(),
         values: vec![(0..4).map(|i| base + 7 * i).collect(), vec![base + 1]],
         rate_hz,
@@ -45,7 +45,7 @@ fn the_trains_expand_to_the_stimuli() {
         spec("d", 3000.0, stimulus_address(519, 3), Some(1)),
         spec("e", 333.0, stimulus_address(513, 9), Some(0)),
     ];
-    let sensor = SensorSpec {
+    let sensor = SensorBinding {
         name: "F".into(),
         channel: 2,
         lo: -10.0,
