@@ -342,7 +342,10 @@ impl SpikingChip for FailingChip {
         _out: &mut Vec<(u64, u8)>,
     ) -> Result<(), ChipError> {
         if until_us > 1_000_000 {
-            return Err(ChipError("connection lost".into()));
+            return Err(ChipError::Link(std::io::Error::new(
+                std::io::ErrorKind::ConnectionAborted,
+                "connection lost",
+            )));
         }
         Ok(())
     }

@@ -183,9 +183,15 @@ fn bad_config_is_rejected_with_the_field() {
     assert!(
         Time::parse("3 hours")
             .unwrap_err()
+            .to_string()
             .contains("unknown time unit")
     );
-    assert!(Time::parse("16").unwrap_err().contains("no unit"));
+    assert!(
+        Time::parse("16")
+            .unwrap_err()
+            .to_string()
+            .contains("no unit")
+    );
 }
 
 mod properties {

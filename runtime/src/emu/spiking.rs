@@ -25,8 +25,7 @@ impl SpikingChip for Chip {
         stimuli: &[(u64, u32)],
         out: &mut Vec<(u64, u8)>,
     ) -> Result<(), ChipError> {
-        self.push_events(stimuli)
-            .map_err(|e| ChipError(e.to_string()))?;
+        self.push_events(stimuli)?;
         self.run_to(until_us, out);
         Ok(())
     }
@@ -38,8 +37,7 @@ impl SpikingChip for Chip {
         stimuli: &StimulusTrains,
         out: &mut Vec<(u64, u8)>,
     ) -> Result<(), ChipError> {
-        self.push_trains(stimuli)
-            .map_err(|e| ChipError(e.to_string()))?;
+        self.push_trains(stimuli)?;
         self.run_to(until_us, out);
         Ok(())
     }

@@ -3,9 +3,16 @@
 use super::STIMULUS_ADDRESSES;
 
 /// A chip that could not run a step.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("chip: {0}")]
-pub struct ChipError(pub String);
+#[derive(Debug, thiserror::Error)]
+pub enum ChipError {
+    /// The emulated chip rejected a stimulus (an address outside the stimulus space, a time
+    /// before its clock).
+    #[error("chip: {0}")]
+    Emu(#[from] crate::emu::EmuError),
+    /// The connection to a chip outside the process (hardware, a remote emulator) failed.
+    #[error("chip: {0}")]
+    Link(#[from] std::io::Error),
+}
 
 /// A bad interface description.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

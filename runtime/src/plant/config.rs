@@ -41,7 +41,7 @@ impl Time {
     }
 
     /// Parses `"<number> <unit>"` with unit `us`, `ms`, `s` or `min` (space optional).
-    pub fn parse(text: &str) -> Result<Time, String> {
+    pub fn parse(text: &str) -> Result<Time, TimeError> {
         let t = text.trim();
         let split = t
             .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-' || c == '+' || c == 'e'))
@@ -50,24 +50,29 @@ impl Time {
         let value: f64 = num
             .trim()
             .parse()
-            .map_err(|_| format!("`{text}` is not a time: expected e.g. \"16 s\" or \"500 ms\""))?;
+            .map_err(|_| TimeError::NotANumber(text.to_string()))?;
         let scale = match unit.trim() {
             "us" | "µs" => 1e-6,
             "ms" => 1e-3,
             "s" => 1.0,
             "min" => 60.0,
             "" => {
-                return Err(format!(
-                    "`{text}` has no unit: write \"{value} s\" (or a bare number of seconds)"
-                ));
+                return Err(TimeError::NoUnit {
+                    text: text.to_string(),
+                    value,
+                });
             }
             other => {
-                return Err(format!(
-                    "unknown time unit `{other}` in `{text}`: use us, ms, s or min"
-                ));
+                return Err(TimeError::UnknownUnit {
+                    text: text.to_string(),
+                    unit: other.to_string(),
+                });
             }
         };
-        Time::checked_secs(value * scale).map_err(|why| format!("`{text}` {why}"))
+        Time::checked_secs(value * scale).map_err(|why| TimeError::OutOfRange {
+            text: text.to_string(),
+            why,
+        })
     }
 
     /// The bound of every time in an experiment file, in µs (exclusive): 10^9 s. Below it a time
@@ -75,20 +80,66 @@ impl Time {
     pub const MAX_US: u64 = 1_000_000_000_000_000;
 
     /// `s` seconds as a time, or why it cannot be one (negative, not finite, too long).
-    fn checked_secs(s: f64) -> Result<Time, String> {
+    fn checked_secs(s: f64) -> Result<Time, TimeRange> {
         if s.is_nan() || s == f64::INFINITY || s == f64::NEG_INFINITY {
-            Err("is not a finite time".into())
+            Err(TimeRange::NotFinite)
         } else if s < 0.0 {
-            Err("is negative: times are >= 0".into())
+            Err(TimeRange::Negative)
         } else {
             let t = Time::from_secs(s);
             if t.0 >= Time::MAX_US {
-                Err("is too long: times must be below 1e9 s (about 31.7 years)".into())
+                Err(TimeRange::TooLong)
             } else {
                 Ok(t)
             }
         }
     }
+}
+
+/// Why a text is not a [`Time`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TimeError {
+    /// No number where the time starts.
+    #[error("`{0}` is not a time: expected e.g. \"16 s\" or \"500 ms\"")]
+    NotANumber(String),
+    /// A number without a unit.
+    #[error("`{text}` has no unit: write \"{value} s\" (or a bare number of seconds)")]
+    NoUnit {
+        /// The text.
+        text: String,
+        /// Its number.
+        value: f64,
+    },
+    /// A unit other than `us`, `ms`, `s` or `min`.
+    #[error("unknown time unit `{unit}` in `{text}`: use us, ms, s or min")]
+    UnknownUnit {
+        /// The text.
+        text: String,
+        /// Its unit.
+        unit: String,
+    },
+    /// A number that is no time.
+    #[error("`{text}` {why}")]
+    OutOfRange {
+        /// The text.
+        text: String,
+        /// What is wrong with the number.
+        why: TimeRange,
+    },
+}
+
+/// Why a number of seconds is not a [`Time`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum TimeRange {
+    /// NaN or infinite.
+    #[error("is not a finite time")]
+    NotFinite,
+    /// Below zero.
+    #[error("is negative: times are >= 0")]
+    Negative,
+    /// At or beyond [`Time::MAX_US`].
+    #[error("is too long: times must be below 1e9 s (about 31.7 years)")]
+    TooLong,
 }
 
 impl fmt::Display for Time {

@@ -27,7 +27,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-pub use config::{HoldConfig, HoldKind, PlantConfig, Time};
+pub use config::{HoldConfig, HoldKind, PlantConfig, Time, TimeError, TimeRange};
 
 /// One gyro reading in raw units, as the eDVS sends it (`-S7 x y z`); z is the yaw axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
