@@ -121,8 +121,7 @@ impl LearnedState {
 
     /// Writes `weights.csv` into `dir` atomically.
     pub fn write(&self, dir: &Path) -> std::io::Result<()> {
-        std::fs::create_dir_all(dir)?;
-        crate::trace::write_atomic(&dir.join("weights.csv"), self.csv().as_bytes())
+        crate::output::write_in(dir, "weights.csv", self.csv().as_bytes())
     }
 }
 

@@ -14,6 +14,7 @@ pub mod experiment;
 pub mod interface;
 pub mod learned;
 pub mod metrics;
+pub mod output;
 pub mod plant;
 pub mod plot;
 pub mod profile;

@@ -1,7 +1,6 @@
 //! What a closed-loop run records, and how it is written: `trace.csv`, `spikes.csv`.
 //!
-//! Files are written atomically: into a temporary file in the destination directory, flushed and
-//! synced, then renamed over the final name. A run interrupted at any point therefore leaves each
+//! Files are written atomically ([`crate::output`]): a run interrupted at any point leaves each
 //! output either complete (for the time simulated so far) or absent, never truncated.
 //!
 //! `trace.csv` has one row per gyro sample:
@@ -17,13 +16,13 @@
 //! `snn inspect` name neurons (`transform[2,3]`).
 
 use std::fmt::Write as _;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use snn_rolls::PopShape;
 
 use crate::interface::MotorUpdate;
+use crate::output::{self, AtomicFile};
 
 /// One gyro sample of a run, with the loop's state at that time.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -213,9 +212,8 @@ impl Trace {
 
     /// Writes `trace.csv` and `spikes.csv` into `dir` (created if missing), atomically.
     pub fn write_csvs(&self, dir: &Path, pops: &PopulationMap) -> std::io::Result<()> {
-        std::fs::create_dir_all(dir)?;
-        write_atomic(&dir.join("trace.csv"), self.trace_csv().as_bytes())?;
-        write_atomic(&dir.join("spikes.csv"), self.spikes_csv(pops).as_bytes())
+        output::write_in(dir, "trace.csv", self.trace_csv().as_bytes())?;
+        output::write_in(dir, "spikes.csv", self.spikes_csv(pops).as_bytes())
     }
 }
 
@@ -345,51 +343,24 @@ impl Recorder for Trace {
 /// that [`CsvStream::finish`] renames into place; dropped unfinished, it removes them, so each
 /// file is complete or absent.
 pub struct CsvStream {
-    trace: Option<(std::io::BufWriter<std::fs::File>, PathBuf, PathBuf)>,
-    spikes: Option<(std::io::BufWriter<std::fs::File>, PathBuf, PathBuf)>,
+    trace: Option<AtomicFile>,
+    spikes: Option<AtomicFile>,
     pops: PopulationMap,
     line: String,
-}
-
-fn open_stream(
-    path: PathBuf,
-    header: &str,
-) -> std::io::Result<(std::io::BufWriter<std::fs::File>, PathBuf, PathBuf)> {
-    let tmp = temp_path(&path);
-    let mut f = std::io::BufWriter::with_capacity(1 << 16, std::fs::File::create(&tmp)?);
-    f.write_all(header.as_bytes())?;
-    Ok((f, tmp, path))
-}
-
-fn close_stream(
-    s: Option<(std::io::BufWriter<std::fs::File>, PathBuf, PathBuf)>,
-) -> std::io::Result<()> {
-    let Some((f, tmp, path)) = s else {
-        return Ok(());
-    };
-    let result = (|| {
-        let f = f.into_inner().map_err(|e| e.into_error())?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, &path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
 }
 
 impl CsvStream {
     /// Starts both files in `dir` (created if missing); spikes are labelled with `pops`.
     pub fn create(dir: &Path, pops: PopulationMap) -> std::io::Result<CsvStream> {
-        std::fs::create_dir_all(dir)?;
+        output::create_dir(dir)?;
         let mut s = CsvStream {
             trace: None,
             spikes: None,
             pops,
             line: String::new(),
         };
-        s.trace = Some(open_stream(dir.join("trace.csv"), TRACE_HEADER)?);
-        s.spikes = Some(open_stream(dir.join("spikes.csv"), SPIKES_HEADER)?);
+        s.trace = Some(open_stream(dir, "trace.csv", TRACE_HEADER)?);
+        s.spikes = Some(open_stream(dir, "spikes.csv", SPIKES_HEADER)?);
         Ok(s)
     }
 
@@ -398,19 +369,15 @@ impl CsvStream {
         self.line.clear();
         push_trace_row(&mut self.line, r);
         match &mut self.trace {
-            Some((f, ..)) => f.write_all(self.line.as_bytes()),
+            Some(f) => f.write_all(self.line.as_bytes()),
             None => Ok(()),
         }
     }
 
     /// Replaces `trace.csv`'s header with an open-loop run's columns (before any row).
     pub fn set_open_columns(&mut self, columns: &OpenColumns) -> std::io::Result<()> {
-        use std::io::Seek as _;
-        if let Some((f, ..)) = &mut self.trace {
-            f.flush()?;
-            let file = f.get_mut();
-            file.set_len(0)?;
-            file.seek(std::io::SeekFrom::Start(0))?;
+        if let Some(f) = &mut self.trace {
+            f.truncate()?;
             f.write_all(columns.header().as_bytes())?;
         }
         Ok(())
@@ -421,7 +388,7 @@ impl CsvStream {
         self.line.clear();
         push_open_row(&mut self.line, r);
         match &mut self.trace {
-            Some((f, ..)) => f.write_all(self.line.as_bytes()),
+            Some(f) => f.write_all(self.line.as_bytes()),
             None => Ok(()),
         }
     }
@@ -433,27 +400,27 @@ impl CsvStream {
             push_spike_row(&mut self.line, &self.pops, t, n);
         }
         match &mut self.spikes {
-            Some((f, ..)) => f.write_all(self.line.as_bytes()),
+            Some(f) => f.write_all(self.line.as_bytes()),
             None => Ok(()),
         }
     }
 
     /// Flushes, syncs and renames both files into place.
     pub fn finish(mut self) -> std::io::Result<()> {
-        close_stream(self.trace.take())?;
-        close_stream(self.spikes.take())
+        if let Some(f) = self.trace.take() {
+            f.commit()?;
+        }
+        match self.spikes.take() {
+            Some(f) => f.commit(),
+            None => Ok(()),
+        }
     }
 }
 
-impl Drop for CsvStream {
-    fn drop(&mut self) {
-        for (_, tmp, _) in [self.trace.take(), self.spikes.take()]
-            .into_iter()
-            .flatten()
-        {
-            let _ = std::fs::remove_file(tmp);
-        }
-    }
+fn open_stream(dir: &Path, name: &str, header: &str) -> std::io::Result<AtomicFile> {
+    let mut f = AtomicFile::create(dir.join(name))?;
+    f.write_all(header.as_bytes())?;
+    Ok(f)
 }
 
 /// Physical neuron → (population name, index in the population).
@@ -515,50 +482,6 @@ impl PopulationMap {
     /// Number of neurons that belong to some population.
     pub fn neurons_used(&self) -> usize {
         self.by_neuron.iter().filter(|x| x.is_some()).count()
-    }
-}
-
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
-}
-
-/// Writes `bytes` to `path` atomically: a temporary file in the same directory, synced, renamed.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = temp_path(path);
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
-/// Runs `write` on a temporary path in `path`'s directory, then renames it over `path`
-/// (for writers that need a path, such as the PNG encoder).
-pub fn write_atomic_with<E: From<std::io::Error>>(
-    path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), E>,
-) -> Result<(), E> {
-    // Keep the extension so that encoders choosing a format by extension still work.
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = temp_path(path).with_extension(format!("part.{ext}"));
-    match write(&tmp) {
-        Ok(()) => std::fs::rename(&tmp, path).map_err(E::from),
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            Err(e)
-        }
     }
 }
 

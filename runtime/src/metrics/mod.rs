@@ -544,7 +544,6 @@ impl Summary {
 
     /// Writes `summary.json` into `dir` atomically.
     pub fn write(&self, dir: &std::path::Path) -> std::io::Result<()> {
-        std::fs::create_dir_all(dir)?;
-        crate::trace::write_atomic(&dir.join("summary.json"), self.to_json().as_bytes())
+        crate::output::write_in(dir, "summary.json", self.to_json().as_bytes())
     }
 }

@@ -24,9 +24,8 @@ use serde::{Deserialize, Serialize};
 use crate::experiment::ImageDescription;
 use crate::interface::MotorUpdate;
 use crate::metrics::Summary;
-use crate::trace::{
-    OpenColumns, OpenRow, ProbeWindow, Recorder, Trace, TraceRow, write_atomic, write_atomic_with,
-};
+use crate::output::{self, write_atomic, write_atomic_with};
+use crate::trace::{OpenColumns, OpenRow, ProbeWindow, Recorder, Trace, TraceRow};
 
 mod data;
 
@@ -907,7 +906,7 @@ fn write_both(
     draw_svg: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), String>,
 ) -> Result<(), PlotError> {
     register_font();
-    std::fs::create_dir_all(dir)?;
+    output::create_dir(dir)?;
     let png = dir.join(format!("{stem}.png"));
     write_atomic_with(&png, |tmp: &Path| {
         let root = BitMapBackend::new(tmp, size).into_drawing_area();
