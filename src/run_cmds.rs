@@ -17,12 +17,12 @@ use indicatif::{ProgressBar, ProgressStyle};
 use snn_compiler::ir::PlaceStrategy;
 use snn_lang::{Diagnostic, Span};
 use snn_rolls::ChipImage;
+use snn_runtime::Summary;
 use snn_runtime::emu::ChipConfig;
-use snn_runtime::experiment::{Experiment, ExperimentErrors, ImageDescription, Progress};
-use snn_runtime::metrics::Summary;
-use snn_runtime::plot::{FigureSpec, PanelGroup};
 use snn_runtime::profile::{ChipProfile, ProfileProtocol, profile_chip, profile_chip_under};
 use snn_runtime::session::{self, SessionError};
+use snn_runtime::{Experiment, ExperimentErrors, ImageDescription, Progress};
+use snn_runtime::{FigureSpec, PanelGroup};
 
 use crate::image_cmds::Placement;
 use crate::pipeline::{self, Failure};

@@ -22,10 +22,10 @@ use std::time::Instant;
 use clap::ValueEnum;
 use serde_json::json;
 use snn_rolls::ChipImage;
-use snn_runtime::experiment::{Action, Experiment};
-use snn_runtime::metrics::Summary;
+use snn_runtime::Summary;
 use snn_runtime::session;
 use snn_runtime::suite::{RunQueue, TABLE_HEADER, Tally, Verdict, repeat_goal_events};
+use snn_runtime::{Action, Experiment};
 
 use crate::image_cmds::Placement;
 use crate::pipeline::{self, Failure};

@@ -13,7 +13,7 @@ use std::sync::LazyLock;
 use serde_json::Value;
 use snn::run_cmds::read_experiment;
 use snn::suite_cmd::{parse_chips, repeated_file};
-use snn_runtime::metrics::Summary;
+use snn_runtime::Summary;
 use snn_runtime::suite::repeat_goal_events;
 
 fn examples() -> std::path::PathBuf {
@@ -21,7 +21,7 @@ fn examples() -> std::path::PathBuf {
 }
 
 /// The schedule without spans: what the runner acts on.
-fn schedule(e: &snn_runtime::experiment::Experiment) -> Vec<String> {
+fn schedule(e: &snn_runtime::Experiment) -> Vec<String> {
     e.events
         .iter()
         .map(|ev| format!("{} {:?}", ev.at.us(), ev.action))

@@ -65,7 +65,7 @@ fn diagnostics(kind: Kind, src: &str) -> Vec<Diagnostic> {
             Ok(file) => snn_lang::analyse(&file).1,
             Err(diags) => diags,
         },
-        Kind::Experiment => match snn_runtime::experiment::Experiment::parse(src) {
+        Kind::Experiment => match snn_runtime::Experiment::parse(src) {
             Ok(_) => Vec::new(),
             // As `snn run` turns them into diagnostics.
             Err(errs) => errs

@@ -14,7 +14,7 @@ use snn_compiler::profile::MismatchProfile;
 use snn_rolls::Rolls;
 use snn_rolls::{ChipImage, CommandKind};
 use snn_rolls::{EmitMeta, emit};
-use snn_runtime::experiment::Experiment;
+use snn_runtime::Experiment;
 use snn_runtime::session;
 
 fn controller() -> ChipImage {

@@ -102,7 +102,7 @@ pub fn run_experiment(
 /// image's shapes), then `weights.csv` (the plastic synapses' initial and final states),
 /// `summary.json`, `figure.png/.svg` and `settling.png/.svg` drawn with
 /// `figure`. Memory stays bounded whatever the duration ([`RunFiles`]); the files are those
-/// [`write_outputs`](crate::experiment::write_outputs) writes from the whole trace. A run
+/// [`write_outputs`](crate::write_outputs) writes from the whole trace. A run
 /// stopped by `progress` writes everything simulated so far, marked `"interrupted": true`. On
 /// an error the CSV files are removed (files already written stay). Returns the summary.
 pub fn run_experiment_to(

@@ -23,9 +23,9 @@ use std::sync::OnceLock;
 use common::{compile_for, read};
 use snn_compiler::ir::PlaceStrategy;
 use snn_rolls::ChipImage;
-use snn_runtime::experiment::{Experiment, RunOutput};
-use snn_runtime::metrics::Summary;
+use snn_runtime::Summary;
 use snn_runtime::session;
+use snn_runtime::{Experiment, RunOutput};
 
 /// The chip seeds of these tests.
 const SEEDS: [u64; 3] = [1, 2, 5];

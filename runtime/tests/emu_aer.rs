@@ -119,7 +119,7 @@ fn a_bias_word_changes_behaviour_like_set_bias() {
 
 /// Drive the network through the closed-loop trait in `slice_us` slices.
 fn through_trait(slice_us: u64) -> Vec<(u64, u8)> {
-    use snn_runtime::interface::SpikingChip;
+    use snn_runtime::SpikingChip;
     let mut chip = low_level();
     let stim: Vec<(u64, u32)> = testnet::stimuli(0, 600_000)
         .iter()

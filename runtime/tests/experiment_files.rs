@@ -1,8 +1,8 @@
 //! Experiment files: the shipped examples, a round trip, and located errors for bad input.
 
-use snn_runtime::experiment::{Action, Experiment, ImageDescription, PopulationDesc};
-use snn_runtime::interface::{CommandBinding, MotorSpec, SensorBinding, stimulus_address};
-use snn_runtime::plant::Time;
+use snn_runtime::Time;
+use snn_runtime::{Action, Experiment, ImageDescription, PopulationDesc};
+use snn_runtime::{CommandBinding, MotorSpec, SensorBinding, stimulus_address};
 
 /// An image description shaped like the paper's controller (5 goals, a feedback switch).
 fn image() -> ImageDescription {

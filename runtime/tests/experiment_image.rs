@@ -4,9 +4,9 @@ use snn_rolls::{
     ChipImage, CommandKind, CommandSpec, PopShape, PopulationMap, Route, RouteSource, SensorSpec,
     Tap,
 };
-use snn_runtime::experiment::{Experiment, ImageDescription};
-use snn_runtime::interface::stimulus_address;
-use snn_runtime::plant::Time;
+use snn_runtime::Time;
+use snn_runtime::stimulus_address;
+use snn_runtime::{Experiment, ImageDescription};
 
 fn route(source: RouteSource, neuron: u8, row: u16, rate_hz: f64) -> Route {
     Route {

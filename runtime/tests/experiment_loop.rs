@@ -3,14 +3,14 @@
 
 use std::ops::ControlFlow;
 
-use snn_runtime::experiment::{Experiment, ImageDescription, PopulationDesc, Runner};
-use snn_runtime::interface::{
+use snn_runtime::PopulationMap;
+use snn_runtime::SimPushbot;
+use snn_runtime::Time;
+use snn_runtime::summarize;
+use snn_runtime::{
     ChipError, CommandBinding, MotorSpec, SensorBinding, SpikingChip, stimulus_address,
 };
-use snn_runtime::metrics::summarize;
-use snn_runtime::plant::Time;
-use snn_runtime::robot::SimPushbot;
-use snn_runtime::trace::PopulationMap;
+use snn_runtime::{Experiment, ImageDescription, PopulationDesc, Runner};
 
 const F0: u8 = 10; // feedback neurons 10..15
 const G0: u8 = 20; // goal neurons 20..25
@@ -274,8 +274,8 @@ fn a_run_is_deterministic_and_checks_the_image_first() {
 
 #[test]
 fn write_outputs_writes_every_file_and_a_readable_summary() {
-    use snn_runtime::experiment::write_outputs;
-    use snn_runtime::plot::FigureSpec;
+    use snn_runtime::FigureSpec;
+    use snn_runtime::write_outputs;
     let exp = Experiment::parse(EXP).unwrap();
     let img = image();
     let mut robot = SimPushbot::new(&exp.plant, exp.plant_seed).unwrap();

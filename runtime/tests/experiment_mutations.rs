@@ -8,8 +8,8 @@ use snn_compiler::place::PlaceConfig;
 use snn_compiler::profile::MismatchProfile;
 use snn_rolls::Rolls;
 use snn_rolls::{EmitMeta, emit};
-use snn_runtime::experiment::{Action, Experiment, ImageDescription};
-use snn_runtime::plant::{Plant, Time};
+use snn_runtime::{Action, Experiment, ImageDescription};
+use snn_runtime::{Plant, Time};
 
 fn repo(rel: &str) -> String {
     format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"))

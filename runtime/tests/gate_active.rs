@@ -5,7 +5,7 @@
 mod common;
 
 use snn_rolls::ChipImage;
-use snn_runtime::experiment::Experiment;
+use snn_runtime::Experiment;
 use snn_runtime::session;
 
 const SRC: &str = include_str!("../../tests/fixtures/gate_active.snn");

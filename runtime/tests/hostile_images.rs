@@ -14,10 +14,10 @@ use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::profile::MismatchProfile;
 use snn_rolls::binary;
 use snn_rolls::{ChipImage, CommandKind, PopShape, RouteSource, limits};
+use snn_runtime::SimPushbot;
 use snn_runtime::emu::ChipConfig;
-use snn_runtime::experiment::{Experiment, ImageDescription, Runner};
-use snn_runtime::robot::SimPushbot;
 use snn_runtime::session;
+use snn_runtime::{Experiment, ImageDescription, Runner};
 
 /// Sources of the base images: the examples and the shared two-goal fixture.
 const SOURCES: [&str; 5] = [
@@ -452,10 +452,10 @@ fn huge_bins_and_command_sizes_are_refused_before_allocation() {
 /// The encoders and the decoder apply the image's bounds to descriptions from anywhere.
 #[test]
 fn encoders_and_decoders_refuse_what_an_image_may_not_hold() {
-    use snn_runtime::interface::{
+    use snn_runtime::Time;
+    use snn_runtime::{
         CommandBinding, CommandEncoder, MotorDecoder, MotorSpec, SensorBinding, SensorEncoder,
     };
-    use snn_runtime::plant::Time;
     let sensor = |lo: f64, hi: f64, bins: usize| SensorBinding {
         name: "imu".into(),
         channel: 2,

@@ -1,10 +1,10 @@
 //! Interface binning, stimulus trains and spike counting on hand-made inputs.
 
-use snn_runtime::interface::{
+use snn_runtime::Time;
+use snn_runtime::{
     CommandBinding, CommandEncoder, MotorDecoder, MotorSpec, MotorUpdate, RateChip, SensorBinding,
     SensorEncoder, SpikingChip, stimulus_address,
 };
-use snn_runtime::plant::Time;
 
 fn gyro_spec() -> SensorBinding {
     SensorBinding {

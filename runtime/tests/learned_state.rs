@@ -10,11 +10,11 @@ use common::{compile_with, read};
 use snn_compiler::ir::PlaceStrategy;
 use snn_compiler::profile::MismatchProfile;
 use snn_rolls::ChipImage;
-use snn_runtime::experiment::Experiment;
-use snn_runtime::metrics::{PlasticCounts, Summary};
-use snn_runtime::plant::Time;
-use snn_runtime::plot::FigureSpec;
+use snn_runtime::Experiment;
+use snn_runtime::FigureSpec;
+use snn_runtime::Time;
 use snn_runtime::session;
+use snn_runtime::{PlasticCounts, Summary};
 
 fn controller() -> ChipImage {
     let ideal = MismatchProfile::ideal("ideal", 256, 100.0);

@@ -1,7 +1,7 @@
 //! Metrics on hand-made traces with answers derived by hand.
 
-use snn_runtime::metrics::{MetricsConfig, summarize};
-use snn_runtime::trace::{ProbeWindow, Trace, TraceRow};
+use snn_runtime::{MetricsConfig, summarize};
+use snn_runtime::{ProbeWindow, Trace, TraceRow};
 
 /// A 200 Hz trace over `secs` with gyro, goal and command given as functions of time in seconds.
 fn trace(
@@ -38,8 +38,8 @@ fn trace(
 }
 
 const CFG: MetricsConfig = MetricsConfig {
-    settle_hold: snn_runtime::plant::Time(1_000_000),
-    smoothing: snn_runtime::plant::Time(100_000),
+    settle_hold: snn_runtime::Time(1_000_000),
+    smoothing: snn_runtime::Time(100_000),
 };
 
 fn close(a: f64, b: f64) -> bool {
@@ -178,7 +178,7 @@ fn probes_time_from_the_goal_onset_and_hide_their_steps() {
 
 #[test]
 fn the_fluctuation_is_pooled_over_the_steps_near_the_operating_point() {
-    use snn_runtime::metrics::{StepMetrics, Summary};
+    use snn_runtime::{StepMetrics, Summary};
     let step = |goal: usize, settling: Option<f64>, std: f64, plant: f64| StepMetrics {
         t_s: 0.0,
         from: None,

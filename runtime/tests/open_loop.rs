@@ -8,9 +8,9 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 use snn_rolls::ChipImage;
-use snn_runtime::experiment::{Experiment, ImageDescription, Progress, write_outputs};
-use snn_runtime::plot::FigureSpec;
+use snn_runtime::FigureSpec;
 use snn_runtime::session::{self, SessionError};
+use snn_runtime::{Experiment, ImageDescription, Progress, write_outputs};
 
 /// A tonic population and one driven by a switch command (the command-line tests' fixture).
 const NET: &str = include_str!("../../tests/fixtures/open_loop/tonic_switch.snn");
@@ -178,10 +178,10 @@ fn a_sensor_without_a_motor_tap_is_refused_before_running() {
 
 mod generated {
     use proptest::prelude::*;
-    use snn_runtime::experiment::{
+    use snn_runtime::{
         Action, Experiment, ImageDescription, OPEN_LOOP_TICK_US, PopulationDesc, Runner,
     };
-    use snn_runtime::interface::{CommandBinding, RateChip, stimulus_address};
+    use snn_runtime::{CommandBinding, RateChip, stimulus_address};
 
     /// An open-loop image: `a` (three values, one neuron each) and the switch `s`.
     fn image() -> ImageDescription {

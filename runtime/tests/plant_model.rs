@@ -1,6 +1,6 @@
 //! Plant step response, calibration, noise statistics and hold-back against the formulas.
 
-use snn_runtime::plant::{HoldKind, Plant, PlantConfig, Time};
+use snn_runtime::{HoldKind, Plant, PlantConfig, Time};
 
 fn quiet() -> PlantConfig {
     PlantConfig {
@@ -196,7 +196,7 @@ fn bad_config_is_rejected_with_the_field() {
 
 mod properties {
     use proptest::prelude::*;
-    use snn_runtime::plant::Time;
+    use snn_runtime::Time;
 
     proptest! {
         /// Display and parse agree for every time.
@@ -209,7 +209,7 @@ mod properties {
         /// The steady gyro is odd, monotonic and saturates at the firmware limit.
         #[test]
         fn steady_gyro_is_monotonic(u in -300i32..300) {
-            let cfg = snn_runtime::plant::PlantConfig::default();
+            let cfg = snn_runtime::PlantConfig::default();
             prop_assert!(cfg.steady_gyro(u) <= cfg.steady_gyro(u + 1));
             prop_assert!((cfg.steady_gyro(u) + cfg.steady_gyro(-u)).abs() < 1e-9);
             prop_assert!(cfg.steady_gyro(u).abs() <= cfg.steady_gyro(100) + 1e-9);

@@ -1,7 +1,7 @@
 //! The Pushbot command set at the robot boundary: parsing and the simulated robot's replies.
 
-use snn_runtime::plant::PlantConfig;
-use snn_runtime::robot::{
+use snn_runtime::PlantConfig;
+use snn_runtime::{
     Robot, RobotCommand, RobotError, RobotReply, SimPushbot, parse_command, parse_reply,
 };
 

@@ -1,13 +1,13 @@
 //! The run figure and the settling plot are produced, decode, and carry the expected labels.
 
-use snn_runtime::experiment::{Experiment, ImageDescription, PopulationDesc, Runner};
-use snn_runtime::interface::{
+use snn_runtime::SimPushbot;
+use snn_runtime::Time;
+use snn_runtime::summarize;
+use snn_runtime::{
     ChipError, CommandBinding, MotorSpec, SensorBinding, SpikingChip, stimulus_address,
 };
-use snn_runtime::metrics::summarize;
-use snn_runtime::plant::Time;
-use snn_runtime::plot::{FigureSpec, write_run_figure, write_settling_figure};
-use snn_runtime::robot::SimPushbot;
+use snn_runtime::{Experiment, ImageDescription, PopulationDesc, Runner};
+use snn_runtime::{FigureSpec, write_run_figure, write_settling_figure};
 
 /// Populations: G 0..5, F 5..10, Dp 10..15, Dm 15..19, Ms 20..25, Mr 30..35.
 const G: u8 = 0;

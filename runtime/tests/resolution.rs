@@ -11,8 +11,8 @@ mod common;
 
 use common::{compile_source_for, read};
 use snn_compiler::ir::PlaceStrategy;
-use snn_runtime::experiment::Experiment;
-use snn_runtime::metrics::Summary;
+use snn_runtime::Experiment;
+use snn_runtime::Summary;
 use snn_runtime::session;
 
 /// The controller at resolution `n`: gain W / 640 (two Mr neurons per level at about 80 Hz,

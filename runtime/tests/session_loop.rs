@@ -5,9 +5,9 @@
 mod common;
 
 use snn_rolls::ChipImage;
-use snn_runtime::experiment::{Experiment, RunOutput};
-use snn_runtime::metrics::{MetricsConfig, Summary, summarize};
 use snn_runtime::session::{self, SessionError};
+use snn_runtime::{Experiment, RunOutput};
+use snn_runtime::{MetricsConfig, Summary, summarize};
 
 /// The two-goal network shared with the command-line tests (its header says what it does).
 const SRC: &str = include_str!("../../tests/fixtures/two_goals.snn");
@@ -130,9 +130,9 @@ fn an_experiment_that_does_not_fit_the_image_is_located_before_anything_runs() {
 
 #[test]
 fn load_programs_the_chip_through_its_aer_words() {
+    use snn_runtime::SimPushbot;
     use snn_runtime::emu::{Chip, ChipConfig};
-    use snn_runtime::experiment::{ImageDescription, Runner};
-    use snn_runtime::robot::SimPushbot;
+    use snn_runtime::{ImageDescription, Runner};
     let img = image();
     let words = snn_rolls::program::encode(&img).expect("encodes");
     let loaded = session::load(&img, 1, ChipConfig::default()).expect("loads");

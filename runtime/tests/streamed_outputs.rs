@@ -12,12 +12,12 @@ use std::path::{Path, PathBuf};
 
 use proptest::prelude::*;
 use snn_rolls::ChipImage;
-use snn_runtime::experiment::{Experiment, ImageDescription, write_outputs};
-use snn_runtime::metrics::{MetricsConfig, MetricsStream, Summary, summarize};
-use snn_runtime::plant::Time;
-use snn_runtime::plot::FigureSpec;
+use snn_runtime::FigureSpec;
+use snn_runtime::Time;
 use snn_runtime::session;
-use snn_runtime::trace::{PopulationMap, ProbeWindow, Trace, TraceRow};
+use snn_runtime::{Experiment, ImageDescription, write_outputs};
+use snn_runtime::{MetricsConfig, MetricsStream, Summary, summarize};
+use snn_runtime::{PopulationMap, ProbeWindow, Trace, TraceRow};
 
 fn controller() -> ChipImage {
     common::ideal_image(include_str!("../../examples/controller.snn"))
@@ -43,7 +43,7 @@ fn without_wall(json: &str) -> String {
 fn same_files(name: &str, img: &ChipImage, exp: &Experiment, stop_us: Option<u64>) -> Summary {
     let desc = ImageDescription::from_chip_image(img).unwrap();
     let spec = FigureSpec::paper(name);
-    let stop = |p: &snn_runtime::experiment::Progress| {
+    let stop = |p: &snn_runtime::Progress| {
         if stop_us.is_some_and(|s| p.t_us >= s) {
             ControlFlow::Break(())
         } else {

@@ -3,9 +3,9 @@
 //! tested on hand-made summaries; values that were not measured (a goal never reached) are
 //! printed as such, never filled in.
 
-use snn_runtime::metrics::{HoldMetrics, StepMetrics, Summary};
-use snn_runtime::plant::PlantConfig;
+use snn_runtime::PlantConfig;
 use snn_runtime::profile::ChipProfile;
+use snn_runtime::{HoldMetrics, StepMetrics, Summary};
 
 use snn_runtime::suite::{BAND, median};
 
@@ -337,7 +337,7 @@ fn layout(title: String, rows: &[Row]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use snn_runtime::metrics::{HoldMetrics, ProbeMetrics};
+    use snn_runtime::{HoldMetrics, ProbeMetrics};
 
     fn step(t_s: f64, from: Option<usize>, goal: usize, settling: Option<f64>) -> StepMetrics {
         StepMetrics {

@@ -29,11 +29,11 @@ use std::time::Instant;
 use rayon::prelude::*;
 use snn_compiler::ir::PlaceStrategy;
 use snn_rolls::ChipImage;
+use snn_runtime::SimPushbot;
 use snn_runtime::emu::{Chip, ChipConfig};
-use snn_runtime::experiment::{Experiment, ImageDescription, Runner};
-use snn_runtime::interface::{ChipError, SpikingChip, StimulusTrains};
-use snn_runtime::robot::SimPushbot;
 use snn_runtime::session;
+use snn_runtime::{ChipError, SpikingChip, StimulusTrains};
+use snn_runtime::{Experiment, ImageDescription, Runner};
 
 use super::common::{compile_for, read};
 use super::cpu_s;

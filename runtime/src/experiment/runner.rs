@@ -498,8 +498,8 @@ fn command_marks(exp: &Experiment) -> Vec<(u64, String)> {
 /// byte for byte (figures: pixel for pixel while the run is under the figure data's
 /// capacities), as [`write_outputs`] writes from the whole trace.
 ///
-/// [`MetricsStream`]: crate::metrics::MetricsStream
-/// [`FigureData`]: crate::plot::FigureData
+/// [`MetricsStream`]: crate::MetricsStream
+/// [`FigureData`]: crate::FigureData
 pub struct RunFiles {
     csv: Option<crate::trace::CsvStream>,
     metrics: crate::metrics::MetricsStream,

@@ -8,8 +8,8 @@ use super::train::RegularTrain;
 use super::{InterfaceError, StimulusTrains};
 
 /// A command bound to the chip: value `v` stimulates `values[v]`; a switch has one value. The
-/// image declares the command ([`snn_rolls::image::CommandSpec`]: name, select or switch) and
-/// its routes separately; [`crate::experiment::ImageDescription`] joins them into this, and
+/// image declares the command ([`snn_rolls::CommandSpec`]: name, select or switch) and
+/// its routes separately; [`crate::ImageDescription`] joins them into this, and
 /// adds the image's tonic routes as commands on from t = 0.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -8,8 +8,8 @@ use super::train::RegularTrain;
 use super::{InterfaceError, StimulusTrains};
 
 /// A sensor bound to the chip: a gyro channel binned into ranges, one set of stimulus targets
-/// per bin. The image declares the sensor ([`snn_rolls::image::SensorSpec`]: name, channel,
-/// range, bins) and its routes separately; [`crate::experiment::ImageDescription`] joins them
+/// per bin. The image declares the sensor ([`snn_rolls::SensorSpec`]: name, channel,
+/// range, bins) and its routes separately; [`crate::ImageDescription`] joins them
 /// into this, the form the encoder drives.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
