@@ -22,6 +22,7 @@
 use std::collections::BTreeMap;
 use std::fmt;
 
+use serde::{Deserialize, Serialize};
 use snn_lang::Span;
 
 use crate::arena::{Arena, handle};
@@ -139,13 +140,17 @@ impl fmt::Display for Shape {
     }
 }
 
-/// Which leak time constant a neuron uses (targets with `per_neuron_tau_select`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
+/// Which leak time constant a neuron uses (targets with `per_neuron_tau_select`). Back ends
+/// store it in their images as is (ROLLS: `Default` is `IF_TAU2_N`, `Alternative` `IF_TAU1_N`).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
 pub enum TauSelect {
-    /// The chip's default leak (ROLLS: τ2).
+    /// The chip's default leak, every neuron's state after reset (ROLLS: τ2, `IF_TAU2_N`).
     #[default]
     Default,
-    /// The alternative leak (ROLLS: τ1).
+    /// The alternative leak, selected per neuron (ROLLS: τ1, `IF_TAU1_N`, the word
+    /// `1249026 + n`).
     Alternative,
 }
 

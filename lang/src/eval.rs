@@ -18,9 +18,11 @@ use crate::{Diagnostic, Span};
 /// Default size of a WTA group's inhibitory pool when the source gives no `pool` line.
 pub const DEFAULT_WTA_POOL: usize = 1;
 
-/// Index of a population in [`Resolved::pops`] (declaration order).
+/// Index of a declared population in [`Resolved::pops`] (declaration order, WTA pools included).
+/// Not the compiler's IR population handle: the lowering adds populations the source does not
+/// declare (e.g. a learning gate's inverter), so the two numberings differ.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct PopId(pub u32);
+pub struct DeclaredPopId(pub u32);
 
 /// What declared a population.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -80,7 +82,7 @@ pub struct Resolved {
     /// Every population with a valid size, in declaration order.
     pub pops: Vec<PopInfo>,
     /// Name -> index into `pops`.
-    pub by_name: BTreeMap<String, PopId>,
+    pub by_name: BTreeMap<String, DeclaredPopId>,
 }
 
 /// The code and message of evaluation errors (`E03xx`).
@@ -90,7 +92,7 @@ fn err(code: &'static str, msg: &str, span: Span, label: impl Into<String>) -> B
 
 impl Resolved {
     /// The population called `name`, if declared with a valid size.
-    pub fn pop(&self, name: &str) -> Option<(PopId, &PopInfo)> {
+    pub fn pop(&self, name: &str) -> Option<(DeclaredPopId, &PopInfo)> {
         let id = *self.by_name.get(name)?;
         self.pops.get(id.0 as usize).map(|p| (id, p))
     }

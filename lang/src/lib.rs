@@ -22,6 +22,6 @@ pub mod report;
 
 pub use check::{analyse, check, resolve};
 pub use diag::{Diagnostic, Label, Severity, Span};
-pub use eval::{PopId, PopInfo, PopKind, Resolved};
+pub use eval::{DeclaredPopId, PopInfo, PopKind, Resolved};
 pub use fmt::{format_file, format_source};
 pub use parser::parse;

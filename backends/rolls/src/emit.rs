@@ -24,7 +24,7 @@ use std::collections::BTreeMap;
 use snn_compiler::arena::Handle;
 use snn_compiler::ir::{
     ArrayKind, ChipParam, CommandKind as IrCommandKind, InputSource, Network, PlaceStrategy,
-    Placement, PlasticState, Polarity, ProjectionId, Quantized, TauSelect as IrTau,
+    Placement, PlasticState, Polarity, ProjectionId, Quantized,
 };
 use snn_compiler::quant::plastic_units;
 use snn_compiler::validate::{NetworkInfo, neuron_name};
@@ -238,9 +238,9 @@ fn map_neurons(
         let setting = &mut img.neurons[usize::from(p)];
         setting.used = true;
         if let Some(pop) = net.populations.get(neuron.pop)
-            && pop.settings.tau == IrTau::Alternative
+            && pop.settings.tau == TauSelect::Alternative
         {
-            setting.tau = TauSelect::Tau1;
+            setting.tau = TauSelect::Alternative;
         }
     }
     if !errs.is_empty() {

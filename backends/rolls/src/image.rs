@@ -203,7 +203,7 @@ impl NeuronSetting {
     /// The words `used`/`unused` and `tau1`/`tau2` for a neuron the text forms list (one that is
     /// used or selects τ1, i.e. differs from a cleared chip), `None` for the others.
     pub fn listed_words(&self) -> Option<(&'static str, &'static str)> {
-        let tau1 = self.tau == TauSelect::Tau1;
+        let tau1 = self.tau == TauSelect::Alternative;
         (self.used || tau1).then_some((
             if self.used { "used" } else { "unused" },
             if tau1 { "tau1" } else { "tau2" },

@@ -86,7 +86,7 @@ pub fn summary(img: &ChipImage) -> String {
     let tau1 = img
         .neurons
         .iter()
-        .filter(|n| n.tau == TauSelect::Tau1)
+        .filter(|n| n.tau == TauSelect::Alternative)
         .count();
     let _ = writeln!(
         o,

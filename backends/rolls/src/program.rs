@@ -60,7 +60,7 @@ pub fn encode(img: &ChipImage) -> Result<Vec<AerWord>, ProgramError> {
     w.push(AerWord::ResetTau2Assert);
     w.push(AerWord::ResetTau2Deassert);
     for (neuron, n) in (0u8..=255).zip(&img.neurons) {
-        if n.tau == TauSelect::Tau1 {
+        if n.tau == TauSelect::Alternative {
             w.push(AerWord::SetTau1 { neuron });
         }
     }
@@ -141,11 +141,11 @@ pub fn decode(words: &[AerWord]) -> Result<ChipImage, ProgramError> {
             }
             AerWord::ResetTau2Assert => {
                 for n in &mut img.neurons {
-                    n.tau = TauSelect::Tau2;
+                    n.tau = TauSelect::Default;
                 }
             }
             AerWord::SetTau1 { neuron } => {
-                img.neurons[usize::from(neuron)].tau = TauSelect::Tau1;
+                img.neurons[usize::from(neuron)].tau = TauSelect::Alternative;
             }
             AerWord::StpLatch {
                 latch,

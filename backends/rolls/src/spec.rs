@@ -130,17 +130,10 @@ pub fn row_kind(row: u16) -> Option<RowKind> {
     }
 }
 
-/// The leak bias a neuron uses.
-#[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
-)]
-pub enum TauSelect {
-    /// `IF_TAU2_N`, every neuron's state after reset.
-    #[default]
-    Tau2,
-    /// `IF_TAU1_N`, selected per neuron by the word `1249026 + n`.
-    Tau1,
-}
+/// The leak bias a neuron uses: the compiler's [`TauSelect`], stored in the image as is
+/// (`Default` is `IF_TAU2_N`, every neuron's state after reset; `Alternative` is `IF_TAU1_N`,
+/// selected per neuron by the word `1249026 + n`).
+pub use snn_compiler::ir::TauSelect;
 
 /// The latch bits of a non-plastic synapse for an integer weight level, NCSRobotLib's convention
 /// (NRL `ROLLSArchitecture.cpp::apply`): 0 = disconnected, sign = exc/inh,

@@ -161,7 +161,7 @@ fn emits_latches_routes_taps_and_biases() {
     assert_eq!(img.ltp.get(101, 5), LTP_CONNECT | LTP_HIGH);
     assert_eq!(img.ltp.get(101, 6), LTP_CONNECT);
     assert_eq!(img.neurons_used(), 5);
-    assert_eq!(img.neurons[255].tau, TauSelect::Tau1);
+    assert_eq!(img.neurons[255].tau, TauSelect::Alternative);
     assert_eq!(img.routes.len(), 4);
     assert_eq!((img.routes[0].neuron, img.routes[0].row), (5, 512));
     assert_eq!(

@@ -182,7 +182,7 @@ fn arb_image() -> impl Strategy<Value = ChipImage> {
                 img.ltp.set(post, pre, ltp & (LTP_CONNECT | LTP_HIGH | 2));
             }
             for n in tau1 {
-                img.neurons[usize::from(n)].tau = TauSelect::Tau1;
+                img.neurons[usize::from(n)].tau = TauSelect::Alternative;
             }
             let mut next = 100u8;
             for (k, size) in pops.into_iter().enumerate() {

@@ -25,7 +25,7 @@ fn small_network_stream_matches_hand_derived_words() {
         stp_bits(StpLevel::from_level(2).unwrap_or_default(), false),
     );
     img.ltp.set(2, 1, LTP_CONNECT | LTP_HIGH);
-    img.neurons[255].tau = TauSelect::Tau1;
+    img.neurons[255].tau = TauSelect::Alternative;
     let w = raw(&img);
     assert_eq!(w.len(), 67 + 3 + 3 + 1 + 1);
     // Bias 0 IF_RST_N: 0.5 pA -> coarse 7 (bit-reversed 7) fine 9, high, normal, n, on:
@@ -98,7 +98,7 @@ fn stimuli_and_unmapped_words_are_rejected_with_their_index() {
 #[test]
 fn listing_shows_index_word_and_meaning() {
     let mut img = ChipImage::new();
-    img.neurons[4].tau = TauSelect::Tau1;
+    img.neurons[4].tau = TauSelect::Alternative;
     let words = program::encode(&img).unwrap_or_default();
     let text = program::listing(&words);
     let lines: Vec<&str> = text.lines().collect();

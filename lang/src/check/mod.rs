@@ -13,7 +13,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use crate::ast::*;
-use crate::eval::{DEFAULT_WTA_POOL, PopId, PopInfo, PopKind, Resolved};
+use crate::eval::{DEFAULT_WTA_POOL, DeclaredPopId, PopInfo, PopKind, Resolved};
 use crate::{Diagnostic, Span};
 
 mod items;
@@ -341,7 +341,7 @@ impl Checker {
             return false;
         }
         if let Some(size) = size {
-            let id = PopId(self.res.pops.len() as u32);
+            let id = DeclaredPopId(self.res.pops.len() as u32);
             self.res.by_name.insert(name.name.clone(), id);
             self.res.pops.push(PopInfo {
                 name: name.name.clone(),

@@ -456,9 +456,9 @@ fn neuron_line(l: &mut Line, img: &mut ChipImage) -> Result<u8, TextError> {
     let n: u8 = l.num("a neuron 0..=255")?;
     let used = l.choice("used", "unused")?;
     let tau = if l.choice("tau1", "tau2")? {
-        TauSelect::Tau1
+        TauSelect::Alternative
     } else {
-        TauSelect::Tau2
+        TauSelect::Default
     };
     img.neurons[usize::from(n)] = image::NeuronSetting { tau, used };
     Ok(n)

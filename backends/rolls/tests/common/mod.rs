@@ -39,8 +39,8 @@ pub fn sample() -> ChipImage {
             auxiliary,
         });
     }
-    img.neurons[40].tau = TauSelect::Tau1;
-    img.neurons[255].tau = TauSelect::Tau1;
+    img.neurons[40].tau = TauSelect::Alternative;
+    img.neurons[255].tau = TauSelect::Alternative;
     // fb -> m excitatory levels 1..4, m -> pool +2, pool -> m inhibitory -3.
     img.stp.set(30, 20, level(1));
     img.stp.set(31, 22, level(2));
