@@ -6,6 +6,7 @@
 //! only when standard error is a terminal; otherwise (pipes, files, tests) the plain Unicode
 //! theme is used so the output is stable.
 
+use snn_lang::codes;
 use std::io::IsTerminal;
 
 use miette::{GraphicalReportHandler, GraphicalTheme};
@@ -68,7 +69,7 @@ pub fn decode_source(bytes: Vec<u8>) -> Result<String, Box<(String, Diagnostic)>
         // bad bytes became one U+FFFD (3 bytes) each sequence.
         let span = snn_lang::Span::new(at, at + 3.min(lossy.len() - at));
         let d = Diagnostic::error(
-            "E0001",
+            codes::E0001,
             "file is not valid UTF-8",
             span,
             format!("{len} invalid byte(s) here"),

@@ -8,6 +8,7 @@
 //! files. Runs are deterministic: the chip seed fixes the mismatch, the experiment's plant seed
 //! the noise; only wall-clock fields differ between two runs.
 
+use snn_lang::codes;
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -27,10 +28,6 @@ use snn_runtime::{FigureSpec, PanelGroup};
 use crate::image_cmds::Placement;
 use crate::pipeline::{self, Failure};
 
-/// Code of an experiment file that is wrong on its own (syntax, keys, units, order).
-pub const E_EXPERIMENT: &str = "E4001";
-/// Code of an experiment file that does not fit the chip image (names, values, routes).
-pub const E_EXPERIMENT_IMAGE: &str = "E4002";
 
 pub(crate) mod report;
 
@@ -220,9 +217,9 @@ fn experiment_failure(
     path: &Path,
     src: &str,
     errs: &ExperimentErrors,
-    code: &'static str,
+    code: codes::Code,
 ) -> Failure {
-    let label = if code == E_EXPERIMENT {
+    let label = if code == codes::E4001 {
         "here"
     } else {
         "does not match the chip image"
@@ -257,7 +254,7 @@ pub fn read_experiment(path: &Path) -> Result<ExperimentFile, Failure> {
             src,
             exp,
         }),
-        Err(errs) => Err(experiment_failure(path, &src, &errs, E_EXPERIMENT)),
+        Err(errs) => Err(experiment_failure(path, &src, &errs, codes::E4001)),
     }
 }
 
@@ -270,7 +267,7 @@ pub fn check_against(
         .map_err(|e| Failure::msg(format!("the chip image's interface is unusable: {e}")))?;
     file.exp
         .check(&desc)
-        .map_err(|errs| experiment_failure(&file.path, &file.src, &errs, E_EXPERIMENT_IMAGE))?;
+        .map_err(|errs| experiment_failure(&file.path, &file.src, &errs, codes::E4002))?;
     Ok(desc)
 }
 

@@ -73,7 +73,7 @@ fn diagnostics(kind: Kind, src: &str) -> Vec<Diagnostic> {
                 .iter()
                 .map(|e| {
                     let span = Span::new(e.span.start, e.span.end.max(e.span.start));
-                    Diagnostic::error("E4001", e.message.clone(), span, "here")
+                    Diagnostic::error(snn_lang::codes::E4001, e.message.clone(), span, "here")
                 })
                 .collect(),
         },

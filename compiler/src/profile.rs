@@ -27,6 +27,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
+use snn_lang::codes;
 use snn_lang::{Diagnostic, Span};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
@@ -95,7 +96,7 @@ pub struct MismatchProfile {
 }
 
 fn err(
-    code: &'static str,
+    code: codes::Code,
     msg: impl Into<String>,
     span: std::ops::Range<usize>,
     label: &str,
@@ -136,7 +137,7 @@ impl<'a, 'i> Fields<'a, 'i> {
             if !known.contains(&k.get_ref().as_ref()) {
                 self.errs.push(
                     err(
-                        "E1051",
+                        codes::E1051,
                         format!("unknown key `{}` in {}", k.get_ref(), self.what),
                         k.span(),
                         "unknown key",
@@ -157,7 +158,7 @@ impl<'a, 'i> Fields<'a, 'i> {
         let v = self.table.get(key);
         if v.is_none() && required {
             self.errs.push(err(
-                "E1052",
+                codes::E1052,
                 format!("missing key `{key}` in {}", self.what),
                 self.span.clone(),
                 "in this table",
@@ -168,7 +169,7 @@ impl<'a, 'i> Fields<'a, 'i> {
 
     fn wrong_type(&mut self, key: &str, v: &Spanned<DeValue<'_>>, want: &str) {
         self.errs.push(err(
-            "E1053",
+            codes::E1053,
             format!("`{key}` must be {want}, found {}", v.get_ref().type_str()),
             v.span(),
             "wrong type",
@@ -196,7 +197,7 @@ impl<'a, 'i> Fields<'a, 'i> {
         if !x.is_finite() || x < 0.0 || (positive && x == 0.0) || x > max {
             let want = if positive { "positive" } else { "non-negative" };
             self.errs.push(err(
-                "E1054",
+                codes::E1054,
                 format!(
                     "`{key}` must be finite, {want} and at most {max:e} {unit}, found {}",
                     short(x)
@@ -241,7 +242,7 @@ impl MismatchProfile {
             .map(|e| {
                 let span = e.span().unwrap_or(0..0);
                 err(
-                    "E1050",
+                    codes::E1050,
                     format!("TOML syntax: {}", e.message().trim()),
                     span,
                     "here",
@@ -265,7 +266,7 @@ impl MismatchProfile {
             let ok = matches!(v.get_ref(), DeValue::Integer(i) if i.as_str() == FORMAT_VERSION.to_string());
             if !ok {
                 f.errs.push(err(
-                    "E1055",
+                    codes::E1055,
                     format!(
                         "unsupported profile format, this compiler reads format = {FORMAT_VERSION}"
                     ),
@@ -487,7 +488,7 @@ fn protocol(
             };
             errs.push(
                 err(
-                    "E1060",
+                    codes::E1060,
                     format!(
                         "`synapse` must name the virtual excitatory synapse the test input used \
                          ({names}), found `{name}`"
@@ -506,7 +507,7 @@ fn protocol(
                 .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b)))
     {
         errs.push(err(
-            "E1056",
+            codes::E1056,
             "`bias_hash` must be a blake3 hash: 64 lower-case hex digits",
             v.span(),
             format!("{} characters", h.len()).as_str(),
@@ -534,7 +535,7 @@ fn neurons(
     for item in a.iter() {
         let Some(t) = item.get_ref().as_table() else {
             errs.push(err(
-                "E1053",
+                codes::E1053,
                 "each neuron entry must be a table `{ id = .., rate_hz = .. }`",
                 item.span(),
                 "not a table",
@@ -560,7 +561,7 @@ fn neurons(
                 }
                 _ => {
                     f.errs.push(err(
-                        "E1057",
+                        codes::E1057,
                         format!("neuron id must be an integer in 0..{n} (one entry per neuron)"),
                         v.span(),
                         "bad id",
@@ -579,7 +580,7 @@ fn neurons(
         if let Some(first) = &id_spans[id] {
             errs.push(
                 err(
-                    "E1058",
+                    codes::E1058,
                     format!("duplicate neuron id {id}"),
                     id_span,
                     "second entry",
@@ -600,7 +601,7 @@ fn neurons(
         && n != want as usize
     {
         errs.push(err(
-            "E1059",
+            codes::E1059,
             format!("the profile has {n} neuron entries but {name} has {want} neurons"),
             span.clone(),
             "entries",
@@ -617,7 +618,7 @@ fn neurons(
         if !missing.is_empty() {
             // Unreachable with ids checked to be in 0..n and unique, kept as a guard.
             errs.push(err(
-                "E1057",
+                codes::E1057,
                 format!("missing neuron ids: {}", missing.join(", ")),
                 span,
                 "entries",
@@ -634,7 +635,7 @@ fn neurons(
         // Placement orders neurons by rate: with every rate 0 it cannot tell them apart.
         errs.push(
             err(
-                "E1061",
+                codes::E1061,
                 "every usable neuron's rate is 0 Hz: the measurement saw no spikes",
                 span,
                 "entries",

@@ -29,11 +29,12 @@
 //! A real weight whose magnitude exceeds `max_level_current` is an error at its projection,
 //! never clipped. Each projection gets a [`QuantReport`].
 //!
-//! Rounding is never silent: [`rounding_warnings`] gives a warning [`W_ROUNDING`] at every
+//! Rounding is never silent: [`rounding_warnings`] gives a warning `W1032` at every
 //! projection one of whose real weights is realised more than [`ROUNDING_WARN_REL`] (25 %)
 //! off, naming the level chosen and the levels there are. Weights written as levels never warn:
 //! the level is the program's own choice.
 
+use snn_lang::codes;
 use std::collections::BTreeMap;
 
 use snn_lang::{Diagnostic, Label, Severity};
@@ -46,11 +47,8 @@ use crate::validate::NetworkInfo;
 /// Largest number of distinct real weights of one sign solved by exhaustive partitioning.
 pub const EXACT_MAX: usize = 48;
 
-/// Code of the warning that a projection's real weight is realised far from what was asked.
-pub const W_ROUNDING: &str = "W1032";
-
 /// Relative rounding error `|realised − requested| / |requested|` above which a projection
-/// gets [`W_ROUNDING`]. A quarter: with 4 levels per sign a weight halfway between two
+/// gets `W1032`. A quarter: with 4 levels per sign a weight halfway between two
 /// default levels (e.g. 2.5 between 2 and 3) is at most 20 % off, so only weights the levels
 /// cannot approach (more distinct magnitudes than levels, far apart) cross it.
 pub const ROUNDING_WARN_REL: f64 = 0.25;
@@ -277,7 +275,7 @@ pub fn quantise(
         let nl = spec.levels(inh) as usize;
         if !nl.is_power_of_two() {
             errs.push(Diagnostic::error(
-                "E1030",
+                codes::E1030,
                 format!(
                     "{} has {nl} {} levels; quantisation needs a power of two (base + branches)",
                     spec.name,
@@ -314,7 +312,7 @@ pub fn quantise(
             let j = &net.projections[proj];
             errs.push(
                 Diagnostic::error(
-                    "E1031",
+                    codes::E1031,
                     format!("weight {w} of `{}` is beyond the largest level current {} of {}", j.name, spec.max_level_current, spec.name),
                     j.span,
                     "weight out of range",
@@ -419,7 +417,7 @@ struct Worst {
     synapses: u32,
 }
 
-/// One [`W_ROUNDING`] warning per projection of `net` that has a real weight realised more
+/// One `W1032` warning per projection of `net` that has a real weight realised more
 /// than `threshold` (relative) off by `q` (normally [`ROUNDING_WARN_REL`]), at the
 /// projection's span, in projection order. Each names the worst weight, the level chosen for
 /// it and its current, how many synapses of the projection are over the threshold, and the
@@ -497,14 +495,15 @@ pub fn rounding_warnings(net: &Network, q: &Quantized, threshold: f64) -> Vec<Di
             ));
             notes.push(format!(
                 "use weights near those levels (at most {} distinct magnitudes per sign), or \
-                 write a level (`{:+}`) to choose one; {W_ROUNDING} is given above {} relative \
+                 write a level (`{:+}`) to choose one; {} is given above {} relative \
                  error",
                 currents.len(),
                 w.level,
+                codes::W1032,
                 pct(threshold)
             ));
             Diagnostic {
-                code: W_ROUNDING,
+                code: codes::W1032.id,
                 severity: Severity::Warning,
                 message: format!(
                     "weight {} of `{}` is realised as level {:+} ({:.2} units), {} off",

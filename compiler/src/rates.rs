@@ -13,11 +13,12 @@
 //! scaled by `1 − `[`MISMATCH_MARGIN`], and "silent" only if it stays silent scaled by
 //! `1 + `[`MISMATCH_MARGIN`] (docs/rates.md says how the margin was measured).
 
+use snn_lang::codes;
 use std::collections::{BTreeMap, BTreeSet};
 
 use crate::arena::Handle;
 
-use snn_lang::{Diagnostic, Severity, Span};
+use snn_lang::{Diagnostic, Span};
 
 use crate::ir::{
     AuxKind, GateMode, InputId, InputSource, Network, NeuronId, Polarity, PopRole, Quantized,
@@ -101,15 +102,6 @@ pub const INVERTER_RATES_HZ: [f64; 16] = [
     50.0, 60.0, 70.0, 85.0, 100.0, 120.0, 150.0, 180.0, 220.0, 270.0, 330.0, 400.0, 500.0, 600.0,
     800.0, 1000.0,
 ];
-
-/// Warning code: a drive leaves its neurons predicted silent.
-pub const W_SILENT: &str = "W1040";
-/// Warning code: a drive drives its neurons near the refractory limit.
-pub const W_SATURATED: &str = "W1041";
-/// Error code: no drive makes a `gate active` inverter both fire and obey its gate.
-pub const E_INVERTER: &str = "E1110";
-/// Warning code: a `gate silent` gate is predicted not to silence its source while it fires.
-pub const W_GATE_WEAK: &str = "W1042";
 
 /// Runs the rate checks: sets the drive of every gate inverter (in `net` and `info`) and
 /// returns the warnings, or the E1110 errors.
@@ -363,7 +355,7 @@ fn inverters(
             }
             None => errs.push(
                 Diagnostic::error(
-                    E_INVERTER,
+                    codes::E1110,
                     "no drive lets the `gate active` inverter both obey its gate and hold \
                      its source silent",
                     span,
@@ -451,8 +443,8 @@ fn silent_gates(
         let first = sources.first().map(|&n| net.neurons[n].pop);
         let src_name = first.map_or("", |p| net.populations[p].name.as_str());
         out.push(
-            warning(
-                W_GATE_WEAK,
+            Diagnostic::warning(
+                codes::W1042,
                 format!(
                     "`gate silent` is predicted not to silence `{src_name}`: {firing} of its {} \
                      neurons keep firing, and learning, while a gate neuron fires",
@@ -640,8 +632,8 @@ fn warnings(
                     of(t.weak)
                 )
             };
-            let mut d = warning(
-                W_SILENT,
+            let mut d = Diagnostic::warning(
+                codes::W1040,
                 message,
                 span,
                 format!("predicted {:.0} Hz on a nominal chip", t.low),
@@ -661,8 +653,8 @@ fn warnings(
             out.push(d.with_note(suggest(model, row, rate, max, exc_rows)));
         } else if t.saturated > 0 {
             out.push(
-                warning(
-                    W_SATURATED,
+                Diagnostic::warning(
+                    codes::W1041,
                     format!(
                         "the {what} drives {} near the refractory limit{each}",
                         of(t.saturated)
@@ -695,19 +687,6 @@ fn suggest(model: &dyn RateModel, row: u8, rate: f64, max: f64, rows: u8) -> Str
         }
     }
     format!("raise the rate or use a stronger row (row {row} at {rate:.0} Hz is too weak)")
-}
-
-/// A warning with code `code` at `span`.
-fn warning(
-    code: &'static str,
-    message: impl Into<String>,
-    span: Span,
-    label: impl Into<String>,
-) -> Diagnostic {
-    Diagnostic {
-        severity: Severity::Warning,
-        ..Diagnostic::error(code, message, span, label)
-    }
 }
 
 #[cfg(test)]
@@ -812,7 +791,7 @@ mod tests {
         let (_, _, r) = run(src);
         let errs = r.expect_err("E1110");
         assert_eq!(errs.len(), 1);
-        assert_eq!(errs[0].code, E_INVERTER);
+        assert_eq!(errs[0].code, codes::E1110.id);
         let at = src.find("gate active").expect("gate") as u32;
         assert_eq!(errs[0].primary.span.start, at);
     }
@@ -828,7 +807,11 @@ mod tests {
         let codes: Vec<&str> = w.iter().map(|d| d.code).collect();
         // `weak` (62.5 Hz of input), the tonic 300 Hz on row 0 (37.5 Hz): silent; `hot`:
         // 400 Hz on row 3 and 600 Hz on row 2 saturate. `hush` only inhibits.
-        assert_eq!(codes, vec![W_SILENT, W_SILENT, W_SATURATED], "{w:?}");
+        assert_eq!(
+            codes,
+            vec![codes::W1040.id, codes::W1040.id, codes::W1041.id],
+            "{w:?}"
+        );
         assert!(
             w[1].message.contains("3 of its 3 values"),
             "{}",

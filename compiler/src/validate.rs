@@ -16,6 +16,7 @@
 //!    distinct streams per neuron, requested rows in range and not claimed by two streams;
 //!    each stream is given its virtual row here.
 
+use snn_lang::codes;
 use std::collections::BTreeMap;
 
 use snn_lang::{Diagnostic, Span};
@@ -133,7 +134,7 @@ fn check_structure(net: &Network, errs: &mut Vec<Diagnostic>) {
     for (p, pop) in net.populations.iter() {
         if pop.first.index() != next {
             errs.push(Diagnostic::error(
-                "E1000",
+                codes::E1000,
                 format!(
                     "internal: population `{}` ({p}) does not start at n{next}",
                     pop.name
@@ -146,7 +147,7 @@ fn check_structure(net: &Network, errs: &mut Vec<Diagnostic>) {
             match net.neurons.get(n) {
                 Some(neu) if neu.pop == p && neu.index as usize == i => {}
                 _ => errs.push(Diagnostic::error(
-                    "E1000",
+                    codes::E1000,
                     format!("internal: {n} is not neuron {i} of `{}`", pop.name),
                     pop.span,
                     "neuron numbering broken here",
@@ -157,7 +158,7 @@ fn check_structure(net: &Network, errs: &mut Vec<Diagnostic>) {
     }
     if next != net.neurons.len() {
         errs.push(Diagnostic::error(
-            "E1000",
+            codes::E1000,
             format!(
                 "internal: populations cover {next} neurons but the network has {}",
                 net.neurons.len()
@@ -171,7 +172,7 @@ fn check_structure(net: &Network, errs: &mut Vec<Diagnostic>) {
         let bad_proj = net.projections.get(syn.projection).is_none();
         if syn.pre.index() >= nn || syn.post.index() >= nn || bad_proj {
             errs.push(Diagnostic::error(
-                "E1000",
+                codes::E1000,
                 format!("internal: {s} refers to a missing neuron or projection"),
                 Span::default(),
                 "here",
@@ -181,7 +182,7 @@ fn check_structure(net: &Network, errs: &mut Vec<Diagnostic>) {
     for (i, r) in net.inputs.iter() {
         if r.target.index() >= nn {
             errs.push(Diagnostic::error(
-                "E1000",
+                codes::E1000,
                 format!("internal: {i} targets a missing neuron"),
                 r.span,
                 "here",
@@ -191,7 +192,7 @@ fn check_structure(net: &Network, errs: &mut Vec<Diagnostic>) {
     for (_, o) in net.outputs.iter() {
         if o.neurons.iter().any(|n| n.index() >= nn) {
             errs.push(Diagnostic::error(
-                "E1000",
+                codes::E1000,
                 format!("internal: output `{}` counts a missing neuron", o.name),
                 o.span,
                 "here",
@@ -215,7 +216,7 @@ fn check_size(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) {
         return;
     };
     let mut d = Diagnostic::error(
-        "E1001",
+        codes::E1001,
         format!(
             "the network needs {total} neurons but {} has {}",
             spec.name, spec.neurons
@@ -272,7 +273,7 @@ fn check_pins(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) {
         if pin.count != pop.len() {
             errs.push(
                 Diagnostic::error(
-                    "E1010",
+                    codes::E1010,
                     format!(
                         "pin of `{}` covers {} neurons but the population has {}",
                         pop.name,
@@ -287,7 +288,7 @@ fn check_pins(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) {
         }
         if end > u64::from(spec.neurons) {
             errs.push(Diagnostic::error(
-                "E1009",
+                codes::E1009,
                 format!(
                     "pin of `{}` ends at {end} but {} has neurons 0..{}",
                     pop.name, spec.name, spec.neurons
@@ -301,7 +302,7 @@ fn check_pins(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) {
             if pin.first < e && f < end as u32 {
                 errs.push(
                     Diagnostic::error(
-                        "E1011",
+                        codes::E1011,
                         format!("pins of `{}` and `{other}` overlap", pop.name),
                         pin.span,
                         format!("{}..{end}", pin.first),
@@ -321,7 +322,7 @@ fn check_settings(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>
     for (_, pop) in net.populations.iter() {
         if pop.settings.tau != TauSelect::Default {
             errs.push(Diagnostic::error(
-                "E1012",
+                codes::E1012,
                 format!(
                     "`{}` selects the alternative leak but {} has one leak for all neurons",
                     pop.name,
@@ -348,9 +349,9 @@ fn check_synapses(
     let mut duplicates = Vec::new();
     let mut counts = SynapseCounts::default();
     // One error per projection and kind: a wrong all-to-all would otherwise repeat N² times.
-    let mut reported: BTreeMap<(crate::ir::ProjectionId, &'static str), ()> = BTreeMap::new();
+    let mut reported: BTreeMap<(crate::ir::ProjectionId, codes::Code), ()> = BTreeMap::new();
     let mut report =
-        |errs: &mut Vec<Diagnostic>, s: SynapseId, code: &'static str, d: Diagnostic| {
+        |errs: &mut Vec<Diagnostic>, s: SynapseId, code: codes::Code, d: Diagnostic| {
             if reported
                 .insert((net.synapses[s].projection, code), ())
                 .is_none()
@@ -365,30 +366,30 @@ fn check_synapses(
             let max = spec.levels(l < 0);
             if l == 0 || l.unsigned_abs() > max {
                 let d = Diagnostic::error(
-                    "E1013",
+                    codes::E1013,
                     format!("weight level {l} of `{proj}` is not one of ±1..±{max}"),
                     span,
                     "level out of range",
                 );
-                report(errs, s, "E1013", d);
+                report(errs, s, codes::E1013, d);
             }
         }
         if let Weight::Real(w) = syn.weight
             && (w == 0.0 || !w.is_finite())
         {
             let d = Diagnostic::error(
-                "E1013",
+                codes::E1013,
                 format!("weight {w} of `{proj}` must be finite and non-zero"),
                 span,
                 "invalid weight",
             );
-            report(errs, s, "E1013", d);
+            report(errs, s, codes::E1013, d);
         }
         if syn.array == ArrayKind::Plastic {
             match &spec.plastic_array {
                 None => {
                     let d = Diagnostic::error(
-                        "E1006",
+                        codes::E1006,
                         format!(
                             "`{proj}` is plastic but {} has no plastic synapses",
                             spec.name
@@ -396,11 +397,11 @@ fn check_synapses(
                         span,
                         "plastic projection",
                     );
-                    report(errs, s, "E1006", d);
+                    report(errs, s, codes::E1006, d);
                 }
                 Some(a) if a.excitatory_only && syn.weight.is_inhibitory() => {
                     let d = Diagnostic::error(
-                        "E1007",
+                        codes::E1007,
                         format!(
                             "`{proj}` is inhibitory but the {} array is excitatory only",
                             a.name
@@ -409,7 +410,7 @@ fn check_synapses(
                         "inhibitory plastic projection",
                     )
                     .with_note("make the plastic projection excitatory, or use a static one");
-                    report(errs, s, "E1007", d);
+                    report(errs, s, codes::E1007, d);
                 }
                 Some(_) => {}
             }
@@ -422,9 +423,9 @@ fn check_synapses(
                 continue;
             }
             let (code, what) = if f.weight.is_inhibitory() != syn.weight.is_inhibitory() {
-                ("E1004", "both excitatory and inhibitory")
+                (codes::E1004, "both excitatory and inhibitory")
             } else {
-                ("E1003", "twice with different weights")
+                (codes::E1003, "twice with different weights")
             };
             let d = Diagnostic::error(
                 code,
@@ -492,7 +493,7 @@ fn check_fan_in(
         }
         for (_, (n, f, s, count)) in per_proj {
             let mut d = Diagnostic::error(
-                "E1008",
+                codes::E1008,
                 format!(
                     "{} receives {f} synapses on the {} array, at most {max} fit",
                     neuron_name(net, NeuronId::from_index(n)),
@@ -521,7 +522,7 @@ fn check_inputs(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) 
     for (i, r) in net.inputs.iter() {
         if !(r.rate_hz.is_finite() && r.rate_hz > 0.0) {
             errs.push(Diagnostic::error(
-                "E1014",
+                codes::E1014,
                 format!("input rate {} Hz must be finite and positive", r.rate_hz),
                 r.span,
                 "invalid rate",
@@ -551,15 +552,14 @@ fn check_inputs(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) 
             let Some(want) = r.row else { continue };
             let si = stream_of[i.index()];
             // A construct stimulating many neurons reports a bad row once, at its first neuron.
-            if errs
-                .iter()
-                .any(|d| matches!(d.code, "E1015" | "E1016") && d.primary.span == r.span)
-            {
+            if errs.iter().any(|d| {
+                [codes::E1015.id, codes::E1016.id].contains(&d.code) && d.primary.span == r.span
+            }) {
                 continue;
             }
             if want >= max {
                 errs.push(Diagnostic::error(
-                    "E1015",
+                    codes::E1015,
                     format!(
                         "virtual {pol} row {want} does not exist, {} has rows 0..{max}",
                         spec.name
@@ -569,7 +569,7 @@ fn check_inputs(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) 
                 ));
             } else if row_of[si].is_some_and(|k| k != want) {
                 errs.push(Diagnostic::error(
-                    "E1016",
+                    codes::E1016,
                     format!(
                         "one input stream onto {} asks for two virtual rows",
                         neuron_name(net, n)
@@ -582,7 +582,7 @@ fn check_inputs(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) 
             {
                 errs.push(
                     Diagnostic::error(
-                        "E1016",
+                        codes::E1016,
                         format!(
                             "two input streams onto {} ask for virtual {pol} row {want}",
                             neuron_name(net, n)
@@ -622,7 +622,7 @@ fn check_inputs(net: &Network, target: &dyn Target, errs: &mut Vec<Diagnostic>) 
         }
         let (_, extra) = streams[usize::from(max)];
         let mut d = Diagnostic::error(
-            "E1005",
+            codes::E1005,
             format!(
                 "{} receives {} distinct {pol} input streams but has {max} virtual {pol} synapses",
                 neuron_name(net, *n),

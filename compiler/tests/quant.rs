@@ -7,7 +7,7 @@ mod common;
 use common::{Src, render, test_target};
 use proptest::prelude::*;
 use snn_compiler::ir::{Network, PopRole, ProjectionKind, Quantized, Shape, Weight};
-use snn_compiler::quant::{ROUNDING_WARN_REL, W_ROUNDING, quantise, rounding_warnings};
+use snn_compiler::quant::{ROUNDING_WARN_REL, quantise, rounding_warnings};
 use snn_compiler::validate::validate;
 
 /// One projection per weight list, each weight on its own (pre, post) pair.
@@ -124,7 +124,7 @@ fn weights_rounded_more_than_a_quarter_warn_at_their_projection() {
     let r = q(&net).unwrap();
     let w = rounding_warnings(&net, &r, ROUNDING_WARN_REL);
     assert_eq!(w.len(), 2, "{w:?}");
-    assert!(w.iter().all(|d| !d.is_error() && d.code == W_ROUNDING));
+    assert!(w.iter().all(|d| !d.is_error() && d.code == "W1032"));
     insta::assert_snapshot!(render(&w, &src.text));
     // Levels never warn, even at threshold 0: a level is the program's own choice.
     let only_levels = network(&[&levels], &mut Src::default());

@@ -7,6 +7,8 @@
 
 use serde::Serialize;
 
+use crate::codes::Code;
+
 /// A half-open byte range `start..end` into one source text.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
 pub struct Span {
@@ -80,7 +82,8 @@ impl Label {
 /// One located problem in a source text.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct Diagnostic {
-    /// Stable code, e.g. `E0201`; documented in `docs/language.md`.
+    /// Stable code, e.g. `E0201`: the id of a [`Code`] of the registry ([`crate::codes`]),
+    /// documented in `docs/language.md` §12.
     pub code: &'static str,
     /// Error or warning.
     pub severity: Severity,
@@ -97,18 +100,31 @@ pub struct Diagnostic {
 impl Diagnostic {
     /// An error with code `code` at `span`.
     pub fn error(
-        code: &'static str,
+        code: Code,
         message: impl Into<String>,
         span: Span,
         label: impl Into<String>,
     ) -> Self {
         Diagnostic {
-            code,
+            code: code.id,
             severity: Severity::Error,
             message: message.into(),
             primary: Label::new(span, label),
             secondary: Vec::new(),
             notes: Vec::new(),
+        }
+    }
+
+    /// A warning with code `code` at `span`.
+    pub fn warning(
+        code: Code,
+        message: impl Into<String>,
+        span: Span,
+        label: impl Into<String>,
+    ) -> Self {
+        Diagnostic {
+            severity: Severity::Warning,
+            ..Diagnostic::error(code, message, span, label)
         }
     }
 

@@ -8,6 +8,7 @@
 //! error, `min`/`max` take one or more arguments. Errors are boxed [`Diagnostic`]s (they are
 //! large and rare).
 
+use crate::codes;
 use std::collections::BTreeMap;
 
 use crate::ast::{
@@ -86,7 +87,7 @@ pub struct Resolved {
 }
 
 /// The code and message of evaluation errors (`E03xx`).
-fn err(code: &'static str, msg: &str, span: Span, label: impl Into<String>) -> Box<Diagnostic> {
+fn err(code: codes::Code, msg: &str, span: Span, label: impl Into<String>) -> Box<Diagnostic> {
     Box::new(Diagnostic::error(code, msg, span, label))
 }
 
@@ -110,7 +111,7 @@ impl Resolved {
     pub fn eval(&self, e: &Expr, vars: &[(&str, i64)]) -> Result<i64, Box<Diagnostic>> {
         let overflow = || {
             err(
-                "E0301",
+                codes::E0301,
                 "arithmetic overflow",
                 e.span,
                 "result does not fit in 64 bits",
@@ -120,7 +121,7 @@ impl Resolved {
             ExprKind::Int(v) => Ok(*v),
             ExprKind::Const(id) => self.consts.get(&id.name).copied().ok_or_else(|| {
                 err(
-                    "E0202",
+                    codes::E0202,
                     &format!("unknown constant `{}`", id.name),
                     id.span,
                     "not defined",
@@ -132,7 +133,7 @@ impl Resolved {
                 .map(|(_, v)| *v)
                 .ok_or_else(|| {
                     err(
-                        "E0202",
+                        codes::E0202,
                         &format!("unbound index variable `{}`", id.name),
                         id.span,
                         "not bound here",
@@ -146,7 +147,9 @@ impl Resolved {
                     Add => a.checked_add(b).ok_or_else(overflow),
                     Sub => a.checked_sub(b).ok_or_else(overflow),
                     Mul => a.checked_mul(b).ok_or_else(overflow),
-                    Div if b == 0 => Err(err("E0300", "division by zero", rhs.span, "this is 0")),
+                    Div if b == 0 => {
+                        Err(err(codes::E0300, "division by zero", rhs.span, "this is 0"))
+                    }
                     Div => a.checked_div(b).ok_or_else(overflow),
                 }
             }
@@ -160,7 +163,14 @@ impl Resolved {
                         (Some(x), Func::Max) => x.max(v),
                     });
                 }
-                acc.ok_or_else(|| err("E0305", "min/max needs an argument", e.span, "no arguments"))
+                acc.ok_or_else(|| {
+                    err(
+                        codes::E0305,
+                        "min/max needs an argument",
+                        e.span,
+                        "no arguments",
+                    )
+                })
             }
         }
     }
@@ -181,8 +191,9 @@ impl Resolved {
             Some(e) => {
                 let v = self.eval(e, vars)?;
                 if r.inclusive {
-                    v.checked_add(1)
-                        .ok_or_else(|| err("E0301", "arithmetic overflow", e.span, "too large"))?
+                    v.checked_add(1).ok_or_else(|| {
+                        err(codes::E0301, "arithmetic overflow", e.span, "too large")
+                    })?
                 } else {
                     v
                 }
@@ -213,7 +224,7 @@ impl Resolved {
     pub fn pop_range(&self, p: &PopRef) -> Result<std::ops::Range<usize>, Box<Diagnostic>> {
         let (_, info) = self.pop(&p.name.name).ok_or_else(|| {
             err(
-                "E0200",
+                codes::E0200,
                 &format!("unknown population `{}`", p.name.name),
                 p.name.span,
                 "not declared",
@@ -303,7 +314,7 @@ impl Resolved {
             Pattern::OneToOne(span) => {
                 if n_src != n_dst {
                     return Err(err(
-                        "E0320",
+                        codes::E0320,
                         "size mismatch in a one-to-one projection",
                         *span,
                         format!("{n_src} source and {n_dst} target neurons"),
@@ -416,7 +427,7 @@ pub fn check_within(
     if r.end <= r.start {
         return Err(Box::new(
             Diagnostic::error(
-                "E0311",
+                codes::E0311,
                 "empty range",
                 span,
                 format!("selects no neuron ({}..{})", r.start, r.end),
@@ -431,7 +442,7 @@ pub fn check_within(
             format!("indices {}..{}", r.start, r.end)
         };
         return Err(err(
-            "E0310",
+            codes::E0310,
             "index out of range",
             span,
             format!("{shown} outside `{name}` (0..{len})"),

@@ -1,6 +1,7 @@
 //! The `.snn` language front end.
 //!
 //! Module plan (`snn-lang` knows nothing about chips):
+//! - `codes`: the registry of diagnostic codes and their meanings ([`codes::Code`]).
 //! - `diag`: diagnostics as data ([`diag::Diagnostic`], [`diag::Span`]).
 //! - `grammar/snn.pest` + `parser`: pest grammar and the conversion to the owned AST.
 //! - `ast`: the owned syntax tree with byte spans (no pest types in public signatures).
@@ -13,6 +14,7 @@
 
 pub mod ast;
 pub mod check;
+pub mod codes;
 pub mod diag;
 pub mod dump;
 pub mod eval;
@@ -21,6 +23,7 @@ pub mod parser;
 pub mod report;
 
 pub use check::{analyse, check, resolve};
+pub use codes::Code;
 pub use diag::{Diagnostic, Label, Severity, Span};
 pub use eval::{DeclaredPopId, PopInfo, PopKind, Resolved};
 pub use fmt::{format_file, format_source};

@@ -56,8 +56,16 @@ fn labels_on_both_sides_of_a_cut_stay_in_order() {
     // one falls in the cut part and is drawn on its `…`.
     let src = format!("x{}y\n", "-".repeat(100_000));
     let y = src.find('y').unwrap();
-    let d = Diagnostic::error("E9999", "test", Span::new(y, y + 1), "primary")
-        .with_secondary(Span::new(0, 1), "secondary");
+    let d = Diagnostic::error(
+        snn_lang::Code {
+            id: "E9999",
+            meaning: "test",
+        },
+        "test",
+        Span::new(y, y + 1),
+        "primary",
+    )
+    .with_secondary(Span::new(0, 1), "secondary");
     let text = common::render("two.snn", &src, &[d]);
     assert!(text.contains("[two.snn:1:100002]"), "{text}");
     assert!(

@@ -19,6 +19,7 @@
 //! Errors are [`Diagnostic`]s with codes `E2001`..`E2012` (the back-end range; snn-lang uses
 //! E0xxx, snn-compiler E1xxx; listed in docs/image-format.md).
 
+use snn_lang::codes;
 use std::collections::BTreeMap;
 
 use snn_compiler::arena::Handle;
@@ -163,7 +164,7 @@ const LEVEL_BIASES: [u8; 6] = [
     id::NPA_WEIGHT_INH1_N,
 ];
 
-fn diag(code: &'static str, msg: impl Into<String>, span: Span, label: &str) -> Diagnostic {
+fn diag(code: snn_lang::Code, msg: impl Into<String>, span: Span, label: &str) -> Diagnostic {
     Diagnostic::error(code, msg, span, label)
 }
 
@@ -191,7 +192,7 @@ pub fn emit(
     };
     img.validate().map_err(|e| {
         vec![diag(
-            "E2009",
+            codes::E2009,
             format!("the emitted image is invalid: {e}"),
             Span::default(),
             "emitted from this program",
@@ -218,7 +219,7 @@ fn map_neurons(
         let p = pl.phys_of(n);
         let Some(p) = p.and_then(|p| u8::try_from(p).ok()) else {
             errs.push(diag(
-                "E2001",
+                codes::E2001,
                 format!("{name} is placed on physical neuron {p:?}, outside 0..256"),
                 span,
                 "population placed here",
@@ -227,7 +228,7 @@ fn map_neurons(
         };
         if let Some(other) = &owner[usize::from(p)] {
             errs.push(diag(
-                "E2001",
+                codes::E2001,
                 format!("{name} and {other} are both placed on physical neuron {p}"),
                 span,
                 "population placed here",
@@ -285,7 +286,7 @@ fn synapses(
         let (Some(&pre), Some(&post)) = (phys.get(syn.pre.index()), phys.get(syn.post.index()))
         else {
             errs.push(diag(
-                "E2001",
+                codes::E2001,
                 format!("synapse {what} names a neuron without placement"),
                 span,
                 "synapse made here",
@@ -299,7 +300,7 @@ fn synapses(
                 let cell = StpLevel::from_level(level).filter(|_| level != 0 && (level < 0) == inh);
                 let Some(cell) = cell else {
                     errs.push(diag(
-                        "E2002",
+                        codes::E2002,
                         format!(
                             "synapse {what} has level {level}: it must be {} 1..=4",
                             if inh { "-" } else { "+" }
@@ -323,7 +324,7 @@ fn synapses(
                     }
                     _ => {
                         errs.push(diag(
-                        "E2002",
+                        codes::E2002,
                         format!("plastic synapse {what} must be excitatory and have an initial state"),
                         span,
                         "synapse made here",
@@ -346,7 +347,7 @@ fn synapses(
                 .map_or(Span::default(), |p| p.span);
             errs.push(
                 diag(
-                    "E2003",
+                    codes::E2003,
                     format!("cell {what} (physical {pre} -> {post}) is written twice with different values"),
                     span,
                     "second write",
@@ -378,7 +379,7 @@ fn plastic_weight(net: &Network, q: &Quantized) -> (Option<(f64, ProjectionId)>,
         }
         let Some(units) = plastic_units(syn.weight, &q.exc) else {
             errs.push(diag(
-                "E2002",
+                codes::E2002,
                 format!("plastic weight {} has no excitatory level", syn.weight),
                 span_of(syn.projection),
                 "plastic projection",
@@ -390,7 +391,7 @@ fn plastic_weight(net: &Network, q: &Quantized) -> (Option<(f64, ProjectionId)>,
             Some((w, p)) if (w - units).abs() > 1e-9 * w.abs().max(units.abs()) => {
                 errs.push(
                     diag(
-                        "E2010",
+                        codes::E2010,
                         "plastic projections with different weights",
                         span_of(syn.projection),
                         "this plastic weight differs",
@@ -444,7 +445,7 @@ fn plastic_bias(
     let Some(ratio) = static_to_plastic_charge(img) else {
         errs.push(
             diag(
-                "E2007",
+                codes::E2007,
                 "the plastic synapses' DPI delivers no charge at these biases",
                 span,
                 "plastic weight",
@@ -458,7 +459,7 @@ fn plastic_bias(
     if current > max {
         errs.push(
             diag(
-                "E2007",
+                codes::E2007,
                 format!(
                     "plastic weight {units} needs PA_WHIDN_N = {current:.3e} A, beyond the largest \
                      bias current {max:.3e} A"
@@ -523,7 +524,7 @@ fn interface(
         let neuron = phys.get(r.target.index()).copied();
         let (Some(row), Some(neuron)) = (row, neuron) else {
             errs.push(diag(
-                "E2004",
+                codes::E2004,
                 format!(
                     "input route onto {} needs virtual row {:?} of the {} group {}..{}: outside the address map",
                     neuron_name(net, r.target),
@@ -562,7 +563,7 @@ fn interface(
                 *reported = true;
                 errs.push(
                     diag(
-                        "E2011",
+                        codes::E2011,
                         format!(
                             "command `{command}` stimulates at {rate} Hz and at {} Hz; a command has one rate for all its routes",
                             r.rate_hz
@@ -620,7 +621,7 @@ pub(crate) fn program_biases(
     let (exc, inh) = (&q.exc, &q.inh);
     if exc.branches.len() != 2 || inh.branches.len() != 2 {
         errs.push(diag(
-            "E2009",
+            codes::E2009,
             "quantisation must give a base and two branch currents per sign (ROLLS W0, W1)",
             Span::default(),
             "compiled from this program",
@@ -665,7 +666,7 @@ pub(crate) fn program_biases(
             if let Some(weight) = written {
                 errs.push(
                     diag(
-                        "E2012",
+                        codes::E2012,
                         format!(
                             "param `{}` sets PA_WHIDN_N, which the weight on the plastic line sets",
                             p.name
@@ -685,7 +686,7 @@ pub(crate) fn program_biases(
         }
         if LEVEL_BIASES.contains(&b) {
             errs.push(diag(
-                "E2008",
+                codes::E2008,
                 format!("param `{}` sets {}, which weight quantisation sets; scale weights with `weight_unit` instead", p.name, spec::bias_name(b)),
                 p.span,
                 "param set here",
@@ -716,7 +717,7 @@ fn param_biases(p: &ChipParam, img: &ChipImage) -> Result<ParamEffect, Box<Diagn
                 let known: Vec<&str> = PARAMS.iter().map(|(n, _, _)| *n).collect();
                 return Err(Box::new(
                     diag(
-                        "E2005",
+                        codes::E2005,
                         format!("unknown ROLLS param `{}`", p.name),
                         p.span,
                         "unknown name",
@@ -736,7 +737,7 @@ fn param_biases(p: &ChipParam, img: &ChipImage) -> Result<ParamEffect, Box<Diagn
             p.unit.as_str()
         };
         return Err(Box::new(diag(
-            "E2006",
+            codes::E2006,
             format!("param `{}` takes a value in {unit}, found {shown}", p.name),
             p.span,
             "wrong unit",
@@ -748,7 +749,7 @@ fn param_biases(p: &ChipParam, img: &ChipImage) -> Result<ParamEffect, Box<Diagn
     );
     if !p.value.is_finite() || p.value < 0.0 || (positive && p.value == 0.0) {
         return Err(Box::new(diag(
-            "E2007",
+            codes::E2007,
             format!(
                 "param `{}` = {} {unit} is not a physical value",
                 p.name, p.value
@@ -786,7 +787,7 @@ fn set_bias(
     match BiasSetting::for_current(b, current, origin) {
         Some(s) if usize::from(b) < BIAS_COUNT => img.biases[usize::from(b)] = s,
         _ => errs.push(diag(
-            "E2007",
+            codes::E2007,
             format!("bias {} = {current} A has no code", spec::bias_name(b)),
             span,
             "value set here",

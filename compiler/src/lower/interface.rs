@@ -12,6 +12,7 @@
 
 use snn_lang::Diagnostic;
 use snn_lang::ast::{self, ActionKind, Dim, Motor, ParamsBlock};
+use snn_lang::codes;
 
 use super::Cx;
 use crate::ir::{ChipParam, Command, CommandKind, InputSource, MotorOutput, Polarity, Sensor};
@@ -39,7 +40,7 @@ pub(crate) fn sensor(cx: &mut Cx<'_>, s: &ast::Sensor) {
         Ok(b) if b > 0 && b <= i64::from(u32::MAX) => b as u32,
         Ok(b) => {
             cx.errs.push(Diagnostic::error(
-                "E1105",
+                codes::E1105,
                 format!("a sensor needs at least one bin, found {b}"),
                 s.bins.span,
                 "bins",
@@ -63,7 +64,7 @@ pub(crate) fn sensor(cx: &mut Cx<'_>, s: &ast::Sensor) {
     }
     if ns.len() != bins as usize {
         cx.errs.push(Diagnostic::error(
-            "E1103",
+            codes::E1103,
             format!(
                 "sensor `{}` has {bins} bins but `{}` selects {} neurons",
                 s.name.name,
@@ -95,7 +96,7 @@ pub(crate) fn command(cx: &mut Cx<'_>, c: &ast::Command) {
             Ok(v) if v > 0 && v <= i64::from(u32::MAX) => Some(v as u32),
             Ok(v) => {
                 cx.errs.push(Diagnostic::error(
-                    "E1105",
+                    codes::E1105,
                     format!("a command needs at least one value, found {v}"),
                     e.span,
                     "size",
@@ -143,7 +144,7 @@ pub(crate) fn command(cx: &mut Cx<'_>, c: &ast::Command) {
                     }
                 }
                 Some(k) if !ns.is_empty() => cx.errs.push(Diagnostic::error(
-                    "E1103",
+                    codes::E1103,
                     format!(
                         "command `{}` has {k} values but `{}` selects {} neurons",
                         c.name.name,

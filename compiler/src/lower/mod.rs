@@ -24,6 +24,7 @@ mod projection;
 mod relation;
 mod wta;
 
+use snn_lang::codes;
 use std::collections::BTreeMap;
 
 use snn_lang::ast::{self, Item, PopRef};
@@ -75,7 +76,7 @@ impl Cx<'_> {
             Ok(k) if (0..=i64::from(u8::MAX)).contains(&k) => Ok(Some(k as u8)),
             Ok(k) => {
                 self.errs.push(Diagnostic::error(
-                    "E1105",
+                    codes::E1105,
                     format!("virtual row {k} is not a row index"),
                     e.span,
                     "row",
@@ -100,7 +101,7 @@ impl Cx<'_> {
         if !over {
             self.errs.push(
                 Diagnostic::error(
-                    "E1107",
+                    codes::E1107,
                     "too many synapses to lower",
                     span,
                     format!("up to {count} synapses here"),
@@ -117,7 +118,7 @@ impl Cx<'_> {
     pub fn select(&mut self, r: &PopRef) -> Option<(PopId, std::ops::Range<usize>)> {
         let Some(&pop) = self.pops.get(&r.name.name) else {
             self.errs.push(Diagnostic::error(
-                "E1100",
+                codes::E1100,
                 format!("unknown population `{}`", r.name.name),
                 r.name.span,
                 "not declared",
@@ -219,7 +220,7 @@ fn too_large(res: &Resolved) -> Result<(), Vec<Diagnostic>> {
     }
     Err(vec![
         Diagnostic::error(
-            "E1106",
+            codes::E1106,
             "network too large to lower",
             largest.span,
             format!("`{}` declares {} neurons", largest.name, largest.size),

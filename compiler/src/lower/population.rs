@@ -10,6 +10,7 @@
 //!    chip default); `at a..b` pins the population to physical neurons `a..b`.
 
 use snn_lang::ast::{Ident, Index, Setting};
+use snn_lang::codes;
 use snn_lang::eval::PopKind;
 use snn_lang::{Diagnostic, Span};
 
@@ -81,7 +82,7 @@ pub(crate) fn settings(cx: &mut Cx<'_>, name: &Ident, settings: &[Setting]) {
                     "tau2" => TauSelect::Default,
                     other => {
                         cx.errs.push(Diagnostic::error(
-                            "E1101",
+                            codes::E1101,
                             format!("unknown leak `{other}`"),
                             *span,
                             "expected `tau1` or `tau2`",
@@ -123,7 +124,7 @@ fn pins(cx: &mut Cx<'_>, pop: crate::ir::PopId, range: &snn_lang::ast::Range, sp
             });
         }
         Ok(r) => cx.errs.push(Diagnostic::error(
-            "E1102",
+            codes::E1102,
             format!(
                 "pin range {}..{} is not a range of physical neurons",
                 r.start, r.end

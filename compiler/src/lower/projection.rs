@@ -8,6 +8,7 @@
 
 use snn_lang::Diagnostic;
 use snn_lang::ast::{Connect, Map, Pattern};
+use snn_lang::codes;
 use snn_lang::eval::check_within;
 
 use super::{Cx, weight};
@@ -52,7 +53,7 @@ pub(crate) fn expand(
         Pattern::OneToOne(span) => {
             if ns != nd {
                 cx.errs.push(Diagnostic::error(
-                    "E1103",
+                    codes::E1103,
                     format!("one_to_one needs equal sizes, found {ns} and {nd}"),
                     *span,
                     "sizes differ",

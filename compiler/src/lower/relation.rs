@@ -16,6 +16,7 @@
 
 use snn_lang::Diagnostic;
 use snn_lang::ast::{InputRole, OutDecl, Preset, Readout, RelInput, RelationDecl};
+use snn_lang::codes;
 
 use super::projection::map_targets;
 use super::{Cx, population, weight};
@@ -112,7 +113,7 @@ pub(crate) fn lower(cx: &mut Cx<'_>, r: &RelationDecl) {
                             }
                             Ok(Some(t)) => {
                                 cx.errs.push(Diagnostic::error(
-                                    "E1104",
+                                    codes::E1104,
                                     format!(
                                         "read-out index {t} is outside `{}` (0..{no})",
                                         out.name.name
@@ -167,7 +168,7 @@ fn readout(
     for &((i, j), t) in cells {
         if t >= len {
             cx.errs.push(Diagnostic::error(
-                "E1104",
+                codes::E1104,
                 format!(
                     "read-out needs `{}` to have at least {} neurons, it has {len}",
                     cx.net.populations[out].name,
@@ -218,7 +219,7 @@ fn lower_input(cx: &mut Cx<'_>, arr: PopId, rows: usize, cols: usize, input: &Re
             None if src.len() == lines => k..k + 1,
             None => {
                 cx.errs.push(Diagnostic::error(
-                    "E1103",
+                    codes::E1103,
                     format!(
                         "`{}` has {} neurons but `{rel}` has {lines} {axis}",
                         input.source.name.name,

@@ -18,6 +18,7 @@
 
 use snn_lang::Diagnostic;
 use snn_lang::ast::{Setting, Weight as AstWeight, WeightKind, WtaDecl, WtaItem};
+use snn_lang::codes;
 
 use super::{Cx, population, weight};
 use crate::ir::{ProjectionKind, Weight};
@@ -138,7 +139,7 @@ pub(crate) fn lower(cx: &mut Cx<'_>, w: &WtaDecl) {
                     }
                     if src.len() != ms.len() {
                         cx.errs.push(Diagnostic::error(
-                            "E1103",
+                            codes::E1103,
                             format!(
                                 "`{}` has {} neurons but WTA group `{name}` has {}",
                                 s.name.name,

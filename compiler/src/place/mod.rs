@@ -14,6 +14,7 @@
 
 pub mod mismatch;
 
+use snn_lang::codes;
 use snn_lang::{Diagnostic, Span};
 
 use crate::arena::Handle;
@@ -48,7 +49,7 @@ pub fn place(
     let phys_count = spec.neurons as usize;
     if profile.neurons.len() != phys_count {
         return Err(vec![Diagnostic::error(
-            "E1020",
+            codes::E1020,
             format!(
                 "the profile of `{}` has {} neurons but {} has {}",
                 profile.chip,
@@ -62,7 +63,7 @@ pub fn place(
     }
     if info.neurons as usize != net.neurons.len() {
         return Err(vec![Diagnostic::error(
-            "E1000",
+            codes::E1000,
             "internal: NetworkInfo does not belong to this network",
             Span::default(),
             "here",
@@ -79,7 +80,7 @@ pub fn place(
             if p >= phys_count || taken[p] {
                 // Validation rejects these; guard so a hand-made NetworkInfo cannot panic here.
                 errs.push(Diagnostic::error(
-                    "E1009",
+                    codes::E1009,
                     format!("pin of `{}` is out of range or overlaps", pop.name),
                     pin.span,
                     "pin",
@@ -95,7 +96,7 @@ pub fn place(
                 };
                 errs.push(
                     Diagnostic::error(
-                        "E1021",
+                        codes::E1021,
                         format!(
                             "pin of `{}` covers physical neuron {p}, which is {why}",
                             pop.name
@@ -170,7 +171,7 @@ fn capacity_error(
     let span = largest.map_or(Span::default(), |p| p.span);
     let flagged = profile.neurons.iter().filter(|n| !n.usable()).count();
     let mut d = Diagnostic::error(
-        "E1022",
+        codes::E1022,
         format!("{need} unpinned neurons do not fit in the {free} free neurons"),
         span,
         largest.map_or(String::new(), |p| {

@@ -2,6 +2,7 @@
 //! groups, projection patterns, plastic projections and the interface (sensors, commands,
 //! motors). Each method reports into the checker and never stops at the first error.
 
+use crate::codes;
 use std::collections::BTreeMap;
 
 use super::{
@@ -16,7 +17,7 @@ impl Checker {
         for x in &p.params {
             if let Some(first) = self.param_names.get(&x.name.name) {
                 let d = Diagnostic::error(
-                    "E0204",
+                    codes::E0204,
                     format!("parameter `{}` set twice", x.name.name),
                     x.name.span,
                     "set again here",
@@ -47,7 +48,7 @@ impl Checker {
             if let Some(k) = key {
                 if let Some(first) = seen.get(k) {
                     let d = Diagnostic::error(
-                        "E0802",
+                        codes::E0802,
                         format!("`{k}` given twice"),
                         s.span(),
                         "given again here",
@@ -72,7 +73,7 @@ impl Checker {
                     if which.name != "tau1" && which.name != "tau2" {
                         self.push(
                             Diagnostic::error(
-                                "E0800",
+                                codes::E0800,
                                 format!("unknown leak setting `{}`", which.name),
                                 which.span,
                                 "expected `tau1` or `tau2`",
@@ -122,7 +123,7 @@ impl Checker {
     pub(super) fn pins(&mut self, range: &Range, size: Option<usize>) {
         if range.lo.is_none() || range.hi.is_none() {
             self.push(Diagnostic::error(
-                "E0312",
+                codes::E0312,
                 "open range not allowed here",
                 range.span,
                 "pins need both ends, e.g. `at 10..15`",
@@ -141,7 +142,7 @@ impl Checker {
         };
         if lo < 0 || hi <= lo {
             self.push(Diagnostic::error(
-                "E0311",
+                codes::E0311,
                 "empty range",
                 range.span,
                 format!("physical neurons {lo}..{hi}"),
@@ -152,7 +153,7 @@ impl Checker {
             && (hi - lo) as usize != n
         {
             self.push(Diagnostic::error(
-                "E0801",
+                codes::E0801,
                 "pin count does not match the population size",
                 range.span,
                 format!("{} physical neurons for {n} neurons", hi - lo),
@@ -176,7 +177,7 @@ impl Checker {
         if !r.inputs.iter().any(|i| i.role == InputRole::Rows) {
             self.push(
                 Diagnostic::error(
-                    "E0323",
+                    codes::E0323,
                     format!("relation `{name}` has no row input"),
                     r.name.span,
                     "no `rows` line",
@@ -187,7 +188,7 @@ impl Checker {
         if !r.inputs.iter().any(|i| i.role != InputRole::Rows) {
             self.push(
                 Diagnostic::error(
-                    "E0324",
+                    codes::E0324,
                     format!("relation `{name}` has no column input"),
                     r.name.span,
                     "no `cols` or `release` line",
@@ -225,7 +226,7 @@ impl Checker {
         match &input.map {
             None if n_src != len => {
                 let d = Diagnostic::error(
-                    "E0321",
+                    codes::E0321,
                     format!("size mismatch in the `{role}` input of relation `{rel}`"),
                     input.source.span,
                     format!("{n_src} neurons"),
@@ -288,7 +289,7 @@ impl Checker {
                     };
                     if info.size != want {
                         let d = Diagnostic::error(
-                            "E0322",
+                            codes::E0322,
                             format!(
                                 "size mismatch in the `{}` read-out of relation `{rel}`",
                                 preset.as_str()
@@ -376,7 +377,7 @@ impl Checker {
             };
             if let Some(first) = seen.get(key) {
                 let d = Diagnostic::error(
-                    "E0802",
+                    codes::E0802,
                     format!("`{key}` given twice"),
                     it.span(),
                     "given again here",
@@ -437,7 +438,7 @@ impl Checker {
             if w.signed && w.is_inhibitory() {
                 self.push(
                     Diagnostic::error(
-                        "E0601",
+                        codes::E0601,
                         "plastic synapses are excitatory only",
                         w.span,
                         "this is inhibitory",
@@ -451,7 +452,7 @@ impl Checker {
         match &p.gate {
             None => self.push(
                 Diagnostic::error(
-                    "E0600",
+                    codes::E0600,
                     "plastic projection without a learning gate",
                     p.span,
                     "no `gate`",
@@ -499,7 +500,7 @@ impl Checker {
         {
             self.push(
                 Diagnostic::error(
-                    "E0707",
+                    codes::E0707,
                     "sensor value range out of bounds",
                     end.span,
                     format!("{:e}", end.value),
@@ -511,7 +512,7 @@ impl Checker {
             );
         } else if lo >= hi {
             self.push(Diagnostic::error(
-                "E0702",
+                codes::E0702,
                 "empty sensor value range",
                 s.bins.lo.span.join(s.bins.hi.span),
                 "the lower end must be below the upper end",
@@ -524,7 +525,7 @@ impl Checker {
         match &s.target {
             None => self.push(
                 Diagnostic::error(
-                    "E0700",
+                    codes::E0700,
                     format!("sensor `{}` has no target population", s.name.name),
                     s.name.span,
                     "drives nothing",
@@ -537,7 +538,7 @@ impl Checker {
                 {
                     self.push(
                         Diagnostic::error(
-                            "E0701",
+                            codes::E0701,
                             "bins count does not match the target size",
                             s.bins.count.span,
                             format!("{c} bins"),
@@ -566,7 +567,7 @@ impl Checker {
                 {
                     self.push(
                         Diagnostic::error(
-                            "E0703",
+                            codes::E0703,
                             "command size does not match its target",
                             t.span,
                             format!("{n} neurons"),
@@ -588,7 +589,7 @@ impl Checker {
             && r.end <= r.start
         {
             self.push(Diagnostic::error(
-                "E0704",
+                codes::E0704,
                 format!("motor `{}` counts no neuron", m.name.name),
                 ix.span(),
                 "empty selection",
@@ -601,7 +602,7 @@ impl Checker {
         {
             self.push(
                 Diagnostic::error(
-                    "E0504",
+                    codes::E0504,
                     "time out of range",
                     m.window.span,
                     format!("{t} s"),
@@ -616,7 +617,7 @@ impl Checker {
             bounded = false;
             self.push(
                 Diagnostic::error(
-                    "E0708",
+                    codes::E0708,
                     "motor number out of bounds",
                     n.span,
                     format!("{:e}", n.value),
@@ -632,7 +633,7 @@ impl Checker {
             && lo.value >= hi.value
         {
             self.push(Diagnostic::error(
-                "E0705",
+                codes::E0705,
                 "empty clamp range",
                 lo.span.join(hi.span),
                 "the lower end must be below the upper end",
@@ -643,7 +644,7 @@ impl Checker {
 
 fn one_to_one_mismatch(s: &PopRef, n: usize, dst: &Ident, m: usize) -> Diagnostic {
     Diagnostic::error(
-        "E0320",
+        codes::E0320,
         "size mismatch in a one-to-one projection",
         s.span,
         format!("{n} neurons"),

@@ -10,6 +10,7 @@
 //! Error codes are listed in `docs/language.md`. The per-item checks of pass 2 are in
 //! `items.rs`.
 
+use crate::codes;
 use std::collections::{BTreeMap, BTreeSet};
 
 use crate::ast::*;
@@ -162,7 +163,7 @@ impl Checker {
             }
             let d = if let Some(def) = self.const_defs.get(&id.name) {
                 Diagnostic::error(
-                    "E0203",
+                    codes::E0203,
                     format!("constant `{}` used before its definition", id.name),
                     id.span,
                     "used here",
@@ -171,7 +172,7 @@ impl Checker {
                 .with_note("constants must be defined before they are used")
             } else {
                 let mut d = Diagnostic::error(
-                    "E0202",
+                    codes::E0202,
                     format!("unknown constant `{}`", id.name),
                     id.span,
                     "not defined",
@@ -215,7 +216,7 @@ impl Checker {
         let v = self.eval(e, &[])?;
         if v < 0 {
             self.push(Diagnostic::error(
-                "E0302",
+                codes::E0302,
                 format!("negative size of {what}"),
                 e.span,
                 format!("evaluates to {v}"),
@@ -224,7 +225,7 @@ impl Checker {
         } else if v == 0 {
             self.push(
                 Diagnostic::error(
-                    "E0303",
+                    codes::E0303,
                     format!("{what} has no neurons"),
                     e.span,
                     "evaluates to 0",
@@ -315,7 +316,7 @@ impl Checker {
                 .unwrap_or(k.name.span);
             self.push(
                 Diagnostic::error(
-                    "E0201",
+                    codes::E0201,
                     format!("duplicate constant `{}`", k.name.name),
                     k.name.span,
                     "defined again here",
@@ -380,7 +381,7 @@ impl Checker {
         if self.res.pop(&p.name.name).is_none() {
             if !self.pop_names.contains_key(&p.name.name) {
                 let mut d = Diagnostic::error(
-                    "E0200",
+                    codes::E0200,
                     format!("unknown population `{}`", p.name.name),
                     p.name.span,
                     "not declared",
@@ -423,7 +424,7 @@ impl Checker {
         if !w.signed {
             self.push(
                 Diagnostic::error(
-                    "E0402",
+                    codes::E0402,
                     "weight without a sign",
                     w.span,
                     "write `+` or `-` here",
@@ -435,7 +436,7 @@ impl Checker {
         match w.kind {
             WeightKind::Level(l) if l == 0 || l.abs() > MAX_LEVEL => {
                 let d = Diagnostic::error(
-                    "E0400",
+                    codes::E0400,
                     "weight level outside ±1..±4",
                     w.span,
                     if l == 0 {
@@ -454,7 +455,7 @@ impl Checker {
             WeightKind::Real(r) if r == 0.0 || r.abs() > f64::from(MAX_LEVEL) => {
                 self.push(
                     Diagnostic::error(
-                        "E0403",
+                        codes::E0403,
                         "real weight out of range",
                         w.span,
                         "must be 0 < |w| <= 4",
@@ -477,7 +478,7 @@ impl Checker {
                 "this is excitatory"
             };
             self.push(Diagnostic::error(
-                "E0401",
+                codes::E0401,
                 format!("`{role}` needs {needs} weight"),
                 w.span,
                 label,
@@ -489,7 +490,7 @@ impl Checker {
     fn unit(&mut self, q: &Quantity, dim: Dim, examples: &str) -> Option<f64> {
         let Some(u) = &q.unit else {
             self.push(Diagnostic::error(
-                "E0500",
+                codes::E0500,
                 format!("missing unit on a {}", dim.as_str()),
                 q.span,
                 format!("write e.g. `{examples}`"),
@@ -503,7 +504,7 @@ impl Checker {
             }
             Some((d, _)) if d != dim => {
                 self.push(Diagnostic::error(
-                    "E0502",
+                    codes::E0502,
                     format!("expected a {}, found a {}", dim.as_str(), d.as_str()),
                     u.span,
                     format!("write e.g. `{examples}`"),
@@ -521,7 +522,7 @@ impl Checker {
             && v < 0
         {
             self.push(Diagnostic::error(
-                "E0706",
+                codes::E0706,
                 "negative virtual row",
                 row.span,
                 format!("evaluates to {v}"),
@@ -534,8 +535,13 @@ impl Checker {
             && !(hz > 0.0 && hz <= MAX_RATE_HZ)
         {
             self.push(
-                Diagnostic::error("E0503", "rate out of range", q.span, format!("{hz} Hz"))
-                    .with_note("rates must be above 0 Hz and at most 10 kHz"),
+                Diagnostic::error(
+                    codes::E0503,
+                    "rate out of range",
+                    q.span,
+                    format!("{hz} Hz"),
+                )
+                .with_note("rates must be above 0 Hz and at most 10 kHz"),
             );
         }
     }
@@ -553,7 +559,7 @@ fn unit_hint(text: &str) -> String {
 /// E0501 for a unit the front end does not know, with a hint at the nearest known spelling.
 pub(super) fn unknown_unit(u: &UnitLit) -> Diagnostic {
     Diagnostic::error(
-        "E0501",
+        codes::E0501,
         format!("unknown unit `{}`", u.unit.as_str()),
         u.span,
         "not a unit",
@@ -571,7 +577,7 @@ pub(super) fn declare_name(
     if let Some(first) = names.get(&name.name) {
         return Some(
             Diagnostic::error(
-                "E0201",
+                codes::E0201,
                 format!("duplicate {what} `{}`", name.name),
                 name.span,
                 "declared again here",

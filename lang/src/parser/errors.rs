@@ -4,6 +4,7 @@
 //! used as a name gets its own message (`E0103`).
 
 use super::Rule;
+use crate::codes;
 use crate::{Diagnostic, Span};
 
 /// Human words for a rule in "expected ..." messages; `None` hides it.
@@ -119,7 +120,7 @@ pub(super) fn syntax_error(src: &str, e: pest::error::Error<Rule>) -> Box<Diagno
     if let Some((start, word)) = keyword_before(src, pos) {
         return Box::new(
             Diagnostic::error(
-                "E0103",
+                codes::E0103,
                 format!("`{word}` is a keyword and cannot be a name"),
                 Span::new(start, pos),
                 "keyword used as a name",
@@ -147,7 +148,7 @@ pub(super) fn syntax_error(src: &str, e: pest::error::Error<Rule>) -> Box<Diagno
     } else {
         format!("syntax error: unexpected {found}")
     };
-    Box::new(Diagnostic::error("E0100", message, span, label))
+    Box::new(Diagnostic::error(codes::E0100, message, span, label))
 }
 
 /// Removes redundant alternatives from an "expected" list.
@@ -313,7 +314,7 @@ fn unknown_item(src: &str, pos: usize, expected: &[String]) -> Option<Diagnostic
     };
     Some(
         Diagnostic::error(
-            "E0100",
+            codes::E0100,
             message,
             Span::new(start, end),
             "not a statement keyword",
@@ -337,7 +338,7 @@ fn non_ascii_name(src: &str, pos: usize, expected: &[String]) -> Option<Diagnost
     }
     Some(
         Diagnostic::error(
-            "E0100",
+            codes::E0100,
             format!("`{word}` is not a valid name: names are ASCII (letters, digits, `_`)"),
             Span::new(start, end),
             format!("`{bad}` is not ASCII"),

@@ -8,6 +8,7 @@
 //! [`ExprKind::Var`]; expression trees deeper than [`MAX_DEPTH`] are rejected the same way.
 //! The conversion of pest errors into diagnostics is in `errors.rs`.
 
+use crate::codes;
 use pest::Parser;
 use pest::iterators::Pair as PestPair;
 
@@ -59,7 +60,7 @@ fn parse_inner(src: &str) -> R<File> {
 
 fn internal(at: usize) -> Box<Diagnostic> {
     Box::new(Diagnostic::error(
-        "E0100",
+        codes::E0100,
         "internal parser error",
         Span::new(at, at),
         "here",
@@ -87,7 +88,7 @@ fn prescan_depth(src: &str) -> R<()> {
                 }
                 if k >= b.len() {
                     return Err(Box::new(Diagnostic::error(
-                        "E0104",
+                        codes::E0104,
                         "unterminated block comment",
                         Span::new(open, open + 2),
                         "this `/*` has no matching `*/`",
@@ -112,7 +113,7 @@ fn prescan_depth(src: &str) -> R<()> {
 fn too_deep(span: Span) -> Box<Diagnostic> {
     Box::new(
         Diagnostic::error(
-            "E0101",
+            codes::E0101,
             "expression nested too deeply",
             span,
             format!("nesting exceeds {MAX_DEPTH} levels here"),
@@ -929,7 +930,7 @@ fn primary(p: P<'_>, vars: &[&str]) -> R<Expr> {
             },
             Err(_) => {
                 return Err(Box::new(Diagnostic::error(
-                    "E0102",
+                    codes::E0102,
                     "integer literal too large",
                     span,
                     "does not fit in 64 bits",
