@@ -364,29 +364,19 @@ impl Printer<'_> {
 
     fn item(&mut self, item: &Item) {
         let span = item.span();
-        match item {
-            Item::Const(c) => self.line(
-                0,
-                span.start,
-                span.end,
-                &format!("const {} = {};", c.name.name, expr(&c.value)),
-            ),
+        let text = match item {
             Item::Params(p) => {
                 let lines = p
                     .params
                     .iter()
                     .map(|x| (x.span, format!("{} = {};", x.name.name, quantity(&x.value))))
                     .collect();
-                self.block(span, "params", lines, true);
+                return self.block(span, "params", lines, true);
             }
             Item::Pop(p) => {
                 let lines = p.settings.iter().map(|s| (s.span(), setting(s))).collect();
-                self.block(
-                    span,
-                    &format!("pop {}[{}]", p.name.name, expr(&p.size)),
-                    lines,
-                    p.block,
-                );
+                let header = format!("pop {}[{}]", p.name.name, expr(&p.size));
+                return self.block(span, &header, lines, p.block);
             }
             Item::Relation(r) => {
                 let header = format!(
@@ -396,132 +386,134 @@ impl Printer<'_> {
                     expr(&r.cols)
                 );
                 let lines = r.order.iter().filter_map(|l| rel_line(r, *l)).collect();
-                self.block(span, &header, lines, true);
+                return self.block(span, &header, lines, true);
             }
             Item::Wta(w) => {
                 let lines = w.items.iter().map(|i| (i.span(), wta_item(i))).collect();
-                self.block(
-                    span,
-                    &format!("wta {}[{}]", w.name.name, expr(&w.size)),
-                    lines,
-                    w.block,
-                );
+                let header = format!("wta {}[{}]", w.name.name, expr(&w.size));
+                return self.block(span, &header, lines, w.block);
             }
-            Item::Connect(c) => {
-                let t = format!(
-                    "connect {} -> {} {} {};",
-                    TEXT.pop_ref(&c.source),
-                    TEXT.pop_ref(&c.target),
-                    pattern(&c.pattern),
-                    weight(&c.weight)
-                );
-                self.line(0, span.start, span.end, &t);
-            }
-            Item::Plastic(p) => {
-                let mut t = format!(
-                    "plastic {} -> {} {}",
-                    TEXT.pop_ref(&p.source),
-                    TEXT.pop_ref(&p.target),
-                    pattern(&p.pattern)
-                );
-                if let Some(w) = &p.weight {
-                    t.push(' ');
-                    t.push_str(&weight(w));
-                }
-                if let Some((s, _)) = &p.init {
-                    t.push_str(if *s == InitState::High {
-                        " init high"
-                    } else {
-                        " init low"
-                    });
-                }
-                if let Some(g) = &p.gate {
-                    t.push(' ');
-                    t.push_str(&gate(g));
-                }
-                t.push(';');
-                self.line(0, span.start, span.end, &t);
-            }
-            Item::Sensor(s) => {
-                let b = &s.bins;
-                let mut t = format!(
-                    "sensor {}: {} bins({}, {} .. {})",
-                    s.name.name,
-                    s.channel.name,
-                    expr(&b.count),
-                    number(b.lo.value),
-                    number(b.hi.value)
-                );
-                if let Some(p) = &s.target {
-                    t.push_str(&format!(" -> {}", TEXT.pop_ref(p)));
-                }
-                t.push_str(&format!(" at {}", quantity(&s.rate)));
-                if let Some(r) = &s.row {
-                    t.push_str(&format!(" row {}", expr(r)));
-                }
-                t.push(';');
-                self.line(0, span.start, span.end, &t);
-            }
-            Item::Command(c) => {
-                let size = c
-                    .size
-                    .as_ref()
-                    .map(|e| format!("[{}]", expr(e)))
-                    .unwrap_or_default();
-                let acts: Vec<String> = c
-                    .actions
-                    .iter()
-                    .map(|a| {
-                        let k = if a.kind == ActionKind::Excite {
-                            "excite"
-                        } else {
-                            "inhibit"
-                        };
-                        let row = a
-                            .row
-                            .as_ref()
-                            .map(|r| format!(" row {}", expr(r)))
-                            .unwrap_or_default();
-                        format!(
-                            "{k} {} at {}{row}",
-                            TEXT.pops(&a.targets),
-                            quantity(&a.rate)
-                        )
-                    })
-                    .collect();
-                self.line(
-                    0,
-                    span.start,
-                    span.end,
-                    &format!("command {}{size}: {};", c.name.name, acts.join(", ")),
-                );
-            }
-            Item::Motor(m) => {
-                let mut t = format!(
-                    "motor {} = count({}, {})",
-                    m.name.name,
-                    TEXT.pop_ref(&m.source),
-                    quantity(&m.window)
-                );
-                if let Some(g) = &m.gain {
-                    t.push_str(&format!(" * {}", number(g.value)));
-                }
-                if let Some(c) = &m.offset {
-                    let sign = if c.value < 0.0 { '-' } else { '+' };
-                    t.push_str(&format!(" {sign} {}", number(c.value.abs())));
-                }
-                if let Some((lo, hi)) = &m.clamp {
-                    t.push_str(&format!(
-                        " clamp {} .. {}",
-                        number(lo.value),
-                        number(hi.value)
-                    ));
-                }
-                t.push(';');
-                self.line(0, span.start, span.end, &t);
-            }
-        }
+            Item::Const(c) => format!("const {} = {};", c.name.name, expr(&c.value)),
+            Item::Connect(c) => format!(
+                "connect {} -> {} {} {};",
+                TEXT.pop_ref(&c.source),
+                TEXT.pop_ref(&c.target),
+                pattern(&c.pattern),
+                weight(&c.weight)
+            ),
+            Item::Plastic(p) => plastic_line(p),
+            Item::Sensor(s) => sensor_line(s),
+            Item::Command(c) => command_line(c),
+            Item::Motor(m) => motor_line(m),
+        };
+        self.line(0, span.start, span.end, &text);
     }
+}
+
+/// `plastic a -> b PATTERN [W] [init high|low] [gate ...];`
+fn plastic_line(p: &Plastic) -> String {
+    let mut t = format!(
+        "plastic {} -> {} {}",
+        TEXT.pop_ref(&p.source),
+        TEXT.pop_ref(&p.target),
+        pattern(&p.pattern)
+    );
+    if let Some(w) = &p.weight {
+        t.push(' ');
+        t.push_str(&weight(w));
+    }
+    if let Some((s, _)) = &p.init {
+        t.push_str(if *s == InitState::High {
+            " init high"
+        } else {
+            " init low"
+        });
+    }
+    if let Some(g) = &p.gate {
+        t.push(' ');
+        t.push_str(&gate(g));
+    }
+    t.push(';');
+    t
+}
+
+/// `sensor s: channel bins(N, lo .. hi) [-> pop] at RATE [row K];`
+fn sensor_line(s: &Sensor) -> String {
+    let b = &s.bins;
+    let mut t = format!(
+        "sensor {}: {} bins({}, {} .. {})",
+        s.name.name,
+        s.channel.name,
+        expr(&b.count),
+        number(b.lo.value),
+        number(b.hi.value)
+    );
+    if let Some(p) = &s.target {
+        t.push_str(&format!(" -> {}", TEXT.pop_ref(p)));
+    }
+    t.push_str(&format!(" at {}", quantity(&s.rate)));
+    if let Some(r) = &s.row {
+        t.push_str(&format!(" row {}", expr(r)));
+    }
+    t.push(';');
+    t
+}
+
+/// `command c[N]: excite|inhibit POPS at RATE [row K], ...;`
+fn command_line(c: &Command) -> String {
+    let size = c
+        .size
+        .as_ref()
+        .map(|e| format!("[{}]", expr(e)))
+        .unwrap_or_default();
+    let acts: Vec<String> = c
+        .actions
+        .iter()
+        .map(|a| {
+            let k = if a.kind == ActionKind::Excite {
+                "excite"
+            } else {
+                "inhibit"
+            };
+            let row = a
+                .row
+                .as_ref()
+                .map(|r| format!(" row {}", expr(r)))
+                .unwrap_or_default();
+            format!(
+                "{k} {} at {}{row}",
+                TEXT.pops(&a.targets),
+                quantity(&a.rate)
+            )
+        })
+        .collect();
+    format!("command {}{size}: {};", c.name.name, acts.join(", "))
+}
+
+/// `motor m = count(pop, WINDOW) [* gain] [± offset] [clamp lo .. hi];`
+fn motor_line(m: &Motor) -> String {
+    let mut t = format!(
+        "motor {} = count({}, {})",
+        m.name.name,
+        TEXT.pop_ref(&m.source),
+        quantity(&m.window)
+    );
+    if let Some(g) = &m.gain {
+        t.push_str(&format!(" * {}", number(g.value)));
+    }
+    if let Some(c) = &m.offset {
+        let sign = if c.value < 0.0 { '-' } else { '+' };
+        t.push_str(&format!(" {sign} {}", number(c.value.abs())));
+    }
+    if let Some((lo, hi)) = &m.clamp {
+        t.push_str(&format!(
+            " clamp {} .. {}",
+            number(lo.value),
+            number(hi.value)
+        ));
+    }
+    t.push(';');
+    t
 }
 
 fn rel_line(r: &RelationDecl, l: RelLine) -> Option<(crate::Span, String)> {
