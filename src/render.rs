@@ -6,11 +6,11 @@
 //! only when standard error is a terminal; otherwise (pipes, files, tests) the plain Unicode
 //! theme is used so the output is stable.
 
-use snn_lang::codes;
 use std::io::IsTerminal;
 
 use miette::{GraphicalReportHandler, GraphicalTheme};
 use snn_lang::Diagnostic;
+use snn_lang::codes;
 use snn_lang::report::Report;
 
 /// Diagnostics shown per file; the rest are counted. Each costs a pass over the file, and a

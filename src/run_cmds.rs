@@ -8,7 +8,6 @@
 //! files. Runs are deterministic: the chip seed fixes the mismatch, the experiment's plant seed
 //! the noise; only wall-clock fields differ between two runs.
 
-use snn_lang::codes;
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -16,6 +15,7 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use snn_compiler::ir::PlaceStrategy;
+use snn_lang::codes;
 use snn_lang::{Diagnostic, Span};
 use snn_rolls::ChipImage;
 use snn_runtime::Summary;

@@ -34,9 +34,9 @@
 //! off, naming the level chosen and the levels there are. Weights written as levels never warn:
 //! the level is the program's own choice.
 
-use snn_lang::codes;
 use std::collections::BTreeMap;
 
+use snn_lang::codes;
 use snn_lang::{Diagnostic, Label, Severity};
 
 use crate::arena::Handle;

@@ -13,11 +13,11 @@
 //! scaled by `1 − `[`MISMATCH_MARGIN`], and "silent" only if it stays silent scaled by
 //! `1 + `[`MISMATCH_MARGIN`] (docs/rates.md says how the margin was measured).
 
-use snn_lang::codes;
 use std::collections::{BTreeMap, BTreeSet};
 
 use crate::arena::Handle;
 
+use snn_lang::codes;
 use snn_lang::{Diagnostic, Span};
 
 use crate::ir::{

@@ -16,9 +16,9 @@
 //!    distinct streams per neuron, requested rows in range and not claimed by two streams;
 //!    each stream is given its virtual row here.
 
-use snn_lang::codes;
 use std::collections::BTreeMap;
 
+use snn_lang::codes;
 use snn_lang::{Diagnostic, Span};
 
 use crate::arena::Handle;

@@ -8,12 +8,12 @@
 //! error, `min`/`max` take one or more arguments. Errors are boxed [`Diagnostic`]s (they are
 //! large and rare).
 
-use crate::codes;
 use std::collections::BTreeMap;
 
 use crate::ast::{
     CmpOp, Cond, Expr, ExprKind, Func, Index, Map, Pattern, PopRef, Preset, Range, Readout,
 };
+use crate::codes;
 use crate::{Diagnostic, Span};
 
 /// Default size of a WTA group's inhibitory pool when the source gives no `pool` line.

@@ -19,7 +19,6 @@
 //! Errors are [`Diagnostic`]s with codes `E2001`..`E2012` (the back-end range; snn-lang uses
 //! E0xxx, snn-compiler E1xxx; listed in docs/image-format.md).
 
-use snn_lang::codes;
 use std::collections::BTreeMap;
 
 use snn_compiler::arena::Handle;
@@ -29,6 +28,7 @@ use snn_compiler::ir::{
 };
 use snn_compiler::quant::plastic_units;
 use snn_compiler::validate::{NetworkInfo, neuron_name};
+use snn_lang::codes;
 use snn_lang::{Diagnostic, Span};
 
 use crate::bias::{self, BIAS_COUNT, id};

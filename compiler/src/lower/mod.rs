@@ -24,10 +24,10 @@ mod projection;
 mod relation;
 mod wta;
 
-use snn_lang::codes;
 use std::collections::BTreeMap;
 
 use snn_lang::ast::{self, Item, PopRef};
+use snn_lang::codes;
 use snn_lang::eval::Resolved;
 use snn_lang::{Diagnostic, Span};
 

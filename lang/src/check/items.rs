@@ -2,13 +2,13 @@
 //! groups, projection patterns, plastic projections and the interface (sensors, commands,
 //! motors). Each method reports into the checker and never stops at the first error.
 
-use crate::codes;
 use std::collections::BTreeMap;
 
 use super::{
     Checker, MOTOR_LIMIT, SENSOR_RANGE_LIMIT, Sign, WINDOW_RANGE_S, declare_name, unknown_unit,
 };
 use crate::ast::*;
+use crate::codes;
 use crate::eval::{MAX_ELABORATION, PopInfo, PopKind, check_within};
 use crate::{Diagnostic, Span};
 

@@ -10,10 +10,10 @@
 //! Error codes are listed in `docs/language.md`. The per-item checks of pass 2 are in
 //! `items.rs`.
 
-use crate::codes;
 use std::collections::{BTreeMap, BTreeSet};
 
 use crate::ast::*;
+use crate::codes;
 use crate::eval::{DEFAULT_WTA_POOL, DeclaredPopId, PopInfo, PopKind, Resolved};
 use crate::{Diagnostic, Span};
 

@@ -8,11 +8,11 @@
 //! [`ExprKind::Var`]; expression trees deeper than [`MAX_DEPTH`] are rejected the same way.
 //! The conversion of pest errors into diagnostics is in `errors.rs`.
 
-use crate::codes;
 use pest::Parser;
 use pest::iterators::Pair as PestPair;
 
 use crate::ast::*;
+use crate::codes;
 use crate::{Diagnostic, Span};
 
 /// Deepest bracket nesting / expression tree accepted (deeper input gets error `E0101`).
