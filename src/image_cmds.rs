@@ -44,6 +44,8 @@ pub enum Emit {
     Text,
     /// The AER programming word stream (binary, needs `-o`; `--listing` prints it as text).
     Aer,
+    /// The population graph in Graphviz `dot` syntax (text, stdout, or `-o`).
+    Dot,
 }
 
 /// Options of `snn compile`.
@@ -135,6 +137,7 @@ fn compile_inner(a: &CompileArgs<'_>) -> Result<(), Failure> {
             &snn_rolls::program::encode(&built.image)
                 .map_err(|e| Failure::msg(format!("cannot encode AER words: {e}")))?,
         )),
+        Emit::Dot => Some(snn_compiler::graph::NetGraph::new(&c.network).to_dot(&c.network)),
         Emit::Image | Emit::Aer => None,
     };
     if let Some(text) = text {

@@ -171,3 +171,35 @@ fn listing_prints_the_aer_words_the_help_offers() {
         "{err}"
     );
 }
+
+#[test]
+fn emit_dot_draws_the_population_graph_deterministically() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let src = write_file(
+        dir.path().join("net.snn"),
+        "pop a[2];\npop b[2];\npop c[1];\n\
+         connect a -> b one_to_one +2;\nconnect b -> c all -1;\n\
+         command go: excite a at 200 Hz;\n",
+    );
+    let (code, out, err) = snn(&["compile", s(&src), "--emit", "dot"]);
+    assert_eq!(code, 0, "{err}");
+    assert_contains_all(
+        &out,
+        &[
+            "digraph network {",
+            "\"a\" [label=\"a[2]\"];",
+            "\"c\" [label=\"c[1]\"];",
+            "\"a\" -> \"b\" [label=",
+            "+2 x2\", arrowhead=normal];",
+            "\"b\" -> \"c\" [label=",
+            "-1 x2\", arrowhead=tee];",
+        ],
+    );
+    assert!(out.ends_with("}\n"), "{out}");
+    let (_, again, _) = snn(&["compile", s(&src), "--emit", "dot"]);
+    assert_eq!(out, again);
+    // The shipped controller draws too, every population named once.
+    let (code, out, err) = snn(&["compile", "examples/controller.snn", "--emit", "dot"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("\"ms\" [label="), "{out}");
+}

@@ -11,12 +11,15 @@
 //! - `place/`: mismatch-aware placement and the naive baseline.
 //! - `quant`: weight quantisation to the target's levels.
 //! - `rates`: the target's rate model: gate-inverter drives, predicted silent/saturated drives.
+//! - `graph`: the population graph ([`graph::NetGraph`], `petgraph`): components, excitatory
+//!   loops, synapses between populations, Graphviz `dot`.
 //! - `dump`: stable text dumps of IR, placement and quantisation.
 
 pub mod arena;
 mod build;
 pub mod compile;
 pub mod dump;
+pub mod graph;
 pub mod ir;
 pub mod lower;
 pub mod place;
