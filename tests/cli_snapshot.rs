@@ -49,6 +49,12 @@ fn project() -> tempfile::TempDir {
     dir
 }
 
+/// Asserts that a run exited 1 with `needle` on standard error.
+fn assert_fails((code, _, err): (i32, String, String), needle: &str) {
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains(needle), "no `{needle}` in: {err}");
+}
+
 /// [`project`] with its snapshots recorded.
 fn recorded() -> tempfile::TempDir {
     let dir = project();
@@ -290,11 +296,9 @@ fn snn_toml_is_found_above_each_program_and_flags_override_it() {
         d.join("nets/deep/snn.toml"),
         "[snapshot]\nprofile = \"nope.toml\"\n",
     );
-    let (code, _, err) = snn_in(d, &["snapshot", "nets/deep", "--no-pending"], &[]);
-    assert_eq!(code, 1);
-    assert!(
-        err.contains("snn.toml:2:11: the profile named here cannot be read"),
-        "{err}"
+    assert_fails(
+        snn_in(d, &["snapshot", "nets/deep", "--no-pending"], &[]),
+        "snn.toml:2:11: the profile named here cannot be read",
     );
 }
 
@@ -379,17 +383,16 @@ fn hostile_programs_fail_alone_with_located_diagnostics() {
         fs::remove_file(d.join("gone.snn")).unwrap();
     }
     // A folder without programs fails rather than passing by checking nothing.
-    let (code, _, err) = snn_in(d, &["snapshot", "snapshots"], &[]);
-    assert_eq!(code, 1);
-    assert!(err.contains("no `.snn` program"), "{err}");
+    assert_fails(
+        snn_in(d, &["snapshot", "snapshots"], &[]),
+        "no `.snn` program",
+    );
     // A file past the input limit is refused without reading it all.
     let huge = fs::File::create(d.join("huge.snn")).unwrap();
     huge.set_len(17 << 20).unwrap();
-    let (code, _, err) = snapshot(d, &["--no-pending"]);
-    assert_eq!(code, 1);
-    assert!(
-        err.contains("huge.snn: larger than the 16 MiB limit"),
-        "{err}"
+    assert_fails(
+        snapshot(d, &["--no-pending"]),
+        "huge.snn: larger than the 16 MiB limit",
     );
 }
 
