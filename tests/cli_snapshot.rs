@@ -49,6 +49,14 @@ fn project() -> tempfile::TempDir {
     dir
 }
 
+/// Replaces `from` by `to` in file `p`; the edit must change the file, or the test would
+/// prove nothing.
+fn edit(p: &Path, from: &str, to: &str) {
+    let text = read(p);
+    assert!(text.contains(from), "no `{from}` in {}", p.display());
+    fs::write(p, text.replace(from, to)).unwrap();
+}
+
 /// Asserts that a run exited 1 with `needle` on standard error.
 fn assert_fails((code, _, err): (i32, String, String), needle: &str) {
     assert_eq!(code, 1, "{err}");
@@ -99,9 +107,7 @@ fn the_workflow_end_to_end_in_a_fresh_folder() {
     let (code, out, err) = snapshot(d, &[]);
     assert_eq!((code, out.as_str()), (0, "2 passed, 0 failed\n"), "{err}");
     // A weight edit fails, naming the projection in the unified diff.
-    let heavier = read(&reflex).replace("map(k -> 0..=k) +3", "map(k -> 0..=k) +2");
-    assert_ne!(heavier, read(&reflex));
-    fs::write(&reflex, heavier).unwrap();
+    edit(&reflex, "map(k -> 0..=k) +3", "map(k -> 0..=k) +2");
     let (code, out, err) = snapshot(d, &["--no-pending"]);
     assert_eq!((code, out.as_str()), (1, "1 passed, 1 failed\n"), "{err}");
     assert!(err.contains("./reflex.snn: snapshot differs"), "{err}");
@@ -176,7 +182,7 @@ fn pending_files_are_accepted_or_rejected() {
     let dir = recorded();
     let d = dir.path();
     let reflex = d.join("reflex.snn");
-    fs::write(&reflex, read(&reflex).replace("+3;", "+2;")).unwrap();
+    edit(&reflex, "+3;", "+2;");
     let pending = d.join("snapshots/reflex.snap.new");
     // On CI no pending file is written.
     let mut args = vec!["snapshot", "."];
@@ -234,7 +240,7 @@ fn an_older_format_says_so_instead_of_a_diff() {
     let dir = recorded();
     let d = dir.path();
     let snap = d.join("snapshots/reflex.snap");
-    fs::write(&snap, read(&snap).replace("format: 1\n", "format: 0\n")).unwrap();
+    edit(&snap, "format: 1\n", "format: 0\n");
     let (code, out, err) = snapshot(d, &[]);
     assert_eq!((code, out.as_str()), (1, "1 passed, 1 failed\n"), "{err}");
     assert!(err.contains("format changed"), "{err}");
