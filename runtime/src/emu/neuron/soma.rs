@@ -16,6 +16,7 @@
 
 use snn_rolls::circuit::{I_0, I_ANORM};
 
+use super::fastmath::Tables;
 use super::{AHP, DT, FastTol, LEVELS, NeuronConsts, NeuronState};
 
 /// Dormand–Prince 5(4) tableau (the stages of an autonomous scalar ODE need no c_i).
@@ -264,46 +265,7 @@ impl NeuronState {
             } else if d0.abs() <= 1e-12 * uinf.abs() {
                 x0
             } else {
-                let s = b * h / tau;
-                // Start from the tangent at w = 0 unless P is small (then w ≈ s/(1+P)).
-                let mut w = if p.abs() < 0.5 {
-                    s / q
-                } else {
-                    // One Halley step from w = 0 (f(0) = −s, f'(0) = 1 + I_th/u0,
-                    // f''(0) = −I_th d0/u0²): no exp or ln needed there.
-                    let fp = 1.0 + c.i_th / u0;
-                    let fpp = -c.i_th * d0 / (u0 * u0);
-                    2.0 * s * fp / (2.0 * fp * fp + s * fpp)
-                };
-                let mut w_ok = 0.0;
-                let mut u_end = f64::NAN;
-                // The last iterate's u and ln(u/u0), and the correction applied since.
-                let mut prev: Option<(f64, f64, f64)> = None;
-                for _ in 0..30 {
-                    let near = prev.and_then(|(up, lp, dw)| Self::near(uinf, up, lp, dw));
-                    let u = near.map_or_else(|| uinf - d0 * fm.exp(-w), |(u, _)| u);
-                    if u.is_nan() || u <= 0.5 * I_0 {
-                        // Overshot into the invalid side: back off towards the last valid w.
-                        w = 0.5 * (w + w_ok);
-                        prev = None;
-                        continue;
-                    }
-                    w_ok = w;
-                    let lr = near.map_or_else(|| fm.ln(u / u0), |(_, l)| l);
-                    let f = q * w + p * lr - s;
-                    let dw = f * u / (u + c.i_th);
-                    w -= dw;
-                    prev = Some((u, lr, dw));
-                    if dw.abs() <= 1e-4 * (1.0 + w.abs()) {
-                        // Newton converges quadratically: after a correction this small the
-                        // error is O(dw²) ≈ 1e-8 in w; apply it to first order (du/dw = u∞ − u).
-                        u_end = u - dw * (uinf - u);
-                        break;
-                    }
-                }
-                if u_end.is_nan() {
-                    return None;
-                }
+                let u_end = newton_u(fm, c.i_th, u0, uinf, b * h / tau)?;
                 (u_end - I_0).max(I_0)
             };
             // The trajectory is monotone: it crossed a level inside the step iff it ends past it.
@@ -574,6 +536,53 @@ impl NeuronState {
             return None;
         }
     }
+}
+
+/// `u(h)` of [`NeuronState::step_exact`]'s separable step (`u = I_mem + I_0`) from `u0`
+/// towards `uinf`, `s = B h/τ`: the safeguarded Newton solve in `w` of
+/// `(1 + P) w + P ln(u/u0) = s`, with `P = I_th/u∞` and `u = u∞ − (u∞ − u0) e^{−w}`.
+/// `None` if it does not converge.
+#[inline(always)]
+fn newton_u(fm: &Tables, i_th: f64, u0: f64, uinf: f64, s: f64) -> Option<f64> {
+    let (p, d0) = (i_th / uinf, uinf - u0);
+    let q = 1.0 + p;
+    // Start from the tangent at w = 0 unless P is small (then w ≈ s/(1+P)).
+    let mut w = if p.abs() < 0.5 {
+        s / q
+    } else {
+        // One Halley step from w = 0 (f(0) = −s, f'(0) = 1 + I_th/u0,
+        // f''(0) = −I_th d0/u0²): no exp or ln needed there.
+        let fp = 1.0 + i_th / u0;
+        let fpp = -i_th * d0 / (u0 * u0);
+        2.0 * s * fp / (2.0 * fp * fp + s * fpp)
+    };
+    let mut w_ok = 0.0;
+    let mut u_end = f64::NAN;
+    // The last iterate's u and ln(u/u0), and the correction applied since.
+    let mut prev: Option<(f64, f64, f64)> = None;
+    for _ in 0..30 {
+        let near = prev.and_then(|(up, lp, dw)| NeuronState::near(uinf, up, lp, dw));
+        let u = near.map_or_else(|| uinf - d0 * fm.exp(-w), |(u, _)| u);
+        if u.is_nan() || u <= 0.5 * I_0 {
+            // Overshot into the invalid side: back off towards the last valid w.
+            w = 0.5 * (w + w_ok);
+            prev = None;
+            continue;
+        }
+        w_ok = w;
+        let lr = near.map_or_else(|| fm.ln(u / u0), |(_, l)| l);
+        let f = q * w + p * lr - s;
+        let dw = f * u / (u + i_th);
+        w -= dw;
+        prev = Some((u, lr, dw));
+        if dw.abs() <= 1e-4 * (1.0 + w.abs()) {
+            // Newton converges quadratically: after a correction this small the
+            // error is O(dw²) ≈ 1e-8 in w; apply it to first order (du/dw = u∞ − u).
+            u_end = u - dw * (uinf - u);
+            break;
+        }
+    }
+    if u_end.is_nan() { None } else { Some(u_end) }
 }
 
 #[cfg(test)]
