@@ -72,12 +72,7 @@ impl Chip {
     /// Write one latch of the non-plastic synapse (row 256 + pre of neuron post).
     pub fn write_stp_latch(&mut self, latch: StpLatch, value: bool, pre: u8, post: u8) {
         let idx = synapse(usize::from(pre), usize::from(post));
-        let bit = 1u8 << latch.index();
-        if value {
-            self.stp[idx] |= bit;
-        } else {
-            self.stp[idx] &= !bit;
-        }
+        write_bit(&mut self.stp[idx], latch.index(), value);
         // The polarity and weight latches enter `exc_bound` too.
         self.fan_dirty = true;
     }
@@ -85,12 +80,7 @@ impl Chip {
     /// Write one latch of the plastic synapse (row pre of neuron post).
     pub fn write_ltp_latch(&mut self, latch: LtpLatch, value: bool, pre: u8, post: u8) {
         let idx = synapse(usize::from(pre), usize::from(post));
-        let bit = 1u8 << latch.index();
-        if value {
-            self.ltp[idx] |= bit;
-        } else {
-            self.ltp[idx] &= !bit;
-        }
+        write_bit(&mut self.ltp[idx], latch.index(), value);
         if latch == LtpLatch::Connect {
             self.fan_dirty = true;
         }
@@ -153,5 +143,15 @@ impl Chip {
     /// Whether learning is on.
     pub fn learning(&self) -> bool {
         self.plastic.learning()
+    }
+}
+
+/// Sets (`value`) or clears bit `index` of a latch byte.
+fn write_bit(byte: &mut u8, index: u8, value: bool) {
+    let bit = 1u8 << index;
+    if value {
+        *byte |= bit;
+    } else {
+        *byte &= !bit;
     }
 }
