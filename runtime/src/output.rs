@@ -85,7 +85,7 @@ impl Drop for AtomicFile {
 }
 
 /// Writes `bytes` to `path` atomically.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let mut f = AtomicFile::create(path.to_path_buf())?;
     f.write_all(bytes)?;
     f.commit()
@@ -104,7 +104,7 @@ pub(crate) fn create_dir(dir: &Path) -> std::io::Result<()> {
 
 /// Runs `write` on a temporary path beside `path`, then renames it over `path` (for writers
 /// that need a path of their own, such as the PNG encoder).
-pub fn write_atomic_with<E: From<std::io::Error>>(
+pub(crate) fn write_atomic_with<E: From<std::io::Error>>(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), E>,
 ) -> Result<(), E> {

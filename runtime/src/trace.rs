@@ -342,78 +342,60 @@ impl Recorder for Trace {
 /// `trace.csv` and `spikes.csv` written as the run goes, through buffers, into temporary files
 /// that [`CsvStream::finish`] renames into place; dropped unfinished, it removes them, so each
 /// file is complete or absent.
-pub struct CsvStream {
-    trace: Option<AtomicFile>,
-    spikes: Option<AtomicFile>,
+pub(crate) struct CsvStream {
+    trace: AtomicFile,
+    spikes: AtomicFile,
     pops: PopulationMap,
     line: String,
 }
 
 impl CsvStream {
     /// Starts both files in `dir` (created if missing); spikes are labelled with `pops`.
-    pub fn create(dir: &Path, pops: PopulationMap) -> std::io::Result<CsvStream> {
+    pub(crate) fn create(dir: &Path, pops: PopulationMap) -> std::io::Result<CsvStream> {
         output::create_dir(dir)?;
-        let mut s = CsvStream {
-            trace: None,
-            spikes: None,
+        let trace = open_stream(dir, "trace.csv", TRACE_HEADER)?;
+        let spikes = open_stream(dir, "spikes.csv", SPIKES_HEADER)?;
+        Ok(CsvStream {
+            trace,
+            spikes,
             pops,
             line: String::new(),
-        };
-        s.trace = Some(open_stream(dir, "trace.csv", TRACE_HEADER)?);
-        s.spikes = Some(open_stream(dir, "spikes.csv", SPIKES_HEADER)?);
-        Ok(s)
+        })
     }
 
     /// Writes one trace row.
-    pub fn row(&mut self, r: &TraceRow) -> std::io::Result<()> {
+    pub(crate) fn row(&mut self, r: &TraceRow) -> std::io::Result<()> {
         self.line.clear();
         push_trace_row(&mut self.line, r);
-        match &mut self.trace {
-            Some(f) => f.write_all(self.line.as_bytes()),
-            None => Ok(()),
-        }
+        self.trace.write_all(self.line.as_bytes())
     }
 
     /// Replaces `trace.csv`'s header with an open-loop run's columns (before any row).
-    pub fn set_open_columns(&mut self, columns: &OpenColumns) -> std::io::Result<()> {
-        if let Some(f) = &mut self.trace {
-            f.truncate()?;
-            f.write_all(columns.header().as_bytes())?;
-        }
-        Ok(())
+    pub(crate) fn set_open_columns(&mut self, columns: &OpenColumns) -> std::io::Result<()> {
+        self.trace.truncate()?;
+        self.trace.write_all(columns.header().as_bytes())
     }
 
     /// Writes one open-loop row.
-    pub fn open_row(&mut self, r: &OpenRow) -> std::io::Result<()> {
+    pub(crate) fn open_row(&mut self, r: &OpenRow) -> std::io::Result<()> {
         self.line.clear();
         push_open_row(&mut self.line, r);
-        match &mut self.trace {
-            Some(f) => f.write_all(self.line.as_bytes()),
-            None => Ok(()),
-        }
+        self.trace.write_all(self.line.as_bytes())
     }
 
     /// Writes spike rows.
-    pub fn spikes(&mut self, spikes: &[(u64, u8)]) -> std::io::Result<()> {
+    pub(crate) fn spikes(&mut self, spikes: &[(u64, u8)]) -> std::io::Result<()> {
         self.line.clear();
         for &(t, n) in spikes {
             push_spike_row(&mut self.line, &self.pops, t, n);
         }
-        match &mut self.spikes {
-            Some(f) => f.write_all(self.line.as_bytes()),
-            None => Ok(()),
-        }
+        self.spikes.write_all(self.line.as_bytes())
     }
 
     /// Flushes, syncs and renames both files into place.
-    pub fn finish(mut self) -> std::io::Result<()> {
-        if let Some(f) = self.trace.take() {
-            f.commit()?;
-        }
-        match self.spikes.take() {
-            Some(f) => f.commit(),
-            None => Ok(()),
-        }
+    pub(crate) fn finish(self) -> std::io::Result<()> {
+        self.trace.commit()?;
+        self.spikes.commit()
     }
 }
 
