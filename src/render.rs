@@ -10,8 +10,8 @@ use std::io::IsTerminal;
 
 use miette::{GraphicalReportHandler, GraphicalTheme};
 use snn_lang::Diagnostic;
+use snn_lang::Report;
 use snn_lang::codes;
-use snn_lang::report::Report;
 
 /// Diagnostics shown per file; the rest are counted. Each costs a pass over the file, and a
 /// mangled file can carry thousands.
@@ -47,7 +47,7 @@ pub fn render_diagnostics_with(
         let report = Report::new(path, src, d);
         if handler.render_report(&mut out, &report).is_err() {
             // Rendering into a String cannot fail for I/O reasons; keep the facts anyway.
-            let (line, col) = snn_lang::diag::line_col(src, d.primary.span.start as usize);
+            let (line, col) = snn_lang::line_col(src, d.primary.span.start as usize);
             out.push_str(&format!("{path}:{line}:{col}: {}: {}\n", d.code, d.message));
         }
     }

@@ -122,7 +122,7 @@ proptest! {
 fn places(d: &[snn_lang::Diagnostic], src: &str) -> Vec<(&'static str, usize, usize)> {
     d.iter()
         .map(|d| {
-            let (l, c) = snn_lang::diag::line_col(src, d.primary.span.start as usize);
+            let (l, c) = snn_lang::line_col(src, d.primary.span.start as usize);
             (d.code, l, c)
         })
         .collect()

@@ -3,8 +3,8 @@
 
 mod common;
 
+use snn_lang::ReadoutSynapse;
 use snn_lang::ast::{Item, RelInput, RelationDecl};
-use snn_lang::eval::ReadoutSynapse;
 
 fn relation<'a>(file: &'a snn_lang::ast::File, name: &str) -> &'a RelationDecl {
     file.items

@@ -471,15 +471,15 @@ pub mod limits {
     pub const MAX_INTERFACES: usize = crate::spec::NEURONS * 8;
     /// Most routes (32 per virtual-row input).
     pub const MAX_ROUTES: usize = 32 * MAX_INTERFACES;
-    /// Highest route rate, Hz (the `.snn` bound, `snn_lang::check::MAX_RATE_HZ`).
-    pub const MAX_RATE_HZ: f64 = snn_lang::check::MAX_RATE_HZ;
-    /// Shortest and longest tap counting window, s (`snn_lang::check::WINDOW_RANGE_S`).
-    pub const WINDOW_RANGE_S: (f64, f64) = snn_lang::check::WINDOW_RANGE_S;
-    /// Largest magnitude of a sensor range end (`snn_lang::check::SENSOR_RANGE_LIMIT`).
-    pub const SENSOR_RANGE_LIMIT: f64 = snn_lang::check::SENSOR_RANGE_LIMIT;
+    /// Highest route rate, Hz (the `.snn` bound, `snn_lang::MAX_RATE_HZ`).
+    pub const MAX_RATE_HZ: f64 = snn_lang::MAX_RATE_HZ;
+    /// Shortest and longest tap counting window, s (`snn_lang::WINDOW_RANGE_S`).
+    pub const WINDOW_RANGE_S: (f64, f64) = snn_lang::WINDOW_RANGE_S;
+    /// Largest magnitude of a sensor range end (`snn_lang::SENSOR_RANGE_LIMIT`).
+    pub const SENSOR_RANGE_LIMIT: f64 = snn_lang::SENSOR_RANGE_LIMIT;
     /// Largest magnitude of a tap's gain, offset and clamp ends: a motor command is a 32-bit
-    /// integer (`snn_lang::check::MOTOR_LIMIT`).
-    pub const MOTOR_LIMIT: f64 = snn_lang::check::MOTOR_LIMIT;
+    /// integer (`snn_lang::MOTOR_LIMIT`).
+    pub const MOTOR_LIMIT: f64 = snn_lang::MOTOR_LIMIT;
 }
 
 impl Default for ChipImage {

@@ -18,7 +18,7 @@ fn read(rel: &str) -> String {
 
 fn compile(strategy: PlaceStrategy) -> ChipImage {
     let src = read("examples/controller.snn");
-    let file = snn_lang::parser::parse(&src).unwrap_or_else(|e| panic!("parse: {e:?}"));
+    let file = snn_lang::parse(&src).unwrap_or_else(|e| panic!("parse: {e:?}"));
     let net = lower(&file).unwrap_or_else(|e| panic!("lower: {e:?}"));
     let target = Rolls::new();
     let info = validate(&net, &target).unwrap_or_else(|e| panic!("validate: {e:?}"));

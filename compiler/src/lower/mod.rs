@@ -26,9 +26,9 @@ mod wta;
 
 use std::collections::BTreeMap;
 
+use snn_lang::Resolved;
 use snn_lang::ast::{self, Item, PopRef};
 use snn_lang::codes;
-use snn_lang::eval::Resolved;
 use snn_lang::{Diagnostic, Span};
 
 use crate::ir::{Network, NeuronId, PopId, ProjectionKind, Weight};

@@ -9,9 +9,9 @@
 //!    R to every selected neuron; `leak tau1` selects the alternative leak (`tau2` is the
 //!    chip default); `at a..b` pins the population to physical neurons `a..b`.
 
+use snn_lang::PopKind;
 use snn_lang::ast::{Ident, Index, Setting};
 use snn_lang::codes;
-use snn_lang::eval::PopKind;
 use snn_lang::{Diagnostic, Span};
 
 use super::Cx;
@@ -107,7 +107,7 @@ fn selection(
         .eval_index(ix, len, &[])
         .map_err(|d| cx.errs.push(*d))
         .ok()?;
-    snn_lang::eval::check_within(r, len, ix.span(), name)
+    snn_lang::check_within(r, len, ix.span(), name)
         .map_err(|d| cx.errs.push(*d))
         .ok()
 }

@@ -8,8 +8,8 @@
 
 use snn_lang::Diagnostic;
 use snn_lang::ast::{Connect, Map, Pattern};
+use snn_lang::check_within;
 use snn_lang::codes;
-use snn_lang::eval::check_within;
 
 use super::{Cx, weight};
 use crate::ir::{NeuronId, ProjectionKind};

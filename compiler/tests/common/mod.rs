@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use snn_compiler::target::TargetSpec;
-use snn_lang::diag::line_col;
+use snn_lang::line_col;
 use snn_lang::{Diagnostic, Span};
 
 /// The test target: [`TargetSpec::single_core`] (ROLLS-like numbers) named `TEST`.

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use miette::{GraphicalReportHandler, GraphicalTheme};
 use snn_lang::Diagnostic;
-use snn_lang::report::Report;
+use snn_lang::Report;
 
 /// The repository root (the parent of the `lang/` crate).
 pub fn root() -> PathBuf {
