@@ -120,7 +120,7 @@ pub struct Project {
 
 /// `path:line:col` of byte `at` of `src`.
 fn located(path: &Path, src: &str, at: usize) -> String {
-    let (line, col) = snn_lang::diag::line_col(src, at.min(src.len()));
+    let (line, col) = snn_lang::line_col(src, at.min(src.len()));
     format!("{}:{line}:{col}", path.display())
 }
 

@@ -28,7 +28,6 @@ use snn_runtime::{FigureSpec, PanelGroup};
 use crate::image_cmds::Placement;
 use crate::pipeline::{self, Failure};
 
-
 pub(crate) mod report;
 
 pub use report::{DemoContext, demo_table, run_table};

@@ -91,7 +91,7 @@ proptest! {
         let base = snap(src);
         let edited = apply(src, &edits);
         prop_assert_eq!(&base, &snap(&edited));
-        let formatted = snn_lang::fmt::format_source(&edited).expect("formats");
+        let formatted = snn_lang::format_source(&edited).expect("formats");
         prop_assert_eq!(&base, &snap(&formatted));
     }
 }
