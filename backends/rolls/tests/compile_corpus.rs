@@ -1,6 +1,8 @@
 //! The compile corpus (`tests/corpus/compile/*.snn`, one or two constructs per file) through the
 //! whole pipeline on the ROLLS target with the `measured-a` profile: for every file, insta
-//! snapshots of the IR dump, the placement dump, the quantisation dump and the image text form,
+//! snapshots of the IR dump, the quantisation dump and the image text form (its placement is
+//! snapshot in `snn snapshot`'s format, `tests/corpus/compile/snapshots/`, checked by
+//! `tests/cli_snapshot.rs`),
 //! plus the check that compiling twice gives the same `.rolls` bytes and a snapshot of their
 //! blake3 hashes (so an unintended change of the binary output shows in review).
 //!
@@ -70,16 +72,12 @@ fn build(path: &Path, profile: &MismatchProfile) -> (Compiled, ChipImage) {
     (c, img)
 }
 
-/// The IR, placement, quantisation and image snapshots of one corpus file.
+/// The IR, quantisation and image snapshots of one corpus file.
 fn stage_snapshots(name: &str) {
     let profile = profile();
     let path = PathBuf::from(format!("{ROOT}/tests/corpus/compile/{name}.snn"));
     let (c, img) = build(&path, &profile);
     insta::assert_snapshot!(format!("{name}_ir"), dump::network(&c.network));
-    insta::assert_snapshot!(
-        format!("{name}_placement"),
-        dump::placement(&c.network, &c.placement, &profile)
-    );
     insta::assert_snapshot!(
         format!("{name}_quant"),
         dump::quantized(&c.network, &c.quantized)
