@@ -393,7 +393,7 @@ pub fn main() -> i32 {
 /// pick one. The rustc that built the binary is not included: Cargo does not pass it to the
 /// crate without a build script.
 pub fn version_text() -> String {
-    use snn_compiler::target::Target;
+    use snn_compiler::Target;
     let rolls = snn_rolls::Rolls::new();
     let t = rolls.spec();
     let plastic = if t.plastic_array.is_some() {
@@ -410,7 +410,7 @@ pub fn version_text() -> String {
         ),
         format!(
             "profile format: {} (`snn profile` TOML, `format = {0}`)",
-            snn_compiler::profile::FORMAT_VERSION
+            snn_compiler::PROFILE_FORMAT_VERSION
         ),
         format!(
             "target: {} ({} neurons, {} core{}, {} excitatory + {} inhibitory weight levels{plastic})",

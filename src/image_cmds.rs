@@ -4,8 +4,7 @@
 use std::path::Path;
 
 use clap::ValueEnum;
-use snn_compiler::dump;
-use snn_compiler::ir::PlaceStrategy;
+use snn_compiler::{PlaceStrategy, dump};
 
 use crate::pipeline::{self, Failure};
 
@@ -78,7 +77,7 @@ pub fn compile(a: &CompileArgs<'_>) -> i32 {
 /// image's bias hash cannot be computed.
 fn operating_point_note(path: &Path, file: &Path, built: &pipeline::Built) -> String {
     // Synthetic profiles record the hash of the empty bias set: no operating point to compare.
-    let synthetic = snn_compiler::profile::Protocol::default_test().bias_hash;
+    let synthetic = snn_compiler::Protocol::default_test().bias_hash;
     let unknown = built.profile.protocol.bias_hash == synthetic;
     if built.compiled.placement.strategy != PlaceStrategy::Mismatch || unknown {
         return String::new();
@@ -137,7 +136,7 @@ fn compile_inner(a: &CompileArgs<'_>) -> Result<(), Failure> {
             &snn_rolls::program::encode(&built.image)
                 .map_err(|e| Failure::msg(format!("cannot encode AER words: {e}")))?,
         )),
-        Emit::Dot => Some(snn_compiler::graph::NetGraph::new(&c.network).to_dot(&c.network)),
+        Emit::Dot => Some(snn_compiler::NetGraph::new(&c.network).to_dot(&c.network)),
         Emit::Image | Emit::Aer => None,
     };
     if let Some(text) = text {

@@ -7,10 +7,7 @@
 
 use std::path::Path;
 
-use snn_compiler::Compiled;
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
-use snn_compiler::profile::MismatchProfile;
+use snn_compiler::{Compiled, MismatchProfile, PlaceConfig, PlaceStrategy};
 use snn_lang::Diagnostic;
 use snn_rolls::ChipImage;
 use snn_rolls::Rolls;
@@ -196,10 +193,10 @@ fn build_diags(
     }
     let cfg = PlaceConfig { seed, strategy };
     let compiled = snn_compiler::compile(&file, &Rolls::new(), profile, &cfg)?;
-    let mut rounded = snn_compiler::quant::rounding_warnings(
+    let mut rounded = snn_compiler::rounding_warnings(
         &compiled.network,
         &compiled.quantized,
-        snn_compiler::quant::ROUNDING_WARN_REL,
+        snn_compiler::ROUNDING_WARN_REL,
     );
     rounded.extend(compiled.warnings.iter().cloned());
     let meta = EmitMeta {

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use snn_compiler::ir::PlaceStrategy;
+use snn_compiler::PlaceStrategy;
 use snn_lang::codes;
 use snn_lang::{Diagnostic, Span};
 use snn_rolls::ChipImage;

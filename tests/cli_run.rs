@@ -38,7 +38,7 @@ fn profile_writes_a_profile_the_compiler_reads() {
         "{out}"
     );
     let text = std::fs::read_to_string(&path).expect("profile written");
-    let p = snn_compiler::profile::MismatchProfile::from_toml(&text).expect("parses");
+    let p = snn_compiler::MismatchProfile::from_toml(&text).expect("parses");
     assert_eq!(p.chip, "rolls-0002");
     assert_eq!(p.neurons.len(), 256);
     // The JSON summary agrees with the file: mean and std over the usable neurons.
@@ -95,15 +95,14 @@ fn profile_under_a_programs_biases() {
     );
     let read = |p: &std::path::Path| {
         let text = std::fs::read_to_string(p).expect("profile written");
-        snn_compiler::profile::MismatchProfile::from_toml(&text).expect("parses")
+        snn_compiler::MismatchProfile::from_toml(&text).expect("parses")
     };
     let (d, u) = (read(&default), read(&under));
     // The same protocol at another operating point: other rates, another bias hash.
     assert_eq!(u.protocol.input_rate_hz, d.protocol.input_rate_hz);
     assert_ne!(u.protocol.bias_hash, d.protocol.bias_hash);
-    let max = |p: &snn_compiler::profile::MismatchProfile| {
-        p.neurons.iter().map(|n| n.rate_hz).fold(0.0, f64::max)
-    };
+    let max =
+        |p: &snn_compiler::MismatchProfile| p.neurons.iter().map(|n| n.rate_hz).fold(0.0, f64::max);
     // At most 1 / 8 ms under the program's refractory period; far faster neurons at the defaults.
     assert!(
         max(&u) < 125.0 && max(&d) > 125.0,
@@ -153,13 +152,13 @@ fn run_profiles_under_the_programs_biases_unless_told_otherwise() {
     assert!(err.contains("under the default biases"), "{err}");
     let hash = |dir: &std::path::Path| {
         let text = std::fs::read_to_string(dir.join("profile.toml")).expect("profile");
-        let p = snn_compiler::profile::MismatchProfile::from_toml(&text).expect("parses");
+        let p = snn_compiler::MismatchProfile::from_toml(&text).expect("parses");
         p.protocol.bias_hash
     };
     let paper = dir.path().join("paper.toml");
     assert_eq!(snn(&["profile", "--chip", "2", "-o", s(&paper)]).0, 0);
     let paper_text = std::fs::read_to_string(&paper).expect("profile");
-    let paper = snn_compiler::profile::MismatchProfile::from_toml(&paper_text).expect("parses");
+    let paper = snn_compiler::MismatchProfile::from_toml(&paper_text).expect("parses");
     assert_eq!(hash(&b), paper.protocol.bias_hash);
     assert_ne!(hash(&a), paper.protocol.bias_hash);
 }

@@ -78,7 +78,7 @@ fn diagnostics(kind: Kind, src: &str) -> Vec<Diagnostic> {
                 .collect(),
         },
         Kind::Profile => {
-            snn_compiler::profile::MismatchProfile::from_toml_for(src, &snn_rolls::Rolls::new())
+            snn_compiler::MismatchProfile::from_toml_for(src, &snn_rolls::Rolls::new())
                 .err()
                 .unwrap_or_default()
         }

@@ -4,8 +4,7 @@
 use std::path::Path;
 
 use proptest::prelude::*;
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::profile::MismatchProfile;
+use snn_compiler::{MismatchProfile, PlaceStrategy};
 use snn_rolls::snapshot::{ProfileOrigin, compile_snapshot, profile_from_toml};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");

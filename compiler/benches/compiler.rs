@@ -6,10 +6,9 @@
 mod common;
 
 use common::{pops_network, test_target};
-use snn_compiler::ir::{Network, PlaceStrategy};
-use snn_compiler::place::{PlaceConfig, place};
-use snn_compiler::profile::MismatchProfile;
-use snn_compiler::validate::{NetworkInfo, validate};
+use snn_compiler::{
+    MismatchProfile, Network, NetworkInfo, PlaceConfig, PlaceStrategy, place, validate,
+};
 
 fn main() {
     divan::main();
@@ -38,7 +37,7 @@ fn large(
 ) -> (
     Network,
     NetworkInfo,
-    snn_compiler::target::TargetSpec,
+    snn_compiler::TargetSpec,
     MismatchProfile,
 ) {
     let want = neurons as u64 * 50_000 / 65_536;

@@ -5,10 +5,7 @@
 mod common;
 
 use common::test_target;
-use snn_compiler::ir::{ArrayKind, PlaceStrategy};
-use snn_compiler::place::PlaceConfig;
-use snn_compiler::profile::MismatchProfile;
-use snn_compiler::{compile, dump};
+use snn_compiler::{ArrayKind, MismatchProfile, PlaceConfig, PlaceStrategy, compile, dump};
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
 

@@ -5,15 +5,12 @@ mod common;
 
 use common::{Src, test_target};
 use snn_compiler::dump;
-use snn_compiler::ir::{
+use snn_compiler::{
     AuxKind, ChipParam, Command, CommandKind, GateMode, InputSource, MotorOutput, Network,
     PlaceStrategy, PlasticGate, PlasticState, Polarity, PopRole, ProjectionKind, Sensor, Shape,
     Weight,
 };
-use snn_compiler::place::{PlaceConfig, place};
-use snn_compiler::profile::MismatchProfile;
-use snn_compiler::quant::quantise;
-use snn_compiler::validate::validate;
+use snn_compiler::{MismatchProfile, PlaceConfig, place, quantise, validate};
 
 fn small() -> Network {
     let mut src = Src::default();

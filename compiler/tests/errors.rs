@@ -6,11 +6,7 @@
 mod common;
 
 use common::{render, test_target};
-use snn_compiler::compile;
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
-use snn_compiler::profile::MismatchProfile;
-use snn_compiler::target::TargetSpec;
+use snn_compiler::{MismatchProfile, PlaceConfig, PlaceStrategy, TargetSpec, compile};
 
 fn errors(src: &str, tweak: fn(&mut TargetSpec)) -> String {
     let file = snn_lang::parse(src).unwrap_or_else(|d| panic!("{}", render(&d, src)));
@@ -111,8 +107,8 @@ fn requested_virtual_rows() {
     // Honoured when valid: the sensor keeps row 2, the tonic drive takes the lowest free row.
     let ok = "pop f[2] {\n    tonic 50 Hz;\n}\nsensor s1: gyro bins(2, 0 .. 10) -> f at 800 Hz row 0;\nsensor s2: accel bins(2, 0 .. 10) -> f at 700 Hz row 2;\n";
     let file = snn_lang::parse(ok).unwrap();
-    let net = snn_compiler::lower::lower(&file).unwrap();
-    let info = snn_compiler::validate::validate(&net, &test_target(256)).unwrap();
+    let net = snn_compiler::lower(&file).unwrap();
+    let info = snn_compiler::validate(&net, &test_target(256)).unwrap();
     // Routes: tonic f[0], tonic f[1], s1 bin0, s1 bin1, s2 bin0, s2 bin1.
     assert_eq!(info.input_rows, [1, 1, 0, 0, 2, 2]);
 }
@@ -128,6 +124,6 @@ fn networks_too_large_to_lower_are_refused_before_allocation() {
     insta::assert_snapshot!(errors(dense, rolls));
     // The limits leave room for every real target: 4096 x 4096 `all` is within budget.
     let file = snn_lang::parse("pop a[4096];\npop b[4096];\nconnect a -> b all +1;\n").unwrap();
-    let net = snn_compiler::lower::lower(&file).unwrap();
+    let net = snn_compiler::lower(&file).unwrap();
     assert_eq!(net.synapses.len(), 4096 * 4096);
 }

@@ -6,11 +6,9 @@
 mod common;
 
 use common::test_target;
-use snn_compiler::arena::Handle;
-use snn_compiler::dump;
-use snn_compiler::ir::{GateMode, Network, Pin, ProjectionKind, TauSelect, Weight};
-use snn_compiler::lower::lower;
-use snn_compiler::validate::validate;
+use snn_compiler::{
+    GateMode, Handle, Network, Pin, ProjectionKind, TauSelect, Weight, dump, lower, validate,
+};
 
 const SRC: &str = "\
 const N = 3;

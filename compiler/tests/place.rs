@@ -5,10 +5,9 @@ mod common;
 
 use common::{CONTROLLER_SIZES, Src, pops_network, render, test_target};
 use proptest::prelude::*;
-use snn_compiler::ir::{Network, Pin, PlaceStrategy, Placement};
-use snn_compiler::place::{PlaceConfig, place};
-use snn_compiler::profile::MismatchProfile;
-use snn_compiler::validate::validate;
+use snn_compiler::{
+    MismatchProfile, Network, Pin, PlaceConfig, PlaceStrategy, Placement, place, validate,
+};
 
 fn run(net: &Network, profile: &MismatchProfile, strategy: PlaceStrategy, seed: u64) -> Placement {
     let target = test_target(profile.neurons.len() as u32);
@@ -169,7 +168,7 @@ fn pins_on_flagged_neurons_and_capacity_are_rejected() {
         .collect();
     let mut src = Src::default();
     let mut net = Network::new();
-    use snn_compiler::ir::{PopRole, Shape};
+    use snn_compiler::{PopRole, Shape};
     let a_span = src.line(&format!("pop a[2] at {}..{};", flagged[0], flagged[0] + 2));
     let a = net.add_population("a", Shape::D1(2), a_span, PopRole::Regular);
     net.populations[a].pin = Some(Pin {

@@ -5,7 +5,7 @@ mod common;
 
 use common::{render, test_target};
 use proptest::prelude::*;
-use snn_compiler::profile::MismatchProfile;
+use snn_compiler::MismatchProfile;
 
 const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures/profiles");
 

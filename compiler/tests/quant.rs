@@ -6,9 +6,10 @@ mod common;
 
 use common::{Src, render, test_target};
 use proptest::prelude::*;
-use snn_compiler::ir::{Network, PopRole, ProjectionKind, Quantized, Shape, Weight};
-use snn_compiler::quant::{ROUNDING_WARN_REL, quantise, rounding_warnings};
-use snn_compiler::validate::validate;
+use snn_compiler::{
+    Network, PopRole, ProjectionKind, Quantized, ROUNDING_WARN_REL, Shape, Weight, quantise,
+    rounding_warnings, validate,
+};
 
 /// One projection per weight list, each weight on its own (pre, post) pair.
 fn network(weights: &[&[Weight]], src: &mut Src) -> Network {

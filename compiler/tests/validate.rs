@@ -4,11 +4,11 @@
 mod common;
 
 use common::{Src, render, test_target};
-use snn_compiler::ir::{
+use snn_compiler::validate;
+use snn_compiler::{
     InputSource, Network, Pin, PlasticState, Polarity, PopRole, ProjectionKind, Shape, TauSelect,
     Weight,
 };
-use snn_compiler::validate::validate;
 
 fn errors(net: &Network, neurons: u32, src: &Src) -> String {
     match validate(net, &test_target(neurons)) {

@@ -8,9 +8,7 @@
 //! then the divan measurement.
 #![allow(clippy::print_stdout, missing_docs)]
 
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
-use snn_compiler::profile::MismatchProfile;
+use snn_compiler::{MismatchProfile, PlaceConfig, PlaceStrategy};
 use snn_rolls::Rolls;
 use snn_rolls::{ChipImage, CommandKind};
 use snn_rolls::{EmitMeta, emit};

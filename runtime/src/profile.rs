@@ -13,7 +13,7 @@
 //! ([`profile_chip_under`]): the same protocol, the same identical settings for every neuron,
 //! only the biases are the program's.
 
-use snn_compiler::profile::{MismatchProfile, NeuronProfile, Protocol};
+use snn_compiler::{MismatchProfile, NeuronProfile, Protocol};
 use snn_rolls::AerWord;
 use snn_rolls::ChipImage;
 use snn_rolls::circuit::bias_set_hash;

@@ -21,7 +21,7 @@ mod common;
 use std::sync::OnceLock;
 
 use common::{compile_for, read};
-use snn_compiler::ir::PlaceStrategy;
+use snn_compiler::PlaceStrategy;
 use snn_rolls::ChipImage;
 use snn_runtime::Summary;
 use snn_runtime::session;

@@ -22,7 +22,7 @@ use std::collections::BTreeMap;
 use std::sync::OnceLock;
 
 use common::compile_for;
-use snn_compiler::ir::PlaceStrategy;
+use snn_compiler::PlaceStrategy;
 use snn_rolls::program;
 use snn_rolls::{ChipImage, RouteSource};
 use snn_runtime::emu::{Chip, ChipConfig, OutEvent, Stimulus, regular_train};

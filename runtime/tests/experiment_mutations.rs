@@ -3,9 +3,7 @@
 //! range (`docs/experiments.md` §1, §5), never a panic.
 
 use proptest::prelude::*;
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
-use snn_compiler::profile::MismatchProfile;
+use snn_compiler::{MismatchProfile, PlaceConfig, PlaceStrategy};
 use snn_rolls::Rolls;
 use snn_rolls::{EmitMeta, emit};
 use snn_runtime::{Action, Experiment, ImageDescription};

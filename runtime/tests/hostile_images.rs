@@ -10,8 +10,7 @@ mod common;
 use std::sync::OnceLock;
 
 use proptest::prelude::*;
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::profile::MismatchProfile;
+use snn_compiler::{MismatchProfile, PlaceStrategy};
 use snn_rolls::binary;
 use snn_rolls::{ChipImage, CommandKind, PopShape, RouteSource, limits};
 use snn_runtime::SimPushbot;

@@ -7,8 +7,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::{compile_with, read};
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::profile::MismatchProfile;
+use snn_compiler::{MismatchProfile, PlaceStrategy};
 use snn_rolls::ChipImage;
 use snn_runtime::Experiment;
 use snn_runtime::FigureSpec;

@@ -5,8 +5,7 @@
 mod common;
 
 use common::compile_with;
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::profile::MismatchProfile;
+use snn_compiler::{MismatchProfile, PlaceStrategy};
 use snn_rolls::program;
 use snn_rolls::{ChipImage, RouteSource};
 use snn_runtime::emu::{Chip, ChipConfig, MismatchSpec, OutEvent, regular_train};

@@ -6,7 +6,7 @@
 mod common;
 
 use proptest::prelude::*;
-use snn_compiler::ir::PlaceStrategy;
+use snn_compiler::PlaceStrategy;
 use snn_rolls::AerWord;
 use snn_rolls::ChipImage;
 use snn_rolls::bias;
@@ -133,7 +133,7 @@ fn the_images_bias_hash_is_the_one_the_emulated_chip_holds_for_every_example() {
         }
     }
     files.sort();
-    let ideal = snn_compiler::profile::MismatchProfile::ideal("ideal", 256, 100.0);
+    let ideal = snn_compiler::MismatchProfile::ideal("ideal", 256, 100.0);
     let mut compiled = 0;
     for f in &files {
         let src = std::fs::read_to_string(f).expect("readable example");
@@ -141,7 +141,7 @@ fn the_images_bias_hash_is_the_one_the_emulated_chip_holds_for_every_example() {
         let Ok(file) = snn_lang::parse(&src) else {
             continue;
         };
-        let cfg = snn_compiler::place::PlaceConfig {
+        let cfg = snn_compiler::PlaceConfig {
             seed: 0,
             strategy: PlaceStrategy::Mismatch,
         };

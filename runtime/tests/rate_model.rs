@@ -1,8 +1,7 @@
 //! The ROLLS rate model (`snn_rolls::RollsRates`) against the emulated chip: single neurons of the
 //! mismatch-free chip driven by regular trains on each virtual row at a range of rates.
 
-use snn_compiler::ir::{Polarity, TauSelect};
-use snn_compiler::rates::{Drive, RateModel};
+use snn_compiler::{Drive, Polarity, RateModel, TauSelect};
 use snn_rolls::RollsRates;
 use snn_rolls::circuit::PhysicalParams;
 use snn_runtime::emu::mismatch::MismatchSpec;

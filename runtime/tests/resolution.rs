@@ -10,7 +10,7 @@
 mod common;
 
 use common::{compile_source_for, read};
-use snn_compiler::ir::PlaceStrategy;
+use snn_compiler::PlaceStrategy;
 use snn_runtime::Experiment;
 use snn_runtime::Summary;
 use snn_runtime::session;

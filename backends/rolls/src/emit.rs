@@ -21,13 +21,12 @@
 
 use std::collections::BTreeMap;
 
-use snn_compiler::arena::Handle;
-use snn_compiler::ir::{
+use snn_compiler::Handle;
+use snn_compiler::{
     ArrayKind, ChipParam, CommandKind as IrCommandKind, InputSource, Network, PlaceStrategy,
     Placement, PlasticState, Polarity, ProjectionId, Quantized,
 };
-use snn_compiler::quant::plastic_units;
-use snn_compiler::validate::{NetworkInfo, neuron_name};
+use snn_compiler::{NetworkInfo, neuron_name, plastic_units};
 use snn_lang::codes;
 use snn_lang::{Diagnostic, Span};
 
@@ -251,11 +250,11 @@ fn map_neurons(
         img.meta.populations.push(PopulationMap {
             name: pop.name.clone(),
             shape: match pop.shape {
-                snn_compiler::ir::Shape::D1(n) => PopShape::D1(n),
-                snn_compiler::ir::Shape::D2(r, c) => PopShape::D2(r, c),
+                snn_compiler::Shape::D1(n) => PopShape::D1(n),
+                snn_compiler::Shape::D2(r, c) => PopShape::D2(r, c),
             },
             phys: pop.neurons().map(|n| phys[n.index()]).collect(),
-            auxiliary: !matches!(pop.role, snn_compiler::ir::PopRole::Regular),
+            auxiliary: !matches!(pop.role, snn_compiler::PopRole::Regular),
         });
     }
     Ok(phys)
@@ -365,7 +364,7 @@ fn synapses(
 }
 
 /// The one potentiated weight of the program's plastic synapses, in unit weights
-/// ([`snn_compiler::quant::plastic_units`]), with the projection that first gives it; `None`
+/// ([`snn_compiler::plastic_units`]), with the projection that first gives it; `None`
 /// without plastic synapses. ROLLS has one potentiated current for every plastic synapse (the
 /// chip-wide `PA_WHIDN_N`), so plastic projections asking for different weights cannot all be
 /// honoured: that is an error (E2010) rather than a silent loss.

@@ -9,8 +9,7 @@
 //! time from the reset level to threshold integrated in log-current. Ripple of slow trains and
 //! adaptation are ignored; docs/rates.md gives the accuracy against the emulator.
 
-use snn_compiler::ir::{Network, Polarity, Quantized, TauSelect};
-use snn_compiler::rates::{Drive, RateModel};
+use snn_compiler::{Drive, Network, Polarity, Quantized, RateModel, TauSelect};
 
 use crate::bias::BIAS_COUNT;
 use crate::circuit::{

@@ -11,8 +11,8 @@
 //!
 //! ```
 //! use snn_rolls::snapshot::{ProfileOrigin, compile_snapshot};
-//! use snn_compiler::ir::PlaceStrategy;
-//! use snn_compiler::profile::MismatchProfile;
+//! use snn_compiler::PlaceStrategy;
+//! use snn_compiler::MismatchProfile;
 //!
 //! let src = "pop a[2] {\n    tonic 100 Hz;\n}\n";
 //! let profile = MismatchProfile::ideal("ideal", 256, 100.0);
@@ -25,15 +25,11 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use snn_compiler::Compiled;
-use snn_compiler::arena::Handle;
-use snn_compiler::ir::{
+use snn_compiler::{
     ArrayKind, InputSource, PlaceStrategy, PopRole, ProjectionId, RateStats, Weight,
 };
-use snn_compiler::place::{PlaceConfig, rate_stats};
-use snn_compiler::profile::MismatchProfile;
-use snn_compiler::rates::{Drive, RateModel};
-use snn_compiler::target::Target;
+use snn_compiler::{Compiled, Handle};
+use snn_compiler::{Drive, MismatchProfile, PlaceConfig, RateModel, Target, rate_stats};
 use snn_lang::Diagnostic;
 
 use crate::emit::{EmitMeta, emit};
@@ -195,7 +191,7 @@ fn populations(o: &mut String, c: &Compiled, profile: &MismatchProfile) {
         }
         let rates: Vec<f64> = order.iter().map(|&ph| measured(ph)).collect();
         o.push_str(&rate_line("profile", &rate_stats(&rates)));
-        let flag = |f: fn(&snn_compiler::profile::NeuronProfile) -> bool| {
+        let flag = |f: fn(&snn_compiler::NeuronProfile) -> bool| {
             let on = |ph: &u32| profile.neurons.get(*ph as usize).is_some_and(f);
             order.iter().filter(|ph| on(ph)).count()
         };
@@ -234,7 +230,7 @@ fn populations(o: &mut String, c: &Compiled, profile: &MismatchProfile) {
 
 /// A population's external inputs, one line per source, polarity, virtual row and rate with
 /// the number of routes: `input: command set_a exc row 0 at 500.000 Hz x4`.
-fn inputs(o: &mut String, c: &Compiled, pop: &snn_compiler::ir::Population) {
+fn inputs(o: &mut String, c: &Compiled, pop: &snn_compiler::Population) {
     let net = &c.network;
     let first = pop.first.index();
     let range = first..first + pop.len() as usize;
@@ -324,11 +320,11 @@ fn projections(o: &mut String, c: &Compiled) {
             );
         }
         if let Some((_, s)) = syns.iter().find(|(_, s)| s.array == ArrayKind::Plastic) {
-            let units = snn_compiler::quant::plastic_units(s.weight, &q.exc)
+            let units = snn_compiler::plastic_units(s.weight, &q.exc)
                 .map_or_else(|| "none".into(), |u| fx(u, 3));
             let high = syns
                 .iter()
-                .filter(|(_, s)| s.plastic_init == Some(snn_compiler::ir::PlasticState::High))
+                .filter(|(_, s)| s.plastic_init == Some(snn_compiler::PlasticState::High))
                 .count();
             let _ = writeln!(
                 o,

@@ -10,7 +10,7 @@
 use std::ops::Range;
 
 use serde::{Deserialize, Serialize};
-use snn_compiler::target::{Target, TargetSpec};
+use snn_compiler::{Target, TargetSpec};
 
 use crate::bias::{self, BIAS_COUNT, BIASES};
 
@@ -133,7 +133,7 @@ pub fn row_kind(row: u16) -> Option<RowKind> {
 /// The leak bias a neuron uses: the compiler's [`TauSelect`], stored in the image as is
 /// (`Default` is `IF_TAU2_N`, every neuron's state after reset; `Alternative` is `IF_TAU1_N`,
 /// selected per neuron by the word `1249026 + n`).
-pub use snn_compiler::ir::TauSelect;
+pub use snn_compiler::TauSelect;
 
 /// The latch bits of a non-plastic synapse for an integer weight level, NCSRobotLib's convention
 /// (NRL `ROLLSArchitecture.cpp::apply`): 0 = disconnected, sign = exc/inh,
@@ -322,11 +322,11 @@ impl Target for Rolls {
 
     fn rate_model(
         &self,
-        net: &snn_compiler::ir::Network,
-        q: &snn_compiler::ir::Quantized,
-    ) -> Option<Box<dyn snn_compiler::rates::RateModel>> {
+        net: &snn_compiler::Network,
+        q: &snn_compiler::Quantized,
+    ) -> Option<Box<dyn snn_compiler::RateModel>> {
         crate::rates::RollsRates::for_program(net, q)
-            .map(|m| Box::new(m) as Box<dyn snn_compiler::rates::RateModel>)
+            .map(|m| Box::new(m) as Box<dyn snn_compiler::RateModel>)
     }
 }
 

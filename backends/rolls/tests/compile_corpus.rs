@@ -12,10 +12,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
-use snn_compiler::profile::MismatchProfile;
-use snn_compiler::{Compiled, compile, dump};
+use snn_compiler::{Compiled, MismatchProfile, PlaceConfig, PlaceStrategy, compile, dump};
 use snn_rolls::ChipImage;
 use snn_rolls::Rolls;
 use snn_rolls::{EmitMeta, emit};

@@ -3,9 +3,7 @@
 //! the image (no snapshot here: the controller is tuned in its own file, and the CLI's corpus
 //! tests hold its snapshots).
 
-use snn_compiler::place::{PlaceConfig, place};
-use snn_compiler::profile::MismatchProfile;
-use snn_compiler::{ir::PlaceStrategy, lower::lower, quant::quantise, validate::validate};
+use snn_compiler::{MismatchProfile, PlaceConfig, PlaceStrategy, lower, place, quantise, validate};
 use snn_rolls::ChipImage;
 use snn_rolls::Rolls;
 use snn_rolls::{EmitMeta, emit};

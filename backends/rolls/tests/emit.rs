@@ -1,11 +1,11 @@
 //! `emit`: a small compiled network to a checked image, and every design rule's error.
 
-use snn_compiler::ir::{
+use snn_compiler::{
     AuxKind, ChipParam, Command, CommandKind, InputSource, LevelCurrents, MotorOutput, Network,
     PlaceStrategy, Placement, PlasticState, Polarity, PopRole, ProjectionKind, Quantized,
     RateStats, Sensor, Shape, Weight,
 };
-use snn_compiler::validate::{NetworkInfo, validate};
+use snn_compiler::{NetworkInfo, validate};
 use snn_lang::{Diagnostic, Span};
 use snn_rolls::bias::id;
 use snn_rolls::{BiasOrigin, ChipImage, LTP_CONNECT, LTP_HIGH, RouteSource};
@@ -36,7 +36,7 @@ fn compiled() -> Compiled {
         sp(21, 30),
         PopRole::Auxiliary(AuxKind::WtaPool),
     );
-    net.populations[pool].settings.tau = snn_compiler::ir::TauSelect::Alternative;
+    net.populations[pool].settings.tau = snn_compiler::TauSelect::Alternative;
     let n = |net: &Network, p, i| net.neuron(p, i).unwrap_or_else(|| panic!("neuron {i}"));
     let (g0, g1, m0, m1, p0) = (
         n(&net, g, 0),

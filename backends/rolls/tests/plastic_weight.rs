@@ -3,9 +3,7 @@
 //! `PA_WHIDN_N` param together are E2012 at both places; without a written weight the param
 //! (or the default weight +1) sets it.
 
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
-use snn_compiler::profile::MismatchProfile;
+use snn_compiler::{MismatchProfile, PlaceConfig, PlaceStrategy};
 use snn_lang::Span;
 use snn_rolls::Rolls;
 use snn_rolls::bias::{self, id};

@@ -12,7 +12,7 @@
 //! `Mismatch` rejects a pin that covers a hot or dead neuron, with the pin's span. Rates enter
 //! the algorithms as integer milli-hertz so every comparison is exact and platform independent.
 
-pub mod mismatch;
+mod mismatch;
 
 use snn_lang::codes;
 use snn_lang::{Diagnostic, Span};

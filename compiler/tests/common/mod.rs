@@ -3,7 +3,7 @@
 //! real spans, and a plain-text diagnostic renderer for snapshots.
 #![allow(dead_code)]
 
-use snn_compiler::target::TargetSpec;
+use snn_compiler::TargetSpec;
 use snn_lang::line_col;
 use snn_lang::{Diagnostic, Span};
 
@@ -63,8 +63,8 @@ pub fn render(diags: &[Diagnostic], src: &str) -> String {
 }
 
 /// A network of 1-D populations `p0, p1, ...` of the given sizes, no synapses.
-pub fn pops_network(sizes: &[u32]) -> snn_compiler::ir::Network {
-    use snn_compiler::ir::{Network, PopRole, Shape};
+pub fn pops_network(sizes: &[u32]) -> snn_compiler::Network {
+    use snn_compiler::{Network, PopRole, Shape};
     let mut net = Network::new();
     for (i, &k) in sizes.iter().enumerate() {
         net.add_population(

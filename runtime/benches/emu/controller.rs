@@ -27,7 +27,7 @@ use std::sync::OnceLock;
 use std::time::Instant;
 
 use rayon::prelude::*;
-use snn_compiler::ir::PlaceStrategy;
+use snn_compiler::PlaceStrategy;
 use snn_rolls::ChipImage;
 use snn_runtime::SimPushbot;
 use snn_runtime::emu::{Chip, ChipConfig};

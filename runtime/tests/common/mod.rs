@@ -1,9 +1,7 @@
 //! Shared by the runtime's tests: sources (the controller and others) compiled for the ideal
 //! chip or for one emulated chip.
 
-use snn_compiler::ir::PlaceStrategy;
-use snn_compiler::place::PlaceConfig;
-use snn_compiler::profile::MismatchProfile;
+use snn_compiler::{MismatchProfile, PlaceConfig, PlaceStrategy};
 use snn_rolls::ChipImage;
 use snn_rolls::Rolls;
 use snn_rolls::{EmitMeta, emit};
