@@ -46,21 +46,146 @@ struct Io {
     taps: Vec<Tap>,
 }
 
-/// Why bytes are not a valid `.rolls` file: one message at one byte offset.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("byte {offset}: {message}")]
+/// Why bytes are not a valid `.rolls` file: one problem at one byte offset.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("byte {offset}: {kind}")]
 pub struct BinaryError {
     /// Byte offset of the problem in the file.
     pub offset: usize,
     /// What is wrong.
-    pub message: String,
+    pub kind: BinaryErrorKind,
 }
 
-fn fail<T>(offset: usize, message: impl Into<String>) -> Result<T, BinaryError> {
-    Err(BinaryError {
-        offset,
-        message: message.into(),
-    })
+/// What is wrong with the bytes of a `.rolls` file (or an AER word stream).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum BinaryErrorKind {
+    /// A field lies past the end of the file.
+    #[error("file truncated")]
+    Truncated,
+    /// Fewer bytes than the header needs.
+    #[error("file truncated: {len} bytes, the header alone has {HEADER_LEN}")]
+    ShortHeader {
+        /// The length in bytes.
+        len: usize,
+    },
+    /// The first 8 bytes are not `ROLLSIMG`.
+    #[error("wrong magic: not a ROLLS image (expected \"ROLLSIMG\")")]
+    BadMagic,
+    /// A format version this build does not read.
+    #[error("unknown format version {0} (this build reads version {FORMAT_VERSION})")]
+    UnknownVersion(u16),
+    /// Fewer bytes than the header's total length.
+    #[error("file truncated: {len} bytes, the header says {declared}")]
+    ShorterThanDeclared {
+        /// The length in bytes.
+        len: usize,
+        /// The total length the header declares.
+        declared: usize,
+    },
+    /// Bytes after the header's total length.
+    #[error("{0} unexpected bytes after the end of the image")]
+    TrailingBytes(usize),
+    /// The header's section count is not the format's.
+    #[error("section count {found} (expected {expected})")]
+    SectionCount {
+        /// The count found.
+        found: u16,
+        /// The count the format has.
+        expected: usize,
+    },
+    /// The section table does not fit before the trailer.
+    #[error("file truncated inside the section table")]
+    TruncatedTable,
+    /// A table entry with the wrong section id.
+    #[error("section {index} has id {id}, expected {} ({name})", index + 1)]
+    SectionId {
+        /// The table entry (0-based).
+        index: usize,
+        /// The id found in it.
+        id: u16,
+        /// The section.
+        name: &'static str,
+    },
+    /// A table entry's reserved flags are set.
+    #[error("section `{0}`: reserved flags are not 0")]
+    ReservedFlags(&'static str),
+    /// A section starts outside the space left for it.
+    #[error("section `{name}` starts at {offset}, outside {lowest}..={end}")]
+    SectionStart {
+        /// The section.
+        name: &'static str,
+        /// Where the section starts.
+        offset: usize,
+        /// The lowest allowed start.
+        lowest: usize,
+        /// Where the section ends.
+        end: usize,
+    },
+    /// A section's length does not fill the space up to the next one.
+    #[error(
+        "section `{name}` has wrong length {len} (it spans bytes {offset}..{end}, {} bytes)",
+        end - offset
+    )]
+    SectionLength {
+        /// The section.
+        name: &'static str,
+        /// The length in bytes.
+        len: usize,
+        /// Where the section starts.
+        offset: usize,
+        /// Where the section ends.
+        end: usize,
+    },
+    /// A section's payload does not match its checksum.
+    #[error("section `{name}` (bytes {offset}..{end}): checksum mismatch, the file is corrupt")]
+    SectionChecksum {
+        /// The section.
+        name: &'static str,
+        /// Where the section starts.
+        offset: usize,
+        /// Where the section ends.
+        end: usize,
+    },
+    /// The whole-file checksum does not match.
+    #[error("file checksum mismatch, the file is corrupt")]
+    FileChecksum,
+    /// A section's payload decodes with bytes left over.
+    #[error("section `{name}`: {extra} unexpected bytes at its end")]
+    SectionTrailing {
+        /// The section.
+        name: &'static str,
+        /// How many bytes are left over.
+        extra: usize,
+    },
+    /// A section's payload does not decode.
+    #[error("section `{name}`: malformed payload ({detail})")]
+    MalformedPayload {
+        /// The section.
+        name: &'static str,
+        /// The decoder's message.
+        detail: String,
+    },
+    /// The decoded image breaks an invariant.
+    #[error("section `{name}`: invalid image: {error}")]
+    InvalidImage {
+        /// The section.
+        name: &'static str,
+        /// The broken invariant.
+        error: ImageError,
+    },
+    /// The decoded image cannot be encoded again.
+    #[error("image does not re-encode: {0}")]
+    NotReencodable(String),
+    /// The bytes are not the canonical encoding of the image they decode to.
+    #[error("non-canonical encoding (the same image encodes differently)")]
+    NonCanonical,
+    /// An AER byte stream whose length is not a multiple of 4.
+    #[error("AER stream of {0} bytes ends inside a word (words are 4 bytes)")]
+    PartialWord(usize),
+}
+
+fn fail<T>(offset: usize, kind: BinaryErrorKind) -> Result<T, BinaryError> {
+    Err(BinaryError { offset, kind })
 }
 
 fn payloads(img: &ChipImage) -> Result<Vec<Vec<u8>>, postcard::Error> {
@@ -136,11 +261,11 @@ fn u32_at(b: &[u8], at: usize) -> Option<u32> {
 
 /// Read a little-endian field that the header checks have proven to be in bounds.
 fn field32(b: &[u8], at: usize) -> Result<u32, BinaryError> {
-    u32_at(b, at).map_or_else(|| fail(b.len(), "file truncated"), Ok)
+    u32_at(b, at).map_or_else(|| fail(b.len(), BinaryErrorKind::Truncated), Ok)
 }
 
 fn field16(b: &[u8], at: usize) -> Result<u16, BinaryError> {
-    u16_at(b, at).map_or_else(|| fail(b.len(), "file truncated"), Ok)
+    u16_at(b, at).map_or_else(|| fail(b.len(), BinaryErrorKind::Truncated), Ok)
 }
 
 /// Check header, table and checksums; return each section's `(offset, bytes)`.
@@ -148,51 +273,34 @@ fn sections(b: &[u8]) -> Result<Vec<(usize, &[u8])>, BinaryError> {
     let n = SECTIONS.len();
     let table_end = HEADER_LEN + ENTRY_LEN * n;
     if b.len() < HEADER_LEN {
-        return fail(
-            b.len(),
-            format!(
-                "file truncated: {} bytes, the header alone has {HEADER_LEN}",
-                b.len()
-            ),
-        );
+        return fail(b.len(), BinaryErrorKind::ShortHeader { len: b.len() });
     }
     if let Some(i) = (0..MAGIC.len()).find(|&i| b[i] != MAGIC[i]) {
-        return fail(i, "wrong magic: not a ROLLS image (expected \"ROLLSIMG\")");
+        return fail(i, BinaryErrorKind::BadMagic);
     }
     let version = field16(b, 8)?;
     if version != FORMAT_VERSION {
-        return fail(
-            8,
-            format!("unknown format version {version} (this build reads version {FORMAT_VERSION})"),
-        );
+        return fail(8, BinaryErrorKind::UnknownVersion(version));
     }
     let declared = field32(b, 12)? as usize;
     if b.len() < declared {
         return fail(
             b.len(),
-            format!(
-                "file truncated: {} bytes, the header says {declared}",
-                b.len()
-            ),
+            BinaryErrorKind::ShorterThanDeclared {
+                len: b.len(),
+                declared,
+            },
         );
     }
     if b.len() > declared {
-        return fail(
-            declared,
-            format!(
-                "{} unexpected bytes after the end of the image",
-                b.len() - declared
-            ),
-        );
+        return fail(declared, BinaryErrorKind::TrailingBytes(b.len() - declared));
     }
-    if usize::from(field16(b, 10)?) != n {
-        return fail(
-            10,
-            format!("section count {} (expected {n})", field16(b, 10)?),
-        );
+    let found = field16(b, 10)?;
+    if usize::from(found) != n {
+        return fail(10, BinaryErrorKind::SectionCount { found, expected: n });
     }
     if b.len() < table_end + TRAILER_LEN {
-        return fail(b.len(), "file truncated inside the section table");
+        return fail(b.len(), BinaryErrorKind::TruncatedTable);
     }
     let data_end = b.len() - TRAILER_LEN;
     // Pass 1: ids, flags and where each section starts, all from the table.
@@ -201,13 +309,10 @@ fn sections(b: &[u8]) -> Result<Vec<(usize, &[u8])>, BinaryError> {
         let t = HEADER_LEN + ENTRY_LEN * i;
         let id = field16(b, t)?;
         if usize::from(id) != i + 1 {
-            return fail(
-                t,
-                format!("section {i} has id {id}, expected {} ({name})", i + 1),
-            );
+            return fail(t, BinaryErrorKind::SectionId { index: i, id, name });
         }
         if field16(b, t + 2)? != 0 {
-            return fail(t + 2, format!("section `{name}`: reserved flags are not 0"));
+            return fail(t + 2, BinaryErrorKind::ReservedFlags(name));
         }
         let offset = field32(b, t + 4)? as usize;
         let lowest = starts.last().copied().unwrap_or(table_end);
@@ -219,7 +324,12 @@ fn sections(b: &[u8]) -> Result<Vec<(usize, &[u8])>, BinaryError> {
         if !ok {
             return fail(
                 t + 4,
-                format!("section `{name}` starts at {offset}, outside {lowest}..={data_end}"),
+                BinaryErrorKind::SectionStart {
+                    name,
+                    offset,
+                    lowest,
+                    end: data_end,
+                },
             );
         }
         starts.push(offset);
@@ -235,43 +345,49 @@ fn sections(b: &[u8]) -> Result<Vec<(usize, &[u8])>, BinaryError> {
         if len != end - offset {
             return fail(
                 t + 8,
-                format!(
-                    "section `{name}` has wrong length {len} (it spans bytes {offset}..{end}, {} bytes)",
-                    end - offset
-                ),
+                BinaryErrorKind::SectionLength {
+                    name,
+                    len,
+                    offset,
+                    end,
+                },
             );
         }
         let payload = &b[offset..end];
         if crc32fast::hash(payload) != field32(b, t + 12)? {
             return fail(
                 offset,
-                format!(
-                    "section `{name}` (bytes {offset}..{end}): checksum mismatch, the file is corrupt"
-                ),
+                BinaryErrorKind::SectionChecksum { name, offset, end },
             );
         }
         out.push((offset, payload));
     }
     if crc32fast::hash(&b[..data_end]) != field32(b, data_end)? {
-        return fail(data_end, "file checksum mismatch, the file is corrupt");
+        return fail(data_end, BinaryErrorKind::FileChecksum);
     }
     Ok(out)
 }
 
 fn section<T: DeserializeOwned>(
-    name: &str,
+    name: &'static str,
     (offset, bytes): (usize, &[u8]),
 ) -> Result<T, BinaryError> {
     match postcard::take_from_bytes::<T>(bytes) {
         Ok((v, [])) => Ok(v),
         Ok((_, rest)) => fail(
             offset + bytes.len() - rest.len(),
-            format!(
-                "section `{name}`: {} unexpected bytes at its end",
-                rest.len()
-            ),
+            BinaryErrorKind::SectionTrailing {
+                name,
+                extra: rest.len(),
+            },
         ),
-        Err(e) => fail(offset, format!("section `{name}`: malformed payload ({e})")),
+        Err(e) => fail(
+            offset,
+            BinaryErrorKind::MalformedPayload {
+                name,
+                detail: e.to_string(),
+            },
+        ),
     }
 }
 
@@ -327,20 +443,20 @@ pub fn decode(b: &[u8]) -> Result<ChipImage, BinaryError> {
         let k = section_of(&e.item);
         return fail(
             s[k].0,
-            format!("section `{}`: invalid image: {e}", SECTIONS[k]),
+            BinaryErrorKind::InvalidImage {
+                name: SECTIONS[k],
+                error: e,
+            },
         );
     }
     // Only the canonical encoding of an image is accepted, so bytes -> image -> bytes is exact.
     let again = encode(&img).map_err(|e| BinaryError {
         offset: 0,
-        message: format!("image does not re-encode: {e}"),
+        kind: BinaryErrorKind::NotReencodable(e.to_string()),
     })?;
     let longest = again.len().max(b.len());
     if let Some(i) = (0..longest).find(|&i| again.get(i) != b.get(i)) {
-        return fail(
-            i,
-            "non-canonical encoding (the same image encodes differently)",
-        );
+        return fail(i, BinaryErrorKind::NonCanonical);
     }
     Ok(img)
 }

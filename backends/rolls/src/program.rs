@@ -257,10 +257,7 @@ pub fn from_bytes(bytes: &[u8]) -> Result<Vec<u32>, crate::binary::BinaryError> 
     if !chunks.remainder().is_empty() {
         return Err(crate::binary::BinaryError {
             offset: bytes.len() - chunks.remainder().len(),
-            message: format!(
-                "AER stream of {} bytes ends inside a word (words are 4 bytes)",
-                bytes.len()
-            ),
+            kind: crate::binary::BinaryErrorKind::PartialWord(bytes.len()),
         });
     }
     Ok(chunks

@@ -71,7 +71,8 @@ fn bad_files_give_one_located_error() {
     length[16 + 48 + 8] ^= 1;
     let e = err_of(&length);
     assert!(
-        e.message.contains("section `stp`") || e.message.contains("section `ltp`"),
+        e.kind.to_string().contains("section `stp`")
+            || e.kind.to_string().contains("section `ltp`"),
         "{e}"
     );
     // A flipped bit inside the biases payload.
@@ -81,8 +82,8 @@ fn bad_files_give_one_located_error() {
     flip[biases_at as usize + 5] ^= 0x10;
     let e = err_of(&flip);
     assert_eq!(e.offset, biases_at as usize);
-    assert!(e.message.starts_with("section `biases`"), "{e}");
-    assert!(e.message.contains("checksum mismatch"), "{e}");
+    assert!(e.kind.to_string().starts_with("section `biases`"), "{e}");
+    assert!(e.kind.to_string().contains("checksum mismatch"), "{e}");
     let mut trailer = good.clone();
     trailer[n - 2] ^= 0x80;
     assert_eq!(
@@ -96,7 +97,8 @@ fn bad_files_give_one_located_error() {
     longer.push(0);
     assert!(
         err_of(&longer)
-            .message
+            .kind
+            .to_string()
             .contains("unexpected bytes after the end")
     );
 }
