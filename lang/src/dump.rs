@@ -79,18 +79,7 @@ fn map(m: &Map) -> String {
 }
 
 fn pattern(p: &Pattern) -> String {
-    match p {
-        Pattern::OneToOne(_) => "one_to_one".into(),
-        Pattern::All(_) => "all".into(),
-        Pattern::Map(m) => map(m),
-        Pattern::Pairs { pairs, .. } => {
-            let ps: Vec<String> = pairs
-                .iter()
-                .map(|p| format!("{} -> {}", dump_expr(&p.from), TEXT.index(&p.to)))
-                .collect();
-            format!("pairs {}", ps.join(", "))
-        }
-    }
+    TEXT.pattern(p, map, |ps| format!("pairs {ps}"))
 }
 
 struct Dumper {

@@ -160,6 +160,28 @@ impl IndexText {
             .collect();
         each.join(" and ")
     }
+
+    /// A connection pattern: `map` prints a `map` pattern and `pairs` wraps the
+    /// `from -> to` list (joined by `, `), the two places where formatter and dump differ.
+    pub(crate) fn pattern(
+        self,
+        p: &Pattern,
+        map: fn(&Map) -> String,
+        pairs: fn(String) -> String,
+    ) -> String {
+        match p {
+            Pattern::OneToOne(_) => "one_to_one".into(),
+            Pattern::All(_) => "all".into(),
+            Pattern::Map(m) => map(m),
+            Pattern::Pairs { pairs: ps, .. } => {
+                let each: Vec<String> = ps
+                    .iter()
+                    .map(|p| format!("{} -> {}", (self.0)(&p.from), self.index(&p.to)))
+                    .collect();
+                pairs(each.join(", "))
+            }
+        }
+    }
 }
 
 /// The formatter's index printers (minimal parentheses).
@@ -182,18 +204,7 @@ fn map(m: &Map) -> String {
 }
 
 fn pattern(p: &Pattern) -> String {
-    match p {
-        Pattern::OneToOne(_) => "one_to_one".into(),
-        Pattern::All(_) => "all".into(),
-        Pattern::Map(m) => map(m),
-        Pattern::Pairs { pairs, .. } => {
-            let ps: Vec<String> = pairs
-                .iter()
-                .map(|p| format!("{} -> {}", expr(&p.from), TEXT.index(&p.to)))
-                .collect();
-            format!("pairs({})", ps.join(", "))
-        }
-    }
+    TEXT.pattern(p, map, |ps| format!("pairs({ps})"))
 }
 
 fn setting(s: &Setting) -> String {
