@@ -7,11 +7,10 @@
 
 use std::path::Path;
 
-use snn_compiler::{Compiled, MismatchProfile, PlaceConfig, PlaceStrategy};
+use snn_compiler::{Compiled, MismatchProfile, PlaceStrategy};
 use snn_lang::Diagnostic;
 use snn_rolls::ChipImage;
 use snn_rolls::Rolls;
-use snn_rolls::{EmitMeta, emit};
 
 use crate::render::{decode_source, render_diagnostics};
 
@@ -186,30 +185,14 @@ fn build_diags(
     strategy: PlaceStrategy,
     seed: u64,
 ) -> Result<(Compiled, ChipImage, Vec<Diagnostic>), Vec<Diagnostic>> {
-    let file = snn_lang::parse(src)?;
-    let diags = snn_lang::check(&file);
-    if diags.iter().any(|d| d.is_error()) {
-        return Err(diags);
-    }
-    let cfg = PlaceConfig { seed, strategy };
-    let compiled = snn_compiler::compile(&file, &Rolls::new(), profile, &cfg)?;
+    let (compiled, image) =
+        snn_rolls::snapshot::compile_image(src, profile, strategy, seed, src.to_string())?;
     let mut rounded = snn_compiler::rounding_warnings(
         &compiled.network,
         &compiled.quantized,
         snn_compiler::ROUNDING_WARN_REL,
     );
     rounded.extend(compiled.warnings.iter().cloned());
-    let meta = EmitMeta {
-        source: src.to_string(),
-        profile_chip_id: profile.chip.clone(),
-    };
-    let image = emit(
-        &compiled.network,
-        &compiled.info,
-        &compiled.placement,
-        &compiled.quantized,
-        &meta,
-    )?;
     Ok((compiled, image, rounded))
 }
 
