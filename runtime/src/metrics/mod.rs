@@ -163,6 +163,42 @@ pub struct Summary {
     pub plastic: PlasticCounts,
 }
 
+impl Summary {
+    /// A closed-loop run of `end_us` µs (no open-loop counts, no plastic counts yet): the one
+    /// place [`summarize`] and the streamed metrics build their summary.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn closed_loop(
+        end_us: u64,
+        steps: Vec<StepMetrics>,
+        holds: Vec<HoldMetrics>,
+        probes: Vec<ProbeMetrics>,
+        neurons_used: usize,
+        spikes: usize,
+        wall_s: f64,
+        interrupted: bool,
+    ) -> Summary {
+        let duration_s = secs(end_us);
+        Summary {
+            duration_s,
+            steps,
+            hold: holds.first().cloned(),
+            holds,
+            probes,
+            neurons_used,
+            spikes,
+            wall_s,
+            real_time_factor: if wall_s > 0.0 {
+                duration_s / wall_s
+            } else {
+                0.0
+            },
+            interrupted,
+            open_loop: None,
+            plastic: PlasticCounts::default(),
+        }
+    }
+}
+
 /// How many plastic synapses end the run high and low, and how many of them changed state.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct PlasticCounts {
@@ -338,25 +374,16 @@ pub fn summarize(
             }
         })
         .collect();
-    let duration_s = secs(end);
-    Summary {
-        duration_s,
+    Summary::closed_loop(
+        end,
         steps,
-        hold: holds.first().cloned(),
         holds,
         probes,
         neurons_used,
-        spikes: trace.spikes.len(),
+        trace.spikes.len(),
         wall_s,
-        real_time_factor: if wall_s > 0.0 {
-            duration_s / wall_s
-        } else {
-            0.0
-        },
         interrupted,
-        open_loop: None,
-        plastic: PlasticCounts::default(),
-    }
+    )
 }
 
 #[allow(clippy::too_many_arguments)]

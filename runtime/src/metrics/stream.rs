@@ -641,25 +641,17 @@ impl MetricsStream {
             .map(|s| s.2)
             .collect();
         let holds: Vec<HoldMetrics> = self.hold_results.drain(..).map(|h| h.1).collect();
-        let duration_s = secs(end);
-        Summary {
-            duration_s,
+        let probes = self.probe_results.drain(..).map(|p| p.1).collect();
+        Summary::closed_loop(
+            end,
             steps,
-            hold: holds.first().cloned(),
             holds,
-            probes: self.probe_results.drain(..).map(|p| p.1).collect(),
+            probes,
             neurons_used,
-            spikes: self.spikes,
+            self.spikes,
             wall_s,
-            real_time_factor: if wall_s > 0.0 {
-                duration_s / wall_s
-            } else {
-                0.0
-            },
             interrupted,
-            open_loop: None,
-            plastic: PlasticCounts::default(),
-        }
+        )
     }
 }
 
