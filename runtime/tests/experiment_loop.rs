@@ -5,12 +5,13 @@ use std::ops::ControlFlow;
 
 use snn_runtime::PopulationMap;
 use snn_runtime::SimPushbot;
-use snn_runtime::Time;
 use snn_runtime::summarize;
-use snn_runtime::{
-    ChipError, CommandBinding, MotorSpec, SensorBinding, SpikingChip, stimulus_address,
-};
+use snn_runtime::{ChipError, SpikingChip};
 use snn_runtime::{Experiment, ImageDescription, PopulationDesc, Runner};
+
+#[path = "common/fake_law.rs"]
+mod fake_law;
+use fake_law::Law;
 
 const F0: u8 = 10; // feedback neurons 10..15
 const G0: u8 = 20; // goal neurons 20..25
@@ -21,22 +22,14 @@ const MR0: u8 = 100; // rate-coded motor neurons 100..105
 /// (0..4) that moves one step towards the goal every 400 ms, and fires Mr[0..=m] at 100 Hz, so the
 /// decoder sees 10·(m+1) spikes per 100 ms. It also fires the stimulated F neuron at 100 Hz.
 struct LawChip {
-    m: usize,
-    f: Option<usize>,
-    g: Option<usize>,
-    next_update: u64,
-    t: u64,
+    law: Law,
     learning_calls: Vec<bool>,
 }
 
 impl LawChip {
     fn new() -> Self {
         LawChip {
-            m: 0,
-            f: None,
-            g: None,
-            next_update: 400_000,
-            t: 0,
+            law: Law::default(),
             learning_calls: vec![],
         }
     }
@@ -49,35 +42,18 @@ impl SpikingChip for LawChip {
         stimuli: &[(u64, u32)],
         out: &mut Vec<(u64, u8)>,
     ) -> Result<(), ChipError> {
-        for &(_, a) in stimuli {
-            let (row, n) = (a / 256, (a % 256) as u8);
-            if row == 515 && (F0..F0 + 5).contains(&n) {
-                self.f = Some(usize::from(n - F0));
-            }
-            if row == 516 && (G0..G0 + 5).contains(&n) {
-                self.g = Some(usize::from(n - G0));
-            }
-        }
-        while self.t < until_us {
-            if self.t.is_multiple_of(10_000) {
-                for j in 0..=self.m {
-                    out.push((self.t, MR0 + j as u8));
+        let law = &mut self.law;
+        law.read(stimuli, F0, G0);
+        while law.t < until_us {
+            if law.t.is_multiple_of(10_000) {
+                for j in 0..=law.m {
+                    out.push((law.t, MR0 + j as u8));
                 }
-                if let Some(f) = self.f {
-                    out.push((self.t, F0 + f as u8));
+                if let Some(f) = law.f {
+                    out.push((law.t, F0 + f as u8));
                 }
             }
-            self.t += 1_000;
-            if self.t >= self.next_update {
-                self.next_update += 400_000;
-                if let (Some(f), Some(g)) = (self.f, self.g) {
-                    if f < g && self.m < 4 {
-                        self.m += 1;
-                    } else if f > g && self.m > 0 {
-                        self.m -= 1;
-                    }
-                }
-            }
+            law.tick();
         }
         out.sort_by_key(|s| s.0);
         Ok(())
@@ -89,52 +65,16 @@ impl SpikingChip for LawChip {
 }
 
 fn image() -> ImageDescription {
-    let range = |a: u8| (a..a + 5).collect::<Vec<u8>>();
-    ImageDescription {
-        populations: vec![
-            PopulationDesc {
-                name: "F".into(),
-                neurons: range(F0),
-            },
-            PopulationDesc {
-                name: "G".into(),
-                neurons: range(G0),
-            },
-            PopulationDesc {
-                name: "Mr".into(),
-                neurons: range(MR0),
-            },
-        ],
-        sensors: vec![SensorBinding {
-            name: "F".into(),
-            channel: 2,
-            lo: 0.0,
-            hi: 2000.0,
-            targets: range(F0)
-                .into_iter()
-                .map(|n| vec![stimulus_address(515, n)])
-                .collect(),
-            rate_hz: 800.0,
-        }],
-        commands: vec![CommandBinding {
-            name: "goal".into(),
-            values: range(G0)
-                .into_iter()
-                .map(|n| vec![stimulus_address(516, n)])
-                .collect(),
-            rate_hz: 800.0,
-            initial: None,
-        }],
-        motors: vec![MotorSpec {
-            name: "Mr".into(),
-            neurons: range(MR0),
-            window: Time::from_ms(100),
-            gain: 1.0,
-            offset: 0.0,
-            min: 0,
-            max: 100,
-        }],
-    }
+    let pop = |name: &str, a: u8| PopulationDesc {
+        name: name.into(),
+        neurons: (a..a + 5).collect(),
+    };
+    fake_law::image(
+        vec![pop("F", F0), pop("G", G0), pop("Mr", MR0)],
+        F0,
+        G0,
+        MR0,
+    )
 }
 
 const EXP: &str = r#"

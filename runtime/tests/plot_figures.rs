@@ -1,13 +1,14 @@
 //! The run figure and the settling plot are produced, decode, and carry the expected labels.
 
 use snn_runtime::SimPushbot;
-use snn_runtime::Time;
 use snn_runtime::summarize;
-use snn_runtime::{
-    ChipError, CommandBinding, MotorSpec, SensorBinding, SpikingChip, stimulus_address,
-};
+use snn_runtime::{ChipError, SpikingChip};
 use snn_runtime::{Experiment, ImageDescription, PopulationDesc, Runner};
 use snn_runtime::{FigureSpec, write_run_figure, write_settling_figure};
+
+#[path = "common/fake_law.rs"]
+mod fake_law;
+use fake_law::Law;
 
 /// Populations: G 0..5, F 5..10, Dp 10..15, Dm 15..19, Ms 20..25, Mr 30..35.
 const G: u8 = 0;
@@ -20,12 +21,7 @@ const MR: u8 = 30;
 /// A fake controller that fires like the paper's populations: tonic goal neurons except the
 /// inhibited one, the stimulated feedback neuron, the delta neuron for the difference, the Ms
 /// neuron of the command level and Mr[0..=m]; the level steps towards the goal every 400 ms.
-struct FakeController {
-    m: usize,
-    f: Option<usize>,
-    g: Option<usize>,
-    t: u64,
-}
+struct FakeController(Law);
 
 impl SpikingChip for FakeController {
     fn advance(
@@ -34,26 +30,20 @@ impl SpikingChip for FakeController {
         stimuli: &[(u64, u32)],
         out: &mut Vec<(u64, u8)>,
     ) -> Result<(), ChipError> {
-        for &(_, a) in stimuli {
-            let (row, n) = (a / 256, (a % 256) as u8);
-            match row {
-                515 if (F..F + 5).contains(&n) => self.f = Some(usize::from(n - F)),
-                516 if n < 5 => self.g = Some(usize::from(n)),
-                _ => {}
-            }
-        }
-        while self.t < until_us {
-            let t = self.t;
+        let law = &mut self.0;
+        law.read(stimuli, F, G);
+        while law.t < until_us {
+            let t = law.t;
             if t.is_multiple_of(10_000) {
                 for k in 0..5 {
-                    if Some(k) != self.g {
+                    if Some(k) != law.g {
                         out.push((t + 300 * k as u64, G + k as u8));
                     }
                 }
-                if let Some(f) = self.f {
+                if let Some(f) = law.f {
                     out.push((t + 1_000, F + f as u8));
                 }
-                if let (Some(f), Some(g)) = (self.f, self.g) {
+                if let (Some(f), Some(g)) = (law.f, law.g) {
                     let d = if g >= f {
                         DP + (g - f) as u8
                     } else {
@@ -61,21 +51,12 @@ impl SpikingChip for FakeController {
                     };
                     out.push((t + 2_000, d));
                 }
-                out.push((t + 3_000, MS + self.m as u8));
-                for j in 0..=self.m {
+                out.push((t + 3_000, MS + law.m as u8));
+                for j in 0..=law.m {
                     out.push((t + 4_000 + 500 * j as u64, MR + j as u8));
                 }
             }
-            self.t += 1_000;
-            if self.t.is_multiple_of(400_000)
-                && let (Some(f), Some(g)) = (self.f, self.g)
-            {
-                if f < g && self.m < 4 {
-                    self.m += 1;
-                } else if f > g && self.m > 0 {
-                    self.m -= 1;
-                }
-            }
+            law.tick();
         }
         out.sort_by_key(|s| s.0);
         Ok(())
@@ -88,8 +69,8 @@ fn image() -> ImageDescription {
         name: name.into(),
         neurons: (a..a + n).collect(),
     };
-    ImageDescription {
-        populations: vec![
+    fake_law::image(
+        vec![
             pop("G", G, 5),
             pop("F", F, 5),
             pop("Dp", DP, 5),
@@ -97,30 +78,10 @@ fn image() -> ImageDescription {
             pop("Ms", MS, 5),
             pop("Mr", MR, 5),
         ],
-        sensors: vec![SensorBinding {
-            name: "F".into(),
-            channel: 2,
-            lo: 0.0,
-            hi: 2000.0,
-            targets: (F..F + 5).map(|n| vec![stimulus_address(515, n)]).collect(),
-            rate_hz: 800.0,
-        }],
-        commands: vec![CommandBinding {
-            name: "goal".into(),
-            values: (G..G + 5).map(|n| vec![stimulus_address(516, n)]).collect(),
-            rate_hz: 800.0,
-            initial: None,
-        }],
-        motors: vec![MotorSpec {
-            name: "Mr".into(),
-            neurons: (MR..MR + 5).collect(),
-            window: Time::from_ms(100),
-            gain: 1.0,
-            offset: 0.0,
-            min: 0,
-            max: 100,
-        }],
-    }
+        F,
+        G,
+        MR,
+    )
 }
 
 const EXP: &str = r#"
@@ -158,12 +119,7 @@ length = "8 s"
 fn figures_are_written_as_png_and_svg() {
     let exp = Experiment::parse(EXP).unwrap();
     let img = image();
-    let mut chip = FakeController {
-        m: 0,
-        f: None,
-        g: None,
-        t: 0,
-    };
+    let mut chip = FakeController(Law::default());
     let mut robot = SimPushbot::new(&exp.plant, exp.plant_seed).unwrap();
     let out = Runner::new(&exp, &img).run(&mut chip, &mut robot).unwrap();
     let summary = summarize(
