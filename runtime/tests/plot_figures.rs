@@ -143,38 +143,43 @@ fn figures_are_written_as_png_and_svg() {
         let h = u32::from_be_bytes(png[20..24].try_into().unwrap());
         assert!(w >= 1000 && h >= 500, "{stem}: {w}x{h}");
     }
-    let svg = std::fs::read_to_string(dir.join("figure.svg")).unwrap();
-    for label in [
-        "gyro (units)",
-        "goal",
-        "feedback",
-        "delta",
-        "Ms",
-        "Mr",
-        "motor cmd",
-        "time (s)",
-        "goal bin",
-        "Dm",
-    ] {
-        assert!(
-            svg.contains(&format!(">{label}<")) || svg.contains(label),
-            "figure.svg lacks {label}"
-        );
-    }
+    // Each SVG names its labels in text.
+    let svg_with = |file: &str, labels: &[&str]| {
+        let svg = std::fs::read_to_string(dir.join(file)).unwrap();
+        for label in labels {
+            assert!(svg.contains(label), "{file} lacks {label}");
+        }
+        svg
+    };
+    let svg = svg_with(
+        "figure.svg",
+        &[
+            "gyro (units)",
+            "goal",
+            "feedback",
+            "delta",
+            "Ms",
+            "Mr",
+            "motor cmd",
+            "time (s)",
+            "goal bin",
+            "Dm",
+        ],
+    );
     assert!(
         !svg.contains(">result<"),
         "groups whose populations are absent are skipped"
     );
-    let svg = std::fs::read_to_string(dir.join("settling.svg")).unwrap();
-    for label in [
-        "rising goals",
-        "falling goals",
-        "goal 3",
-        "goal 5",
-        "time since goal change (s)",
-    ] {
-        assert!(svg.contains(label), "settling.svg lacks {label}");
-    }
+    svg_with(
+        "settling.svg",
+        &[
+            "rising goals",
+            "falling goals",
+            "goal 3",
+            "goal 5",
+            "time since goal change (s)",
+        ],
+    );
     // No temporary files left behind.
     let n = std::fs::read_dir(&dir).unwrap().count();
     assert_eq!(n, 4);
