@@ -57,18 +57,7 @@ fn emulate(cases: &[Case]) -> Vec<f64> {
             s.extend(regular_train(row * 256 + n, rate, 0.37, 0, end));
         }
     }
-    s.sort_by_key(|x| x.t_us);
-    chip.push_stimuli(s).expect("valid stimuli");
-    let mut out: Vec<OutEvent> = Vec::new();
-    chip.run_until(end, &mut out);
-    let mut counts = vec![0u32; cases.len()];
-    for e in out.iter().filter(|e| e.t_us >= SETTLE_US) {
-        counts[usize::from(e.neuron)] += 1;
-    }
-    counts
-        .iter()
-        .map(|&k| f64::from(k) / (WINDOW_US as f64 * 1e-6))
-        .collect()
+    measured_rates(&mut chip, s, cases.len())
 }
 
 /// Rates from 20 Hz to 2 kHz, log-spaced, `n` of them.
@@ -166,18 +155,7 @@ pub(crate) fn emulate_chip(seed: u64, row: u8, rates: &[f64]) -> Vec<f64> {
         let addr = (512 + u32::from(row)) * 256 + n as u32;
         s.extend(regular_train(addr, r, 0.0, 0, end));
     }
-    s.sort_by_key(|x| x.t_us);
-    chip.push_stimuli(s).expect("valid stimuli");
-    let mut out: Vec<OutEvent> = Vec::new();
-    chip.run_until(end, &mut out);
-    let mut counts = vec![0u32; rates.len()];
-    for e in out.iter().filter(|e| e.t_us >= SETTLE_US) {
-        counts[usize::from(e.neuron)] += 1;
-    }
-    counts
-        .iter()
-        .map(|&k| f64::from(k) / (WINDOW_US as f64 * 1e-6))
-        .collect()
+    measured_rates(&mut chip, s, rates.len())
 }
 
 /// The lowest rate on `row` at which the model predicts firing (bisection).
@@ -198,4 +176,22 @@ pub(crate) fn model_threshold(m: &RollsRates, row: u8) -> f64 {
         }
     }
     hi
+}
+
+/// Runs `chip` on the stimuli `s` for the settling time and the window, and returns the rates
+/// (Hz) of neurons `0..n` over the window.
+fn measured_rates(chip: &mut Chip, mut s: Vec<Stimulus>, n: usize) -> Vec<f64> {
+    let end = SETTLE_US + WINDOW_US;
+    s.sort_by_key(|x| x.t_us);
+    chip.push_stimuli(s).expect("valid stimuli");
+    let mut out: Vec<OutEvent> = Vec::new();
+    chip.run_until(end, &mut out);
+    let mut counts = vec![0u32; n];
+    for e in out.iter().filter(|e| e.t_us >= SETTLE_US) {
+        counts[usize::from(e.neuron)] += 1;
+    }
+    counts
+        .iter()
+        .map(|&k| f64::from(k) / (WINDOW_US as f64 * 1e-6))
+        .collect()
 }
