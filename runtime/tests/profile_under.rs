@@ -33,15 +33,29 @@ fn an_image_with_default_biases_gives_the_papers_profile() {
     assert_eq!(under.bias_hash, bias_set_hash(loaded.biases()));
 }
 
+/// Chip `seed`'s controller image (naive placement), the default protocol, and that chip's
+/// profiles under the image's biases and under the paper's default biases.
+fn under_and_paper(
+    seed: u64,
+) -> (
+    ChipImage,
+    ProfileProtocol,
+    snn_runtime::profile::ChipProfile,
+    snn_runtime::profile::ChipProfile,
+) {
+    let image = common::compile_for(seed, PlaceStrategy::Naive);
+    let proto = ProfileProtocol::default();
+    let under = profile_chip_under(seed, ChipConfig::default(), &proto, &image)
+        .expect("valid protocol and image");
+    let paper = profile_chip(seed, ChipConfig::default(), &proto).expect("valid protocol");
+    (image, proto, under, paper)
+}
+
 #[test]
 fn the_profile_runs_under_the_images_biases_and_nothing_else() {
-    let image = common::compile_for(2, PlaceStrategy::Naive);
-    let proto = ProfileProtocol::default();
-    let under = profile_chip_under(2, ChipConfig::default(), &proto, &image)
-        .expect("valid protocol and image");
+    let (image, _, under, paper) = under_and_paper(2);
     let loaded = session::load(&image, 2, ChipConfig::default()).expect("image loads");
     assert_eq!(under.bias_hash, bias_set_hash(loaded.biases()));
-    let paper = profile_chip(2, ChipConfig::default(), &proto).expect("valid protocol");
     assert_ne!(under.bias_hash, paper.bias_hash);
     // The controller's 8 ms refractory period caps every neuron below 125 Hz; the defaults let
     // the typical neuron fire at about 95 Hz and the fast ones far above it.
@@ -59,11 +73,7 @@ fn the_profile_runs_under_the_images_biases_and_nothing_else() {
 
 #[test]
 fn under_the_programs_biases_the_profile_predicts_the_chip_at_that_operating_point() {
-    let image = common::compile_for(3, PlaceStrategy::Naive);
-    let proto = ProfileProtocol::default();
-    let under = profile_chip_under(3, ChipConfig::default(), &proto, &image)
-        .expect("valid protocol and image");
-    let paper = profile_chip(3, ChipConfig::default(), &proto).expect("valid protocol");
+    let (image, proto, under, paper) = under_and_paper(3);
     // A later measurement of the same chip at the program's operating point (its biases set
     // directly, not through the bias words), with other stimulus phases.
     let biases = *session::load(&image, 3, ChipConfig::default())
