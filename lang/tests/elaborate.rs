@@ -16,6 +16,14 @@ fn relation<'a>(file: &'a snn_lang::ast::File, name: &str) -> &'a RelationDecl {
         .unwrap_or_else(|| panic!("no relation {name}"))
 }
 
+/// The synapses of the first readout of relation `name` (3 x 3) in source `src`.
+fn first_readout_3x3(src: &str, name: &str) -> Vec<ReadoutSynapse> {
+    let file = snn_lang::parse(src).unwrap();
+    let res = snn_lang::resolve(&file).unwrap();
+    res.readout_synapses(&relation(&file, name).readouts[0], 3, 3)
+        .unwrap()
+}
+
 fn syn(out: &str, from: usize, to: usize) -> ReadoutSynapse {
     ReadoutSynapse {
         out: out.into(),
@@ -27,11 +35,7 @@ fn syn(out: &str, from: usize, to: usize) -> ReadoutSynapse {
 #[test]
 fn difference_preset_wires_the_diagonals() {
     let src = "pop x[3];\npop y[3];\nrelation d[3, 3] {\n    rows x +3;\n    release y -4;\n    readout difference -> p[3], m[2] +3;\n}\n";
-    let file = snn_lang::parse(src).unwrap();
-    let res = snn_lang::resolve(&file).unwrap();
-    let got = res
-        .readout_synapses(&relation(&file, "d").readouts[0], 3, 3)
-        .unwrap();
+    let got = first_readout_3x3(src, "d");
     // Row i (x), column j (y), neuron 3i + j: p[j - i] for j >= i, m[i - j - 1] for i > j.
     let want = vec![
         syn("p", 0, 0),
@@ -50,11 +54,7 @@ fn difference_preset_wires_the_diagonals() {
 #[test]
 fn sum_preset_saturates_and_clamps() {
     let src = "pop x[3];\npop y[3];\nrelation s[3, 3] {\n    rows x +2;\n    cols y +2;\n    readout sum -> p[3], m[3] +3;\n}\n";
-    let file = snn_lang::parse(src).unwrap();
-    let res = snn_lang::resolve(&file).unwrap();
-    let got = res
-        .readout_synapses(&relation(&file, "s").readouts[0], 3, 3)
-        .unwrap();
+    let got = first_readout_3x3(src, "s");
     assert_eq!(got.len(), 18);
     // Neuron (1, 2) = 5: p[min(3, 2)] = p[2], m[max(1, 0)] = m[1]. Neuron (2, 0) = 6: p[2], m[0].
     assert!(got.contains(&syn("p", 5, 2)) && got.contains(&syn("m", 5, 1)));
