@@ -186,7 +186,7 @@ fn build_diags(
     seed: u64,
 ) -> Result<(Compiled, ChipImage, Vec<Diagnostic>), Vec<Diagnostic>> {
     let (compiled, image) =
-        snn_rolls::snapshot::compile_image(src, profile, strategy, seed, src.to_string())?;
+        snn_rolls::compile_image(src, profile, strategy, seed, src.to_string())?;
     let mut rounded = snn_compiler::rounding_warnings(
         &compiled.network,
         &compiled.quantized,

@@ -26,7 +26,9 @@ use snn_compiler::{
     ArrayKind, ChipParam, CommandKind as IrCommandKind, InputSource, Network, PlaceStrategy,
     Placement, PlasticState, Polarity, ProjectionId, Quantized,
 };
-use snn_compiler::{NetworkInfo, neuron_name, plastic_units};
+use snn_compiler::{
+    Compiled, MismatchProfile, NetworkInfo, PlaceConfig, neuron_name, plastic_units,
+};
 use snn_lang::codes;
 use snn_lang::{Diagnostic, Span};
 
@@ -36,7 +38,7 @@ use crate::image::{
     BiasOrigin, BiasSetting, ChipImage, CommandKind, CommandSpec, LTP_CONNECT, LTP_HIGH, PopShape,
     PopulationMap, Route, RouteSource, SensorSpec, Strategy, Tap, stp_bits,
 };
-use crate::spec::{self, NEURONS, StpLevel, TauSelect};
+use crate::spec::{self, NEURONS, Rolls, StpLevel, TauSelect};
 
 /// \[A\] Current of one unit weight (level 1 at the default level currents 1, 2, 3, 4) in A: the
 /// circuit's nominal base branch `NPA_WEIGHT_EXC_P` = 50 nA. The `weight_unit` param sets it.
@@ -165,6 +167,31 @@ const LEVEL_BIASES: [u8; 6] = [
 
 fn diag(code: snn_lang::Code, msg: impl Into<String>, span: Span, label: &str) -> Diagnostic {
     Diagnostic::error(code, msg, span, label)
+}
+
+/// Parses, checks, compiles and emits `src` for ROLLS (the build of `snn compile` and of
+/// `snn snapshot`), the image's metadata naming `source`; or the first failing stage's
+/// diagnostics.
+pub fn compile_image(
+    src: &str,
+    profile: &MismatchProfile,
+    strategy: PlaceStrategy,
+    seed: u64,
+    source: String,
+) -> Result<(Compiled, ChipImage), Vec<Diagnostic>> {
+    let file = snn_lang::parse(src)?;
+    let diags = snn_lang::check(&file);
+    if diags.iter().any(|d| d.is_error()) {
+        return Err(diags);
+    }
+    let cfg = PlaceConfig { seed, strategy };
+    let c = snn_compiler::compile(&file, &Rolls::new(), profile, &cfg)?;
+    let meta = EmitMeta {
+        source,
+        profile_chip_id: profile.chip.clone(),
+    };
+    let img = emit(&c.network, &c.info, &c.placement, &c.quantized, &meta)?;
+    Ok((c, img))
 }
 
 /// Build the chip image of a compiled network; all design-rule violations of the first failing

@@ -5,7 +5,7 @@
 //!   [`addr`], [`TauSelect`], [`StpLevel`], the default biases) and its rate model
 //!   ([`RollsRates`], `Target::rate_model`);
 //! - [`emit()`]: from the compiler's outputs to a checked [`ChipImage`] (design rules, params ->
-//!   biases);
+//!   biases); [`compile_image`]: source text to image in one call (parse, check, compile, emit);
 //! - [`ChipImage`] and its parts, plain data, with its invariants ([`ChipImage::validate`],
 //!   [`ImageError`]) and bounds ([`limits`]);
 //! - the typed AER words ([`AerWord`]): exact encode and decode of the 32-bit word.
@@ -39,7 +39,7 @@ pub use aer::{
     AerDecodeError, AerEncodeError, AerWord, AerWordError, Dpi, LtpLatch, StpLatch, decode_words,
     encode_words,
 };
-pub use emit::{EmitMeta, WEIGHT_UNIT_CURRENT, emit};
+pub use emit::{EmitMeta, WEIGHT_UNIT_CURRENT, compile_image, emit};
 pub use image::{
     BiasCode, BiasOrigin, BiasSetting, ChipImage, CommandKind, CommandSpec, FORMAT_VERSION,
     ImageError, ImageItem, ImageProblem, LTP_BROADCAST, LTP_CONNECT, LTP_HIGH, LatchArray,

@@ -29,10 +29,10 @@ use snn_compiler::{
     ArrayKind, InputSource, PlaceStrategy, PopRole, ProjectionId, RateStats, Weight,
 };
 use snn_compiler::{Compiled, Handle};
-use snn_compiler::{Drive, MismatchProfile, PlaceConfig, RateModel, Target, rate_stats};
+use snn_compiler::{Drive, MismatchProfile, RateModel, Target, rate_stats};
 use snn_lang::Diagnostic;
 
-use crate::emit::{EmitMeta, emit};
+use crate::emit::compile_image;
 use crate::image::ChipImage;
 use crate::rates::RollsRates;
 use crate::spec::{self, Rolls};
@@ -373,30 +373,6 @@ pub fn compile_snapshot(
 ) -> Result<String, Vec<Diagnostic>> {
     let (c, img) = compile_image(src, profile, strategy, seed, String::new())?;
     Ok(snapshot_text(&c, &img, profile, origin))
-}
-
-/// Parses, checks, compiles and emits `src` for ROLLS (the build of `snn compile` and of the
-/// snapshot), the image's metadata naming `source`; or the first failing stage's diagnostics.
-pub fn compile_image(
-    src: &str,
-    profile: &MismatchProfile,
-    strategy: PlaceStrategy,
-    seed: u64,
-    source: String,
-) -> Result<(Compiled, ChipImage), Vec<Diagnostic>> {
-    let file = snn_lang::parse(src)?;
-    let diags = snn_lang::check(&file);
-    if diags.iter().any(|d| d.is_error()) {
-        return Err(diags);
-    }
-    let cfg = PlaceConfig { seed, strategy };
-    let c = snn_compiler::compile(&file, &Rolls::new(), profile, &cfg)?;
-    let meta = EmitMeta {
-        source,
-        profile_chip_id: profile.chip.clone(),
-    };
-    let img = emit(&c.network, &c.info, &c.placement, &c.quantized, &meta)?;
-    Ok((c, img))
 }
 
 /// The snapshot format version a snapshot text declares, if it has the snapshot's header.
